@@ -5,7 +5,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-step() { printf '\n==> %s\n' "$*"; }
+START=$SECONDS
+step() { printf '\n==> [%4ds] %s\n' "$((SECONDS - START))" "$*"; }
 
 step "cargo fmt --check"
 cargo fmt --all --check
@@ -30,8 +31,9 @@ step "stub check (mypy.stubtest)"
 
 step "pytest"
 set +e
-.venv/bin/python -m pytest -q python/tests
+.venv/bin/python -m pytest -q --durations=12 python/tests
 status=$?
 set -e
+printf '\n==> [%4ds] done (pytest exit %d)\n' "$((SECONDS - START))" "$status"
 # pytest's exit 5 means "no tests collected": that is a failure of the suite, not a pass.
 exit $status

@@ -2,6 +2,7 @@
 
 mod calibrate;
 mod common;
+mod compare;
 mod replicate;
 mod sweep;
 mod trial;
@@ -28,6 +29,9 @@ enum Command {
     Calibrate(calibrate::Args),
     /// Any grid of conditions from a TOML file.
     Sweep(sweep::Args),
+    /// Fusion vs hypothesis selection: the free-energy estimator and Bayesian causal
+    /// inference on the same simulated trials.
+    Compare(compare::Args),
 }
 
 /// Exit codes: 0 success, 1 a failure while running, 2 bad usage or configuration
@@ -42,6 +46,7 @@ pub fn main() -> ExitCode {
         Command::Trial(a) => trial::run(a),
         Command::Calibrate(a) => calibrate::run(a),
         Command::Sweep(a) => sweep::run(a),
+        Command::Compare(a) => compare::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

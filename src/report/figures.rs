@@ -1,4 +1,4 @@
-//! The figures of `rhi replicate`, drawn with plotters as SVG and PNG.
+//! The figures of `rhi replicate` and `rhi compare`, drawn with plotters as SVG and PNG.
 //!
 //! Each figure is drawn by one function generic over the plotters backend, so the SVG and
 //! the PNG are the same drawing.
@@ -6,6 +6,8 @@
 use super::ReportError;
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use rhi_sim::experiment::{CompareConfig, CompareRow, CompareSummary, serde_name};
+use rhi_sim::experimenter::Synchrony;
 use std::path::{Path, PathBuf};
 use std::sync::Once;
 
@@ -413,4 +415,189 @@ pub fn camera_view_figure(
         Backend::Svg(a) => draw(a, image_size_px, panels),
         Backend::Png(a) => draw(a, image_size_px, panels),
     })
+}
+
+/// The figure of `rhi compare`: (a) mean drift against distance after the longest
+/// stimulation (synchronous solid, asynchronous dashed), (b) mean drift against
+/// stimulation time and (c) every trial's drift, both at the distance where the
+/// causal-inference observer is most undecided (synchronous), one colour per account.
+pub fn compare_figure(
+    stem: &Path,
+    config: &CompareConfig,
+    rows: &[CompareRow],
+    summaries: &[CompareSummary],
+) -> Result<Vec<PathBuf>, ReportError> {
+    let accounts = config.accounts();
+    let mut times = config.stimulation_s.clone();
+    times.sort_by(f64::total_cmp);
+    times.dedup();
+    let last = times.last().copied().unwrap_or(f64::NAN);
+    let undecided = super::tables::undecided_distance(config, summaries);
+    let cell = |a, d, s, t| super::tables::compare_cell(summaries, a, d, s, t);
+    let mut by_distance: Vec<Series2> = Vec::new();
+    let mut by_time: Vec<Series2> = Vec::new();
+    let mut trials: Vec<Vec<f64>> = Vec::new();
+    for (i, &a) in accounts.iter().enumerate() {
+        for &s in &config.synchrony {
+            let points = config
+                .distances_cm
+                .iter()
+                .filter_map(|&d| cell(a, d, s, last).map(|c| (d, c.drift_mean_cm)))
+                .collect();
+            by_distance.push(Series2 {
+                name: format!("{} ({})", a.label(), serde_name(&s)),
+                colour: i,
+                dashed: s == Synchrony::Asynchronous,
+                points,
+            });
+        }
+        by_time.push(Series2 {
+            name: a.label(),
+            colour: i,
+            dashed: false,
+            points: times
+                .iter()
+                .filter_map(|&t| {
+                    cell(a, undecided, Synchrony::Synchronous, t).map(|c| (t, c.drift_mean_cm))
+                })
+                .collect(),
+        });
+        trials.push(
+            rows.iter()
+                .filter(|r| {
+                    r.account == a
+                        && r.distance_cm == undecided
+                        && r.synchrony == Synchrony::Synchronous
+                        && r.stimulation_s == last
+                })
+                .map(|r| r.drift_cm)
+                .collect(),
+        );
+    }
+    let labels: Vec<String> = accounts.iter().map(|a| a.label()).collect();
+    let titles = [
+        format!("(a) drift after {last} s of stroking"),
+        format!("(b) drift against stimulation time, {undecided} cm, synchronous"),
+        format!("(c) every trial, {undecided} cm, synchronous, {last} s"),
+    ];
+    svg_and_png_generic(stem, (1500, 500), |b| match b {
+        Backend::Svg(a) => draw_compare(a, &titles, &by_distance, &by_time, &trials, &labels),
+        Backend::Png(a) => draw_compare(a, &titles, &by_distance, &by_time, &trials, &labels),
+    })
+}
+
+/// A line of the compare figure.
+struct Series2 {
+    name: String,
+    colour: usize,
+    dashed: bool,
+    points: Vec<(f64, f64)>,
+}
+
+fn lines_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    title: &str,
+    x_label: &str,
+    series: &[Series2],
+) -> Result<(), String> {
+    let all = || series.iter().flat_map(|s| s.points.iter().copied());
+    let (x0, x1) = range_of(all().map(|p| p.0), 0.05);
+    let (y0, y1) = range_of(all().map(|p| p.1), 0.08);
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, (FAMILY, 17))
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(56)
+        .build_cartesian_2d(x0.max(0.0)..x1, y0..y1)
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .y_desc("drift toward the rubber hand (cm)")
+        .label_style((FAMILY, 13))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    for s in series {
+        let colour = PALETTE[s.colour % PALETTE.len()];
+        let style = colour.stroke_width(if s.dashed { 1 } else { 2 });
+        let anno = if s.dashed {
+            chart
+                .draw_series(DashedLineSeries::new(s.points.clone(), 6, 4, style))
+                .map_err(|e| e.to_string())?
+        } else {
+            chart
+                .draw_series(LineSeries::new(s.points.clone(), style))
+                .map_err(|e| e.to_string())?
+        };
+        if !s.dashed {
+            anno.label(s.name.clone()).legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+            });
+        }
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .label_font((FAMILY, 12))
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK.mix(0.3))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    Ok(())
+}
+
+fn draw_compare<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    titles: &[String; 3],
+    by_distance: &[Series2],
+    by_time: &[Series2],
+    trials: &[Vec<f64>],
+    labels: &[String],
+) -> Result<(), String> {
+    let panels = root.split_evenly((1, 3));
+    lines_panel(
+        &panels[0],
+        &titles[0],
+        "distance between real and rubber hand (cm)",
+        by_distance,
+    )?;
+    lines_panel(&panels[1], &titles[1], "stimulation time (s)", by_time)?;
+    // (c): one column of points per account, spread sideways by a fixed pattern so
+    // that equal drifts stay visible.
+    let (y0, y1) = range_of(trials.iter().flatten().copied(), 0.08);
+    let n = labels.len().max(1);
+    let mut chart = ChartBuilder::on(&panels[2])
+        .caption(&titles[2], (FAMILY, 17))
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(56)
+        .build_cartesian_2d(-0.5..(n as f64 - 0.5), y0..y1)
+        .map_err(|e| e.to_string())?;
+    let names = labels.to_vec();
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .x_labels(n)
+        .x_label_formatter(&|x| {
+            let k = x.round();
+            if (x - k).abs() < 1e-6 && k >= 0.0 {
+                names.get(k as usize).cloned().unwrap_or_default()
+            } else {
+                String::new()
+            }
+        })
+        .y_desc("drift toward the rubber hand (cm)")
+        .label_style((FAMILY, 12))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    for (i, values) in trials.iter().enumerate() {
+        let colour = PALETTE[i % PALETTE.len()];
+        chart
+            .draw_series(values.iter().enumerate().map(|(j, &v)| {
+                let jitter = ((j * 37) % 17) as f64 / 16.0 - 0.5;
+                Circle::new((i as f64 + 0.6 * jitter, v), 3, colour.mix(0.7).filled())
+            }))
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(())
 }

@@ -1,7 +1,9 @@
-//! The robot-vs-human table of `rhi replicate`.
+//! The text tables of `rhi replicate` (robot vs human) and `rhi compare`.
 
 use rhi_core::fe::{Modality, VisuoTactile};
-use rhi_sim::experiment::{HumanDrift, Summary, serde_name};
+use rhi_sim::experiment::{
+    Account, CompareConfig, CompareSummary, HumanDrift, Summary, serde_name,
+};
 use rhi_sim::experimenter::Synchrony;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
@@ -129,4 +131,154 @@ pub fn format_conditions(summaries: &[Summary]) -> String {
         );
     }
     out
+}
+
+/// The summary of `account` in one condition.
+pub fn compare_cell(
+    summaries: &[CompareSummary],
+    account: Account,
+    distance_cm: f64,
+    synchrony: Synchrony,
+    stimulation_s: f64,
+) -> Option<&CompareSummary> {
+    summaries.iter().find(|s| {
+        s.account == account
+            && s.distance_cm == distance_cm
+            && s.synchrony == synchrony
+            && s.stimulation_s == stimulation_s
+    })
+}
+
+/// The distance where the causal-inference observer is most undecided after the longest
+/// synchronous stimulation: the mean posterior of a common cause nearest 0.5 (the
+/// middle distance when no read-out was run).
+pub fn undecided_distance(config: &CompareConfig, summaries: &[CompareSummary]) -> f64 {
+    let last = config
+        .stimulation_s
+        .iter()
+        .copied()
+        .fold(f64::NEG_INFINITY, f64::max);
+    let undecided = summaries
+        .iter()
+        .filter(|s| {
+            matches!(s.account, Account::CausalInference(_))
+                && s.synchrony == Synchrony::Synchronous
+                && s.stimulation_s == last
+                && s.posterior_mean.is_finite()
+        })
+        .min_by(|a, b| {
+            (a.posterior_mean - 0.5)
+                .abs()
+                .total_cmp(&(b.posterior_mean - 0.5).abs())
+        });
+    undecided.map_or_else(
+        || config.distances_cm[config.distances_cm.len() / 2],
+        |s| s.distance_cm,
+    )
+}
+
+/// What `rhi compare` prints: for each synchrony, the mean drift of every account at the
+/// longest stimulation, the shape of the per-trial drift distributions (bimodality
+/// coefficient / fraction intermediate), and the drift against stimulation time at the
+/// distance where the causal-inference observer is most undecided.
+pub fn format_compare(config: &CompareConfig, summaries: &[CompareSummary]) -> String {
+    let accounts = config.accounts();
+    let mut times = config.stimulation_s.clone();
+    times.sort_by(f64::total_cmp);
+    times.dedup();
+    let Some(&last) = times.last() else {
+        return String::new();
+    };
+    let mut out = String::new();
+    let header = |out: &mut String, first: &str, posterior: bool| {
+        let _ = write!(out, "{first:>8} |");
+        for a in &accounts {
+            let _ = write!(out, " {:>15} |", a.label());
+        }
+        if posterior {
+            let _ = write!(out, " {:>6}", "P(C=1)");
+        }
+        let _ = writeln!(out);
+        let _ = writeln!(out, "{}", "-".repeat(10 + 18 * accounts.len() + 7));
+    };
+    let posterior_of = |d: f64, s: Synchrony, t: f64| {
+        accounts
+            .iter()
+            .filter_map(|&a| compare_cell(summaries, a, d, s, t))
+            .find(|c| c.posterior_mean.is_finite())
+            .map_or_else(
+                || format!("{:>6}", "—"),
+                |c| format!("{:6.2}", c.posterior_mean),
+            )
+    };
+    for &synchrony in &config.synchrony {
+        let name = serde_name(&synchrony);
+        let n = config.seeds;
+        let _ = writeln!(
+            out,
+            "Drift toward the rubber hand after {last} s of {name} stroking, cm \
+             (mean ± SD over {n} trials)"
+        );
+        header(&mut out, "distance", true);
+        for &d in &config.distances_cm {
+            let _ = write!(out, "{d:8.0} |");
+            for &a in &accounts {
+                let cell = compare_cell(summaries, a, d, synchrony, last);
+                let _ = write!(
+                    out,
+                    " {:>15} |",
+                    pm(cell.map(|c| c.drift_mean_cm), cell.map(|c| c.drift_sd_cm))
+                );
+            }
+            let _ = writeln!(out, " {}", posterior_of(d, synchrony, last));
+        }
+        let _ = writeln!(
+            out,
+            "\nShape of the per-trial drifts ({name}, {last} s): bimodality coefficient / \
+             fraction intermediate\n(BC > 0.555 suggests two modes; a normal distribution \
+             has BC 0.33 and 0.59 intermediate, two separated clusters 0 intermediate)"
+        );
+        header(&mut out, "distance", false);
+        for &d in &config.distances_cm {
+            let _ = write!(out, "{d:8.0} |");
+            for &a in &accounts {
+                let cell = compare_cell(summaries, a, d, synchrony, last);
+                let text = cell.map_or_else(
+                    || "—".to_owned(),
+                    |c| format!("{} / {}", num(c.bimodality), num(c.intermediate_fraction)),
+                );
+                let _ = write!(out, " {text:>15} |");
+            }
+            let _ = writeln!(out);
+        }
+        let _ = writeln!(out);
+    }
+    let d = undecided_distance(config, summaries);
+    let _ = writeln!(
+        out,
+        "Drift against stimulation time at {d} cm (synchronous; where the causal-inference \
+         observer is most undecided), cm"
+    );
+    header(&mut out, "time (s)", true);
+    for &t in &times {
+        let _ = write!(out, "{t:8.0} |");
+        for &a in &accounts {
+            let cell = compare_cell(summaries, a, d, Synchrony::Synchronous, t);
+            let _ = write!(
+                out,
+                " {:>15} |",
+                pm(cell.map(|c| c.drift_mean_cm), cell.map(|c| c.drift_sd_cm))
+            );
+        }
+        let _ = writeln!(out, " {}", posterior_of(d, Synchrony::Synchronous, t));
+    }
+    out
+}
+
+fn num(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v:.2}")
+    } else {
+        "—".to_owned()
+    }
 }

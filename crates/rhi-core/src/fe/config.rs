@@ -38,7 +38,7 @@ impl Modality {
 /// How the visuo-tactile term enters the estimator (SPEC.md §1, "The visuo-tactile term").
 ///
 /// Serde names: `"likelihood"`, `"gated_fusion"`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum VisuoTactile {
     /// The paper's reading (default): the sensation is the felt touch, s_vt = s_t, predicted

@@ -1,6 +1,7 @@
 //! What an experiment is made of: the estimator, the world, g_v learning, the trial
 //! protocol and the grid of conditions (SPEC.md §4), with TOML overrides.
 
+use super::compare::CompareConfig;
 use crate::SimError;
 use crate::experimenter::Synchrony;
 use crate::fake_arm::Side;
@@ -214,6 +215,9 @@ pub struct ExperimentConfig {
     pub trial: TrialConfig,
     /// The conditions of `rhi sweep` and `rhi replicate`. Default [`Grid::default`].
     pub grid: Grid,
+    /// The grid and the causal-inference observer of `rhi compare`. Default
+    /// [`CompareConfig::default`].
+    pub compare: CompareConfig,
 }
 
 impl Default for ExperimentConfig {
@@ -225,6 +229,7 @@ impl Default for ExperimentConfig {
             learn: LearnConfig::default(),
             trial: TrialConfig::default(),
             grid: Grid::default(),
+            compare: CompareConfig::default(),
         }
     }
 }
@@ -265,6 +270,7 @@ impl ExperimentConfig {
         self.learn.validate()?;
         self.trial.validate()?;
         self.grid.validate()?;
+        self.compare.validate()?;
         Ok(())
     }
 

@@ -5,11 +5,16 @@
 //! [`Lab::run_trial`] per [`Condition`] → [`TrialRow`]s → [`summarise`] / CSV / JSON.
 
 pub mod calibrate;
+pub mod compare;
 pub mod config;
 pub mod human;
 pub mod runner;
 pub mod sweep;
 
+pub use compare::{
+    Account, CompareConfig, CompareRow, CompareSummary, bimodality_coefficient, compare,
+    intermediate_fraction, summarise_compare,
+};
 pub use config::{Condition, ExperimentConfig, Grid, ROBOT_DISTANCES_CM, TrialConfig};
 pub use human::{HumanDrift, table1};
 pub use runner::{Lab, StepRecord, Stream, TrialOptions, TrialOutcome, TrialRow};

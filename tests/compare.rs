@@ -1,0 +1,174 @@
+//! `rhi compare` on a small grid: the free-energy estimator and the causal-inference
+//! observer on the same simulated trials.
+//!
+//! The expectations are the two accounts' qualitative predictions (issue 7): hypothesis
+//! selection gives an all-or-none drift per trial where the observer is undecided
+//! (posterior of a common cause near 0.5 on average), so the per-trial drifts there are
+//! bimodal; prediction-error fusion gives a graded drift whose per-trial distribution
+//! stays unimodal. Bimodality is judged by the usual criterion BC > 5/9 (the value of a
+//! uniform distribution; Pfister et al. 2013), not by numbers of an earlier run.
+
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use rhi::core::bci::Readout;
+use rhi::core::fe::{Modality, VisuoTactile};
+use rhi::sim::experiment::{
+    Account, CompareConfig, CompareRow, Condition, ExperimentConfig, Lab, TrialOptions, compare,
+    summarise_compare,
+};
+use rhi::sim::experimenter::Synchrony;
+use std::sync::OnceLock;
+
+const BIMODAL: f64 = 5.0 / 9.0;
+
+fn lab() -> &'static Lab {
+    static LAB: OnceLock<Lab> = OnceLock::new();
+    LAB.get_or_init(|| Lab::new(ExperimentConfig::default()).expect("default lab"))
+}
+
+fn small() -> CompareConfig {
+    CompareConfig {
+        distances_cm: vec![15.0, 25.0, 30.0],
+        synchrony: vec![Synchrony::Synchronous, Synchrony::Asynchronous],
+        seeds: 24,
+        stimulation_s: vec![7.0, 20.0],
+        ..CompareConfig::default()
+    }
+}
+
+fn rows() -> &'static [CompareRow] {
+    static ROWS: OnceLock<Vec<CompareRow>> = OnceLock::new();
+    ROWS.get_or_init(|| compare(lab(), &small(), &|| {}).expect("compare"))
+}
+
+#[test]
+fn selection_is_bimodal_where_undecided_and_fusion_stays_unimodal() {
+    let summaries = summarise_compare(rows());
+    let selection = Account::CausalInference(Readout::Selection);
+    let undecided: Vec<_> = summaries
+        .iter()
+        .filter(|s| s.account == selection && (0.25..=0.75).contains(&s.posterior_mean))
+        .collect();
+    assert!(
+        !undecided.is_empty(),
+        "the small grid must contain a condition where the observer is undecided: {:?}",
+        summaries
+            .iter()
+            .filter(|s| s.account == selection)
+            .map(|s| (s.distance_cm, s.stimulation_s, s.posterior_mean))
+            .collect::<Vec<_>>()
+    );
+    for u in &undecided {
+        assert!(
+            u.bimodality > BIMODAL,
+            "selection at {} cm, {} s (P = {:.2}): BC {:.3} should exceed 5/9",
+            u.distance_cm,
+            u.stimulation_s,
+            u.posterior_mean,
+            u.bimodality
+        );
+        assert!(
+            u.intermediate_fraction < 0.2,
+            "selection at {} cm: {:.2} of trials intermediate",
+            u.distance_cm,
+            u.intermediate_fraction
+        );
+        for variant in [VisuoTactile::Likelihood, VisuoTactile::GatedFusion] {
+            let fe = summaries
+                .iter()
+                .find(|s| {
+                    s.account == Account::FreeEnergy(variant)
+                        && s.distance_cm == u.distance_cm
+                        && s.synchrony == u.synchrony
+                        && s.stimulation_s == u.stimulation_s
+                })
+                .expect("the same condition for the free-energy estimator");
+            assert!(
+                fe.bimodality < BIMODAL,
+                "{variant:?} at {} cm: BC {:.3} should stay below 5/9",
+                fe.distance_cm,
+                fe.bimodality
+            );
+            assert!(
+                fe.intermediate_fraction > 0.3,
+                "{variant:?} at {} cm: only {:.2} of trials intermediate",
+                fe.distance_cm,
+                fe.intermediate_fraction
+            );
+        }
+    }
+    // Everywhere, not only where the observer is undecided, the fusion drift is unimodal
+    // and graded: synchronous drift positive and below the capture of the rubber hand.
+    for s in summaries
+        .iter()
+        .filter(|s| matches!(s.account, Account::FreeEnergy(_)))
+    {
+        assert!(s.bimodality < BIMODAL, "{s:?}");
+        if s.synchrony == Synchrony::Synchronous {
+            assert!(s.drift_mean_cm > 0.0 && s.drift_mean_cm < 0.5 * s.distance_cm, "{s:?}");
+        }
+    }
+}
+
+#[test]
+fn asynchronous_stroking_rejects_a_common_cause() {
+    // Onsets 0.5–1 s apart (SPEC.md §3) against timing noise of 0.1 s: each stroke's
+    // temporal evidence favours separate causes, so after several strokes the posterior
+    // is near 0 and no read-out drifts toward the rubber hand on average.
+    let summaries = summarise_compare(rows());
+    for s in summaries.iter().filter(|s| {
+        matches!(s.account, Account::CausalInference(_))
+            && s.synchrony == Synchrony::Asynchronous
+            && s.stimulation_s == 20.0
+    }) {
+        assert!(s.posterior_mean < 0.01, "{s:?}");
+        assert!(s.drift_mean_cm.abs() < 0.2 * s.distance_cm, "{s:?}");
+    }
+}
+
+#[test]
+fn both_accounts_see_the_same_trials() {
+    // The instant free-energy read-out after 7 s of stimulation is the end-of-trial
+    // drift of a lone trial of the same condition lasting settle + 7 s, and the observer's strokes are the
+    // experimenter's strokes detected by both senses.
+    let config = CompareConfig {
+        distances_cm: vec![20.0],
+        synchrony: vec![Synchrony::Synchronous],
+        seeds: 1,
+        first_seed: 7,
+        stimulation_s: vec![7.0],
+        fe_window_s: 0.0,
+        variants: vec![VisuoTactile::Likelihood],
+        readouts: vec![Readout::Selection],
+        ..CompareConfig::default()
+    };
+    let rows = compare(lab(), &config, &|| {}).unwrap();
+    let fe = rows
+        .iter()
+        .find(|r| r.account == Account::FreeEnergy(VisuoTactile::Likelihood))
+        .unwrap();
+    let bci = rows
+        .iter()
+        .find(|r| r.account == Account::CausalInference(Readout::Selection))
+        .unwrap();
+    let mut long = lab().config().clone();
+    long.trial.duration_s = long.trial.settle_s + 7.0;
+    let lone = Lab::with_gv(long, lab().gv().clone()).unwrap();
+    let condition = Condition {
+        distance_cm: 20.0,
+        side: config.side,
+        modality: Modality::Both,
+        synchrony: Synchrony::Synchronous,
+        variant: VisuoTactile::Likelihood,
+        seed: 7,
+    };
+    let outcome = lone
+        .run_trial(&condition, &TrialOptions::default())
+        .unwrap();
+    assert_eq!(fe.drift_cm, outcome.row.drift_cm);
+    // One stroke every 2 s from the start of the stimulation (SPEC.md §3): 7 s hold 3 or
+    // 4 detected stroke onsets per sense; every observer stroke is one of them.
+    assert!(bci.strokes >= 3, "{bci:?}");
+    assert!(bci.strokes <= outcome.row.tactile_onsets.min(outcome.row.visual_onsets));
+    assert_eq!(fe.strokes, bci.strokes);
+}

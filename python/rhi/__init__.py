@@ -4,8 +4,9 @@ The model (Gaussian process, free-energy estimator, simulated world, experiments
 Rust and is reached through the private native module ``rhi._rhi``; this package
 re-exports it, builds pandas tables around it (:func:`run_trial`, :func:`sweep`,
 :func:`replicate`) and adds the statistics of human data (:mod:`rhi.stats`), figures
-(:mod:`rhi.plot`), log reading (:mod:`rhi.io`), Bayesian causal inference (:mod:`rhi.bci`)
-and the report (``python -m rhi report``).
+(:mod:`rhi.plot`), log reading (:mod:`rhi.io`), Bayesian causal inference (:mod:`rhi.bci`),
+its comparison with the free-energy estimator on the same trials (:func:`compare`) and the
+report (``python -m rhi report``).
 
 Errors: every domain error is an :class:`RhiError`; :class:`ConfigError`,
 :class:`ShapeError` and :class:`NotFiniteError` are also ``ValueError`` s,
@@ -32,6 +33,7 @@ from ._rhi import (
     preset_config,
     presets,
 )
+from .compare import bimodality_coefficient, compare, intermediate_fraction
 from .experiment import replicate, run_trial, sweep, trial_table
 
 __all__ = [
@@ -48,7 +50,10 @@ __all__ = [
     "World",
     "__version__",
     "bci",
+    "bimodality_coefficient",
+    "compare",
     "experiment_config",
+    "intermediate_fraction",
     "io",
     "preset_config",
     "presets",

@@ -188,6 +188,11 @@ pub struct PyLab {
 }
 
 impl PyLab {
+    /// The Rust lab, for the bindings of other areas (e.g. `compare`).
+    pub(crate) fn lab(&self) -> &Lab {
+        &self.inner
+    }
+
     #[allow(clippy::too_many_arguments)]
     fn condition(
         &self,

@@ -3,10 +3,11 @@
 //!
 //! Bindings only (STYLE.md): every numpy, shape and dtype check is in [`conv`], every
 //! mapping of a Rust error to a Python exception in [`errors`], and one file wraps each
-//! area: [`gp`], [`estimator`], [`world`], [`experiment`], [`bci`]. Long calls release the
-//! GIL (`py.detach`).
+//! area: [`gp`], [`estimator`], [`world`], [`experiment`], [`bci`], [`compare`]. Long
+//! calls release the GIL (`py.detach`).
 
 mod bci;
+mod compare;
 mod conv;
 mod errors;
 mod estimator;
@@ -29,5 +30,8 @@ fn _rhi(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(experiment::experiment_config, m)?)?;
     m.add_class::<bci::PyCausalInference>()?;
     m.add_function(wrap_pyfunction!(bci::readouts, m)?)?;
+    m.add_function(wrap_pyfunction!(compare::compare, m)?)?;
+    m.add_function(wrap_pyfunction!(compare::bimodality, m)?)?;
+    m.add_function(wrap_pyfunction!(compare::intermediate, m)?)?;
     Ok(())
 }

@@ -105,7 +105,10 @@ fn selection_is_bimodal_where_undecided_and_fusion_stays_unimodal() {
     {
         assert!(s.bimodality < BIMODAL, "{s:?}");
         if s.synchrony == Synchrony::Synchronous {
-            assert!(s.drift_mean_cm > 0.0 && s.drift_mean_cm < 0.5 * s.distance_cm, "{s:?}");
+            assert!(
+                s.drift_mean_cm > 0.0 && s.drift_mean_cm < 0.5 * s.distance_cm,
+                "{s:?}"
+            );
         }
     }
 }

@@ -34,10 +34,7 @@ fn columns<'py, T: Serialize>(py: Python<'py>, rows: &[T]) -> PyResult<Bound<'py
             let ints: Vec<i64> = col.iter().filter_map(|v| v.as_i64()).collect();
             d.set_item(key, numpy::PyArray1::from_vec(py, ints))?;
         } else if numeric {
-            let floats: Vec<f64> = col
-                .iter()
-                .map(|v| v.as_f64().unwrap_or(f64::NAN))
-                .collect();
+            let floats: Vec<f64> = col.iter().map(|v| v.as_f64().unwrap_or(f64::NAN)).collect();
             d.set_item(key, conv::array1(py, &floats))?;
         } else {
             let list = PyList::empty(py);

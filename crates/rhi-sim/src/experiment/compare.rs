@@ -13,8 +13,7 @@
 //! - **Free energy.** The trial of SPEC.md §4 in modality `both` (settle with
 //!   proprioception, then stimulation), exactly as [`Lab::run_trial`] runs it. Its drift
 //!   (end-effector toward the fake arm) rises during each stroke and relaxes between
-//!   strokes, within a 2 s stroke cycle between about a quarter of its peak and the
-//!   peak (at 15 cm: 0.3 and 1.4 cm). So the drift at stimulation time t is the mean
+//!   strokes, within each 2 s stroke cycle (at 15 cm between about 0.1 and 1.4 cm). So the drift at stimulation time t is the mean
 //!   over the window of `fe_window_s` (default one stroke period) ending at
 //!   `settle_s + t`. The end-of-trial drift of `rhi replicate` is the instant value at
 //!   12 s, 0.1 s after a stroke, near the cycle's peak; `fe_window_s = 0` gives

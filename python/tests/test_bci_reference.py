@@ -29,8 +29,8 @@ not the posterior of one common cause for both dimensions (Samad et al. 2015, rh
 tests check rhi's joint posterior against the composition of two `Kording2007`
 posteriors, and document Zhu2024's quantity against rhi's per-dimension posteriors.
 
-rhi's values come from `cargo run -q -p rhi-core --example bci_grid` (respecting
-CARGO_TARGET_DIR) until the Python bindings exist.
+rhi's values come from the Rust example `bci_grid` of rhi-core (built by
+conftest.cargo_example), so that rhi_core::bci itself is checked, not the bindings.
 """
 
 from __future__ import annotations
@@ -44,6 +44,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from conftest import cargo_example
 from skneuromsi.bayesian import Kording2007, Zhu2024
 
 REPO = Path(__file__).resolve().parents[2]
@@ -55,7 +56,7 @@ POSITION_RES = 1.0
 def rhi(mode: str, rows: pd.DataFrame) -> pd.DataFrame:
     """rhi's values for each row, from the example binary."""
     done = subprocess.run(
-        ["cargo", "run", "-q", "-p", "rhi-core", "--example", "bci_grid", "--", mode],
+        [str(cargo_example("bci_grid")), mode],
         input=rows.to_csv(index=False, float_format="%.17g"),
         capture_output=True,
         text=True,

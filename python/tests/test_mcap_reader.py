@@ -1,8 +1,8 @@
 """A trial log written by Rust (rhi_sim::log) read with the official `mcap` Python reader.
 
 The file comes from ``$RHI_SAMPLE_MCAP`` when set; otherwise the test writes it with
-``cargo run -q -p rhi-sim --example write_sample_log -- PATH`` (``CARGO_TARGET_DIR`` is
-respected) and skips when cargo is not available. The expected counts are the contract
+the Rust example ``write_sample_log PATH`` of rhi-sim (built by conftest.cargo_example,
+respecting ``CARGO_TARGET_DIR``) and skips when cargo is not available. The expected counts are the contract
 stated in ``crates/rhi-sim/examples/write_sample_log.rs``.
 """
 
@@ -10,12 +10,12 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 import subprocess
 from collections import defaultdict
 from pathlib import Path
 
 import pytest
+from conftest import cargo_example
 
 mcap_reader = pytest.importorskip("mcap.reader")
 jsonschema = pytest.importorskip("jsonschema")
@@ -46,12 +46,9 @@ def sample_mcap(tmp_path_factory: pytest.TempPathFactory) -> Path:
         if not path.is_file():
             pytest.fail(f"RHI_SAMPLE_MCAP={given} is not a file")
         return path
-    cargo = shutil.which("cargo")
-    if cargo is None:
-        pytest.skip("cargo not found and RHI_SAMPLE_MCAP not set: no sample MCAP file to read")
     path = tmp_path_factory.mktemp("mcap") / "sample.mcap"
-    command = [cargo, "run", "-q", "-p", "rhi-sim", "--example", "write_sample_log", "--", str(path)]
-    done = subprocess.run(command, cwd=REPO, capture_output=True, text=True, timeout=1800)
+    command = [str(cargo_example("write_sample_log")), str(path)]
+    done = subprocess.run(command, cwd=REPO, capture_output=True, text=True, timeout=600)
     if done.returncode != 0:
         pytest.fail(f"{' '.join(command)} failed:\n{done.stderr}")
     return path

@@ -42,6 +42,7 @@ fn condition(
         synchrony,
         variant,
         seed,
+        params: Default::default(),
     }
 }
 

@@ -152,6 +152,7 @@ fn write_figures(
         synchrony: Synchrony::Synchronous,
         variant: lab.config().estimator.visuo_tactile,
         seed: grid.first_seed,
+        params: Default::default(),
     };
     let record = TrialOptions {
         record: true,

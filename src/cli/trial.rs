@@ -83,6 +83,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
             None => config.estimator.visuo_tactile,
         },
         seed: config.grid.first_seed,
+        params: Default::default(),
     };
     if !(condition.distance_cm.is_finite() && condition.distance_cm > 0.0) {
         return Err(CliError::config(format!(

@@ -151,6 +151,7 @@ impl CalibrationWorlds {
                     synchrony: Synchrony::Synchronous,
                     variant: lab.config().estimator.visuo_tactile,
                     seed: first_seed.wrapping_add(k),
+                    params: Default::default(),
                 })
             })
             .collect::<Result<Vec<_>, _>>()?;
@@ -188,6 +189,7 @@ pub fn evaluate(
                         synchrony: Synchrony::Synchronous,
                         variant: estimator.visuo_tactile,
                         seed: stream.seed(),
+                        params: Default::default(),
                     };
                     lab.run_on(stream, &c, &options).map(|o| o.row.drift_cm)
                 })

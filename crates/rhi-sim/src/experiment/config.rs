@@ -1,6 +1,7 @@
 //! What an experiment is made of: the estimator, the world, g_v learning, the trial
 //! protocol and the grid of conditions (SPEC.md §4), with TOML overrides.
 
+use super::params::{EstimatorParams, parameter_name};
 use crate::SimError;
 use crate::experimenter::Synchrony;
 use crate::fake_arm::Side;
@@ -8,6 +9,7 @@ use crate::learn::LearnConfig;
 use crate::world::WorldConfig;
 use rhi_core::fe::{EstimatorConfig, Modality, VisuoTactile};
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 use std::path::Path;
 
 /// The trial protocol (SPEC.md §4). Every field says its default.
@@ -78,6 +80,10 @@ pub struct Condition {
     pub variant: VisuoTactile,
     /// Seed of the trial's world (sensor noise, the experimenter's delays).
     pub seed: u64,
+    /// Estimator parameters overridden for this trial (a model-parameter sweep). Default
+    /// none: the lab's estimator.
+    #[serde(default, skip_serializing_if = "EstimatorParams::is_empty")]
+    pub params: EstimatorParams,
 }
 
 /// A grid of conditions: every combination of the lists, each with `seeds` seeds
@@ -99,6 +105,14 @@ pub struct Grid {
     pub seeds: u64,
     /// First seed. Default 1.
     pub first_seed: u64,
+    /// Estimator parameters to sweep, each with its values (`[grid.params]` in a study
+    /// file: `b1 = [30.0, 64.5, 90.0]`; a key may also be written `"estimator.b1"`).
+    /// Every combination of the values is run (keys in alphabetical order, the first
+    /// varying slowest) for every combination of the lists above. Sweepable:
+    /// [`SWEEPABLE`](super::params::SWEEPABLE) (a1, b1, a2, b2, lambda); `world.*`,
+    /// `learn.*` and `trial.*` keys are rejected, because they change the world stream or
+    /// g_v that the sweep shares. Default none: the configuration's estimator.
+    pub params: BTreeMap<String, Vec<f64>>,
 }
 
 /// The robot's distances of SPEC.md §4, cm.
@@ -118,6 +132,7 @@ impl Default for Grid {
             variants: vec![VisuoTactile::Likelihood],
             seeds: 10,
             first_seed: 1,
+            params: BTreeMap::new(),
         }
     }
 }
@@ -164,28 +179,81 @@ impl Grid {
                 });
             }
         }
+        let mut seen: Vec<&str> = Vec::new();
+        for (key, values) in &self.params {
+            let name = parameter_name(key)?;
+            let at = format!("grid.params.{key}");
+            if seen.contains(&name) {
+                return Err(SimError::Config {
+                    key: at,
+                    value: String::new(),
+                    reason: format!("parameter `{name}` is given twice"),
+                });
+            }
+            seen.push(name);
+            if values.is_empty() {
+                return Err(SimError::Config {
+                    key: at,
+                    value: "[]".to_owned(),
+                    reason: "must not be empty".to_owned(),
+                });
+            }
+            if let Some(v) = values.iter().find(|v| !v.is_finite()) {
+                return Err(SimError::Config {
+                    key: at,
+                    value: v.to_string(),
+                    reason: "every value must be finite".to_owned(),
+                });
+            }
+        }
         Ok(())
     }
 
+    /// Every combination of the swept parameters' values ([`Grid::params`]), in key order
+    /// with the first key varying slowest; one empty override without parameters. Keys
+    /// that name no sweepable parameter are skipped ([`Grid::validate`] rejects them).
+    pub fn param_sets(&self) -> Vec<EstimatorParams> {
+        let mut sets = vec![EstimatorParams::default()];
+        for (key, values) in &self.params {
+            let mut next = Vec::with_capacity(sets.len() * values.len());
+            for set in &sets {
+                for &v in values {
+                    let mut p = *set;
+                    if p.set(key, v).is_ok() {
+                        next.push(p);
+                    }
+                }
+            }
+            if !next.is_empty() {
+                sets = next;
+            }
+        }
+        sets
+    }
+
     /// Every condition of the grid, in a fixed order (distance, side, modality, synchrony,
-    /// variant, seed: the last varies fastest).
+    /// variant, parameter set ([`Grid::param_sets`]), seed: the last varies fastest).
     #[must_use]
     pub fn conditions(&self) -> Vec<Condition> {
+        let param_sets = self.param_sets();
         let mut out = Vec::new();
         for &distance_cm in &self.distances_cm {
             for &side in &self.sides {
                 for &modality in &self.modalities {
                     for &synchrony in &self.synchrony {
                         for &variant in &self.variants {
-                            for k in 0..self.seeds {
-                                out.push(Condition {
-                                    distance_cm,
-                                    side,
-                                    modality,
-                                    synchrony,
-                                    variant,
-                                    seed: self.first_seed.wrapping_add(k),
-                                });
+                            for &params in &param_sets {
+                                for k in 0..self.seeds {
+                                    out.push(Condition {
+                                        distance_cm,
+                                        side,
+                                        modality,
+                                        synchrony,
+                                        variant,
+                                        seed: self.first_seed.wrapping_add(k),
+                                        params,
+                                    });
+                                }
                             }
                         }
                     }
@@ -265,7 +333,37 @@ impl ExperimentConfig {
         self.learn.validate()?;
         self.trial.validate()?;
         self.grid.validate()?;
+        for (key, values) in &self.grid.params {
+            for &value in values {
+                for &variant in &self.grid.variants {
+                    let mut p = EstimatorParams::default();
+                    p.set(key, value)?;
+                    self.estimator_with(variant, &p)
+                        .map_err(|e| SimError::Config {
+                            key: format!("grid.params.{key}"),
+                            value: value.to_string(),
+                            reason: e.to_string(),
+                        })?;
+                }
+            }
+        }
         Ok(())
+    }
+
+    /// The estimator of a trial with reading `reading` ([`ExperimentConfig::estimator_for`])
+    /// and the parameter overrides `params`, validated.
+    ///
+    /// # Errors
+    /// [`SimError::Core`] if the overridden configuration is invalid.
+    pub fn estimator_with(
+        &self,
+        reading: VisuoTactile,
+        params: &EstimatorParams,
+    ) -> Result<EstimatorConfig, SimError> {
+        let mut e = self.estimator_for(reading);
+        params.apply(&mut e);
+        e.validate()?;
+        Ok(e)
     }
 
     /// The estimator of a trial with visuo-tactile reading `reading`.

@@ -7,11 +7,13 @@
 pub mod calibrate;
 pub mod config;
 pub mod human;
+pub mod params;
 pub mod runner;
 pub mod sweep;
 
 pub use config::{Condition, ExperimentConfig, Grid, ROBOT_DISTANCES_CM, TrialConfig};
 pub use human::{HumanDrift, table1};
+pub use params::{EstimatorParams, SWEEPABLE, parameter_name};
 pub use runner::{Lab, StepRecord, Stream, TrialOptions, TrialOutcome, TrialRow};
 pub use sweep::{Summary, describe, mean_sd, summarise, sweep, write_csv, write_json};
 

@@ -1,6 +1,7 @@
 //! One trial of SPEC.md §4, and the [`Lab`] that runs trials with one learned g_v.
 
 use super::config::{Condition, ExperimentConfig};
+use super::params::EstimatorParams;
 use super::serde_name;
 use crate::SimError;
 use crate::experimenter::Synchrony;
@@ -16,7 +17,11 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// One row of the result table: the outcome of one trial.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+///
+/// Serialised (CSV, JSON) as flat columns in the order of the fields, the overridden
+/// estimator parameters ([`TrialRow::params`]) as one column each right after `seed`
+/// (none without a parameter sweep).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
 pub struct TrialRow {
     /// Distance between the real and the fake end-effector, cm.
     pub distance_cm: f64,
@@ -30,6 +35,9 @@ pub struct TrialRow {
     pub variant: rhi_core::fe::VisuoTactile,
     /// The trial's seed.
     pub seed: u64,
+    /// The estimator parameters this trial overrode (a model-parameter sweep).
+    #[serde(flatten)]
+    pub params: EstimatorParams,
     /// Drift of the estimated end-effector toward the fake arm at the end of the trial, cm
     /// (SPEC.md §4: horizontal, along the direction toward the fake arm; positive = toward).
     pub drift_cm: f64,
@@ -43,6 +51,43 @@ pub struct TrialRow {
     pub visual_onsets: u32,
     /// Trial length, s.
     pub duration_s: f64,
+}
+
+impl Serialize for TrialRow {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeStruct;
+        // Exhaustive on purpose: a new field fails to compile here.
+        let TrialRow {
+            distance_cm,
+            side,
+            modality,
+            synchrony,
+            variant,
+            seed,
+            params,
+            drift_cm,
+            relative_drift,
+            settle_error_rad,
+            tactile_onsets,
+            visual_onsets,
+            duration_s,
+        } = self;
+        let mut s = serializer.serialize_struct("TrialRow", 17)?;
+        s.serialize_field("distance_cm", distance_cm)?;
+        s.serialize_field("side", side)?;
+        s.serialize_field("modality", modality)?;
+        s.serialize_field("synchrony", synchrony)?;
+        s.serialize_field("variant", variant)?;
+        s.serialize_field("seed", seed)?;
+        params.serialize_fields(&mut s)?;
+        s.serialize_field("drift_cm", drift_cm)?;
+        s.serialize_field("relative_drift", relative_drift)?;
+        s.serialize_field("settle_error_rad", settle_error_rad)?;
+        s.serialize_field("tactile_onsets", tactile_onsets)?;
+        s.serialize_field("visual_onsets", visual_onsets)?;
+        s.serialize_field("duration_s", duration_s)?;
+        s.end()
+    }
 }
 
 /// One estimator step of a recorded trial (what the time-course figure draws).
@@ -126,6 +171,50 @@ impl Lab {
     pub fn with_gv(config: ExperimentConfig, gv: LearnedGv) -> Result<Self, SimError> {
         config.validate()?;
         Ok(Self { config, gv })
+    }
+
+    /// A lab whose g_v is refitted to an already sampled training set (the data of
+    /// [`Lab::gv`]): what a worker process rebuilds from a shipped lab without sampling the
+    /// world again. The fit is deterministic, so the same data give the same g_v, bit for
+    /// bit.
+    ///
+    /// # Errors
+    /// Any configuration error, naming its key; [`SimError::Config`] with key
+    /// `learn.training_set` if the data's lengths disagree or its inputs are not
+    /// `estimator.n_joints` wide; errors of the GP fit.
+    pub fn with_training_set(
+        config: ExperimentConfig,
+        data: crate::learn::TrainingSet,
+    ) -> Result<Self, SimError> {
+        config.validate()?;
+        let n = data.x_measured.len();
+        let width = config.estimator.n_joints;
+        let lengths = [
+            data.x_true.len(),
+            data.y_true.len(),
+            data.y_observed.len(),
+            data.time_s.len(),
+        ];
+        let ragged = data
+            .x_measured
+            .iter()
+            .chain(&data.x_true)
+            .any(|x| x.len() != width);
+        if n == 0 || lengths.iter().any(|&l| l != n) || ragged {
+            return Err(SimError::Config {
+                key: "learn.training_set".to_owned(),
+                value: format!("{n} samples"),
+                reason: format!(
+                    "every part needs the same number of samples (≥ 1), and the joint \
+                     angles {width} values each (estimator.n_joints)"
+                ),
+            });
+        }
+        let (gp, fit) = crate::learn::fit_gp(&data)?;
+        Ok(Self {
+            config,
+            gv: LearnedGv { gp, fit, data },
+        })
     }
 
     /// The configuration.
@@ -261,7 +350,8 @@ impl Lab {
             Ok(100.0 * (d.x * toward[0] + d.y * toward[1]))
         };
 
-        let mut est_config = self.config.estimator_for(c.variant);
+        // The overrides change the estimator only: the stream stays the lab's.
+        let mut est_config = self.config.estimator_with(c.variant, &c.params)?;
         est_config.modality = c.modality;
         let x_true0 = world.home_x();
         let x0: Vec<f64> = x_true0
@@ -337,6 +427,7 @@ impl Lab {
                 synchrony: c.synchrony,
                 variant: c.variant,
                 seed: c.seed,
+                params: c.params,
                 drift_cm,
                 relative_drift: drift_cm / c.distance_cm,
                 settle_error_rad,
@@ -393,6 +484,9 @@ fn open_log(path: &Path, c: &Condition, config: &ExperimentConfig) -> Result<Tri
     entries.insert("synchrony".to_owned(), serde_name(&c.synchrony));
     entries.insert("variant".to_owned(), serde_name(&c.variant));
     entries.insert("seed".to_owned(), c.seed.to_string());
+    for (name, value) in c.params.iter() {
+        entries.insert(format!("estimator.{name}"), value.to_string());
+    }
     entries.insert(
         "config".to_owned(),
         serde_json::to_string(config).unwrap_or_default(),

@@ -2,6 +2,7 @@
 //! per condition.
 
 use super::config::Condition;
+use super::params::EstimatorParams;
 use super::runner::{Lab, TrialOptions, TrialRow};
 use super::serde_name;
 use crate::SimError;
@@ -68,19 +69,25 @@ pub fn sweep(
 
 /// A condition in words, for error messages and progress bars.
 pub fn describe(c: &Condition) -> String {
+    let params = c.params.describe();
     format!(
-        "distance {} cm, {}, {}, {}, {}, seed {}",
+        "distance {} cm, {}, {}, {}, {}, seed {}{}{}",
         c.distance_cm,
         serde_name(&c.side),
         serde_name(&c.modality),
         serde_name(&c.synchrony),
         serde_name(&c.variant),
-        c.seed
+        c.seed,
+        if params.is_empty() { "" } else { ", " },
+        params
     )
 }
 
 /// Mean and standard deviation of the drift over the seeds of one condition.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+///
+/// Serialised as flat columns in the order of the fields, the overridden estimator
+/// parameters ([`Summary::params`]) as one column each right after `variant`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
 pub struct Summary {
     /// Distance, cm.
     pub distance_cm: f64,
@@ -92,6 +99,9 @@ pub struct Summary {
     pub synchrony: crate::experimenter::Synchrony,
     /// Visuo-tactile reading.
     pub variant: rhi_core::fe::VisuoTactile,
+    /// The estimator parameters the condition overrode.
+    #[serde(flatten)]
+    pub params: EstimatorParams,
     /// Number of trials (seeds).
     pub n: usize,
     /// Mean drift, cm.
@@ -104,6 +114,39 @@ pub struct Summary {
     pub relative_sd: f64,
 }
 
+impl Serialize for Summary {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeStruct;
+        // Exhaustive on purpose: a new field fails to compile here.
+        let Summary {
+            distance_cm,
+            side,
+            modality,
+            synchrony,
+            variant,
+            params,
+            n,
+            drift_mean_cm,
+            drift_sd_cm,
+            relative_mean,
+            relative_sd,
+        } = self;
+        let mut s = serializer.serialize_struct("Summary", 15)?;
+        s.serialize_field("distance_cm", distance_cm)?;
+        s.serialize_field("side", side)?;
+        s.serialize_field("modality", modality)?;
+        s.serialize_field("synchrony", synchrony)?;
+        s.serialize_field("variant", variant)?;
+        params.serialize_fields(&mut s)?;
+        s.serialize_field("n", n)?;
+        s.serialize_field("drift_mean_cm", drift_mean_cm)?;
+        s.serialize_field("drift_sd_cm", drift_sd_cm)?;
+        s.serialize_field("relative_mean", relative_mean)?;
+        s.serialize_field("relative_sd", relative_sd)?;
+        s.end()
+    }
+}
+
 /// Groups rows by everything but the seed, in order of first appearance.
 pub fn summarise(rows: &[TrialRow]) -> Vec<Summary> {
     let mut groups: Vec<(Summary, Vec<f64>)> = Vec::new();
@@ -114,6 +157,7 @@ pub fn summarise(rows: &[TrialRow]) -> Vec<Summary> {
                 && s.modality == r.modality
                 && s.synchrony == r.synchrony
                 && s.variant == r.variant
+                && s.params == r.params
         };
         match groups.iter_mut().find(|(s, _)| same(s)) {
             Some((_, drifts)) => drifts.push(r.drift_cm),
@@ -124,6 +168,7 @@ pub fn summarise(rows: &[TrialRow]) -> Vec<Summary> {
                     modality: r.modality,
                     synchrony: r.synchrony,
                     variant: r.variant,
+                    params: r.params,
                     n: 0,
                     drift_mean_cm: 0.0,
                     drift_sd_cm: 0.0,

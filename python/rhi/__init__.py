@@ -5,7 +5,9 @@ Rust and is reached through the private native module ``rhi._rhi``; this package
 re-exports it, builds pandas tables around it (:func:`run_trial`, :func:`sweep`,
 :func:`replicate`) and adds the statistics of human data (:mod:`rhi.stats`), figures
 (:mod:`rhi.plot`), log reading (:mod:`rhi.io`), Bayesian causal inference (:mod:`rhi.bci`)
-and the report (``python -m rhi report``).
+and the report (``python -m rhi report``). Sweeps and per-participant fits scale out on a
+Dask cluster (``client=``; :mod:`rhi.distributed`, :func:`fit_participants`); Dask is
+optional (``pip install rhi[dask]``) and imported only when a client is given.
 
 Errors: every domain error is an :class:`RhiError`; :class:`ConfigError`,
 :class:`ShapeError` and :class:`NotFiniteError` are also ``ValueError`` s,
@@ -29,10 +31,12 @@ from ._rhi import (
     World,
     __version__,
     experiment_config,
+    load_study,
     preset_config,
     presets,
 )
 from .experiment import replicate, run_trial, sweep, trial_table
+from .fit import fit_participants
 
 __all__ = [
     "BodyEstimator",
@@ -49,7 +53,9 @@ __all__ = [
     "__version__",
     "bci",
     "experiment_config",
+    "fit_participants",
     "io",
+    "load_study",
     "preset_config",
     "presets",
     "replicate",

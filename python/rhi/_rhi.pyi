@@ -10,6 +10,7 @@ from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
     "__version__",
+    "_lab_from_state",
     "BodyEstimator",
     "CausalInference",
     "ConfigError",
@@ -23,6 +24,7 @@ __all__ = [
     "SimulationError",
     "World",
     "experiment_config",
+    "load_study",
     "preset_config",
     "presets",
     "readouts",
@@ -173,6 +175,8 @@ class Lab:
     ) -> tuple[dict[str, Any], Optional[dict[str, _Array]]]: ...
     def sweep(self, grid: _Config = None) -> dict[str, Any]: ...
     def conditions(self, grid: _Config = None) -> dict[str, Any]: ...
+    def run_conditions(self, conditions: Mapping[str, Any]) -> dict[str, Any]: ...
+    def __reduce__(self) -> tuple[Any, tuple[dict[str, Any]]]: ...
     def time_trial(
         self,
         distance_cm: float = 15.0,
@@ -190,6 +194,10 @@ class Lab:
     def gp(self) -> GaussianProcess: ...
 
 def experiment_config(config: _Config = None, *, preset: str = "calibrated") -> dict[str, Any]: ...
+def load_study(
+    path: Union[str, os.PathLike[str]], *, preset: str = "calibrated"
+) -> dict[str, Any]: ...
+def _lab_from_state(state: dict[str, Any]) -> Lab: ...
 @final
 class CausalInference:
     def __new__(cls, config: _Config = None) -> CausalInference: ...

@@ -25,7 +25,7 @@ from typing import Any, Dict, Mapping, Optional, Tuple, Union
 import numpy as np
 import pandas as pd
 
-from ._rhi import Lab
+from ._rhi import Lab, load_study
 
 __all__ = ["lab_for", "replicate", "run_trial", "steps_table", "sweep", "trial_table"]
 
@@ -119,19 +119,78 @@ def run_trial(
     return row, steps_table(steps)
 
 
+Grid = Union[None, Mapping[str, Any], pd.DataFrame, str, "os.PathLike[str]"]
+
+
 def sweep(
-    grid: Config = None,
+    grid: Grid = None,
     *,
     config: Config = None,
     preset: str = "calibrated",
     lab: Optional[Lab] = None,
+    client: Any = None,
+    chunk_trials: Optional[int] = None,
+    retries: int = 2,
+    progress: bool = True,
 ) -> pd.DataFrame:
-    """Every condition of ``grid`` (a dict over the configuration's grid:
-    "distances_cm", "sides", "modalities", "synchrony", "variants", "seeds",
-    "first_seed"), run in parallel in Rust without the GIL. Returns the trial table
-    (:func:`trial_table`), one row per condition in the grid's order."""
+    """Every condition of ``grid``, run in Rust; locally in parallel (rayon, without the
+    GIL), or on a Dask cluster with ``client=``. Returns the trial table
+    (:func:`trial_table`), one row per condition in the grid's order.
+
+    ``grid`` is one of:
+
+    - a dict over the configuration's grid: "distances_cm", "sides", "modalities",
+      "synchrony", "variants", "seeds", "first_seed", and estimator parameters to sweep,
+      each with a list of values (``{"estimator.b1": [30, 64.5, 90], "seeds": 5}``; also
+      ``"b1"`` or ``"params": {"b1": [...]}``). Sweepable: a1, b1, a2, b2, lambda; their
+      values become columns of the table. Every combination is run;
+    - a DataFrame of conditions, one row per trial: "distance_cm" and any of "side",
+      "modality", "synchrony", "variant", "seed", and estimator-parameter columns
+      (NaN = the configuration's value);
+    - the path of a study file (TOML, as ``rhi sweep --config FILE``), whose
+      configuration and grid are used (``config`` must then be None), so the same file
+      gives the same table from the command line and from here.
+
+    ``client``: a ``dask.distributed.Client``. The conditions are run in chunks of about
+    ``chunk_trials`` trials (default :data:`rhi.distributed.DEFAULT_CHUNK_TRIALS`), one
+    Dask task each, retried up to ``retries`` times; a chunk that keeps failing raises
+    :class:`rhi.distributed.ChunkError` naming its conditions. The result equals the local
+    one row for row and bit for bit. ``progress``: a tqdm bar (if tqdm is installed) on
+    a cluster. ``df.attrs`` holds ``trials_requested`` and ``trials_returned``.
+    """
+    if isinstance(grid, (str, os.PathLike)):
+        if config is not None:
+            raise TypeError("give either a study file as `grid` or `config`, not both")
+        if lab is not None:
+            raise TypeError("a study file builds its own lab: do not pass `lab`")
+        study = load_study(os.fspath(grid), preset=preset)
+        lab = lab_for(study, preset=preset)
+        grid = None
     lab = lab if lab is not None else lab_for(config, preset=preset)
-    return trial_table(lab.sweep(None if grid is None else dict(grid)))
+    rows = grid if isinstance(grid, pd.DataFrame) else None
+    grid_dict = None if grid is None or rows is not None else dict(grid)
+    if client is None:
+        if rows is not None:
+            table = trial_table(lab.run_conditions(_condition_columns(rows)))
+        else:
+            table = trial_table(lab.sweep(grid_dict))
+        table.attrs.update(trials_requested=len(table), trials_returned=len(table))
+        return table
+    from . import distributed
+
+    conditions = _condition_columns(rows) if rows is not None else lab.conditions(grid_dict)
+    return distributed.sweep_on(
+        client,
+        lab,
+        conditions,
+        chunk_trials=distributed.DEFAULT_CHUNK_TRIALS if chunk_trials is None else chunk_trials,
+        retries=retries,
+        progress=progress,
+    )
+
+
+def _condition_columns(rows: pd.DataFrame) -> Dict[str, list]:
+    return {str(k): rows[k].tolist() for k in rows.columns}
 
 
 def replicate(

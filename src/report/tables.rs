@@ -119,13 +119,16 @@ pub fn format_conditions(summaries: &[Summary]) -> String {
     for s in summaries {
         let _ = writeln!(
             out,
-            "{:8.0} | {:<14} | {:<9} | {:<12} | {:<2} | {}",
+            "{:8.0} | {:<14} | {:<9} | {:<12} | {:<2} | {}{}{}",
             s.distance_cm,
             serde_name(&s.modality),
             serde_name(&s.synchrony),
             serde_name(&s.variant),
             s.n,
             pm(Some(s.drift_mean_cm), Some(s.drift_sd_cm)),
+            // The swept estimator parameters of a model-parameter study, if any.
+            if s.params.is_empty() { "" } else { " | " },
+            s.params.describe(),
         );
     }
     out

@@ -35,8 +35,9 @@ from ._rhi import Lab, RhiError
 __all__ = ["ChunkError", "IncompleteSweepError", "plan_chunks", "run_chunk", "sweep_on"]
 
 #: Trials per chunk that :func:`rhi.sweep` uses on a cluster by default (benches/README.md,
-#: "Sweeps on Dask": at 12 s trials a chunk of 128 trials runs ≈ 10 s on one worker,
-#: against ≈ 10–20 ms of Dask overhead per chunk).
+#: "Sweeps on Dask": Dask costs ≈ 10 ms per chunk; a chunk's cost is ≈ 0.1 s of world
+#: simulation per seed × synchrony group of 12 s trials, shared by the group's trials, so
+#: 128 trials (≥ 6 groups of the replication grid's 21) keep the overhead ≈ 1–2 %).
 DEFAULT_CHUNK_TRIALS = 128
 
 # For the test suite only: "INDEX:once:MARKER_PATH" or "INDEX:always", comma-separated,

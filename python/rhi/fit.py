@@ -19,7 +19,7 @@ is reproducible. θ is searched in log space within ``bounds``: one parameter by
 ``scan_points`` values (one Rust sweep, all sharing the world streams) followed by
 Brent's bounded method (``scipy.optimize.minimize_scalar``) between the scan's
 neighbours of the best value; several parameters by Nelder–Mead with bounds, started
-from the scan of the first parameter.
+from the scan of the first parameter with the others at the lab's values.
 
 Identifiability: drift rises with b1 at 10–20 cm and has a distance profile that
 changes with b1, so b1 alone is recoverable from a participant's drift across distances
@@ -101,9 +101,10 @@ def _fit_one(lab: Lab, task: Mapping[str, Any]) -> Dict[str, Any]:
         t = np.clip(log_theta, bounds[:, 0], bounds[:, 1])
         return participant_loss(drift_at(t[None, :])[0], human)
 
-    # The scan of the first parameter (the others at their bounds' geometric middle).
+    # The scan of the first parameter, the others at the lab's values (within bounds).
     scan = np.linspace(bounds[0, 0], bounds[0, 1], int(task["scan_points"]))
-    rest = bounds[1:].mean(axis=1)
+    start = np.log([float(task["start"][p]) for p in names[1:]]) if len(names) > 1 else []
+    rest = np.clip(start, bounds[1:, 0], bounds[1:, 1])
     grid = np.column_stack([scan, np.tile(rest, (len(scan), 1))])
     scan_losses = [participant_loss(m, human) for m in drift_at(grid)]
     best = int(np.argmin(scan_losses))
@@ -211,6 +212,7 @@ def fit_participants(
                 "drift_cm": means.to_numpy(dtype=float),
                 "seeds": list(range(first_seed, first_seed + seeds)),
                 "variant": variant,
+                "start": {p: lab.config["estimator"][p] for p in names},
                 "scan_points": max(int(scan_points), 3),
                 "xatol": xatol,
             }

@@ -562,8 +562,10 @@ impl PyLab {
 
     /// Runs every condition of `grid` (a dict over the configuration's grid:
     /// "distances_cm", "sides", "modalities", "synchrony", "variants", "seeds",
-    /// "first_seed") in parallel (rayon) without the GIL; returns the trial table as a
-    /// dict of columns, one row per condition in the grid's order.
+    /// "first_seed", and estimator parameters to sweep, each with a list of values: under
+    /// "params" or as top-level keys "b1" / "estimator.b1"; see `rhi.sweep`) in parallel
+    /// (rayon) without the GIL; returns the trial table as a dict of columns, one row per
+    /// condition in the grid's order, with a column per swept parameter after "seed".
     #[pyo3(signature = (grid = None))]
     fn sweep<'py>(
         &self,

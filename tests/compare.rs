@@ -164,6 +164,7 @@ fn both_accounts_see_the_same_trials() {
         synchrony: Synchrony::Synchronous,
         variant: VisuoTactile::Likelihood,
         seed: 7,
+        params: Default::default(),
     };
     let outcome = lone
         .run_trial(&condition, &TrialOptions::default())

@@ -6,7 +6,9 @@ re-exports it, builds pandas tables around it (:func:`run_trial`, :func:`sweep`,
 :func:`replicate`) and adds the statistics of human data (:mod:`rhi.stats`), figures
 (:mod:`rhi.plot`), log reading (:mod:`rhi.io`), Bayesian causal inference (:mod:`rhi.bci`),
 its comparison with the free-energy estimator on the same trials (:func:`compare`) and the
-report (``python -m rhi report``).
+report (``python -m rhi report``). Sweeps and per-participant fits scale out on a
+Dask cluster (``client=``; :mod:`rhi.distributed`, :func:`fit_participants`); Dask is
+optional (``pip install rhi[dask]``) and imported only when a client is given.
 
 Errors: every domain error is an :class:`RhiError`; :class:`ConfigError`,
 :class:`ShapeError` and :class:`NotFiniteError` are also ``ValueError`` s,
@@ -30,11 +32,13 @@ from ._rhi import (
     World,
     __version__,
     experiment_config,
+    load_study,
     preset_config,
     presets,
 )
 from .compare import bimodality_coefficient, compare, intermediate_fraction
 from .experiment import replicate, run_trial, sweep, trial_table
+from .fit import fit_participants
 
 __all__ = [
     "BodyEstimator",
@@ -53,8 +57,10 @@ __all__ = [
     "bimodality_coefficient",
     "compare",
     "experiment_config",
+    "fit_participants",
     "intermediate_fraction",
     "io",
+    "load_study",
     "preset_config",
     "presets",
     "replicate",

@@ -423,6 +423,7 @@ pub fn compare(
                 synchrony,
                 variant,
                 seed,
+                params: Default::default(),
             };
             let first = condition(compare.distances_cm[0], VisuoTactile::Likelihood);
             let failed = |c: &Condition, e: SimError| SimError::Trial {

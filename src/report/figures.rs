@@ -282,31 +282,12 @@ pub fn time_course_figure(
                 )))
                 .map_err(|e| e.to_string())?;
             for (i, s) in panel.series.iter().enumerate() {
-                let colour = PALETTE[i % PALETTE.len()];
                 let pts: Vec<(f64, f64)> =
                     t_s.iter().copied().zip(s.values.iter().copied()).collect();
-                let style = colour.stroke_width(if s.dashed { 1 } else { 2 });
-                let anno = if s.dashed {
-                    chart
-                        .draw_series(DashedLineSeries::new(pts, 6, 4, style))
-                        .map_err(|e| e.to_string())?
-                } else {
-                    chart
-                        .draw_series(LineSeries::new(pts, style))
-                        .map_err(|e| e.to_string())?
-                };
-                anno.label(s.name.clone()).legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
-                });
+                let colour = PALETTE[i % PALETTE.len()];
+                draw_line(&mut chart, pts, colour, s.dashed, Some(s.name.clone()))?;
             }
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
-                .label_font((FAMILY, 12))
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK.mix(0.3))
-                .draw()
-                .map_err(|e| e.to_string())?;
+            draw_legend(&mut chart)?;
         }
         Ok(())
     }
@@ -519,22 +500,44 @@ fn lines_panel<DB: DrawingBackend>(
         .map_err(|e| e.to_string())?;
     for s in series {
         let colour = PALETTE[s.colour % PALETTE.len()];
-        let style = colour.stroke_width(if s.dashed { 1 } else { 2 });
-        let anno = if s.dashed {
-            chart
-                .draw_series(DashedLineSeries::new(s.points.clone(), 6, 4, style))
-                .map_err(|e| e.to_string())?
-        } else {
-            chart
-                .draw_series(LineSeries::new(s.points.clone(), style))
-                .map_err(|e| e.to_string())?
-        };
-        if !s.dashed {
-            anno.label(s.name.clone()).legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
-            });
-        }
+        // Dashed lines (asynchronous) share their solid line's colour and legend entry.
+        let label = (!s.dashed).then(|| s.name.clone());
+        draw_line(&mut chart, s.points.clone(), colour, s.dashed, label)?;
     }
+    draw_legend(&mut chart)
+}
+
+type Chart2d<'a, DB> = ChartContext<
+    'a,
+    DB,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
+/// One line, solid (2 px) or dashed (1 px), with a legend entry when `label` is given.
+fn draw_line<'a, DB: DrawingBackend + 'a>(
+    chart: &mut Chart2d<'a, DB>,
+    points: Vec<(f64, f64)>,
+    colour: RGBColor,
+    dashed: bool,
+    label: Option<String>,
+) -> Result<(), String> {
+    let style = colour.stroke_width(if dashed { 1 } else { 2 });
+    let anno = if dashed {
+        chart.draw_series(DashedLineSeries::new(points, 6, 4, style))
+    } else {
+        chart.draw_series(LineSeries::new(points, style))
+    }
+    .map_err(|e| e.to_string())?;
+    if let Some(label) = label {
+        anno.label(label).legend(move |(x, y)| {
+            PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+        });
+    }
+    Ok(())
+}
+
+/// The legend box of the lines drawn with a label, top right.
+fn draw_legend<'a, DB: DrawingBackend + 'a>(chart: &mut Chart2d<'a, DB>) -> Result<(), String> {
     chart
         .configure_series_labels()
         .position(SeriesLabelPosition::UpperRight)
@@ -542,8 +545,7 @@ fn lines_panel<DB: DrawingBackend>(
         .background_style(WHITE.mix(0.8))
         .border_style(BLACK.mix(0.3))
         .draw()
-        .map_err(|e| e.to_string())?;
-    Ok(())
+        .map_err(|e| e.to_string())
 }
 
 fn draw_compare<DB: DrawingBackend>(

@@ -44,7 +44,7 @@
 //!   two percentiles coincide.
 
 use super::config::{Condition, ExperimentConfig, ROBOT_DISTANCES_CM};
-use super::runner::{Lab, Stream, TrialOptions};
+use super::runner::{Lab, StepRecord, Stream, TrialOptions};
 use super::sweep::{describe, mean_sd};
 use crate::SimError;
 use crate::experimenter::{Edge, Sense, Synchrony};
@@ -435,43 +435,20 @@ pub fn compare(
             let mut rows = Vec::new();
             for &distance_cm in &compare.distances_cm {
                 for &account in &accounts {
-                    match account {
+                    // (drift, posterior) at each read-out time.
+                    let readings: Vec<(f64, f64)> = match account {
                         Account::FreeEnergy(variant) => {
                             let c = condition(distance_cm, variant);
                             let outcome = lab
                                 .run_on(&stream, &c, &options)
                                 .map_err(|e| failed(&c, e))?;
-                            for &t in &times {
-                                let at = settle_s + t + 1e-9;
-                                let from = at - compare.fe_window_s;
-                                let window: Vec<f64> = outcome
-                                    .steps
-                                    .iter()
-                                    .take_while(|s| s.time_s <= at)
-                                    .filter(|s| s.time_s > from)
-                                    .map(|s| s.drift_cm)
-                                    .collect();
-                                let drift_cm = match window.len() {
-                                    0 => outcome
-                                        .steps
-                                        .iter()
-                                        .take_while(|s| s.time_s <= at)
-                                        .last()
-                                        .map_or(0.0, |s| s.drift_cm),
-                                    n => window.iter().sum::<f64>() / n as f64,
-                                };
-                                rows.push(CompareRow {
-                                    account,
-                                    distance_cm,
-                                    synchrony,
-                                    seed,
-                                    stimulation_s: t,
-                                    strokes: strokes_by(&pairs, at),
-                                    drift_cm,
-                                    relative_drift: drift_cm / distance_cm,
-                                    posterior_common: f64::NAN,
-                                });
-                            }
+                            times
+                                .iter()
+                                .map(|&t| {
+                                    let at = settle_s + t + 1e-9;
+                                    (fe_drift(&outcome.steps, at, compare.fe_window_s), f64::NAN)
+                                })
+                                .collect()
                         }
                         Account::CausalInference(readout) => {
                             let stimuli: Vec<Stimulus> = pairs
@@ -485,28 +462,30 @@ pub fn compare(
                             let c = condition(distance_cm, VisuoTactile::Likelihood);
                             let reads = simulate_trial(&observer, readout, &stimuli, seed)
                                 .map_err(|e| failed(&c, e.into()))?;
-                            for &t in &times {
-                                let k = strokes_by(&pairs, settle_s + t + 1e-9) as usize;
-                                let (drift_cm, posterior_common) = match k {
-                                    0 => (0.0, compare.bci.p_common),
-                                    k => {
-                                        let r = &reads[k - 1];
-                                        (r.drift_cm, r.estimates.p_common_posterior)
+                            times
+                                .iter()
+                                .map(|&t| {
+                                    let k = strokes_by(&pairs, settle_s + t + 1e-9) as usize;
+                                    match k.checked_sub(1).and_then(|i| reads.get(i)) {
+                                        Some(r) => (r.drift_cm, r.estimates.p_common_posterior),
+                                        None => (0.0, compare.bci.p_common),
                                     }
-                                };
-                                rows.push(CompareRow {
-                                    account,
-                                    distance_cm,
-                                    synchrony,
-                                    seed,
-                                    stimulation_s: t,
-                                    strokes: k as u32,
-                                    drift_cm,
-                                    relative_drift: drift_cm / distance_cm,
-                                    posterior_common,
-                                });
-                            }
+                                })
+                                .collect()
                         }
+                    };
+                    for (&t, (drift_cm, posterior_common)) in times.iter().zip(readings) {
+                        rows.push(CompareRow {
+                            account,
+                            distance_cm,
+                            synchrony,
+                            seed,
+                            stimulation_s: t,
+                            strokes: strokes_by(&pairs, settle_s + t + 1e-9),
+                            drift_cm,
+                            relative_drift: drift_cm / distance_cm,
+                            posterior_common,
+                        });
                     }
                 }
             }
@@ -515,6 +494,21 @@ pub fn compare(
         })
         .collect::<Result<_, SimError>>()?;
     Ok(done.into_iter().flatten().collect())
+}
+
+/// The free-energy drift read out at time `at_s`: its mean over the steps in
+/// (`at_s − window_s`, `at_s`], or the last step's drift at or before `at_s` when that
+/// window holds no step (`window_s` = 0: the instant value).
+fn fe_drift(steps: &[StepRecord], at_s: f64, window_s: f64) -> f64 {
+    let upto = || steps.iter().take_while(|s| s.time_s <= at_s);
+    let (sum, n) = upto()
+        .filter(|s| s.time_s > at_s - window_s)
+        .fold((0.0, 0usize), |(sum, n), s| (sum + s.drift_cm, n + 1));
+    if n > 0 {
+        sum / n as f64
+    } else {
+        upto().last().map_or(0.0, |s| s.drift_cm)
+    }
 }
 
 /// Strokes seen and felt by time `t_s`.

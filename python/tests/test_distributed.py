@@ -23,9 +23,9 @@ GRID = {
     "distances_cm": [10.0, 20.0, 30.0],
     "modalities": ["both", "proprioception"],
     "synchrony": ["synchronous", "asynchronous"],
-    "seeds": 4,
+    "seeds": 10,
     "estimator.b1": [20.0, 64.5, 150.0],
-}  # 3 × 2 × 2 × 3 × 4 = 144 trials
+}  # 3 × 2 × 2 × 3 × 10 = 360 trials
 
 
 @pytest.fixture(scope="module")
@@ -50,10 +50,10 @@ def bits(df: pd.DataFrame, column: str) -> np.ndarray:
 
 def test_cluster_sweep_equals_the_local_sweep_bit_for_bit(client, lab):
     local = rhi.sweep(GRID, lab=lab)
-    assert len(local) == 144
+    assert len(local) == 360
     remote = rhi.sweep(GRID, lab=lab, client=client, chunk_trials=40, progress=False)
-    assert remote.attrs["trials_requested"] == remote.attrs["trials_returned"] == 144
-    assert remote.attrs["chunks"] == 4  # 8 groups (seed × synchrony) of 18, two per chunk
+    assert remote.attrs["trials_requested"] == remote.attrs["trials_returned"] == 360
+    assert remote.attrs["chunks"] == 10  # 20 groups (seed × synchrony) of 18, two per chunk
     # Run by worker processes, not threads of this one: the lab was pickled across.
     pids = remote.attrs["worker_pids"]
     assert pids and os.getpid() not in pids
@@ -96,7 +96,7 @@ def test_a_chunk_that_fails_once_is_retried_and_the_result_is_complete(
 ):
     marker = tmp_path / "failed_once"
     monkeypatch.setenv("RHI_TEST_CHUNK_FAULTS", f"1:once:{marker}")
-    grid = {**GRID, "estimator.b1": [64.5], "modalities": ["both"]}  # 24 trials
+    grid = {**GRID, "estimator.b1": [64.5], "modalities": ["both"], "seeds": 4}  # 24 trials
     remote = rhi.sweep(grid, lab=lab, client=client, chunk_trials=6, retries=2, progress=False)
     assert marker.exists(), "the injected failure did not run"
     assert remote.attrs["trials_returned"] == 24 and remote.attrs["chunks"] == 4

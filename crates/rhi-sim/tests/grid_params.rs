@@ -182,3 +182,16 @@ fn rows_without_parameters_keep_the_old_columns() {
     assert_eq!(keys.len(), 12);
     assert!(json.get("b1").is_none());
 }
+
+#[test]
+fn toml_errors_point_at_the_line_of_the_key() {
+    // SHORT holds lines 1-3; the table header is line 4, the misspelt key line 5.
+    let (key, _, reason) = config_error("[compare]\nseedz = 3\n");
+    assert!(key.contains("study.toml: line 5"), "{key}: {reason}");
+    assert!(reason.contains("seedz"), "{reason}");
+    // A wrong type on the first line of the file.
+    match ExperimentConfig::from_toml_str("preset = 3\n", "calibrated", "study.toml") {
+        Err(SimError::Config { key, .. }) => assert!(key.contains("line 1"), "{key}"),
+        other => panic!("expected a configuration error, got {other:?}"),
+    }
+}

@@ -428,7 +428,8 @@ impl ExperimentConfig {
             let key = e.message().to_owned();
             let line = e
                 .span()
-                .map(|s| text[..s.start.min(text.len())].lines().count().max(1));
+                // 1-based: the newlines before the span's start, plus one.
+                .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
             in_file(
                 line.map_or_else(|| "file".to_owned(), |l| format!("line {l}")),
                 String::new(),

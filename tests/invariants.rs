@@ -58,6 +58,11 @@ fn mean(rows: &[TrialRow]) -> f64 {
     rows.iter().map(|r| r.drift_cm).sum::<f64>() / rows.len() as f64
 }
 
+/// Mean drift over the seeds of one condition, on the shared lab.
+fn mean_drift(distance_cm: f64, m: Modality, s: Synchrony, v: VisuoTactile) -> f64 {
+    mean(&rows(lab(), distance_cm, m, s, v))
+}
+
 #[test]
 fn invariant_1_convergence_without_touch() {
     for v in VARIANTS {
@@ -91,20 +96,8 @@ fn invariant_2_direction_toward_the_fake_arm() {
 #[test]
 fn invariant_3_asynchrony_removes_the_drift() {
     for v in VARIANTS {
-        let sync = mean(&rows(
-            lab(),
-            15.0,
-            Modality::Both,
-            Synchrony::Synchronous,
-            v,
-        ));
-        let asynchronous = mean(&rows(
-            lab(),
-            15.0,
-            Modality::Both,
-            Synchrony::Asynchronous,
-            v,
-        ));
+        let sync = mean_drift(15.0, Modality::Both, Synchrony::Synchronous, v);
+        let asynchronous = mean_drift(15.0, Modality::Both, Synchrony::Asynchronous, v);
         assert!(
             asynchronous.abs() < 0.2 * sync,
             "{v:?}: asynchronous {asynchronous} cm vs synchronous {sync} cm"
@@ -115,20 +108,8 @@ fn invariant_3_asynchrony_removes_the_drift() {
 #[test]
 fn invariant_4_distance() {
     for v in VARIANTS {
-        let near = mean(&rows(
-            lab(),
-            15.0,
-            Modality::Both,
-            Synchrony::Synchronous,
-            v,
-        ));
-        let far = mean(&rows(
-            lab(),
-            40.0,
-            Modality::Both,
-            Synchrony::Synchronous,
-            v,
-        ));
+        let near = mean_drift(15.0, Modality::Both, Synchrony::Synchronous, v);
+        let far = mean_drift(40.0, Modality::Both, Synchrony::Synchronous, v);
         assert!(far < near, "{v:?}: 40 cm {far} cm vs 15 cm {near} cm");
         for r in rows(lab(), 100.0, Modality::Both, Synchrony::Synchronous, v) {
             assert!(
@@ -158,20 +139,8 @@ fn invariant_5_modality() {
                 r.drift_cm
             );
         }
-        let vt = mean(&rows(
-            lab(),
-            15.0,
-            Modality::VisuoTactile,
-            Synchrony::Synchronous,
-            v,
-        ));
-        let both = mean(&rows(
-            lab(),
-            15.0,
-            Modality::Both,
-            Synchrony::Synchronous,
-            v,
-        ));
+        let vt = mean_drift(15.0, Modality::VisuoTactile, Synchrony::Synchronous, v);
+        let both = mean_drift(15.0, Modality::Both, Synchrony::Synchronous, v);
         assert!(
             vt > both,
             "{v:?}: visuo-tactile only {vt} cm must exceed proprioception + visuo-tactile {both} cm"
@@ -182,13 +151,7 @@ fn invariant_5_modality() {
 #[test]
 fn invariant_6_symmetry() {
     for v in VARIANTS {
-        let medial = mean(&rows(
-            lab(),
-            15.0,
-            Modality::Both,
-            Synchrony::Synchronous,
-            v,
-        ));
+        let medial = mean_drift(15.0, Modality::Both, Synchrony::Synchronous, v);
         let lateral_conditions: Vec<Condition> = (1..=SEEDS)
             .map(|seed| Condition {
                 side: Side::Lateral,
@@ -212,13 +175,7 @@ fn invariant_6_symmetry() {
 fn invariant_7_less_trusted_proprioception_drifts_more() {
     let loose = lab_with(|c| c.estimator.sigma_p = vec![2.0; 3]);
     for v in VARIANTS {
-        let trusted = mean(&rows(
-            lab(),
-            15.0,
-            Modality::Both,
-            Synchrony::Synchronous,
-            v,
-        ));
+        let trusted = mean_drift(15.0, Modality::Both, Synchrony::Synchronous, v);
         let less = mean(&rows(
             &loose,
             15.0,
@@ -275,26 +232,24 @@ fn human_pattern_near_distances_drift_more() {
     let near: f64 = [15.0, 20.0, 25.0]
         .iter()
         .map(|&d| {
-            mean(&rows(
-                lab(),
+            mean_drift(
                 d,
                 Modality::Both,
                 Synchrony::Synchronous,
                 VisuoTactile::Likelihood,
-            ))
+            )
         })
         .sum::<f64>()
         / 3.0;
     let far: f64 = [30.0, 35.0, 40.0]
         .iter()
         .map(|&d| {
-            mean(&rows(
-                lab(),
+            mean_drift(
                 d,
                 Modality::Both,
                 Synchrony::Synchronous,
                 VisuoTactile::Likelihood,
-            ))
+            )
         })
         .sum::<f64>()
         / 3.0;

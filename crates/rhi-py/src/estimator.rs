@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use rhi_core::fe::{Estimator, EstimatorConfig, Modality, Sensations, State};
+use rhi_core::fe::{Estimator, EstimatorConfig, Modality, Sensations, State, Trace};
 use rhi_core::gp::GaussianProcess;
 
 use crate::conv;
@@ -204,90 +204,42 @@ impl SensationColumns {
     }
 }
 
-/// What `BodyEstimator.run` records: the trace of `Estimator::run`, row by row.
-struct Recorded {
-    n: usize,
-    n_vt: usize,
-    belief: Vec<f64>,
-    prior: Vec<f64>,
-    e_x: Vec<f64>,
-    e_p: Vec<f64>,
-    e_v: Vec<f64>,
-    e_vt: Vec<f64>,
-    g_v: Vec<f64>,
-    g_t: Vec<f64>,
-    free_energy: Vec<f64>,
-    time_s: Vec<f64>,
+/// The trace of a run as a dict of numpy arrays, one row per step.
+fn trace_dict<'py>(py: Python<'py>, trace: &Trace) -> PyResult<Bound<'py, PyDict>> {
+    let t = trace.len();
+    let d = PyDict::new(py);
+    for (name, series) in [
+        ("belief", trace.belief()),
+        ("prior", trace.prior()),
+        ("e_x", trace.e_x()),
+        ("e_p", trace.e_p()),
+        ("e_v", trace.e_v()),
+        ("e_vt", trace.e_vt()),
+        ("g_v", trace.g_v()),
+    ] {
+        d.set_item(
+            name,
+            conv::array2(py, series.as_slice(), t, series.width())?,
+        )?;
+    }
+    d.set_item("g_t", conv::array1(py, trace.g_t()))?;
+    d.set_item("free_energy", conv::array1(py, trace.free_energy()))?;
+    let time: Vec<f64> = (0..t).map(|k| trace.time_s(k)).collect();
+    d.set_item("time_s", conv::array1(py, &time))?;
+    Ok(d)
 }
 
-impl Recorded {
-    fn with_capacity(t: usize, n: usize, n_vt: usize) -> Self {
-        Self {
-            n,
-            n_vt,
-            belief: Vec::with_capacity(t * n),
-            prior: Vec::with_capacity(t * n),
-            e_x: Vec::with_capacity(t * n),
-            e_p: Vec::with_capacity(t * n),
-            e_v: Vec::with_capacity(t * 2),
-            e_vt: Vec::with_capacity(t * n_vt),
-            g_v: Vec::with_capacity(t * 2),
-            g_t: Vec::with_capacity(t),
-            free_energy: Vec::with_capacity(t),
-            time_s: Vec::with_capacity(t),
-        }
-    }
-
-    fn push(&mut self, s: &State, dt_s: f64) {
-        self.belief.extend_from_slice(s.belief());
-        self.prior.extend_from_slice(s.prior());
-        self.e_x.extend_from_slice(s.e_x());
-        self.e_p.extend_from_slice(s.e_p());
-        self.e_v.extend_from_slice(s.e_v());
-        self.e_vt.extend_from_slice(s.e_vt());
-        self.g_v.extend_from_slice(s.g_v());
-        self.g_t.push(s.g_t());
-        self.free_energy.push(s.free_energy());
-        // Time of the state: steps since construction or reset, as `Trace::time_s`.
-        self.time_s.push(s.steps() as f64 * dt_s);
-    }
-
-    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let t = self.g_t.len();
-        let d = PyDict::new(py);
-        d.set_item("belief", conv::array2(py, &self.belief, t, self.n)?)?;
-        d.set_item("prior", conv::array2(py, &self.prior, t, self.n)?)?;
-        d.set_item("e_x", conv::array2(py, &self.e_x, t, self.n)?)?;
-        d.set_item("e_p", conv::array2(py, &self.e_p, t, self.n)?)?;
-        d.set_item("e_v", conv::array2(py, &self.e_v, t, 2)?)?;
-        d.set_item("e_vt", conv::array2(py, &self.e_vt, t, self.n_vt)?)?;
-        d.set_item("g_v", conv::array2(py, &self.g_v, t, 2)?)?;
-        d.set_item("g_t", conv::array1(py, &self.g_t))?;
-        d.set_item("free_energy", conv::array1(py, &self.free_energy))?;
-        d.set_item("time_s", conv::array1(py, &self.time_s))?;
-        Ok(d)
-    }
-}
-
-/// `Estimator::run` over columns: one step per row, recording every state, reusing one
-/// `Sensations`. On error the state is that before the failing step, as `Estimator::run`.
+/// `Estimator::run` over columns: one step per row, reusing one `Sensations`. On error
+/// the state is that before the failing step, as `Estimator::run`.
 fn run_columns(
     inner: &mut Estimator<GaussianProcess>,
     cols: &SensationColumns,
-) -> Result<Recorded, rhi_core::CoreError> {
-    let c = inner.config();
-    let (n, n_vt, dt) = (c.n_joints, c.visuo_tactile.error_units(), c.dt_s);
-    let mut rec = Recorded::with_capacity(cols.rows(), n, n_vt);
+) -> Result<Trace, rhi_core::CoreError> {
     let mut s = Sensations {
-        joints_rad: vec![0.0; n],
+        joints_rad: vec![0.0; inner.config().n_joints],
         ..Sensations::default()
     };
-    for k in 0..cols.rows() {
-        cols.fill(k, &mut s);
-        let state = inner.step(&s)?;
-        rec.push(state, dt);
-    }
-    Ok(rec)
+    inner.run_filled(cols.rows(), &mut s, |k, s| cols.fill(k, s))
 }
 
 /// The state as a dict of numpy arrays and floats.
@@ -375,11 +327,11 @@ impl PyBodyEstimator {
     ) -> PyResult<Bound<'py, PyDict>> {
         let cols = SensationColumns::from_dict(sensations, self.inner.config().n_joints)?;
         let inner = &mut self.inner;
-        let recorded = errors::guard("BodyEstimator.run", || {
+        let trace = errors::guard("BodyEstimator.run", || {
             py.detach(|| run_columns(inner, &cols))
                 .map_err(errors::core)
         })?;
-        recorded.to_dict(py)
+        trace_dict(py, &trace)
     }
 
     /// Restarts from belief x̂ = μ_x = `belief` (n,), every error unit at 0, step count 0.

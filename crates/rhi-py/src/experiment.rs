@@ -642,44 +642,15 @@ impl PyLab {
     ) -> PyResult<Bound<'py, PyDict>> {
         let conditions = self.grid(grid)?.conditions();
         let d = PyDict::new(py);
-        d.set_item(
-            "distance_cm",
-            conv::array1(
-                py,
-                &conditions
-                    .iter()
-                    .map(|c| c.distance_cm)
-                    .collect::<Vec<f64>>(),
-            ),
-        )?;
-        d.set_item(
-            "side",
-            conditions
-                .iter()
-                .map(|c| conv::enum_name(&c.side))
-                .collect::<Vec<_>>(),
-        )?;
-        d.set_item(
-            "modality",
-            conditions
-                .iter()
-                .map(|c| conv::enum_name(&c.modality))
-                .collect::<Vec<_>>(),
-        )?;
-        d.set_item(
-            "synchrony",
-            conditions
-                .iter()
-                .map(|c| conv::enum_name(&c.synchrony))
-                .collect::<Vec<_>>(),
-        )?;
-        d.set_item(
-            "variant",
-            conditions
-                .iter()
-                .map(|c| conv::enum_name(&c.variant))
-                .collect::<Vec<_>>(),
-        )?;
+        let distance: Vec<f64> = conditions.iter().map(|c| c.distance_cm).collect();
+        d.set_item("distance_cm", conv::array1(py, &distance))?;
+        let names = |name: fn(&Condition) -> String| -> Vec<String> {
+            conditions.iter().map(name).collect()
+        };
+        d.set_item("side", names(|c| conv::enum_name(&c.side)))?;
+        d.set_item("modality", names(|c| conv::enum_name(&c.modality)))?;
+        d.set_item("synchrony", names(|c| conv::enum_name(&c.synchrony)))?;
+        d.set_item("variant", names(|c| conv::enum_name(&c.variant)))?;
         d.set_item(
             "seed",
             numpy::PyArray1::from_vec(py, conditions.iter().map(|c| c.seed).collect()),

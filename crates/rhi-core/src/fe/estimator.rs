@@ -464,18 +464,44 @@ impl<M: ForwardModel> Estimator<M> {
     /// The first error of a step (its index is in [`CoreError::Diverged`]); the state is
     /// then that before the failing step.
     pub fn run(&mut self, series: &[Sensations]) -> Result<Trace, CoreError> {
-        let mut trace = Trace::with_capacity(
-            self.config.n_joints,
-            self.config.visuo_tactile.error_units(),
-            self.config.dt_s,
-            self.state.steps,
-            series.len(),
-        );
+        let mut trace = self.empty_trace(series.len());
         for s in series {
             let state = self.step(s)?;
             trace.push(state);
         }
         Ok(trace)
+    }
+
+    /// [`Estimator::run`] over `rows` steps whose sensations `fill(k, sensations)` writes
+    /// into the one reused `sensations` (e.g. from columns of arrays), so that no series of
+    /// sensations needs to exist. Allocates as `run` does.
+    ///
+    /// # Errors
+    /// As [`Estimator::run`].
+    pub fn run_filled(
+        &mut self,
+        rows: usize,
+        sensations: &mut Sensations,
+        mut fill: impl FnMut(usize, &mut Sensations),
+    ) -> Result<Trace, CoreError> {
+        let mut trace = self.empty_trace(rows);
+        for k in 0..rows {
+            fill(k, sensations);
+            let state = self.step(sensations)?;
+            trace.push(state);
+        }
+        Ok(trace)
+    }
+
+    /// A trace with room for `rows` steps from the current state.
+    fn empty_trace(&self, rows: usize) -> Trace {
+        Trace::with_capacity(
+            self.config.n_joints,
+            self.config.visuo_tactile.error_units(),
+            self.config.dt_s,
+            self.state.steps,
+            rows,
+        )
     }
 }
 

@@ -1,10 +1,12 @@
 //! rhi: the rubber-hand illusion on a simulated robot.
 //!
-//! This facade re-exports [`rhi_core`] (the Gaussian process and the free-energy
-//! estimator) and [`rhi_sim`] (the simulated UR5 world and the experiments), and holds the
-//! [`report`] (tables and figures) that the `rhi` command writes.
+//! This facade re-exports [`rhi_core`] (the Gaussian process, the free-energy estimator,
+//! causal inference), [`rhi_sim`] (the simulated UR5 world) and [`rhi_experiment`] (the
+//! protocol: trials, sweeps, calibration, comparison, tables), and holds the [`report`]
+//! (text tables and figures) that the `rhi` command writes.
 
 pub use rhi_core as core;
+pub use rhi_experiment as experiment;
 pub use rhi_sim as sim;
 
 pub mod report;

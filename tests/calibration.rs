@@ -8,8 +8,8 @@ use rhi::core::fe::{
     CALIBRATED_A1, CALIBRATED_B1, CALIBRATED_GATED_FUSION_A1, CALIBRATED_GATED_FUSION_B1,
     VisuoTactile,
 };
-use rhi::sim::experiment::calibrate::{CalibrationOptions, calibrate};
-use rhi::sim::experiment::{ExperimentConfig, Lab, table1};
+use rhi::experiment::calibrate::{CalibrationOptions, calibrate};
+use rhi::experiment::{ExperimentConfig, Lab, table1};
 
 fn check(reading: VisuoTactile, b1: f64, a1: f64) {
     let mut config = ExperimentConfig::with_preset("paper").unwrap();

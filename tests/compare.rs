@@ -12,7 +12,7 @@
 
 use rhi::core::bci::Readout;
 use rhi::core::fe::{Modality, VisuoTactile};
-use rhi::sim::experiment::{
+use rhi::experiment::{
     Account, CompareConfig, CompareRow, Condition, ExperimentConfig, Lab, TrialOptions, compare,
     summarise_compare,
 };

@@ -8,7 +8,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use rhi::core::fe::{Modality, VisuoTactile};
-use rhi::sim::experiment::{Condition, ExperimentConfig, Lab, TrialOptions, TrialRow, sweep};
+use rhi::experiment::{Condition, ExperimentConfig, Lab, TrialOptions, TrialRow, sweep};
 use rhi::sim::experimenter::Synchrony;
 use rhi::sim::fake_arm::Side;
 use std::sync::OnceLock;

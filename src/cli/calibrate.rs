@@ -1,8 +1,8 @@
 //! `rhi calibrate`: fit the visuo-tactile likelihood to the human drift of Table I.
 
 use super::common::{CliError, ConfigArgs, spinner};
-use rhi::sim::experiment::calibrate::{CalibParam, CalibrationOptions, calibrate};
-use rhi::sim::experiment::{Lab, human, table1};
+use rhi::experiment::calibrate::{CalibParam, CalibrationOptions, calibrate};
+use rhi::experiment::{Lab, human, table1};
 use std::path::PathBuf;
 
 #[derive(Debug, clap::Args)]

@@ -2,7 +2,7 @@
 
 use indicatif::{ProgressBar, ProgressStyle};
 use rhi::sim::SimError;
-use rhi::sim::experiment::ExperimentConfig;
+use rhi::experiment::ExperimentConfig;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 

@@ -3,7 +3,7 @@
 
 use super::common::{CliError, ConfigArgs, out_dir, spinner, trials_bar};
 use rhi::report::{figures, tables};
-use rhi::sim::experiment::{Lab, compare, summarise_compare, write_csv, write_json};
+use rhi::experiment::{Lab, compare, summarise_compare, write_csv, write_json};
 use std::path::PathBuf;
 
 #[derive(Debug, clap::Args)]

@@ -3,9 +3,8 @@
 use super::common::{CliError, ConfigArgs, out_dir, spinner, trials_bar};
 use rhi::report::figures::{DriftPoint, camera_view_figure, drift_figure, time_course_figure};
 use rhi::report::{scene, tables};
-use rhi::sim::experiment::{
-    Condition, Lab, TrialOptions, summarise, sweep, table1, write_csv, write_json,
-};
+use rhi::experiment::tables::ComparisonRow;
+use rhi::experiment::{Condition, Lab, Replication, TrialOptions, replicate};
 use rhi::sim::experimenter::Synchrony;
 use rhi_core::fe::Modality;
 use std::path::PathBuf;
@@ -51,22 +50,18 @@ pub fn run(args: Args) -> Result<(), CliError> {
         gv_fit.lml_final
     );
 
-    let conditions = lab.config().grid.conditions();
-    let bar = trials_bar(conditions.len(), "robot sweep");
-    let rows = sweep(&lab, &conditions, &|| bar.inc(1))?;
+    let n = lab.config().grid.conditions().len();
+    let bar = trials_bar(n, "robot sweep");
+    let Replication {
+        rows,
+        summaries,
+        comparison,
+    } = {
+        let replication = replicate(&lab, &|| bar.inc(1))?;
+        replication.write(&args.out)?;
+        replication
+    };
     bar.finish_and_clear();
-    let summaries = summarise(&rows);
-    let variant = lab.config().estimator.visuo_tactile;
-    let human = table1();
-    let reference = tables::robot_reference(&summaries, variant);
-    let comparison = tables::comparison(&human, &reference);
-
-    write_csv(&rows, &args.out.join("trials.csv"))?;
-    write_json(&rows, &args.out.join("trials.json"))?;
-    write_csv(&summaries, &args.out.join("summary.csv"))?;
-    write_json(&summaries, &args.out.join("summary.json"))?;
-    write_csv(&comparison, &args.out.join("comparison.csv"))?;
-    write_json(&comparison, &args.out.join("comparison.json"))?;
 
     let mut figures = Vec::new();
     if !args.no_figures {
@@ -110,7 +105,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
 fn write_figures(
     lab: &Lab,
     out: &std::path::Path,
-    comparison: &[tables::ComparisonRow],
+    comparison: &[ComparisonRow],
 ) -> Result<Vec<PathBuf>, CliError> {
     let point = |d: f64, m: Option<f64>, s: Option<f64>| {
         m.map(|m| DriftPoint {

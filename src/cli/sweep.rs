@@ -2,7 +2,7 @@
 
 use super::common::{CliError, ConfigArgs, out_dir, spinner, trials_bar};
 use rhi::report::tables;
-use rhi::sim::experiment::{ExperimentConfig, Lab, summarise, sweep, write_csv, write_json};
+use rhi::experiment::{ExperimentConfig, Lab, summarise, sweep, write_csv, write_json};
 use std::path::PathBuf;
 
 #[derive(Debug, clap::Args)]

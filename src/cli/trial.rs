@@ -1,7 +1,7 @@
 //! `rhi trial`: one trial, with its MCAP log.
 
 use super::common::{CliError, ConfigArgs, out_dir, spinner};
-use rhi::sim::experiment::{Condition, Lab, TrialOptions, describe};
+use rhi::experiment::{Condition, Lab, TrialOptions, describe};
 use rhi::sim::experimenter::Synchrony;
 use rhi::sim::fake_arm::Side;
 use rhi_core::fe::{Modality, VisuoTactile};

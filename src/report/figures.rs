@@ -6,7 +6,7 @@
 use super::ReportError;
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use rhi_sim::experiment::{CompareConfig, CompareRow, CompareSummary, serde_name};
+use rhi_experiment::{CompareConfig, CompareRow, CompareSummary, serde_name};
 use rhi_sim::experimenter::Synchrony;
 use std::path::{Path, PathBuf};
 use std::sync::Once;

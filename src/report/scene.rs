@@ -2,7 +2,7 @@
 
 use super::ReportError;
 use super::figures::{ArmDrawing, CameraPanel, Panel, Series};
-use rhi_sim::experiment::{Condition, Lab, TrialOutcome};
+use rhi_experiment::{Condition, Lab, TrialOutcome};
 use rhi_sim::robot::Arm;
 use rhi_sim::world::World;
 
@@ -10,27 +10,34 @@ use rhi_sim::world::World;
 /// trial: joint beliefs and priors against the truth, error units, g(x) and the touch, and
 /// the drift. Returns the time axis and the panels.
 pub fn time_course_panels(outcome: &TrialOutcome) -> (Vec<f64>, Vec<Panel>) {
-    let steps = &outcome.steps;
-    let t: Vec<f64> = steps.iter().map(|s| s.time_s).collect();
-    let n = steps.first().map_or(0, |s| s.belief_rad.len());
-    let col = |f: &dyn Fn(&rhi_sim::experiment::StepRecord) -> f64| -> Vec<f64> {
-        steps.iter().map(f).collect()
+    let Some(record) = outcome.record.as_ref() else {
+        return (Vec::new(), Vec::new());
+    };
+    let trace = record.trace();
+    let world = record.world();
+    let t: Vec<f64> = world.iter().map(|s| s.time_s).collect();
+    let n = trace.n_joints();
+    let col = |series: rhi_core::fe::TraceSeries<'_>, j: usize| -> Vec<f64> {
+        series.rows().map(|r| r[j]).collect()
+    };
+    let world_col = |f: &dyn Fn(&rhi_experiment::StepWorld) -> f64| -> Vec<f64> {
+        world.iter().map(f).collect()
     };
     let mut joints = Vec::new();
     for j in 0..n {
         joints.push(Series {
             name: format!("x̂{} belief", j + 1),
-            values: col(&|s| s.belief_rad[j]),
+            values: col(trace.belief(), j),
             dashed: false,
         });
         joints.push(Series {
             name: format!("μ{} prior", j + 1),
-            values: col(&|s| s.prior_rad[j]),
+            values: col(trace.prior(), j),
             dashed: false,
         });
         joints.push(Series {
             name: format!("x{} true", j + 1),
-            values: col(&|s| s.x_true_rad[j]),
+            values: world_col(&|s| s.x_true_rad[j]),
             dashed: true,
         });
     }
@@ -38,48 +45,48 @@ pub fn time_course_panels(outcome: &TrialOutcome) -> (Vec<f64>, Vec<Panel>) {
     for j in 0..n {
         errors.push(Series {
             name: format!("e_p{}", j + 1),
-            values: col(&|s| s.e_p[j]),
+            values: col(trace.e_p(), j),
             dashed: false,
         });
     }
-    let n_vt = steps.first().map_or(0, |s| s.e_vt.len());
+    let n_vt = trace.e_vt().width();
     for j in 0..n_vt {
         errors.push(Series {
             name: format!("e_vt{}", j + 1),
-            values: col(&|s| s.e_vt[j]),
+            values: col(trace.e_vt(), j),
             dashed: false,
         });
     }
     let g = vec![
         Series {
             name: "g_v u (norm.)".to_owned(),
-            values: col(&|s| s.g_v[0]),
+            values: col(trace.g_v(), 0),
             dashed: false,
         },
         Series {
             name: "g_v v (norm.)".to_owned(),
-            values: col(&|s| s.g_v[1]),
+            values: col(trace.g_v(), 1),
             dashed: false,
         },
         Series {
             name: "o_v u (norm.)".to_owned(),
-            values: col(&|s| s.seen_touch.map_or(f64::NAN, |o| o[0])),
+            values: world_col(&|s| s.seen_touch.map_or(f64::NAN, |o| o[0])),
             dashed: true,
         },
         Series {
             name: "g_t".to_owned(),
-            values: col(&|s| s.g_t),
+            values: trace.g_t().to_vec(),
             dashed: false,
         },
         Series {
             name: "s_t touch".to_owned(),
-            values: col(&|s| s.touch),
+            values: world_col(&|s| s.touch),
             dashed: true,
         },
     ];
     let drift = vec![Series {
         name: "drift toward the fake arm".to_owned(),
-        values: col(&|s| s.drift_cm),
+        values: world_col(&|s| s.drift_cm),
         dashed: false,
     }];
     let panels = vec![

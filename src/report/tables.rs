@@ -1,77 +1,10 @@
-//! The text tables of `rhi replicate` (robot vs human) and `rhi compare`.
+//! The text tables of `rhi replicate` (robot vs human) and `rhi compare`: how the tables
+//! that rhi-experiment computes are printed.
 
-use rhi_core::fe::{Modality, VisuoTactile};
-use rhi_sim::experiment::{
-    Account, CompareConfig, CompareSummary, HumanDrift, Summary, serde_name,
-};
+use rhi_experiment::tables::ComparisonRow;
+use rhi_experiment::{Account, CompareConfig, CompareSummary, Summary, serde_name};
 use rhi_sim::experimenter::Synchrony;
-use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
-
-/// One distance of the comparison: the human drift of Table I beside the robot's.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ComparisonRow {
-    /// Distance between the real and the fake hand, cm.
-    pub distance_cm: f64,
-    /// Human mean drift, cm (`None` where the paper has no human condition).
-    pub human_mean_cm: Option<f64>,
-    /// Human standard deviation, cm.
-    pub human_sd_cm: Option<f64>,
-    /// Human participants (df + 1).
-    pub human_n: Option<u32>,
-    /// Robot mean drift over seeds, cm.
-    pub robot_mean_cm: Option<f64>,
-    /// Robot standard deviation over seeds, cm.
-    pub robot_sd_cm: Option<f64>,
-    /// Robot trials.
-    pub robot_n: Option<usize>,
-    /// Human relative drift (mean / distance).
-    pub human_relative: Option<f64>,
-    /// Robot relative drift (mean / distance).
-    pub robot_relative: Option<f64>,
-}
-
-/// The robot summaries that stand for "the robot" in the comparison: synchronous
-/// stimulation with every modality on, with the given visuo-tactile reading.
-pub fn robot_reference(summaries: &[Summary], variant: VisuoTactile) -> Vec<&Summary> {
-    summaries
-        .iter()
-        .filter(|s| {
-            s.modality == Modality::Both
-                && s.synchrony == Synchrony::Synchronous
-                && s.variant == variant
-        })
-        .collect()
-}
-
-/// Joins the human Table I and the robot summaries by distance (sorted by distance).
-pub fn comparison(human: &[HumanDrift], robot: &[&Summary]) -> Vec<ComparisonRow> {
-    let mut distances: Vec<f64> = human
-        .iter()
-        .map(|h| h.distance_cm)
-        .chain(robot.iter().map(|r| r.distance_cm))
-        .collect();
-    distances.sort_by(f64::total_cmp);
-    distances.dedup();
-    distances
-        .into_iter()
-        .map(|d| {
-            let h = human.iter().find(|h| h.distance_cm == d);
-            let r = robot.iter().find(|r| r.distance_cm == d);
-            ComparisonRow {
-                distance_cm: d,
-                human_mean_cm: h.map(|h| h.mean_mm / 10.0),
-                human_sd_cm: h.map(|h| h.std_mm / 10.0),
-                human_n: h.map(HumanDrift::n),
-                robot_mean_cm: r.map(|r| r.drift_mean_cm),
-                robot_sd_cm: r.map(|r| r.drift_sd_cm),
-                robot_n: r.map(|r| r.n),
-                human_relative: h.map(HumanDrift::relative_drift),
-                robot_relative: r.map(|r| r.relative_mean),
-            }
-        })
-        .collect()
-}
 
 fn pm(mean: Option<f64>, sd: Option<f64>) -> String {
     match (mean, sd) {

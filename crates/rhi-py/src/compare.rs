@@ -1,10 +1,10 @@
 //! `rhi.compare` (python/rhi/compare.py): the free-energy estimator against Bayesian
-//! causal inference on the same simulated trials (rhi_sim::experiment::compare), and the
+//! causal inference on the same simulated trials (rhi_experiment::compare), and the
 //! two shape measures of a drift distribution.
 
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
-use rhi_sim::experiment::{
+use rhi_experiment::{
     CompareConfig, bimodality_coefficient, compare as run_compare, intermediate_fraction,
     summarise_compare,
 };
@@ -76,7 +76,7 @@ pub fn compare<'py>(
 }
 
 /// The bimodality coefficient of a 1-D array (NaN for fewer than 4 values, a non-finite
-/// value or no spread): see `rhi_sim::experiment::compare`.
+/// value or no spread): see `rhi_experiment::compare`.
 #[pyfunction]
 pub fn bimodality(values: &Bound<'_, PyAny>) -> PyResult<f64> {
     let v = conv::vector_allow_nan(values, "values", None)?;

@@ -487,7 +487,7 @@ pub fn enum_from_name<T: DeserializeOwned>(name: &str, what: &str) -> PyResult<T
 
 /// The serde name of an enum value.
 pub fn enum_name<T: Serialize>(value: &T) -> String {
-    rhi_sim::experiment::serde_name(value)
+    rhi_experiment::serde_name(value)
 }
 
 /// A serialisable value as JSON, mapping a (never expected) failure to `rhi.RhiError`.

@@ -1,5 +1,5 @@
 //! `rhi.Lab` and `rhi.experiment_config()`: trials and sweeps of SPEC.md §4
-//! (rhi_sim::experiment). The Python functions `rhi.run_trial`, `rhi.sweep` and
+//! (rhi_experiment). The Python functions `rhi.run_trial`, `rhi.sweep` and
 //! `rhi.replicate` (python/rhi/experiment.py) build pandas DataFrames from the columns
 //! returned here.
 
@@ -10,7 +10,7 @@ use std::time::Instant;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rhi_core::fe::{Modality, VisuoTactile};
-use rhi_sim::experiment::{
+use rhi_experiment::{
     Condition, EstimatorParams, ExperimentConfig, Grid, Lab, SWEEPABLE, StepRecord, TrialOptions,
     TrialRow, sweep,
 };
@@ -322,7 +322,7 @@ fn synchrony_of(name: &str) -> PyResult<Synchrony> {
 }
 
 /// An experiment with its learned visual forward model g_v: runs trials of any condition
-/// and sweeps of grids (rhi_sim::experiment::Lab).
+/// and sweeps of grids (rhi_experiment::Lab).
 #[pyclass(module = "rhi._rhi", name = "Lab")]
 pub struct PyLab {
     inner: Lab,
@@ -448,7 +448,7 @@ impl PyLab {
         let mut params: Vec<(String, Vec<f64>)> = Vec::new();
         let mut names: Vec<&'static str> = Vec::new();
         for (key, v) in lists {
-            let name = rhi_sim::experiment::parameter_name(&key).map_err(|e| {
+            let name = rhi_experiment::parameter_name(&key).map_err(|e| {
                 errors::error(
                     errors::Kind::Config,
                     format!(
@@ -492,7 +492,7 @@ impl PyLab {
                 .map_err(|e| {
                     errors::error(
                         errors::Kind::Config,
-                        format!("condition {i} ({}): {e}", rhi_sim::experiment::describe(&c)),
+                        format!("condition {i} ({}): {e}", rhi_experiment::describe(&c)),
                     )
                 })?;
             out.push(c);

@@ -10,13 +10,9 @@
 //! forearm, lifts off near the wrist, and then returns through the air to the hover point
 //! in time for the next stroke.
 //!
-//! What the estimator gets from this is only what a robot could measure:
-//! - visual touch events from the seen brush's velocity ([`VisualEventDetector`]): a stroke
-//!   starts when the velocity component along the fake forearm (elbow → wrist) rises above a
-//!   threshold and ends when it falls below (the return through the air moves the other way
-//!   and triggers nothing);
-//! - tactile events from the skin's activation ([`TactileEventDetector`]);
-//! - the synchrony δ from the latest onset of each ([`SynchronyTracker`]).
+//! What the estimator gets from this is only what a robot could measure; the detectors
+//! that turn the brushes into touch events live beside the sensors, in
+//! [`crate::perception`].
 
 use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
@@ -34,10 +30,14 @@ use crate::skin::{ARM_COLLISION_GROUP, BRUSH_COLLISION_GROUP, CylinderPatch};
 )]
 #[serde(rename_all = "snake_case")]
 pub enum Synchrony {
-    /// Tactile onset = visual onset + U[sync_delay_s] (default U[0, 0.1] s).
+    /// Tactile onset = visual onset + U[sync_delay_s] (default U[0, 0.1] s). Serde name
+    /// `synchronous`; `sync` is accepted too.
     #[default]
+    #[serde(alias = "sync")]
     Synchronous,
-    /// Tactile onset = visual onset + U[async_delay_s] (default U[0.5, 1.0] s).
+    /// Tactile onset = visual onset + U[async_delay_s] (default U[0.5, 1.0] s). Serde name
+    /// `asynchronous`; `async` is accepted too.
+    #[serde(alias = "async")]
     Asynchronous,
 }
 
@@ -424,171 +424,6 @@ impl StrokeSchedule {
     /// The delays drawn so far, s.
     pub fn delays_s(&self) -> &[f64] {
         &self.delays_s
-    }
-}
-
-/// Which sense an event came from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Sense {
-    /// Seen: the brush on the fake arm.
-    Visual,
-    /// Felt: the skin.
-    Tactile,
-}
-
-/// Start or end of a touch.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Edge {
-    /// The touch starts.
-    Onset,
-    /// The touch ends.
-    Offset,
-}
-
-/// A detected touch event.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct TouchEvent {
-    /// Seen or felt.
-    pub sense: Sense,
-    /// Onset or offset.
-    pub edge: Edge,
-    /// World time of the sample that detected it, s.
-    pub time_s: f64,
-    /// Ordinal of the detected touch of this sense, from 0 (an onset and its offset share
-    /// it): for the seen brush, the experimenter's stroke index.
-    pub stroke: u32,
-}
-
-/// Visual touch events from the seen brush's velocity: the component along the stroke
-/// direction, by finite differences of successive positions.
-#[derive(Debug, Clone)]
-pub struct VisualEventDetector {
-    threshold_m_s: f64,
-    previous: Option<(f64, [f64; 3])>,
-    moving: bool,
-    velocity_m_s: f64,
-    onsets: u32,
-}
-
-impl VisualEventDetector {
-    /// A detector with this speed threshold, m/s.
-    pub fn new(threshold_m_s: f64) -> Self {
-        Self {
-            threshold_m_s,
-            previous: None,
-            moving: false,
-            velocity_m_s: 0.0,
-            onsets: 0,
-        }
-    }
-
-    /// Feeds the brush position (world, m) at `t_s` and the unit stroke direction; returns
-    /// an onset when the velocity component rises above the threshold, an offset when it
-    /// falls back below.
-    pub fn update(
-        &mut self,
-        t_s: f64,
-        position_m: [f64; 3],
-        direction: [f64; 3],
-    ) -> Option<TouchEvent> {
-        let previous = self.previous.replace((t_s, position_m));
-        let (t0, p0) = previous?;
-        let dt = t_s - t0;
-        if dt <= 0.0 {
-            return None;
-        }
-        self.velocity_m_s = (0..3)
-            .map(|i| (position_m[i] - p0[i]) * direction[i])
-            .sum::<f64>()
-            / dt;
-        let moving = self.velocity_m_s > self.threshold_m_s;
-        if moving == self.moving {
-            return None;
-        }
-        self.moving = moving;
-        if moving {
-            self.onsets += 1;
-        }
-        Some(TouchEvent {
-            sense: Sense::Visual,
-            edge: if moving { Edge::Onset } else { Edge::Offset },
-            time_s: t_s,
-            stroke: self.onsets.saturating_sub(1),
-        })
-    }
-
-    /// The last velocity component along the stroke direction, m/s.
-    pub fn velocity_m_s(&self) -> f64 {
-        self.velocity_m_s
-    }
-
-    /// Whether the seen brush is stroking (between an onset and its offset).
-    pub fn is_stroking(&self) -> bool {
-        self.moving
-    }
-}
-
-/// Tactile touch events: onsets and offsets of the skin's activation.
-#[derive(Debug, Clone, Default)]
-pub struct TactileEventDetector {
-    active: bool,
-    onsets: u32,
-}
-
-impl TactileEventDetector {
-    /// Feeds the skin's activation at `t_s`.
-    pub fn update(&mut self, t_s: f64, active: bool) -> Option<TouchEvent> {
-        if active == self.active {
-            return None;
-        }
-        self.active = active;
-        if active {
-            self.onsets += 1;
-        }
-        Some(TouchEvent {
-            sense: Sense::Tactile,
-            edge: if active { Edge::Onset } else { Edge::Offset },
-            time_s: t_s,
-            stroke: self.onsets.saturating_sub(1),
-        })
-    }
-}
-
-/// The synchrony δ of SPEC.md §1: the time between the latest visual touch onset and the
-/// latest tactile onset.
-#[derive(Debug, Clone, Default)]
-pub struct SynchronyTracker {
-    visual_onset_s: Option<f64>,
-    tactile_onset_s: Option<f64>,
-}
-
-impl SynchronyTracker {
-    /// Records an event (offsets are ignored).
-    pub fn record(&mut self, event: &TouchEvent) {
-        if event.edge == Edge::Onset {
-            match event.sense {
-                Sense::Visual => self.visual_onset_s = Some(event.time_s),
-                Sense::Tactile => self.tactile_onset_s = Some(event.time_s),
-            }
-        }
-    }
-
-    /// The latest visual onset, s.
-    pub fn visual_onset_s(&self) -> Option<f64> {
-        self.visual_onset_s
-    }
-
-    /// The latest tactile onset, s.
-    pub fn tactile_onset_s(&self) -> Option<f64> {
-        self.tactile_onset_s
-    }
-
-    /// δ = |latest tactile onset − latest visual onset|, s (a duration, ≥ 0; the estimator
-    /// uses δ²). `None` until both senses have had an onset.
-    pub fn synchrony_s(&self) -> Option<f64> {
-        Some((self.tactile_onset_s? - self.visual_onset_s?).abs())
     }
 }
 

@@ -146,4 +146,17 @@ impl FakeArm {
     pub fn world_from_forearm(&self) -> &Isometry3<f64> {
         &self.world_from_forearm
     }
+
+    /// Drift of an estimate (SPEC.md §4), the one definition every table, log and figure
+    /// uses: the horizontal displacement of the real arm's end-effector at `x_hat` from the
+    /// one at `x_true` (estimated joints, rad; the others at the held pose), along
+    /// [`FakeArm::direction`], cm (positive = towards the fake arm).
+    ///
+    /// # Errors
+    /// [`SimError::JointCount`] if `x_hat` or `x_true` has the wrong length.
+    pub fn drift_cm(&self, real: &Arm, x_hat: &[f64], x_true: &[f64]) -> Result<f64, SimError> {
+        let d = real.end_effector_x(x_hat)? - real.end_effector_x(x_true)?;
+        let u = self.direction;
+        Ok(100.0 * (d.x * u.x + d.y * u.y))
+    }
 }

@@ -5,21 +5,23 @@
 //! - [`camera`]: the pinhole head camera.
 //! - [`skin`]: the 117 proximity cells on the forearm.
 //! - [`experimenter`]: the brushes stroking the real and the fake arm.
+//! - [`perception`]: the touch-onset detectors, the synchrony δ and a stream's touch log.
 //! - [`fake_arm`]: the visual-only fake arm, translated on the table.
 //! - [`world`]: the world that steps physics and samples sensations at 20 Hz.
+//! - [`stream`]: a world simulated once over a trial and viewed through any fake arm.
 //! - [`learn`]: learning the visual forward model g_v from simulated data.
 //! - [`log`]: MCAP logging of trials.
-//! - [`experiment`]: the trial protocol, sweeps and the result table.
 
 pub mod camera;
 pub mod error;
-pub mod experiment;
 pub mod experimenter;
 pub mod fake_arm;
 pub mod learn;
 pub mod log;
+pub mod perception;
 pub mod robot;
 pub mod skin;
+pub mod stream;
 pub mod world;
 
 pub use error::SimError;

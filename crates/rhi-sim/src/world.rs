@@ -39,9 +39,9 @@ use rhi_core::fe::Sensations;
 use crate::SimError;
 use crate::camera::{Camera, CameraConfig, CameraPose};
 use crate::experimenter::{
-    Experimenter, ExperimenterConfig, SynchronyTracker, TactileEventDetector, TouchEvent,
-    VisualEventDetector, brush_body, brush_collider, brush_pose,
+    Experimenter, ExperimenterConfig, brush_body, brush_collider, brush_pose,
 };
+use crate::perception::{SynchronyTracker, TactileEventDetector, TouchEvent, VisualEventDetector};
 use crate::fake_arm::{FakeArm, FakeArmConfig};
 use crate::robot::{
     Arm, ArmConfig, ChainSpec, FOREARM_LINK, PhysicsOptions, RobotPhysics, Shape, urdf,
@@ -443,10 +443,7 @@ impl World {
     /// at `x_hat` from the one at `x_true` (both estimated joints, rad, the others at the
     /// held pose), along the direction towards the fake arm, cm (positive = towards it).
     pub fn drift_cm(&self, x_hat: &[f64], x_true: &[f64]) -> Result<f64, SimError> {
-        let arm = self.physics.arm();
-        let d = arm.end_effector_x(x_hat)? - arm.end_effector_x(x_true)?;
-        let u = self.fake.direction();
-        Ok(100.0 * (d.x * u[0] + d.y * u[1]))
+        self.fake.drift_cm(self.physics.arm(), x_hat, x_true)
     }
 
     /// The fake arm `fake` would make in a world like this one, and the fake hand's
@@ -485,18 +482,16 @@ impl World {
     /// Advances one sensor period and reads the sensors.
     pub fn tick(&mut self) -> Result<Tick, SimError> {
         let dt = self.config.physics.dt_s;
-        let fake_forearm = to_pose(self.fake.world_from_forearm());
-        let axis = self.skin.patch().axis;
-        let stroke_dir = fake_forearm.transform_vector(Vector::new(
-            axis[0] as Real,
-            axis[1] as Real,
-            axis[2] as Real,
-        ));
-        let stroke_dir = [
-            f64::from(stroke_dir.x),
-            f64::from(stroke_dir.y),
-            f64::from(stroke_dir.z),
-        ];
+        // The seen brush moves on the fake forearm, which is the real forearm translated
+        // (SPEC.md §3): its velocity, and so the visual touch events, depend only on the
+        // forearm's orientation. They are detected on the brush's offset from the fake
+        // forearm's origin, so the stream is the same (bit for bit) wherever the fake arm
+        // stands; its position is added back only for the ground truth.
+        let world_from_fake = *self.fake.world_from_forearm();
+        let rotation = world_from_fake.rotation;
+        let origin = world_from_fake.translation.vector;
+        let stroke_dir = rotation * Vector3::from(self.skin.patch().axis);
+        let stroke_dir = [stroke_dir.x, stroke_dir.y, stroke_dir.z];
         let fake_present = self.config.fake_arm.present;
         self.events.clear();
         let mut seen_brush = [0.0; 3];
@@ -513,13 +508,17 @@ impl World {
             let forearm = to_pose(&self.physics.link_pose(FOREARM_LINK)?);
             self.skin
                 .sample(&self.physics.world().query_pipeline(), &forearm, dt)?;
-            let seen = fake_forearm.transform_point({
-                let c = self.experimenter.visual_centre_in_link(t);
-                Vector::new(c[0] as Real, c[1] as Real, c[2] as Real)
-            });
-            seen_brush = [f64::from(seen.x), f64::from(seen.y), f64::from(seen.z)];
+            let offset = rotation * Vector3::from(self.experimenter.visual_centre_in_link(t));
+            seen_brush = [
+                origin.x + offset.x,
+                origin.y + offset.y,
+                origin.z + offset.z,
+            ];
             if fake_present {
-                if let Some(e) = self.visual.update(t, seen_brush, stroke_dir) {
+                if let Some(e) = self
+                    .visual
+                    .update(t, [offset.x, offset.y, offset.z], stroke_dir)
+                {
                     self.synchrony.record(&e);
                     self.events.push(e);
                 }

@@ -493,8 +493,10 @@ impl<M: ForwardModel> Estimator<M> {
         Ok(trace)
     }
 
-    /// A trace with room for `rows` steps from the current state.
-    fn empty_trace(&self, rows: usize) -> Trace {
+    /// An empty trace with room for `rows` steps from the current state, for a caller's
+    /// own loop over [`Estimator::step`] ([`Trace::push`] each returned state).
+    #[must_use]
+    pub fn empty_trace(&self, rows: usize) -> Trace {
         Trace::with_capacity(
             self.config.n_joints,
             self.config.visuo_tactile.error_units(),

@@ -77,8 +77,11 @@ impl<'a> TraceSeries<'a> {
 }
 
 impl Trace {
-    /// An empty trace with room for `steps` rows, so that recording never reallocates.
-    pub(crate) fn with_capacity(
+    /// An empty trace with room for `steps` rows, so that recording never reallocates:
+    /// `n_joints` joints, `n_vt` visuo-tactile error units, Δt = `dt_s`, its first row
+    /// being step `first_step + 1` of the estimator (see [`Trace::time_s`]).
+    #[must_use]
+    pub fn with_capacity(
         n_joints: usize,
         n_vt: usize,
         dt_s: f64,
@@ -103,8 +106,9 @@ impl Trace {
         }
     }
 
-    /// Appends one row (within the capacity reserved by `with_capacity`: no allocation).
-    pub(crate) fn push(&mut self, state: &State) {
+    /// Appends one row (within the capacity reserved by `with_capacity`: no allocation), e.g.
+    /// the state a caller's own loop over [`Estimator::step`](super::Estimator::step) returned.
+    pub fn push(&mut self, state: &State) {
         self.belief.extend_from_slice(state.belief());
         self.prior.extend_from_slice(state.prior());
         self.e_x.extend_from_slice(state.e_x());

@@ -8,7 +8,7 @@
 //!
 //! For each seed and synchrony the world is simulated once ([`Lab::stream`]): physics,
 //! sensor noise, the experimenter's strokes and their detected onsets. Every distance
-//! replays it, as in [`super::sweep`].
+//! replays it, as in [`crate::sweep`].
 //!
 //! - **Free energy.** The trial of SPEC.md §4 in modality `both` (settle with
 //!   proprioception, then stimulation), exactly as [`Lab::run_trial`] runs it. Its drift
@@ -43,187 +43,17 @@
 //!   (all-or-none drift: no trial lies between "no drift" and "captured"). NaN if the
 //!   two percentiles coincide.
 
-use super::config::{Condition, ExperimentConfig, ROBOT_DISTANCES_CM};
-use super::runner::{Lab, StepRecord, Stream, TrialOptions};
-use super::sweep::{describe, mean_sd};
-use crate::SimError;
-use crate::experimenter::{Edge, Sense, Synchrony};
-use crate::fake_arm::Side;
+use crate::config::{Account, CompareConfig, Condition, ExperimentConfig};
+use crate::record::TrialRecord;
+use crate::runner::{Lab, TrialOptions};
+use crate::sweep::{describe, mean_sd};
+use rhi_sim::SimError;
+use rhi_sim::experimenter::Synchrony;
+use rhi_sim::perception::TouchLog;
 use rayon::prelude::*;
-use rhi_core::bci::{BciConfig, CausalInference, Readout, Stimulus, TouchTimes, simulate_trial};
+use rhi_core::bci::{CausalInference, Stimulus, TouchTimes, simulate_trial};
 use rhi_core::fe::{Modality, VisuoTactile};
-use serde::{Deserialize, Serialize};
-
-/// The comparison's grid and the causal-inference observer (`[compare]` in a TOML file).
-/// Every field says its default.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct CompareConfig {
-    /// Distances between the real and the rubber hand, cm. Default the robot's 10, 15,
-    /// …, 40 (SPEC.md §4).
-    pub distances_cm: Vec<f64>,
-    /// Synchrony of the stroking. Default synchronous and asynchronous.
-    pub synchrony: Vec<Synchrony>,
-    /// Side of the fake arm. Default medial.
-    pub side: Side,
-    /// Trials (seeds) per distance and synchrony. Default 30.
-    pub seeds: u64,
-    /// First seed. Default 1.
-    pub first_seed: u64,
-    /// Stimulation times at which the drift is read out, s after the start of the
-    /// stimulation (the trial lasts `trial.settle_s` + the largest). Default 6, 20, 60:
-    /// the robot's 7 s of stimulation (SPEC.md §4) and up to the minute or so of a
-    /// human experiment.
-    pub stimulation_s: Vec<f64>,
-    /// Window of the free-energy drift's read-out, s: its mean over the `fe_window_s`
-    /// before the read-out time (module documentation); 0 = the instant value. Default
-    /// 2 s, one stroke period (SPEC.md §3).
-    pub fe_window_s: f64,
-    /// The free-energy readings compared. Default both (`likelihood`, `gated_fusion`).
-    pub variants: Vec<VisuoTactile>,
-    /// The causal-inference read-outs compared. Default all three (`selection`,
-    /// `averaging`, `matching`).
-    pub readouts: Vec<Readout>,
-    /// The causal-inference observer. Default [`BciConfig::default`] (space and time,
-    /// p_common 0.5).
-    pub bci: BciConfig,
-}
-
-impl Default for CompareConfig {
-    fn default() -> Self {
-        Self {
-            distances_cm: ROBOT_DISTANCES_CM.to_vec(),
-            synchrony: vec![Synchrony::Synchronous, Synchrony::Asynchronous],
-            side: Side::Medial,
-            seeds: 30,
-            first_seed: 1,
-            stimulation_s: vec![7.0, 20.0, 60.0],
-            fe_window_s: 2.0,
-            variants: vec![VisuoTactile::Likelihood, VisuoTactile::GatedFusion],
-            readouts: Readout::ALL.to_vec(),
-            bci: BciConfig::default(),
-        }
-    }
-}
-
-impl CompareConfig {
-    /// Checks the lists and the observer.
-    ///
-    /// # Errors
-    /// [`SimError::Config`] naming the key (`compare.…`).
-    pub fn validate(&self) -> Result<(), SimError> {
-        let bad = |key: &str, value: String, reason: &str| SimError::Config {
-            key: format!("compare.{key}"),
-            value,
-            reason: reason.to_owned(),
-        };
-        if self.distances_cm.is_empty() {
-            return Err(bad(
-                "distances_cm",
-                "[]".into(),
-                "needs at least one distance",
-            ));
-        }
-        if let Some(d) = self
-            .distances_cm
-            .iter()
-            .find(|d| !(d.is_finite() && **d > 0.0 && **d <= 200.0))
-        {
-            return Err(bad("distances_cm", d.to_string(), "must be in (0, 200] cm"));
-        }
-        if self.synchrony.is_empty() {
-            return Err(bad("synchrony", "[]".into(), "needs at least one"));
-        }
-        if self.seeds == 0 {
-            return Err(bad("seeds", "0".into(), "needs at least one trial"));
-        }
-        if self.stimulation_s.is_empty() {
-            return Err(bad("stimulation_s", "[]".into(), "needs at least one time"));
-        }
-        if let Some(t) = self
-            .stimulation_s
-            .iter()
-            .find(|t| !(t.is_finite() && **t > 0.0 && **t <= 3000.0))
-        {
-            return Err(bad(
-                "stimulation_s",
-                t.to_string(),
-                "must be in (0, 3000] s",
-            ));
-        }
-        if !(self.fe_window_s.is_finite() && (0.0..=60.0).contains(&self.fe_window_s)) {
-            return Err(bad(
-                "fe_window_s",
-                self.fe_window_s.to_string(),
-                "must be in [0, 60] s",
-            ));
-        }
-        if self.variants.is_empty() && self.readouts.is_empty() {
-            return Err(bad(
-                "variants",
-                "[]".into(),
-                "with no readouts either, there is nothing to compare",
-            ));
-        }
-        CausalInference::new(self.bci).map_err(|e| bad("bci", String::new(), &e.to_string()))?;
-        Ok(())
-    }
-
-    /// The stimulation times, sorted, without repeats.
-    fn times(&self) -> Vec<f64> {
-        let mut t = self.stimulation_s.clone();
-        t.sort_by(f64::total_cmp);
-        t.dedup();
-        t
-    }
-
-    /// The accounts compared, in the order of the tables.
-    pub fn accounts(&self) -> Vec<Account> {
-        let mut a: Vec<Account> = self
-            .variants
-            .iter()
-            .map(|&v| Account::FreeEnergy(v))
-            .collect();
-        a.extend(self.readouts.iter().map(|&r| Account::CausalInference(r)));
-        a
-    }
-}
-
-/// One of the compared accounts of the drift.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Account {
-    /// The free-energy estimator with this visuo-tactile reading (prediction-error
-    /// fusion).
-    FreeEnergy(VisuoTactile),
-    /// The causal-inference observer with this read-out.
-    CausalInference(Readout),
-}
-
-impl Account {
-    /// The name in tables: `fe_likelihood`, `fe_gated_fusion`, `bci_selection`,
-    /// `bci_averaging`, `bci_matching`.
-    pub fn name(self) -> String {
-        match self {
-            Account::FreeEnergy(v) => format!("fe_{}", super::serde_name(&v)),
-            Account::CausalInference(r) => format!("bci_{}", r.name()),
-        }
-    }
-
-    /// A label for figures and printed tables.
-    pub fn label(self) -> String {
-        match self {
-            Account::FreeEnergy(VisuoTactile::Likelihood) => "FE likelihood".to_owned(),
-            Account::FreeEnergy(VisuoTactile::GatedFusion) => "FE gated fusion".to_owned(),
-            Account::CausalInference(r) => format!("BCI {}", r.name()),
-        }
-    }
-}
-
-impl Serialize for Account {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        s.serialize_str(&self.name())
-    }
-}
+use serde::Serialize;
 
 /// The drift of one trial of one account at one stimulation time.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -338,44 +168,15 @@ pub fn intermediate_fraction(values: &[f64]) -> f64 {
     values.iter().filter(|&&v| v > lo && v < hi).count() as f64 / values.len() as f64
 }
 
-/// One stroke that was both seen and felt: its onsets from the stroke's scheduled
-/// visual start, and when the observer had both.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct StrokePair {
-    touch: TouchTimes,
-    available_s: f64,
-}
-
-/// The seen-and-felt strokes of a simulated trial, in order: each detected visual onset
-/// paired with the first tactile onset within its stroke's period (from its scheduled
-/// visual start to the next).
-fn stroke_pairs(stream: &Stream) -> Vec<StrokePair> {
-    let (mut visual, mut tactile) = (Vec::new(), Vec::new());
-    for tick in stream.ticks() {
-        for e in &tick.truth.touch_events {
-            if e.edge == Edge::Onset {
-                match e.sense {
-                    Sense::Visual => visual.push((e.stroke as usize, e.time_s)),
-                    Sense::Tactile => tactile.push(e.time_s),
-                }
-            }
-        }
-    }
-    let starts = stream.world().experimenter().schedule().visual_starts_s();
-    let period = stream.world().config().experimenter.stroke.period_s;
-    visual
-        .into_iter()
-        .filter_map(|(k, seen)| {
-            let start = *starts.get(k)?;
-            let end = starts.get(k + 1).copied().unwrap_or(start + period);
-            let felt = tactile.iter().copied().find(|&t| t >= start && t < end)?;
-            Some(StrokePair {
-                touch: TouchTimes {
-                    seen_s: seen - start,
-                    felt_s: felt - start,
-                },
-                available_s: seen.max(felt),
-            })
+/// The observer's stroke of each stroke that was both seen and felt (the stream's
+/// [`TouchLog::pairs`]): its onsets measured from the stroke's scheduled visual start.
+fn observer_strokes(touch: &TouchLog) -> Vec<TouchTimes> {
+    touch
+        .pairs()
+        .iter()
+        .map(|p| TouchTimes {
+            seen_s: p.seen_s - p.start_s,
+            felt_s: p.felt_s - p.start_s,
         })
         .collect()
 }
@@ -430,8 +231,11 @@ pub fn compare(
                 condition: describe(c),
                 source: Box::new(e),
             };
-            let stream = lab.stream(&first).map_err(|e| failed(&first, e))?;
-            let pairs = stroke_pairs(&stream);
+            let stream = lab
+                .stream(seed, synchrony)
+                .map_err(|e| failed(&first, e))?;
+            let touch = stream.touch_log();
+            let strokes = observer_strokes(touch);
             let mut rows = Vec::new();
             for &distance_cm in &compare.distances_cm {
                 for &account in &accounts {
@@ -446,17 +250,20 @@ pub fn compare(
                                 .iter()
                                 .map(|&t| {
                                     let at = settle_s + t + 1e-9;
-                                    (fe_drift(&outcome.steps, at, compare.fe_window_s), f64::NAN)
+                                    (
+                                        fe_drift(outcome.record.as_ref(), at, compare.fe_window_s),
+                                        f64::NAN,
+                                    )
                                 })
                                 .collect()
                         }
                         Account::CausalInference(readout) => {
-                            let stimuli: Vec<Stimulus> = pairs
+                            let stimuli: Vec<Stimulus> = strokes
                                 .iter()
-                                .map(|p| Stimulus {
+                                .map(|&touch| Stimulus {
                                     real_hand_cm: 0.0,
                                     rubber_hand_cm: distance_cm,
-                                    touch: Some(p.touch),
+                                    touch: Some(touch),
                                 })
                                 .collect();
                             let c = condition(distance_cm, VisuoTactile::Likelihood);
@@ -465,7 +272,7 @@ pub fn compare(
                             times
                                 .iter()
                                 .map(|&t| {
-                                    let k = strokes_by(&pairs, settle_s + t + 1e-9) as usize;
+                                    let k = touch.pairs_by(settle_s + t + 1e-9);
                                     match k.checked_sub(1).and_then(|i| reads.get(i)) {
                                         Some(r) => (r.drift_cm, r.estimates.p_common_posterior),
                                         None => (0.0, compare.bci.p_common),
@@ -481,7 +288,7 @@ pub fn compare(
                             synchrony,
                             seed,
                             stimulation_s: t,
-                            strokes: strokes_by(&pairs, settle_s + t + 1e-9),
+                            strokes: touch.pairs_by(settle_s + t + 1e-9) as u32,
                             drift_cm,
                             relative_drift: drift_cm / distance_cm,
                             posterior_common,
@@ -498,9 +305,12 @@ pub fn compare(
 
 /// The free-energy drift read out at time `at_s`: its mean over the steps in
 /// (`at_s − window_s`, `at_s`], or the last step's drift at or before `at_s` when that
-/// window holds no step (`window_s` = 0: the instant value).
-fn fe_drift(steps: &[StepRecord], at_s: f64, window_s: f64) -> f64 {
-    let upto = || steps.iter().take_while(|s| s.time_s <= at_s);
+/// window holds no step (`window_s` = 0: the instant value); 0 without a record.
+fn fe_drift(record: Option<&TrialRecord>, at_s: f64, window_s: f64) -> f64 {
+    let Some(record) = record else {
+        return 0.0;
+    };
+    let upto = || record.world().iter().take_while(|s| s.time_s <= at_s);
     let (sum, n) = upto()
         .filter(|s| s.time_s > at_s - window_s)
         .fold((0.0, 0usize), |(sum, n), s| (sum + s.drift_cm, n + 1));
@@ -509,11 +319,6 @@ fn fe_drift(steps: &[StepRecord], at_s: f64, window_s: f64) -> f64 {
     } else {
         upto().last().map_or(0.0, |s| s.drift_cm)
     }
-}
-
-/// Strokes seen and felt by time `t_s`.
-fn strokes_by(pairs: &[StrokePair], t_s: f64) -> u32 {
-    pairs.iter().filter(|p| p.available_s <= t_s).count() as u32
 }
 
 /// Mean, spread and the two shape measures per account, distance, synchrony and
@@ -566,7 +371,7 @@ pub fn summarise_compare(rows: &[CompareRow]) -> Vec<CompareSummary> {
 #[cfg(test)]
 mod tests {
     #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
-    use super::*;
+    use crate::*;
 
     #[test]
     fn bimodality_of_known_shapes() {

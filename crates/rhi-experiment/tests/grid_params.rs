@@ -4,7 +4,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use rhi_sim::SimError;
-use rhi_sim::experiment::{
+use rhi_experiment::{
     Condition, EstimatorParams, ExperimentConfig, Lab, TrialOptions, summarise, sweep, write_csv,
 };
 use std::sync::OnceLock;

@@ -1,15 +1,15 @@
 //! Model-parameter overrides of a trial: the estimator parameters a grid may sweep
-//! (`[grid.params]` in a study file), carried by each [`Condition`](super::Condition) and
+//! (`[grid.params]` in a study file), carried by each [`Condition`](crate::Condition) and
 //! written as columns of the trial table.
 //!
 //! Only estimator parameters can be swept: they change neither the simulated world nor
 //! g_v, so one world stream per seed and synchrony still serves every trial of a sweep
-//! ([`Lab::stream`](super::Lab::stream)) and a parameter sweep costs no extra world
+//! ([`Lab::stream`](crate::Lab::stream)) and a parameter sweep costs no extra world
 //! simulation. Parameters of the world, of g_v learning or of the trial protocol
 //! (`world.*`, `learn.*`, `trial.*`) would change the stream or g_v: they are rejected with
 //! [`SimError::Config`]; run one study file (one lab) per value instead.
 
-use crate::SimError;
+use rhi_sim::SimError;
 use rhi_core::fe::EstimatorConfig;
 use serde::ser::SerializeStruct;
 use serde::{Deserialize, Serialize};
@@ -23,7 +23,7 @@ pub const SWEEPABLE: [&str; 5] = ["a1", "b1", "a2", "b2", "lambda"];
 /// value (for the trial's reading, see [`ExperimentConfig::estimator_for`]). Default: no
 /// override.
 ///
-/// [`ExperimentConfig::estimator_for`]: super::ExperimentConfig::estimator_for
+/// [`ExperimentConfig::estimator_for`]: crate::ExperimentConfig::estimator_for
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct EstimatorParams {

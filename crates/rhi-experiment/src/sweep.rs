@@ -1,14 +1,13 @@
 //! Many trials at once: a grid of conditions run in parallel with rayon, and the summary
 //! per condition.
 
-use super::config::Condition;
-use super::params::EstimatorParams;
-use super::runner::{Lab, TrialOptions, TrialRow};
-use super::serde_name;
-use crate::SimError;
+use crate::config::Condition;
+use crate::params::EstimatorParams;
+use crate::runner::{Lab, TrialOptions, TrialRow};
+use crate::serde_name;
+use rhi_sim::SimError;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use std::path::Path;
 
 /// Runs one trial per condition, in parallel, and returns the rows in the order of
 /// `conditions` (so the table is the same whatever the number of threads). `progress` is
@@ -45,7 +44,9 @@ pub fn sweep(
         .par_iter()
         .map(|group| {
             let first = &conditions[group[0]];
-            let stream = lab.stream(first).map_err(|e| failed(first, e))?;
+            let stream = lab
+                .stream(first.seed, first.synchrony)
+                .map_err(|e| failed(first, e))?;
             group
                 .par_iter()
                 .map(|&i| {
@@ -92,11 +93,11 @@ pub struct Summary {
     /// Distance, cm.
     pub distance_cm: f64,
     /// Side of the fake arm.
-    pub side: crate::fake_arm::Side,
+    pub side: rhi_sim::fake_arm::Side,
     /// Modality.
     pub modality: rhi_core::fe::Modality,
     /// Synchrony.
-    pub synchrony: crate::experimenter::Synchrony,
+    pub synchrony: rhi_sim::experimenter::Synchrony,
     /// Visuo-tactile reading.
     pub variant: rhi_core::fe::VisuoTactile,
     /// The estimator parameters the condition overrode.
@@ -205,35 +206,4 @@ pub fn mean_sd(values: &[f64]) -> (f64, f64) {
     }
     let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
     (mean, var.sqrt())
-}
-
-/// Writes rows as CSV with a header (the columns of [`TrialRow`], enums by serde name).
-///
-/// # Errors
-/// [`SimError::Io`] naming the file.
-pub fn write_csv<T: Serialize>(rows: &[T], path: &Path) -> Result<(), SimError> {
-    let io = |e: std::io::Error| SimError::Io {
-        path: path.to_path_buf(),
-        source: e,
-    };
-    let mut w = csv::Writer::from_path(path).map_err(|e| io(e.into()))?;
-    for r in rows {
-        w.serialize(r).map_err(|e| io(e.into()))?;
-    }
-    w.flush().map_err(io)
-}
-
-/// Writes rows as a JSON array of objects.
-///
-/// # Errors
-/// [`SimError::Io`] naming the file.
-pub fn write_json<T: Serialize>(rows: &[T], path: &Path) -> Result<(), SimError> {
-    let text = serde_json::to_string_pretty(rows).map_err(|e| SimError::Io {
-        path: path.to_path_buf(),
-        source: e.into(),
-    })?;
-    std::fs::write(path, text + "\n").map_err(|source| SimError::Io {
-        path: path.to_path_buf(),
-        source,
-    })
 }

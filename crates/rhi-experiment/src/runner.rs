@@ -1,20 +1,21 @@
 //! One trial of SPEC.md §4, and the [`Lab`] that runs trials with one learned g_v.
 
-use super::config::{Condition, ExperimentConfig};
-use super::params::EstimatorParams;
-use super::serde_name;
-use crate::SimError;
-use crate::experimenter::Synchrony;
-use crate::experimenter::{Edge, Sense};
-use crate::fake_arm::{FakeArm, FakeArmConfig};
-use crate::learn::LearnedGv;
-use crate::log::{self, TrialLog};
-use crate::world::{Tick, World, WorldConfig};
-use rhi_core::fe::{Estimator, Modality, Sensations, State};
+use crate::config::{Condition, ExperimentConfig};
+use crate::params::EstimatorParams;
+use crate::record::{StepWorld, TrialRecord};
+use crate::trial_log;
+use rhi_core::fe::{Estimator, Modality, Sensations};
 use rhi_core::gp::GaussianProcess;
+use rhi_sim::SimError;
+use rhi_sim::experimenter::Synchrony;
+use rhi_sim::fake_arm::FakeArmConfig;
+use rhi_sim::learn::LearnedGv;
+use rhi_sim::log::TrialLog;
+use rhi_sim::perception::Sense;
+use rhi_sim::stream::WorldStream;
+use rhi_sim::world::{World, WorldConfig};
 use serde::{Deserialize, Serialize};
-use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// One row of the result table: the outcome of one trial.
 ///
@@ -26,11 +27,11 @@ pub struct TrialRow {
     /// Distance between the real and the fake end-effector, cm.
     pub distance_cm: f64,
     /// The fake arm's side.
-    pub side: crate::fake_arm::Side,
+    pub side: rhi_sim::fake_arm::Side,
     /// The modality of the stimulation phase.
     pub modality: Modality,
     /// Synchronous or asynchronous stroking.
-    pub synchrony: crate::experimenter::Synchrony,
+    pub synchrony: rhi_sim::experimenter::Synchrony,
     /// The visuo-tactile reading.
     pub variant: rhi_core::fe::VisuoTactile,
     /// The trial's seed.
@@ -90,44 +91,14 @@ impl Serialize for TrialRow {
     }
 }
 
-/// One estimator step of a recorded trial (what the time-course figure draws).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct StepRecord {
-    /// Trial time, s.
-    pub time_s: f64,
-    /// The true angles of the estimated joints x, rad.
-    pub x_true_rad: Vec<f64>,
-    /// The belief x̂, rad.
-    pub belief_rad: Vec<f64>,
-    /// The prior μ_x, rad.
-    pub prior_rad: Vec<f64>,
-    /// Prior error units e_x.
-    pub e_x: Vec<f64>,
-    /// Proprioceptive error units e_p.
-    pub e_p: Vec<f64>,
-    /// Visuo-tactile error units e_vt (1 for `likelihood`, 2 for `gated_fusion`).
-    pub e_vt: Vec<f64>,
-    /// g_v(x̂), normalised image units.
-    pub g_v: [f64; 2],
-    /// g_t(x̂).
-    pub g_t: f64,
-    /// Tactile activation s_t.
-    pub touch: f64,
-    /// Seen touch location o_v, normalised image units.
-    pub seen_touch: Option<[f64; 2]>,
-    /// Negative free energy as the estimator reports it.
-    pub free_energy: f64,
-    /// Drift toward the fake arm at this step, cm.
-    pub drift_cm: f64,
-}
-
 /// What a trial returns.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrialOutcome {
     /// The result row.
     pub row: TrialRow,
-    /// Every step, when recording was asked for.
-    pub steps: Vec<StepRecord>,
+    /// Every step (the estimator's trace and the world's side of each step), when
+    /// recording was asked for.
+    pub record: Option<TrialRecord>,
     /// The true estimated joints at the end, rad.
     pub x_true_rad: Vec<f64>,
     /// The final belief, rad.
@@ -139,7 +110,7 @@ pub struct TrialOutcome {
 /// What to keep of a trial besides its row.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct TrialOptions {
-    /// Keep every step ([`TrialOutcome::steps`]).
+    /// Keep every step ([`TrialOutcome::record`]).
     pub record: bool,
     /// Write every time series to this MCAP file.
     pub mcap: Option<PathBuf>,
@@ -160,7 +131,7 @@ impl Lab {
     pub fn new(config: ExperimentConfig) -> Result<Self, SimError> {
         config.validate()?;
         let world = World::new(config.world.clone())?;
-        let gv = crate::learn::learn_gv(world.arm(), world.camera(), &config.learn)?;
+        let gv = rhi_sim::learn::learn_gv(world.arm(), world.camera(), &config.learn)?;
         Ok(Self { config, gv })
     }
 
@@ -184,7 +155,7 @@ impl Lab {
     /// `estimator.n_joints` wide; errors of the GP fit.
     pub fn with_training_set(
         config: ExperimentConfig,
-        data: crate::learn::TrainingSet,
+        data: rhi_sim::learn::TrainingSet,
     ) -> Result<Self, SimError> {
         config.validate()?;
         let n = data.x_measured.len();
@@ -210,7 +181,7 @@ impl Lab {
                 ),
             });
         }
-        let (gp, fit) = crate::learn::fit_gp(&data)?;
+        let (gp, fit) = rhi_sim::learn::fit_gp(&data)?;
         Ok(Self {
             config,
             gv: LearnedGv { gp, fit, data },
@@ -232,37 +203,43 @@ impl Lab {
         &self.gv.gp
     }
 
-    /// The world configuration of a condition: the lab's world with the condition's
-    /// distance, side, synchrony and seed, stroking from the end of the settle phase.
-    pub fn world_config(&self, c: &Condition) -> WorldConfig {
+    /// The world of one seed and synchrony: the lab's world stroked with `synchrony` from
+    /// the end of the settle phase, every random stream seeded with `seed`. Its fake arm is
+    /// the lab's (`world.fake_arm`); a condition's fake arm is a view on the stream
+    /// ([`WorldStream::fake_view`]), which changes nothing else of it.
+    pub fn stream_config(&self, seed: u64, synchrony: Synchrony) -> WorldConfig {
         let mut w = self.config.world.clone();
-        w.fake_arm.distance_cm = c.distance_cm;
-        w.fake_arm.side = c.side;
-        w.experimenter.synchrony = c.synchrony;
+        w.experimenter.synchrony = synchrony;
         w.experimenter.start_s = self.config.trial.settle_s;
-        w.seed = c.seed;
+        w.seed = seed;
         w
     }
 
-    /// Simulates the world of seed `seed` and synchrony `synchrony` for a whole trial: the
-    /// physics, the skin and the brushes, with the fake arm of `c` (any distance: see
-    /// [`World::fake_observations`]).
+    /// The world of a condition with its own fake arm in place (for pictures of the
+    /// scene): [`Lab::stream_config`] with the condition's distance and side.
+    pub fn world_config(&self, c: &Condition) -> WorldConfig {
+        let mut w = self.stream_config(c.seed, c.synchrony);
+        w.fake_arm = self.fake_arm(c);
+        w
+    }
+
+    /// The fake arm of a condition: the lab's, at the condition's distance and side.
+    pub fn fake_arm(&self, c: &Condition) -> FakeArmConfig {
+        FakeArmConfig {
+            distance_cm: c.distance_cm,
+            side: c.side,
+            ..self.config.world.fake_arm.clone()
+        }
+    }
+
+    /// Simulates the world of `seed` and `synchrony` for a whole trial (the physics, the
+    /// skin, the brushes and their touch events), shared by every distance, side,
+    /// modality, reading and parameter set of that seed and synchrony.
     ///
     /// # Errors
     /// Errors of the world.
-    pub fn stream(&self, c: &Condition) -> Result<Stream, SimError> {
-        let mut world = World::new(self.world_config(c))?;
-        let n = self.n_ticks();
-        let mut ticks = Vec::with_capacity(n);
-        for _ in 0..n {
-            ticks.push(world.tick()?);
-        }
-        Ok(Stream {
-            seed: c.seed,
-            synchrony: c.synchrony,
-            world,
-            ticks,
-        })
+    pub fn stream(&self, seed: u64, synchrony: Synchrony) -> Result<WorldStream, SimError> {
+        WorldStream::simulate(self.stream_config(seed, synchrony), self.n_ticks())
     }
 
     /// Estimator steps of a trial.
@@ -283,7 +260,7 @@ impl Lab {
         condition: &Condition,
         options: &TrialOptions,
     ) -> Result<TrialOutcome, SimError> {
-        let stream = self.stream(condition)?;
+        let stream = self.stream(condition.seed, condition.synchrony)?;
         self.run_on(&stream, condition, options)
     }
 
@@ -295,14 +272,14 @@ impl Lab {
     /// synchrony.
     pub fn run_on(
         &self,
-        stream: &Stream,
+        stream: &WorldStream,
         condition: &Condition,
         options: &TrialOptions,
     ) -> Result<TrialOutcome, SimError> {
-        if stream.seed != condition.seed || stream.synchrony != condition.synchrony {
+        if stream.seed() != condition.seed || stream.synchrony() != condition.synchrony {
             return Err(SimError::Config {
                 key: "stream".to_owned(),
-                value: format!("seed {}, {:?}", stream.seed, stream.synchrony),
+                value: format!("seed {}, {:?}", stream.seed(), stream.synchrony()),
                 reason: format!(
                     "the condition needs seed {}, {:?}",
                     condition.seed, condition.synchrony
@@ -310,7 +287,7 @@ impl Lab {
             });
         }
         let mut log = match &options.mcap {
-            Some(path) => Some(open_log(path, condition, &self.config)?),
+            Some(path) => Some(trial_log::open(path, condition, &self.config)?),
             None => None,
         };
         let result = self.run_in(stream, condition, options, log.as_mut());
@@ -330,30 +307,20 @@ impl Lab {
 
     fn run_in(
         &self,
-        stream: &Stream,
+        stream: &WorldStream,
         c: &Condition,
         options: &TrialOptions,
         mut log: Option<&mut TrialLog>,
     ) -> Result<TrialOutcome, SimError> {
         let trial = &self.config.trial;
-        let world = &stream.world;
-        let arm = world.arm();
-        let fake_config = FakeArmConfig {
-            distance_cm: c.distance_cm,
-            side: c.side,
-            ..self.config.world.fake_arm.clone()
-        };
-        let (fake, seen) = world.fake_observations(&fake_config, stream.ticks.len())?;
-        let toward = fake.direction();
-        let drift_of = |x_hat: &[f64], x: &[f64]| -> Result<f64, SimError> {
-            let d = arm.end_effector_x(x_hat)? - arm.end_effector_x(x)?;
-            Ok(100.0 * (d.x * toward[0] + d.y * toward[1]))
-        };
+        let arm = stream.arm();
+        let view = stream.fake_view(&self.fake_arm(c))?;
+        let seen = view.seen();
 
         // The overrides change the estimator only: the stream stays the lab's.
         let mut est_config = self.config.estimator_with(c.variant, &c.params)?;
         est_config.modality = c.modality;
-        let x_true0 = world.home_x();
+        let x_true0 = stream.world().home_x();
         let x0: Vec<f64> = x_true0
             .iter()
             .map(|x| x + trial.initial_error_rad)
@@ -362,26 +329,20 @@ impl Lab {
         // SPEC.md §4: the settle phase always uses proprioception.
         estimator.set_modality(Modality::Proprioception);
 
-        let n_ticks = stream.ticks.len();
+        let ticks = stream.ticks();
+        let n_ticks = ticks.len();
         let settle_ticks = (trial.settle_s / self.config.estimator.dt_s).round() as usize;
-        let mut steps = Vec::with_capacity(if options.record { n_ticks } else { 0 });
+        // The record is kept for the caller, or for the log, which writes its last row.
+        let mut record = (options.record || log.is_some())
+            .then(|| TrialRecord::with_capacity(estimator.empty_trace(n_ticks), n_ticks));
         let mut settle_error_rad = f64::NAN;
-        let (mut tactile_onsets, mut visual_onsets) = (0u32, 0u32);
         let mut x_true = x_true0;
         let mut drift_cm = 0.0;
         let mut sensations = Sensations::proprioceptive(&x_true);
-        for (k, tick) in stream.ticks.iter().enumerate() {
+        for (k, tick) in ticks.iter().enumerate() {
             if k == settle_ticks {
                 settle_error_rad = max_abs_diff(estimator.state().belief(), &x_true);
                 estimator.set_modality(c.modality);
-            }
-            for e in &tick.truth.touch_events {
-                if e.edge == Edge::Onset {
-                    match e.sense {
-                        Sense::Tactile => tactile_onsets += 1,
-                        Sense::Visual => visual_onsets += 1,
-                    }
-                }
             }
             x_true.clone_from(&tick.truth.estimated_joints_rad);
             sensations.clone_from(&tick.sensations);
@@ -393,31 +354,28 @@ impl Lab {
                 estimator.equilibrate_error_units(&sensations)?;
             }
             let state = estimator.step(&sensations)?;
-            drift_cm = drift_of(state.belief(), &x_true)?;
-            if let Some(log) = log.as_deref_mut() {
-                log_step(log, world, tick, &sensations, &fake, state)?;
-            }
-            if options.record {
-                steps.push(StepRecord {
-                    time_s: tick.time_s,
-                    x_true_rad: x_true.clone(),
-                    belief_rad: state.belief().to_vec(),
-                    prior_rad: state.prior().to_vec(),
-                    e_x: state.e_x().to_vec(),
-                    e_p: state.e_p().to_vec(),
-                    e_vt: state.e_vt().to_vec(),
-                    g_v: *state.g_v(),
-                    g_t: state.g_t(),
-                    touch: sensations.touch,
-                    seen_touch: sensations.seen_touch,
-                    free_energy: state.free_energy(),
-                    drift_cm,
-                });
+            drift_cm = view.drift_cm(arm, state.belief(), &x_true)?;
+            if let Some(record) = record.as_mut() {
+                record.push(
+                    state,
+                    StepWorld {
+                        time_s: tick.time_s,
+                        x_true_rad: x_true.clone(),
+                        touch: sensations.touch,
+                        seen_touch: sensations.seen_touch,
+                        synchrony_s: sensations.synchrony_s,
+                        drift_cm,
+                    },
+                );
+                if let Some(log) = log.as_deref_mut() {
+                    trial_log::step(log, stream.world(), tick, &sensations, view.arm(), record)?;
+                }
             }
         }
         if settle_ticks >= n_ticks {
             settle_error_rad = max_abs_diff(estimator.state().belief(), &x_true);
         }
+        let touch = stream.touch_log();
         let belief = estimator.state().belief().to_vec();
         Ok(TrialOutcome {
             row: TrialRow {
@@ -431,40 +389,15 @@ impl Lab {
                 drift_cm,
                 relative_drift: drift_cm / c.distance_cm,
                 settle_error_rad,
-                tactile_onsets,
-                visual_onsets,
+                tactile_onsets: touch.onsets(Sense::Tactile),
+                visual_onsets: touch.onsets(Sense::Visual),
                 duration_s: trial.duration_s,
             },
-            steps,
+            record: record.filter(|_| options.record),
             x_true_rad: x_true,
             belief_rad: belief,
             log: None,
         })
-    }
-}
-
-/// The simulated world of one seed and synchrony over a whole trial, shared by every
-/// distance, side, modality and reading of that seed ([`Lab::stream`]).
-#[derive(Debug)]
-pub struct Stream {
-    seed: u64,
-    synchrony: Synchrony,
-    world: World,
-    ticks: Vec<Tick>,
-}
-
-impl Stream {
-    /// The seed of the simulated world.
-    pub fn seed(&self) -> u64 {
-        self.seed
-    }
-    /// The ticks, one per estimator step.
-    pub fn ticks(&self) -> &[Tick] {
-        &self.ticks
-    }
-    /// The world after the trial (its arm, camera, configuration).
-    pub fn world(&self) -> &World {
-        &self.world
     }
 }
 
@@ -473,152 +406,4 @@ fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
         .zip(b)
         .map(|(x, y)| (x - y).abs())
         .fold(0.0, f64::max)
-}
-
-fn open_log(path: &Path, c: &Condition, config: &ExperimentConfig) -> Result<TrialLog, SimError> {
-    let mut log = TrialLog::create(path)?;
-    let mut entries = BTreeMap::new();
-    entries.insert("distance_cm".to_owned(), c.distance_cm.to_string());
-    entries.insert("side".to_owned(), serde_name(&c.side));
-    entries.insert("modality".to_owned(), serde_name(&c.modality));
-    entries.insert("synchrony".to_owned(), serde_name(&c.synchrony));
-    entries.insert("variant".to_owned(), serde_name(&c.variant));
-    entries.insert("seed".to_owned(), c.seed.to_string());
-    for (name, value) in c.params.iter() {
-        entries.insert(format!("estimator.{name}"), value.to_string());
-    }
-    entries.insert(
-        "config".to_owned(),
-        serde_json::to_string(config).unwrap_or_default(),
-    );
-    log.write_metadata("rhi.trial", entries)?;
-    Ok(log)
-}
-
-fn log_step(
-    log: &mut TrialLog,
-    world: &World,
-    tick: &Tick,
-    sensations: &Sensations,
-    fake: &FakeArm,
-    state: &State,
-) -> Result<(), SimError> {
-    use log::messages as m;
-    use log::topics as t;
-    let time = tick.time_s;
-    let truth = &tick.truth;
-    let camera = world.camera();
-    log.write(
-        t::JOINTS_TRUE,
-        time,
-        &m::Joints {
-            angles_rad: truth.estimated_joints_rad.clone(),
-        },
-    )?;
-    log.write(
-        t::JOINTS_MEASURED,
-        time,
-        &m::Joints {
-            angles_rad: sensations.joints_rad.clone(),
-        },
-    )?;
-    log.write(
-        t::HAND_OWN_PX,
-        time,
-        &m::HandPixel::new(
-            camera,
-            &truth.end_effector_m.into(),
-            truth.own_hand_observed_px,
-        ),
-    )?;
-    log.write(
-        t::HAND_FAKE_PX,
-        time,
-        &m::HandPixel::new(
-            camera,
-            fake.end_effector(),
-            sensations.seen_touch.map(|o| camera.normalised_to_pixel(o)),
-        ),
-    )?;
-    log.write(
-        t::SKIN_PROXIMITY,
-        time,
-        &m::SkinProximity {
-            proximity: truth.proximity.clone(),
-            touch: sensations.touch,
-        },
-    )?;
-    for e in &truth.touch_events {
-        let kind = match (e.sense, e.edge) {
-            (Sense::Visual, Edge::Onset) => m::TouchKind::VisualOnset,
-            (Sense::Visual, Edge::Offset) => m::TouchKind::VisualEnd,
-            (Sense::Tactile, Edge::Onset) => m::TouchKind::TactileOnset,
-            (Sense::Tactile, Edge::Offset) => m::TouchKind::TactileEnd,
-        };
-        log.write(
-            t::TOUCH_EVENTS,
-            e.time_s,
-            &m::TouchEvent {
-                kind,
-                time_s: e.time_s,
-                stroke: None,
-            },
-        )?;
-    }
-    let ee = world
-        .arm()
-        .end_effector_x(state.belief())
-        .ok()
-        .map(|p| [p.x, p.y, p.z]);
-    log.write(
-        t::ESTIMATOR_BELIEF,
-        time,
-        &m::Belief {
-            x_hat_rad: state.belief().to_vec(),
-            end_effector_m: ee,
-        },
-    )?;
-    log.write(
-        t::ESTIMATOR_PRIOR,
-        time,
-        &m::Prior {
-            mu_x_rad: state.prior().to_vec(),
-        },
-    )?;
-    log.write(
-        t::ESTIMATOR_ERRORS,
-        time,
-        &m::ErrorUnits {
-            e_x: state.e_x().to_vec(),
-            e_p: state.e_p().to_vec(),
-            e_v: state.e_v().to_vec(),
-            e_vt: state.e_vt().to_vec(),
-        },
-    )?;
-    let g_v = *state.g_v();
-    log.write(
-        t::ESTIMATOR_G_V,
-        time,
-        &m::VisualPrediction {
-            normalised: g_v,
-            pixel_uv: camera.normalised_to_pixel(g_v),
-        },
-    )?;
-    log.write(
-        t::ESTIMATOR_G_T,
-        time,
-        &m::TouchLikelihood {
-            g_t: state.g_t(),
-            s_t: sensations.touch,
-            synchrony_s: sensations.synchrony_s,
-        },
-    )?;
-    log.write(
-        t::ESTIMATOR_FREE_ENERGY,
-        time,
-        &m::FreeEnergy {
-            f: state.free_energy(),
-        },
-    )?;
-    Ok(())
 }

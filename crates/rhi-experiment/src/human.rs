@@ -1,12 +1,12 @@
 //! The human proprioceptive drift of the paper's Table I, the target of the calibration
 //! and the comparison of `rhi replicate`.
 
-use crate::SimError;
+use rhi_sim::SimError;
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
 /// The paper's Table I as shipped with the project (`data/table1_proprioceptive_drift.csv`).
-pub const TABLE1_CSV: &str = include_str!("../../../../data/table1_proprioceptive_drift.csv");
+pub const TABLE1_CSV: &str = include_str!("../data/table1_proprioceptive_drift.csv");
 
 /// One row of Table I: the human proprioceptive drift in one distance condition.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

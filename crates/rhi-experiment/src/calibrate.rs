@@ -13,12 +13,13 @@
 //! flat where the spatial window is closed), then Nelder–Mead (argmin) refines every fitted
 //! parameter. Everything is seeded, so the same options give the same numbers.
 
-use super::config::Condition;
-use super::human::HumanDrift;
-use super::runner::{Lab, Stream, TrialOptions};
-use super::sweep::mean_sd;
-use crate::SimError;
-use crate::experimenter::Synchrony;
+use crate::config::Condition;
+use crate::human::HumanDrift;
+use crate::runner::{Lab, TrialOptions};
+use crate::sweep::mean_sd;
+use rhi_sim::SimError;
+use rhi_sim::experimenter::Synchrony;
+use rhi_sim::stream::WorldStream;
 use argmin::core::{CostFunction, Executor, State};
 use argmin::solver::neldermead::NelderMead;
 use rayon::prelude::*;
@@ -131,7 +132,7 @@ pub struct Calibration {
 /// of the loss: only the estimator changes between evaluations.
 #[derive(Debug)]
 pub struct CalibrationWorlds {
-    streams: Vec<Stream>,
+    streams: Vec<WorldStream>,
 }
 
 impl CalibrationWorlds {
@@ -140,20 +141,9 @@ impl CalibrationWorlds {
     /// # Errors
     /// Errors of the world.
     pub fn new(lab: &Lab, seeds: u64, first_seed: u64) -> Result<Self, SimError> {
-        let side = lab.config().grid.sides.first().copied().unwrap_or_default();
         let streams = (0..seeds)
             .into_par_iter()
-            .map(|k| {
-                lab.stream(&Condition {
-                    distance_cm: 15.0,
-                    side,
-                    modality: Modality::Both,
-                    synchrony: Synchrony::Synchronous,
-                    variant: lab.config().estimator.visuo_tactile,
-                    seed: first_seed.wrapping_add(k),
-                    params: Default::default(),
-                })
-            })
+            .map(|k| lab.stream(first_seed.wrapping_add(k), Synchrony::Synchronous))
             .collect::<Result<Vec<_>, _>>()?;
         Ok(Self { streams })
     }

@@ -1,0 +1,209 @@
+//! The `[grid]` table: the conditions of `rhi sweep` and `rhi replicate` (SPEC.md §4).
+
+use crate::params::{EstimatorParams, parameter_name};
+use rhi_core::fe::{Modality, VisuoTactile};
+use rhi_sim::SimError;
+use rhi_sim::experimenter::Synchrony;
+use rhi_sim::fake_arm::Side;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// One condition of the experiment: one trial is run per condition.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Condition {
+    /// Distance between the real and the fake end-effector, cm.
+    pub distance_cm: f64,
+    /// Which side of the real arm the fake arm lies on.
+    pub side: Side,
+    /// Which terms drive the belief during stimulation.
+    pub modality: Modality,
+    /// Synchronous or asynchronous stroking.
+    pub synchrony: Synchrony,
+    /// The visuo-tactile reading.
+    pub variant: VisuoTactile,
+    /// Seed of the trial's world (sensor noise, the experimenter's delays).
+    pub seed: u64,
+    /// Estimator parameters overridden for this trial (a model-parameter sweep). Default
+    /// none: the lab's estimator.
+    #[serde(default, skip_serializing_if = "EstimatorParams::is_empty")]
+    pub params: EstimatorParams,
+}
+
+/// A grid of conditions: every combination of the lists, each with `seeds` seeds
+/// (`first_seed`, `first_seed + 1`, …). Every field says its default.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Grid {
+    /// Distances, cm. Default the robot's 10, 15, …, 40 (SPEC.md §4).
+    pub distances_cm: Vec<f64>,
+    /// Sides. Default medial only.
+    pub sides: Vec<Side>,
+    /// Modalities. Default all three.
+    pub modalities: Vec<Modality>,
+    /// Synchrony. Default synchronous and asynchronous.
+    pub synchrony: Vec<Synchrony>,
+    /// Visuo-tactile readings. Default the paper's (`likelihood`).
+    pub variants: Vec<VisuoTactile>,
+    /// Seeds per combination. Default 10.
+    pub seeds: u64,
+    /// First seed. Default 1.
+    pub first_seed: u64,
+    /// Estimator parameters to sweep, each with its values (`[grid.params]` in a study
+    /// file: `b1 = [30.0, 64.5, 90.0]`; a key may also be written `"estimator.b1"`).
+    /// Every combination of the values is run (keys in alphabetical order, the first
+    /// varying slowest) for every combination of the lists above. Sweepable:
+    /// [`SWEEPABLE`](crate::params::SWEEPABLE) (a1, b1, a2, b2, lambda); `world.*`,
+    /// `learn.*` and `trial.*` keys are rejected, because they change the world stream or
+    /// g_v that the sweep shares. Default none: the configuration's estimator.
+    pub params: BTreeMap<String, Vec<f64>>,
+}
+
+/// The robot's distances of SPEC.md §4, cm.
+pub const ROBOT_DISTANCES_CM: [f64; 7] = [10.0, 15.0, 20.0, 25.0, 30.0, 35.0, 40.0];
+
+impl Default for Grid {
+    fn default() -> Self {
+        Self {
+            distances_cm: ROBOT_DISTANCES_CM.to_vec(),
+            sides: vec![Side::Medial],
+            modalities: vec![
+                Modality::Proprioception,
+                Modality::VisuoTactile,
+                Modality::Both,
+            ],
+            synchrony: vec![Synchrony::Synchronous, Synchrony::Asynchronous],
+            variants: vec![VisuoTactile::Likelihood],
+            seeds: 10,
+            first_seed: 1,
+            params: BTreeMap::new(),
+        }
+    }
+}
+
+impl Grid {
+    /// Checks the lists.
+    ///
+    /// # Errors
+    /// [`SimError::Config`] naming the key.
+    pub fn validate(&self) -> Result<(), SimError> {
+        let empty = |key: &str| SimError::Config {
+            key: format!("grid.{key}"),
+            value: "[]".to_owned(),
+            reason: "must not be empty".to_owned(),
+        };
+        if self.distances_cm.is_empty() {
+            return Err(empty("distances_cm"));
+        }
+        if self.sides.is_empty() {
+            return Err(empty("sides"));
+        }
+        if self.modalities.is_empty() {
+            return Err(empty("modalities"));
+        }
+        if self.synchrony.is_empty() {
+            return Err(empty("synchrony"));
+        }
+        if self.variants.is_empty() {
+            return Err(empty("variants"));
+        }
+        if self.seeds == 0 {
+            return Err(SimError::Config {
+                key: "grid.seeds".to_owned(),
+                value: "0".to_owned(),
+                reason: "must be at least 1".to_owned(),
+            });
+        }
+        for &d in &self.distances_cm {
+            if !(d.is_finite() && d > 0.0 && d <= 500.0) {
+                return Err(SimError::Config {
+                    key: "grid.distances_cm".to_owned(),
+                    value: d.to_string(),
+                    reason: "every distance must be in (0, 500] cm".to_owned(),
+                });
+            }
+        }
+        let mut seen: Vec<&str> = Vec::new();
+        for (key, values) in &self.params {
+            let name = parameter_name(key)?;
+            let at = format!("grid.params.{key}");
+            if seen.contains(&name) {
+                return Err(SimError::Config {
+                    key: at,
+                    value: String::new(),
+                    reason: format!("parameter `{name}` is given twice"),
+                });
+            }
+            seen.push(name);
+            if values.is_empty() {
+                return Err(SimError::Config {
+                    key: at,
+                    value: "[]".to_owned(),
+                    reason: "must not be empty".to_owned(),
+                });
+            }
+            if let Some(v) = values.iter().find(|v| !v.is_finite()) {
+                return Err(SimError::Config {
+                    key: at,
+                    value: v.to_string(),
+                    reason: "every value must be finite".to_owned(),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Every combination of the swept parameters' values ([`Grid::params`]), in key order
+    /// with the first key varying slowest; one empty override without parameters. Keys
+    /// that name no sweepable parameter are skipped ([`Grid::validate`] rejects them).
+    pub fn param_sets(&self) -> Vec<EstimatorParams> {
+        let mut sets = vec![EstimatorParams::default()];
+        for (key, values) in &self.params {
+            let mut next = Vec::with_capacity(sets.len() * values.len());
+            for set in &sets {
+                for &v in values {
+                    let mut p = *set;
+                    if p.set(key, v).is_ok() {
+                        next.push(p);
+                    }
+                }
+            }
+            if !next.is_empty() {
+                sets = next;
+            }
+        }
+        sets
+    }
+
+    /// Every condition of the grid, in a fixed order (distance, side, modality, synchrony,
+    /// variant, parameter set ([`Grid::param_sets`]), seed: the last varies fastest).
+    #[must_use]
+    pub fn conditions(&self) -> Vec<Condition> {
+        let param_sets = self.param_sets();
+        let mut out = Vec::new();
+        for &distance_cm in &self.distances_cm {
+            for &side in &self.sides {
+                for &modality in &self.modalities {
+                    for &synchrony in &self.synchrony {
+                        for &variant in &self.variants {
+                            for &params in &param_sets {
+                                for k in 0..self.seeds {
+                                    out.push(Condition {
+                                        distance_cm,
+                                        side,
+                                        modality,
+                                        synchrony,
+                                        variant,
+                                        seed: self.first_seed.wrapping_add(k),
+                                        params,
+                                    });
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        out
+    }
+}
+

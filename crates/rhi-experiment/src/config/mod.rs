@@ -1,0 +1,227 @@
+//! What an experiment is made of: the estimator, the world, g_v learning, the trial
+//! protocol and the grid of conditions (SPEC.md §4), with TOML overrides.
+
+mod compare;
+mod grid;
+mod trial;
+
+pub use compare::{Account, CompareConfig};
+pub use grid::{Condition, Grid, ROBOT_DISTANCES_CM};
+pub use trial::TrialConfig;
+
+use crate::params::EstimatorParams;
+use rhi_core::fe::{EstimatorConfig, VisuoTactile};
+use rhi_sim::SimError;
+use rhi_sim::learn::LearnConfig;
+use rhi_sim::world::WorldConfig;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// A whole experiment. Every field says its default. In a TOML file every key is optional
+/// and overrides the preset's value.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ExperimentConfig {
+    /// Name of the estimator preset the `estimator` table overrides. Default `calibrated`.
+    pub preset: String,
+    /// The free-energy estimator. Default preset `calibrated`.
+    pub estimator: EstimatorConfig,
+    /// The simulated world (its fake-arm distance, synchrony and seed are set per
+    /// condition). Default [`WorldConfig::default`].
+    pub world: WorldConfig,
+    /// Learning g_v. Default [`LearnConfig::default`] (46 samples, the paper).
+    pub learn: LearnConfig,
+    /// The trial protocol. Default [`TrialConfig::default`].
+    pub trial: TrialConfig,
+    /// The conditions of `rhi sweep` and `rhi replicate`. Default [`Grid::default`].
+    pub grid: Grid,
+    /// The grid and the causal-inference observer of `rhi compare`. Default
+    /// [`CompareConfig::default`].
+    pub compare: CompareConfig,
+}
+
+impl Default for ExperimentConfig {
+    fn default() -> Self {
+        Self {
+            preset: "calibrated".to_owned(),
+            estimator: EstimatorConfig::default(),
+            world: WorldConfig::default(),
+            learn: LearnConfig::default(),
+            trial: TrialConfig::default(),
+            grid: Grid::default(),
+            compare: CompareConfig::default(),
+        }
+    }
+}
+
+impl ExperimentConfig {
+    /// The defaults with the estimator of preset `preset`.
+    ///
+    /// # Errors
+    /// [`SimError::Core`] with `UnknownPreset` for an unknown name.
+    pub fn with_preset(preset: &str) -> Result<Self, SimError> {
+        Ok(Self {
+            preset: preset.to_owned(),
+            estimator: EstimatorConfig::preset(preset)?,
+            ..Self::default()
+        })
+    }
+
+    /// Checks every part.
+    ///
+    /// # Errors
+    /// The first invalid value, naming its key.
+    pub fn validate(&self) -> Result<(), SimError> {
+        self.estimator.validate().map_err(|e| SimError::Config {
+            key: "estimator".to_owned(),
+            value: String::new(),
+            reason: e.to_string(),
+        })?;
+        if (self.estimator.dt_s * self.world.sensor_rate_hz - 1.0).abs() > 1e-9 {
+            return Err(SimError::Config {
+                key: "estimator.dt_s".to_owned(),
+                value: self.estimator.dt_s.to_string(),
+                reason: format!(
+                    "must equal the world's sensor period 1/world.sensor_rate_hz = {} s",
+                    1.0 / self.world.sensor_rate_hz
+                ),
+            });
+        }
+        self.learn.validate()?;
+        self.trial.validate()?;
+        self.grid.validate()?;
+        self.compare.validate()?;
+        for (key, values) in &self.grid.params {
+            for &value in values {
+                for &variant in &self.grid.variants {
+                    let mut p = EstimatorParams::default();
+                    p.set(key, value)?;
+                    self.estimator_with(variant, &p)
+                        .map_err(|e| SimError::Config {
+                            key: format!("grid.params.{key}"),
+                            value: value.to_string(),
+                            reason: e.to_string(),
+                        })?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The estimator of a trial with reading `reading` ([`ExperimentConfig::estimator_for`])
+    /// and the parameter overrides `params`, validated.
+    ///
+    /// # Errors
+    /// [`SimError::Core`] if the overridden configuration is invalid.
+    pub fn estimator_with(
+        &self,
+        reading: VisuoTactile,
+        params: &EstimatorParams,
+    ) -> Result<EstimatorConfig, SimError> {
+        let mut e = self.estimator_for(reading);
+        params.apply(&mut e);
+        e.validate()?;
+        Ok(e)
+    }
+
+    /// The estimator of a trial with visuo-tactile reading `reading`.
+    ///
+    /// The fitted values of preset `calibrated` belong to a reading (see
+    /// `rhi_core::fe::CALIBRATED_GATED_FUSION_A1`): where the configuration still holds the
+    /// preset's values for its own reading, a trial of the other reading gets the preset's
+    /// values for that one. Values set by the user (any a1 or b1 other than the preset's) are
+    /// kept as they are.
+    pub fn estimator_for(&self, reading: VisuoTactile) -> EstimatorConfig {
+        let mut e = self.estimator.clone();
+        if reading == e.visuo_tactile {
+            return e;
+        }
+        let own = EstimatorConfig::preset_for(&self.preset, e.visuo_tactile);
+        let other = EstimatorConfig::preset_for(&self.preset, reading);
+        if let (Ok(own), Ok(other)) = (own, other) {
+            if own.a1 == e.a1 && own.b1 == e.b1 {
+                e.a1 = other.a1;
+                e.b1 = other.b1;
+            }
+        }
+        e.visuo_tactile = reading;
+        e
+    }
+
+    /// Reads a TOML file over preset `preset` (or the file's own `preset` key, which wins).
+    ///
+    /// Every key of the file is checked against the schema first, so that an unknown key or a
+    /// wrong type is reported with its key, line and the file; then the file's values are
+    /// laid over the preset and the result is validated.
+    ///
+    /// # Errors
+    /// [`SimError::Io`] if the file cannot be read; [`SimError::Config`] naming the file and
+    /// the key for anything wrong in it.
+    pub fn from_toml_file(path: &Path, preset: &str) -> Result<Self, SimError> {
+        let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Self::from_toml_str(&text, preset, &path.display().to_string())
+    }
+
+    /// [`ExperimentConfig::from_toml_file`] on text; `origin` names it in errors.
+    ///
+    /// # Errors
+    /// [`SimError::Config`] naming `origin` and the key.
+    pub fn from_toml_str(text: &str, preset: &str, origin: &str) -> Result<Self, SimError> {
+        let in_file = |key: String, value: String, reason: String| SimError::Config {
+            key: format!("{origin}: {key}"),
+            value,
+            reason,
+        };
+        // 1. The schema: unknown keys and wrong types, with toml's line and column.
+        toml::from_str::<Self>(text).map_err(|e| {
+            let key = e.message().to_owned();
+            let line = e
+                .span()
+                // 1-based: the newlines before the span's start, plus one.
+                .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
+            in_file(
+                line.map_or_else(|| "file".to_owned(), |l| format!("line {l}")),
+                String::new(),
+                key,
+            )
+        })?;
+        // 2. The values: the file's keys over the preset's.
+        let user: toml::Table = toml::from_str(text)
+            .map_err(|e| in_file("file".to_owned(), String::new(), e.message().to_owned()))?;
+        let preset = match user.get("preset") {
+            Some(toml::Value::String(p)) => p.clone(),
+            _ => preset.to_owned(),
+        };
+        let base = Self::with_preset(&preset)
+            .map_err(|e| in_file("preset".to_owned(), preset.clone(), e.to_string()))?;
+        let mut merged = toml::Table::try_from(&base)
+            .map_err(|e| in_file("preset".to_owned(), preset.clone(), e.to_string()))?;
+        merge(&mut merged, user);
+        let config: Self =
+            toml::Value::Table(merged)
+                .try_into()
+                .map_err(|e: toml::de::Error| {
+                    in_file("file".to_owned(), String::new(), e.to_string())
+                })?;
+        config.validate().map_err(|e| match e {
+            SimError::Config { key, value, reason } => in_file(key, value, reason),
+            other => in_file("file".to_owned(), String::new(), other.to_string()),
+        })?;
+        Ok(config)
+    }
+}
+
+/// Lays `over` onto `base`, table by table (arrays and scalars are replaced whole).
+fn merge(base: &mut toml::Table, over: toml::Table) {
+    for (key, value) in over {
+        match (base.get_mut(&key), value) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge(b, o),
+            (_, v) => {
+                base.insert(key, v);
+            }
+        }
+    }
+}

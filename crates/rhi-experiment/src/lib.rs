@@ -1,0 +1,49 @@
+//! rhi-experiment: the protocol layer of rhi (SPEC.md §4) — configuration and study
+//! files, conditions, the trial runner, sweeps, calibration, the fusion-vs-selection
+//! comparison, the human data of Table I, and every table with its CSV/JSON writers.
+//!
+//! It depends on [`rhi_core`] (the estimator, causal inference) and [`rhi_sim`] (the world
+//! alone); the facade `rhi`, its command and the Python bindings depend on it.
+//!
+//! Data flows one way: [`ExperimentConfig`] → [`Lab`] (the world and the learned g_v) →
+//! [`Lab::run_trial`] per [`Condition`] → [`TrialRow`]s → [`summarise`] / CSV / JSON.
+
+pub mod calibrate;
+pub mod compare;
+pub mod config;
+pub mod human;
+pub mod output;
+pub mod params;
+pub mod record;
+pub mod replicate;
+pub mod runner;
+pub mod sweep;
+pub mod tables;
+mod trial_log;
+
+pub use compare::{
+    CompareRow, CompareSummary, bimodality_coefficient, compare, intermediate_fraction,
+    summarise_compare,
+};
+pub use config::{
+    Account, CompareConfig, Condition, ExperimentConfig, Grid, ROBOT_DISTANCES_CM, TrialConfig,
+};
+pub use human::{HumanDrift, table1};
+pub use params::{EstimatorParams, SWEEPABLE, parameter_name};
+pub use record::{StepWorld, TrialRecord};
+pub use runner::{Lab, TrialOptions, TrialOutcome, TrialRow};
+pub use output::{write_csv, write_json};
+pub use replicate::{REPLICATION_FILES, Replication, replicate};
+pub use sweep::{Summary, describe, mean_sd, summarise, sweep};
+
+/// The serde name of a value (e.g. `"synchronous"` for [`Synchrony::Synchronous`]), as the
+/// tables and logs write it.
+///
+/// [`Synchrony::Synchronous`]: rhi_sim::experimenter::Synchrony::Synchronous
+pub fn serde_name<T: serde::Serialize>(value: &T) -> String {
+    match serde_json::to_value(value) {
+        Ok(serde_json::Value::String(s)) => s,
+        Ok(other) => other.to_string(),
+        Err(_) => "?".to_owned(),
+    }
+}

@@ -1,0 +1,181 @@
+//! The MCAP log of a trial (rhi_sim::log), written from the step record as the trial runs.
+
+use crate::config::{Condition, ExperimentConfig};
+use crate::record::TrialRecord;
+use crate::serde_name;
+use rhi_core::fe::Sensations;
+use rhi_sim::SimError;
+use rhi_sim::fake_arm::FakeArm;
+use rhi_sim::log::{TrialLog, messages as m, topics as t};
+use rhi_sim::perception::{Edge, Sense};
+use rhi_sim::world::{Tick, World};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// Creates the log of a trial of condition `c` and writes its metadata record `rhi.trial`
+/// (the condition, the overridden parameters and the whole configuration as JSON).
+///
+/// # Errors
+/// Errors of the log.
+pub(crate) fn open(
+    path: &Path,
+    c: &Condition,
+    config: &ExperimentConfig,
+) -> Result<TrialLog, SimError> {
+    let mut log = TrialLog::create(path)?;
+    let mut entries = BTreeMap::new();
+    entries.insert("distance_cm".to_owned(), c.distance_cm.to_string());
+    entries.insert("side".to_owned(), serde_name(&c.side));
+    entries.insert("modality".to_owned(), serde_name(&c.modality));
+    entries.insert("synchrony".to_owned(), serde_name(&c.synchrony));
+    entries.insert("variant".to_owned(), serde_name(&c.variant));
+    entries.insert("seed".to_owned(), c.seed.to_string());
+    for (name, value) in c.params.iter() {
+        entries.insert(format!("estimator.{name}"), value.to_string());
+    }
+    entries.insert(
+        "config".to_owned(),
+        serde_json::to_string(config).unwrap_or_default(),
+    );
+    log.write_metadata("rhi.trial", entries)?;
+    Ok(log)
+}
+
+/// Writes the messages of the last step of `record` (which used `tick` of the stream and
+/// the `sensations` built from it, with the fake arm `fake`).
+///
+/// # Errors
+/// Errors of the log.
+pub(crate) fn step(
+    log: &mut TrialLog,
+    world: &World,
+    tick: &Tick,
+    sensations: &Sensations,
+    fake: &FakeArm,
+    record: &TrialRecord,
+) -> Result<(), SimError> {
+    let k = record.len().saturating_sub(1);
+    let trace = record.trace();
+    let row = |s: rhi_core::fe::TraceSeries<'_>| s.row(k).unwrap_or_default().to_vec();
+    let time = tick.time_s;
+    let truth = &tick.truth;
+    let camera = world.camera();
+    log.write(
+        t::JOINTS_TRUE,
+        time,
+        &m::Joints {
+            angles_rad: truth.estimated_joints_rad.clone(),
+        },
+    )?;
+    log.write(
+        t::JOINTS_MEASURED,
+        time,
+        &m::Joints {
+            angles_rad: sensations.joints_rad.clone(),
+        },
+    )?;
+    log.write(
+        t::HAND_OWN_PX,
+        time,
+        &m::HandPixel::new(
+            camera,
+            &truth.end_effector_m.into(),
+            truth.own_hand_observed_px,
+        ),
+    )?;
+    log.write(
+        t::HAND_FAKE_PX,
+        time,
+        &m::HandPixel::new(
+            camera,
+            fake.end_effector(),
+            sensations.seen_touch.map(|o| camera.normalised_to_pixel(o)),
+        ),
+    )?;
+    log.write(
+        t::SKIN_PROXIMITY,
+        time,
+        &m::SkinProximity {
+            proximity: truth.proximity.clone(),
+            touch: sensations.touch,
+        },
+    )?;
+    for e in &truth.touch_events {
+        let kind = match (e.sense, e.edge) {
+            (Sense::Visual, Edge::Onset) => m::TouchKind::VisualOnset,
+            (Sense::Visual, Edge::Offset) => m::TouchKind::VisualEnd,
+            (Sense::Tactile, Edge::Onset) => m::TouchKind::TactileOnset,
+            (Sense::Tactile, Edge::Offset) => m::TouchKind::TactileEnd,
+        };
+        log.write(
+            t::TOUCH_EVENTS,
+            e.time_s,
+            &m::TouchEvent {
+                kind,
+                time_s: e.time_s,
+                stroke: None,
+            },
+        )?;
+    }
+    let belief = row(trace.belief());
+    let ee = world
+        .arm()
+        .end_effector_x(&belief)
+        .ok()
+        .map(|p| [p.x, p.y, p.z]);
+    log.write(
+        t::ESTIMATOR_BELIEF,
+        time,
+        &m::Belief {
+            x_hat_rad: belief,
+            end_effector_m: ee,
+        },
+    )?;
+    log.write(
+        t::ESTIMATOR_PRIOR,
+        time,
+        &m::Prior {
+            mu_x_rad: row(trace.prior()),
+        },
+    )?;
+    log.write(
+        t::ESTIMATOR_ERRORS,
+        time,
+        &m::ErrorUnits {
+            e_x: row(trace.e_x()),
+            e_p: row(trace.e_p()),
+            e_v: row(trace.e_v()),
+            e_vt: row(trace.e_vt()),
+        },
+    )?;
+    let g_v = row(trace.g_v());
+    let g_v = [
+        g_v.first().copied().unwrap_or(f64::NAN),
+        g_v.get(1).copied().unwrap_or(f64::NAN),
+    ];
+    log.write(
+        t::ESTIMATOR_G_V,
+        time,
+        &m::VisualPrediction {
+            normalised: g_v,
+            pixel_uv: camera.normalised_to_pixel(g_v),
+        },
+    )?;
+    log.write(
+        t::ESTIMATOR_G_T,
+        time,
+        &m::TouchLikelihood {
+            g_t: trace.g_t().get(k).copied().unwrap_or(f64::NAN),
+            s_t: sensations.touch,
+            synchrony_s: sensations.synchrony_s,
+        },
+    )?;
+    log.write(
+        t::ESTIMATOR_FREE_ENERGY,
+        time,
+        &m::FreeEnergy {
+            f: trace.free_energy().get(k).copied().unwrap_or(f64::NAN),
+        },
+    )?;
+    Ok(())
+}

@@ -1,7 +1,8 @@
 //! `rhi calibrate`: fit the visuo-tactile likelihood to the human drift of Table I.
 
 use super::common::{CliError, ConfigArgs, spinner};
-use rhi::experiment::calibrate::{CalibParam, CalibrationOptions, calibrate};
+use rhi::core::fe::Param;
+use rhi::experiment::calibrate::{CalibrationOptions, calibrate};
 use rhi::experiment::{Lab, human, table1};
 use std::path::PathBuf;
 
@@ -9,9 +10,10 @@ use std::path::PathBuf;
 pub struct Args {
     #[command(flatten)]
     config: ConfigArgs,
-    /// Parameters to fit (repeatable): b1, a1, b2. Default: b1 and a1.
-    #[arg(long = "fit", value_enum)]
-    fit: Vec<ParamArg>,
+    /// Parameters to fit (repeatable): any estimator parameter (a1, b1, a2, b2, lambda,
+    /// sigma_x, sigma_p, sigma_v, sigma_vt). Default: b1 and a1.
+    #[arg(long = "fit", value_parser = parse_param, value_name = "PARAM")]
+    fit: Vec<Param>,
     /// Seeds per distance.
     #[arg(long)]
     seeds: Option<u64>,
@@ -26,11 +28,14 @@ pub struct Args {
     json: bool,
 }
 
-#[derive(Debug, Clone, Copy, clap::ValueEnum)]
-enum ParamArg {
-    B1,
-    A1,
-    B2,
+/// An estimator parameter by its name in rhi-core's registry.
+fn parse_param(name: &str) -> Result<Param, String> {
+    Param::from_name(name).ok_or_else(|| {
+        format!(
+            "`{name}` is not an estimator parameter; known: {}",
+            Param::names()
+        )
+    })
 }
 
 pub fn run(args: Args) -> Result<(), CliError> {
@@ -39,15 +44,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
     let config = args.config.load_with_default("paper")?;
     let mut options = CalibrationOptions::default();
     if !args.fit.is_empty() {
-        options.params = args
-            .fit
-            .iter()
-            .map(|p| match p {
-                ParamArg::B1 => CalibParam::B1,
-                ParamArg::A1 => CalibParam::A1,
-                ParamArg::B2 => CalibParam::B2,
-            })
-            .collect();
+        options.params = args.fit.clone();
     }
     if let Some(s) = args.seeds {
         options.seeds = s;

@@ -1,8 +1,8 @@
 //! What every subcommand shares: the configuration options, errors, progress bars.
 
 use indicatif::{ProgressBar, ProgressStyle};
-use rhi::sim::SimError;
 use rhi::experiment::ExperimentConfig;
+use rhi::sim::SimError;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 

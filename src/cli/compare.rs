@@ -2,8 +2,8 @@
 //! selection (Bayesian causal inference) on the same simulated trials.
 
 use super::common::{CliError, ConfigArgs, out_dir, spinner, trials_bar};
-use rhi::report::{figures, tables};
 use rhi::experiment::{Lab, compare, summarise_compare, write_csv, write_json};
+use rhi::report::{figures, tables};
 use std::path::PathBuf;
 
 #[derive(Debug, clap::Args)]

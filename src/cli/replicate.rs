@@ -1,10 +1,10 @@
 //! `rhi replicate`: the README's main job.
 
 use super::common::{CliError, ConfigArgs, out_dir, spinner, trials_bar};
-use rhi::report::figures::{DriftPoint, camera_view_figure, drift_figure, time_course_figure};
-use rhi::report::{scene, tables};
 use rhi::experiment::tables::ComparisonRow;
 use rhi::experiment::{Condition, Lab, Replication, TrialOptions, replicate};
+use rhi::report::figures::{DriftPoint, camera_view_figure, drift_figure, time_course_figure};
+use rhi::report::{scene, tables};
 use rhi::sim::experimenter::Synchrony;
 use rhi_core::fe::Modality;
 use std::path::PathBuf;

@@ -1,8 +1,8 @@
 //! `rhi sweep --config FILE.toml`: any grid of conditions.
 
 use super::common::{CliError, ConfigArgs, out_dir, spinner, trials_bar};
-use rhi::report::tables;
 use rhi::experiment::{ExperimentConfig, Lab, summarise, sweep, write_csv, write_json};
+use rhi::report::tables;
 use std::path::PathBuf;
 
 #[derive(Debug, clap::Args)]

@@ -17,61 +17,22 @@ use crate::config::Condition;
 use crate::human::HumanDrift;
 use crate::runner::{Lab, TrialOptions};
 use crate::sweep::mean_sd;
-use rhi_sim::SimError;
-use rhi_sim::experimenter::Synchrony;
-use rhi_sim::stream::WorldStream;
 use argmin::core::{CostFunction, Executor, State};
 use argmin::solver::neldermead::NelderMead;
 use rayon::prelude::*;
-use rhi_core::fe::{EstimatorConfig, Modality};
+use rhi_core::fe::{EstimatorConfig, Modality, Param};
+use rhi_sim::SimError;
+use rhi_sim::experimenter::Synchrony;
+use rhi_sim::stream::WorldStream;
 use serde::{Deserialize, Serialize};
 use std::cell::Cell;
-
-/// A parameter the calibration can fit.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum CalibParam {
-    /// b1, the spatial width of the visuo-tactile likelihood, 1/(normalised image unit)².
-    B1,
-    /// a1, the amplitude of the spatial plausibility.
-    A1,
-    /// b2, the temporal width, 1/s².
-    B2,
-}
-
-impl CalibParam {
-    /// The parameter's name in the estimator configuration.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::B1 => "b1",
-            Self::A1 => "a1",
-            Self::B2 => "b2",
-        }
-    }
-
-    fn get(self, c: &EstimatorConfig) -> f64 {
-        match self {
-            Self::B1 => c.b1,
-            Self::A1 => c.a1,
-            Self::B2 => c.b2,
-        }
-    }
-
-    fn set(self, c: &mut EstimatorConfig, v: f64) {
-        match self {
-            Self::B1 => c.b1 = v,
-            Self::A1 => c.a1 = v,
-            Self::B2 => c.b2 = v,
-        }
-    }
-}
 
 /// How to calibrate. Every field says its default.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct CalibrationOptions {
-    /// The fitted parameters. Default b1 and a1.
-    pub params: Vec<CalibParam>,
+    /// The fitted parameters (any of rhi-core's registry, [`Param`]). Default b1 and a1.
+    pub params: Vec<Param>,
     /// Seeds per distance. Default 4.
     pub seeds: u64,
     /// First seed. Default 1.
@@ -88,7 +49,7 @@ pub struct CalibrationOptions {
 impl Default for CalibrationOptions {
     fn default() -> Self {
         Self {
-            params: vec![CalibParam::B1, CalibParam::A1],
+            params: vec![Param::B1, Param::A1],
             seeds: 4,
             first_seed: 1,
             b1_scan: vec![1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0, 400.0],
@@ -279,7 +240,7 @@ pub fn calibrate(
     };
     // 1. Scan b1 (if fitted): where the window is closed the loss is flat, which would stall
     //    a local search started there.
-    if options.params.contains(&CalibParam::B1) && !options.b1_scan.is_empty() {
+    if options.params.contains(&Param::B1) && !options.b1_scan.is_empty() {
         let mut best = (f64::INFINITY, base.b1);
         for &b1 in &options.b1_scan {
             let mut c = base.clone();

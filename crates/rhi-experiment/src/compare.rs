@@ -47,12 +47,12 @@ use crate::config::{Account, CompareConfig, Condition, ExperimentConfig};
 use crate::record::TrialRecord;
 use crate::runner::{Lab, TrialOptions};
 use crate::sweep::{describe, mean_sd};
-use rhi_sim::SimError;
-use rhi_sim::experimenter::Synchrony;
-use rhi_sim::perception::TouchLog;
 use rayon::prelude::*;
 use rhi_core::bci::{CausalInference, Stimulus, TouchTimes, simulate_trial};
 use rhi_core::fe::{Modality, VisuoTactile};
+use rhi_sim::SimError;
+use rhi_sim::experimenter::Synchrony;
+use rhi_sim::perception::TouchLog;
 use serde::Serialize;
 
 /// The drift of one trial of one account at one stimulation time.
@@ -231,9 +231,7 @@ pub fn compare(
                 condition: describe(c),
                 source: Box::new(e),
             };
-            let stream = lab
-                .stream(seed, synchrony)
-                .map_err(|e| failed(&first, e))?;
+            let stream = lab.stream(seed, synchrony).map_err(|e| failed(&first, e))?;
             let touch = stream.touch_log();
             let strokes = observer_strokes(touch);
             let mut rows = Vec::new();

@@ -29,11 +29,11 @@ pub use config::{
     Account, CompareConfig, Condition, ExperimentConfig, Grid, ROBOT_DISTANCES_CM, TrialConfig,
 };
 pub use human::{HumanDrift, table1};
+pub use output::{write_csv, write_json};
 pub use params::{EstimatorParams, SWEEPABLE, parameter_name};
 pub use record::{StepWorld, TrialRecord};
-pub use runner::{Lab, TrialOptions, TrialOutcome, TrialRow};
-pub use output::{write_csv, write_json};
 pub use replicate::{REPLICATION_FILES, Replication, replicate};
+pub use runner::{Lab, TrialOptions, TrialOutcome, TrialRow};
 pub use sweep::{Summary, describe, mean_sd, summarise, sweep};
 
 /// The serde name of a value (e.g. `"synchronous"` for [`Synchrony::Synchronous`]), as the

@@ -1,6 +1,7 @@
 //! Model-parameter overrides of a trial: the estimator parameters a grid may sweep
 //! (`[grid.params]` in a study file), carried by each [`Condition`](crate::Condition) and
-//! written as columns of the trial table.
+//! written as columns of the trial table. The parameters are rhi-core's one registry,
+//! [`Param`]: every parameter there can be swept, fitted and overridden by name.
 //!
 //! Only estimator parameters can be swept: they change neither the simulated world nor
 //! g_v, so one world stream per seed and synchrony still serves every trial of a sweep
@@ -9,51 +10,36 @@
 //! (`world.*`, `learn.*`, `trial.*`) would change the stream or g_v: they are rejected with
 //! [`SimError::Config`]; run one study file (one lab) per value instead.
 
+use rhi_core::fe::{EstimatorConfig, Param};
 use rhi_sim::SimError;
-use rhi_core::fe::EstimatorConfig;
-use serde::ser::SerializeStruct;
-use serde::{Deserialize, Serialize};
+use serde::de::{MapAccess, Visitor};
+use serde::ser::{SerializeMap, SerializeStruct};
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
-/// The estimator parameters a grid may sweep, in the order of the table's columns
-/// (SPEC.md §1): a1, b1 (spatial plausibility h_s), a2, b2 (temporal plausibility h_t),
-/// lambda (learning rate λ of the prior).
-pub const SWEEPABLE: [&str; 5] = ["a1", "b1", "a2", "b2", "lambda"];
+/// The parameters a grid may sweep, in the order of the table's columns: [`Param::ALL`].
+pub const SWEEPABLE: [Param; 9] = Param::ALL;
 
-/// Overrides of the estimator's scalar parameters for one trial; `None` keeps the lab's
-/// value (for the trial's reading, see [`ExperimentConfig::estimator_for`]). Default: no
-/// override.
+/// Overrides of the estimator's scalar parameters for one trial; an unset parameter keeps
+/// the lab's value (for the trial's reading, see [`ExperimentConfig::estimator_for`]).
+/// Default: no override. Serialised as a map of the overridden parameters' names to their
+/// values.
 ///
 /// [`ExperimentConfig::estimator_for`]: crate::ExperimentConfig::estimator_for
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct EstimatorParams {
-    /// Amplitude a1 of h_s, dimensionless.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub a1: Option<f64>,
-    /// Spatial width b1, 1/(normalised image unit)².
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub b1: Option<f64>,
-    /// Amplitude a2 of h_t, dimensionless.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub a2: Option<f64>,
-    /// Temporal width b2, 1/s².
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub b2: Option<f64>,
-    /// Learning rate λ of the prior, 1/s.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub lambda: Option<f64>,
+    values: [Option<f64>; Param::ALL.len()],
 }
 
-/// The parameter a grid key names: `"b1"` or `"estimator.b1"` → `"b1"`.
+/// The parameter a grid key names: `"b1"` or `"estimator.b1"` → [`Param::B1`].
 ///
 /// # Errors
 /// [`SimError::Config`] with key `grid.params.<key>`: a parameter of the world, of g_v
 /// learning or of the trial (it would change the simulated world that the sweep shares),
-/// or a name that is no sweepable estimator parameter.
-pub fn parameter_name(key: &str) -> Result<&'static str, SimError> {
+/// or a name that is no estimator parameter.
+pub fn parameter_name(key: &str) -> Result<Param, SimError> {
     let bare = key.strip_prefix("estimator.").unwrap_or(key);
-    if let Some(name) = SWEEPABLE.iter().find(|n| **n == bare) {
-        return Ok(name);
+    if let Some(p) = Param::from_name(bare) {
+        return Ok(p);
     }
     let section = key.split('.').next().unwrap_or(key);
     let reason = if key.contains('.') && ["world", "learn", "trial", "grid"].contains(&section) {
@@ -64,7 +50,7 @@ pub fn parameter_name(key: &str) -> Result<&'static str, SimError> {
     } else {
         format!(
             "not a sweepable estimator parameter; known: {} (optionally as `estimator.<name>`)",
-            SWEEPABLE.join(", ")
+            Param::names()
         )
     };
     Err(SimError::Config {
@@ -74,22 +60,24 @@ pub fn parameter_name(key: &str) -> Result<&'static str, SimError> {
     })
 }
 
+fn index(p: Param) -> usize {
+    Param::ALL.iter().position(|q| *q == p).unwrap_or(0)
+}
+
 impl EstimatorParams {
     /// Whether no parameter is overridden.
     pub fn is_empty(&self) -> bool {
-        self.iter().next().is_none()
+        self.values.iter().all(Option::is_none)
     }
 
-    /// The override of parameter `name` (one of [`SWEEPABLE`]), if any.
-    pub fn get(&self, name: &str) -> Option<f64> {
-        match name {
-            "a1" => self.a1,
-            "b1" => self.b1,
-            "a2" => self.a2,
-            "b2" => self.b2,
-            "lambda" => self.lambda,
-            _ => None,
-        }
+    /// The override of `param`, if any.
+    pub fn get(&self, param: Param) -> Option<f64> {
+        self.values[index(param)]
+    }
+
+    /// Overrides `param` with `value`.
+    pub fn insert(&mut self, param: Param, value: f64) {
+        self.values[index(param)] = Some(value);
     }
 
     /// Overrides the parameter of grid key `key` (see [`parameter_name`]) with `value`.
@@ -97,43 +85,23 @@ impl EstimatorParams {
     /// # Errors
     /// As [`parameter_name`].
     pub fn set(&mut self, key: &str, value: f64) -> Result<(), SimError> {
-        let slot = match parameter_name(key)? {
-            "a1" => &mut self.a1,
-            "b1" => &mut self.b1,
-            "a2" => &mut self.a2,
-            "b2" => &mut self.b2,
-            _ => &mut self.lambda,
-        };
-        *slot = Some(value);
+        self.insert(parameter_name(key)?, value);
         Ok(())
     }
 
-    /// The overridden parameters with their values, in the order of [`SWEEPABLE`].
-    pub fn iter(&self) -> impl Iterator<Item = (&'static str, f64)> + '_ {
-        SWEEPABLE
+    /// The overridden parameters with their values, in the order of [`Param::ALL`].
+    pub fn iter(&self) -> impl Iterator<Item = (Param, f64)> + '_ {
+        Param::ALL
             .iter()
-            .filter_map(|&name| self.get(name).map(|v| (name, v)))
+            .zip(&self.values)
+            .filter_map(|(p, v)| v.map(|v| (*p, v)))
     }
 
     /// Lays the overrides onto an estimator configuration.
     pub fn apply(&self, estimator: &mut EstimatorConfig) {
-        let EstimatorParams {
-            a1,
-            b1,
-            a2,
-            b2,
-            lambda,
-        } = *self;
-        let set = |slot: &mut f64, v: Option<f64>| {
-            if let Some(v) = v {
-                *slot = v;
-            }
-        };
-        set(&mut estimator.a1, a1);
-        set(&mut estimator.b1, b1);
-        set(&mut estimator.a2, a2);
-        set(&mut estimator.b2, b2);
-        set(&mut estimator.lambda, lambda);
+        for (p, v) in self.iter() {
+            p.set(estimator, v);
+        }
     }
 
     /// The overrides in words (`b1 = 30, lambda = 0.5`), empty without any.
@@ -149,12 +117,51 @@ impl EstimatorParams {
     /// # Errors
     /// The serializer's.
     pub(crate) fn serialize_fields<S: SerializeStruct>(&self, s: &mut S) -> Result<(), S::Error> {
-        for name in SWEEPABLE {
-            match self.get(name) {
-                Some(v) => s.serialize_field(name, &v)?,
-                None => s.skip_field(name)?,
+        for (p, v) in Param::ALL.iter().zip(&self.values) {
+            match v {
+                Some(v) => s.serialize_field(p.name(), v)?,
+                None => s.skip_field(p.name())?,
             }
         }
         Ok(())
+    }
+}
+
+impl Serialize for EstimatorParams {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        let mut map = serializer.serialize_map(None)?;
+        for (p, v) in self.iter() {
+            map.serialize_entry(p.name(), &v)?;
+        }
+        map.end()
+    }
+}
+
+impl<'de> Deserialize<'de> for EstimatorParams {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct ParamsVisitor;
+        impl<'de> Visitor<'de> for ParamsVisitor {
+            type Value = EstimatorParams;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                write!(f, "a map of estimator parameters ({})", Param::names())
+            }
+            fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Self::Value, A::Error> {
+                let mut out = EstimatorParams::default();
+                while let Some(key) = map.next_key::<String>()? {
+                    let value: Option<f64> = map.next_value()?;
+                    let param = Param::from_name(&key).ok_or_else(|| {
+                        serde::de::Error::custom(format!(
+                            "unknown estimator parameter `{key}`; known: {}",
+                            Param::names()
+                        ))
+                    })?;
+                    if let Some(v) = value {
+                        out.insert(param, v);
+                    }
+                }
+                Ok(out)
+            }
+        }
+        deserializer.deserialize_map(ParamsVisitor)
     }
 }

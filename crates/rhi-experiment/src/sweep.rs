@@ -5,8 +5,8 @@ use crate::config::Condition;
 use crate::params::EstimatorParams;
 use crate::runner::{Lab, TrialOptions, TrialRow};
 use crate::serde_name;
-use rhi_sim::SimError;
 use rayon::prelude::*;
+use rhi_sim::SimError;
 use serde::{Deserialize, Serialize};
 
 /// Runs one trial per condition, in parallel, and returns the rows in the order of

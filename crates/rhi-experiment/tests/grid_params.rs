@@ -3,10 +3,10 @@
 //! sweep's world replay still equals lone trials.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use rhi_sim::SimError;
 use rhi_experiment::{
     Condition, EstimatorParams, ExperimentConfig, Lab, TrialOptions, summarise, sweep, write_csv,
 };
+use rhi_sim::SimError;
 use std::sync::OnceLock;
 
 /// Short trials: 1 s settling, 2 s of stroking.

@@ -1,6 +1,7 @@
 //! Every mapping of a Rust error to a Python exception (polars' `error.rs` habit): the one
-//! hierarchy under `rhi.RhiError`, built once at import, and the functions that turn
-//! [`CoreError`] and [`SimError`] into it.
+//! hierarchy under `rhi.RhiError`, built once at import, and [`RhiErr`], the one error
+//! type of the bindings: it converts from [`CoreError`], [`SimError`] and [`PyErr`], so
+//! binding code uses `?` on any of them and returns [`RhiResult`].
 //!
 //! ```text
 //! RhiError(Exception)
@@ -204,6 +205,50 @@ fn sim_kind(e: &SimError) -> Kind {
     }
 }
 
+/// The one error type of the bindings (polars' `PyPolarsErr`): a Rust error of any crate
+/// of rhi, or a Python exception, turned into the `rhi.RhiError` hierarchy when it
+/// reaches Python.
+#[derive(Debug)]
+pub enum RhiErr {
+    /// An error of rhi-core (the GP, the estimator, causal inference).
+    Core(CoreError),
+    /// An error of rhi-sim or rhi-experiment (the world, the protocol, files).
+    Sim(SimError),
+    /// A Python exception (a conversion, a type error).
+    Py(PyErr),
+}
+
+/// The result of a binding.
+pub type RhiResult<T> = Result<T, RhiErr>;
+
+impl From<CoreError> for RhiErr {
+    fn from(e: CoreError) -> Self {
+        Self::Core(e)
+    }
+}
+
+impl From<SimError> for RhiErr {
+    fn from(e: SimError) -> Self {
+        Self::Sim(e)
+    }
+}
+
+impl From<PyErr> for RhiErr {
+    fn from(e: PyErr) -> Self {
+        Self::Py(e)
+    }
+}
+
+impl From<RhiErr> for PyErr {
+    fn from(e: RhiErr) -> Self {
+        match e {
+            RhiErr::Core(e) => core(e),
+            RhiErr::Sim(e) => sim(e),
+            RhiErr::Py(e) => e,
+        }
+    }
+}
+
 /// A [`CoreError`] as a Python exception.
 pub fn core(e: CoreError) -> PyErr {
     error(core_kind(&e), e.to_string())
@@ -218,9 +263,12 @@ pub fn sim(e: SimError) -> PyErr {
 /// Python as pyo3's `PanicException` (a `BaseException` that `except Exception` misses).
 /// Library code does not panic on user data; this is the last line of defence around
 /// third-party code (rapier, faer, rayon workers).
-pub fn guard<T>(what: &str, f: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
+pub fn guard<T, E>(what: &str, f: impl FnOnce() -> Result<T, E>) -> PyResult<T>
+where
+    RhiErr: From<E>,
+{
     match catch_unwind(AssertUnwindSafe(f)) {
-        Ok(result) => result,
+        Ok(result) => result.map_err(|e| PyErr::from(RhiErr::from(e))),
         Err(payload) => {
             let detail = payload
                 .downcast_ref::<&str>()

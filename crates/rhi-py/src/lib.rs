@@ -27,9 +27,9 @@ fn _rhi(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(estimator::preset_config, m)?)?;
     m.add_class::<world::PyWorld>()?;
     m.add_class::<experiment::PyLab>()?;
-    m.add_function(wrap_pyfunction!(experiment::experiment_config, m)?)?;
-    m.add_function(wrap_pyfunction!(experiment::load_study, m)?)?;
-    m.add_function(wrap_pyfunction!(experiment::lab_from_state, m)?)?;
+    m.add_function(wrap_pyfunction!(experiment::config::experiment_config, m)?)?;
+    m.add_function(wrap_pyfunction!(experiment::config::load_study, m)?)?;
+    m.add_function(wrap_pyfunction!(experiment::pickle::lab_from_state, m)?)?;
     m.add_class::<bci::PyCausalInference>()?;
     m.add_function(wrap_pyfunction!(bci::readouts, m)?)?;
     m.add_function(wrap_pyfunction!(compare::compare, m)?)?;

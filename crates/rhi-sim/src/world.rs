@@ -41,8 +41,8 @@ use crate::camera::{Camera, CameraConfig, CameraPose};
 use crate::experimenter::{
     Experimenter, ExperimenterConfig, brush_body, brush_collider, brush_pose,
 };
-use crate::perception::{SynchronyTracker, TactileEventDetector, TouchEvent, VisualEventDetector};
 use crate::fake_arm::{FakeArm, FakeArmConfig};
+use crate::perception::{SynchronyTracker, TactileEventDetector, TouchEvent, VisualEventDetector};
 use crate::robot::{
     Arm, ArmConfig, ChainSpec, FOREARM_LINK, PhysicsOptions, RobotPhysics, Shape, urdf,
 };

@@ -7,6 +7,7 @@
 //! with explicit Euler.
 //!
 //! - [`EstimatorConfig`]: every parameter, presets `paper` and `calibrated`;
+//! - [`Param`]: the registry of the scalar parameters that can be swept and fitted;
 //! - [`Sensations`]: what one step receives;
 //! - [`Estimator`]: [`Estimator::step`] and [`Estimator::run`], over any [`ForwardModel`];
 //! - [`State`], [`Trace`]: the state after a step, the record of a run.
@@ -15,6 +16,7 @@
 
 mod config;
 mod estimator;
+mod params;
 mod sensations;
 mod trace;
 
@@ -23,5 +25,6 @@ pub use config::{
     EstimatorConfig, Modality, PAPER_B1, VisuoTactile,
 };
 pub use estimator::{Estimator, State};
+pub use params::Param;
 pub use sensations::Sensations;
 pub use trace::{Trace, TraceSeries};

@@ -179,4 +179,3 @@ impl Serialize for Account {
         s.serialize_str(&self.name())
     }
 }
-

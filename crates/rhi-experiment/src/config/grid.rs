@@ -52,7 +52,8 @@ pub struct Grid {
     /// file: `b1 = [30.0, 64.5, 90.0]`; a key may also be written `"estimator.b1"`).
     /// Every combination of the values is run (keys in alphabetical order, the first
     /// varying slowest) for every combination of the lists above. Sweepable:
-    /// [`SWEEPABLE`](crate::params::SWEEPABLE) (a1, b1, a2, b2, lambda); `world.*`,
+    /// every [`Param`](rhi_core::fe::Param) (a1, b1, a2, b2, lambda, sigma_x, sigma_p,
+    /// sigma_v, sigma_vt; a variance is one value for all its components); `world.*`,
     /// `learn.*` and `trial.*` keys are rejected, because they change the world stream or
     /// g_v that the sweep shares. Default none: the configuration's estimator.
     pub params: BTreeMap<String, Vec<f64>>,
@@ -122,7 +123,7 @@ impl Grid {
                 });
             }
         }
-        let mut seen: Vec<&str> = Vec::new();
+        let mut seen: Vec<rhi_core::fe::Param> = Vec::new();
         for (key, values) in &self.params {
             let name = parameter_name(key)?;
             let at = format!("grid.params.{key}");
@@ -206,4 +207,3 @@ impl Grid {
         out
     }
 }
-

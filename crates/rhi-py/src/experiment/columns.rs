@@ -1,0 +1,193 @@
+//! Rust's tables as Python columns (dicts of numpy arrays and lists), from which
+//! python/rhi builds DataFrames without recomputing anything.
+
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use rhi_core::fe::Param;
+use rhi_experiment::{EstimatorParams, StepWorld, TrialRecord, TrialRow};
+use serde::Serialize;
+use serde_json::Value;
+
+use crate::conv;
+
+/// Rows of a table as columns: a column of numbers (JSON null = NaN, as serde writes a
+/// NaN) becomes a float64 array (int64 when every value is an integer), any other
+/// column a list of its values.
+pub(crate) fn columns<'py, T: Serialize>(
+    py: Python<'py>,
+    rows: &[T],
+) -> PyResult<Bound<'py, PyDict>> {
+    let values: Vec<Value> = rows.iter().map(conv::json_of).collect::<PyResult<_>>()?;
+    let d = PyDict::new(py);
+    let Some(Value::Object(first)) = values.first() else {
+        return Ok(d);
+    };
+    for key in first.keys() {
+        let col: Vec<&Value> = values
+            .iter()
+            .map(|v| v.get(key).unwrap_or(&Value::Null))
+            .collect();
+        let numeric = col.iter().all(|v| v.is_number() || v.is_null());
+        if numeric && col.iter().all(|v| v.is_i64()) {
+            let ints: Vec<i64> = col.iter().filter_map(|v| v.as_i64()).collect();
+            d.set_item(key, numpy::PyArray1::from_vec(py, ints))?;
+        } else if numeric {
+            let floats: Vec<f64> = col.iter().map(|v| v.as_f64().unwrap_or(f64::NAN)).collect();
+            d.set_item(key, conv::array1(py, &floats))?;
+        } else {
+            let list = PyList::empty(py);
+            for v in col {
+                list.append(conv::from_json(py, v)?)?;
+            }
+            d.set_item(key, list)?;
+        }
+    }
+    Ok(d)
+}
+
+/// The trial table as columns, in the order of TrialRow's fields.
+pub(crate) fn rows_dict<'py>(py: Python<'py>, rows: &[TrialRow]) -> PyResult<Bound<'py, PyDict>> {
+    rows_dict_with(py, rows, &[])
+}
+
+/// [`rows_dict`] with a column for each parameter of `always` even where no row overrides
+/// it (all NaN), so that every chunk of the same condition table has the same columns.
+pub(crate) fn rows_dict_with<'py>(
+    py: Python<'py>,
+    rows: &[TrialRow],
+    always: &[Param],
+) -> PyResult<Bound<'py, PyDict>> {
+    let n = rows.len();
+    let mut distance = Vec::with_capacity(n);
+    let mut side = Vec::with_capacity(n);
+    let mut modality = Vec::with_capacity(n);
+    let mut synchrony = Vec::with_capacity(n);
+    let mut variant = Vec::with_capacity(n);
+    let mut seed = Vec::with_capacity(n);
+    let mut drift = Vec::with_capacity(n);
+    let mut relative = Vec::with_capacity(n);
+    let mut settle = Vec::with_capacity(n);
+    let mut tactile = Vec::with_capacity(n);
+    let mut visual = Vec::with_capacity(n);
+    let mut duration = Vec::with_capacity(n);
+    for r in rows {
+        // Exhaustive on purpose: a new column of TrialRow fails to compile here.
+        let TrialRow {
+            distance_cm,
+            side: s,
+            modality: m,
+            synchrony: y,
+            variant: v,
+            seed: sd,
+            params: _,
+            drift_cm,
+            relative_drift,
+            settle_error_rad,
+            tactile_onsets,
+            visual_onsets,
+            duration_s,
+        } = r;
+        distance.push(*distance_cm);
+        side.push(conv::enum_name(s));
+        modality.push(conv::enum_name(m));
+        synchrony.push(conv::enum_name(y));
+        variant.push(conv::enum_name(v));
+        seed.push(*sd);
+        drift.push(*drift_cm);
+        relative.push(*relative_drift);
+        settle.push(*settle_error_rad);
+        tactile.push(i64::from(*tactile_onsets));
+        visual.push(i64::from(*visual_onsets));
+        duration.push(*duration_s);
+    }
+    let d = PyDict::new(py);
+    d.set_item("distance_cm", conv::array1(py, &distance))?;
+    d.set_item("side", side)?;
+    d.set_item("modality", modality)?;
+    d.set_item("synchrony", synchrony)?;
+    d.set_item("variant", variant)?;
+    d.set_item("seed", numpy::PyArray1::from_vec(py, seed))?;
+    set_param_columns(
+        &d,
+        py,
+        &rows.iter().map(|r| r.params).collect::<Vec<_>>(),
+        always,
+    )?;
+    d.set_item("drift_cm", conv::array1(py, &drift))?;
+    d.set_item("relative_drift", conv::array1(py, &relative))?;
+    d.set_item("settle_error_rad", conv::array1(py, &settle))?;
+    d.set_item("tactile_onsets", numpy::PyArray1::from_vec(py, tactile))?;
+    d.set_item("visual_onsets", numpy::PyArray1::from_vec(py, visual))?;
+    d.set_item("duration_s", conv::array1(py, &duration))?;
+    Ok(d)
+}
+
+/// One float column per estimator parameter that any row overrides (NaN where a row does
+/// not), in the order of `Param::ALL`.
+pub(crate) fn set_param_columns<'py>(
+    d: &Bound<'py, PyDict>,
+    py: Python<'py>,
+    params: &[EstimatorParams],
+    always: &[Param],
+) -> PyResult<()> {
+    for param in Param::ALL {
+        if always.contains(&param) || params.iter().any(|p| p.get(param).is_some()) {
+            let column: Vec<f64> = params
+                .iter()
+                .map(|p| p.get(param).unwrap_or(f64::NAN))
+                .collect();
+            d.set_item(param.name(), conv::array1(py, &column))?;
+        }
+    }
+    Ok(())
+}
+
+/// The recorded steps as columns: 1-D arrays, or (T, k) arrays for vector fields
+/// ("seen_touch" has NaN rows where no fake arm was seen). The estimator's columns come
+/// from the record's trace, the world's from its steps.
+pub(crate) fn steps_dict<'py>(
+    py: Python<'py>,
+    record: &TrialRecord,
+) -> PyResult<Bound<'py, PyDict>> {
+    let trace = record.trace();
+    let world = record.world();
+    let t = record.len();
+    let n = trace.n_joints();
+    let mut time = Vec::with_capacity(t);
+    let mut x_true = Vec::with_capacity(t * n);
+    let mut touch = Vec::with_capacity(t);
+    let mut seen = Vec::with_capacity(2 * t);
+    let mut drift = Vec::with_capacity(t);
+    for s in world {
+        // Exhaustive on purpose: a new field of StepWorld fails to compile here.
+        let StepWorld {
+            time_s,
+            x_true_rad,
+            touch: s_t,
+            seen_touch,
+            synchrony_s: _,
+            drift_cm,
+        } = s;
+        time.push(*time_s);
+        x_true.extend_from_slice(x_true_rad);
+        touch.push(*s_t);
+        seen.extend_from_slice(&seen_touch.unwrap_or([f64::NAN; 2]));
+        drift.push(*drift_cm);
+    }
+    let series = |s: rhi_core::fe::TraceSeries<'_>| conv::array2(py, s.as_slice(), t, s.width());
+    let d = PyDict::new(py);
+    d.set_item("time_s", conv::array1(py, &time))?;
+    d.set_item("x_true_rad", conv::array2(py, &x_true, t, n)?)?;
+    d.set_item("belief_rad", series(trace.belief())?)?;
+    d.set_item("prior_rad", series(trace.prior())?)?;
+    d.set_item("e_x", series(trace.e_x())?)?;
+    d.set_item("e_p", series(trace.e_p())?)?;
+    d.set_item("e_vt", series(trace.e_vt())?)?;
+    d.set_item("g_v", series(trace.g_v())?)?;
+    d.set_item("g_t", conv::array1(py, trace.g_t()))?;
+    d.set_item("touch", conv::array1(py, &touch))?;
+    d.set_item("seen_touch", conv::array2(py, &seen, t, 2)?)?;
+    d.set_item("free_energy", conv::array1(py, trace.free_energy()))?;
+    d.set_item("drift_cm", conv::array1(py, &drift))?;
+    Ok(d)
+}

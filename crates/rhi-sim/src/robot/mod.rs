@@ -1,6 +1,6 @@
 //! The robot: a UR5 arm loaded from URDF (SPEC.md §3, "Arm").
 //!
-//! - [`urdf`]: the loader, the only file of the project that touches urdf-rs. It turns a
+//! - [`urdf`]: the loader, the only module of the project that touches urdf-rs. It turns a
 //!   URDF file into a [`Robot`]: the serial chain from the root link to the end-effector
 //!   link, every link frame hanging off it by fixed joints, inertias and primitive
 //!   collision shapes (meshes fall back to primitives, with a warning in [`LoadReport`]).

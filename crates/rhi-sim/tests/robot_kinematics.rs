@@ -161,27 +161,15 @@ fn link_poses_agree_with_link_pose() {
     }
 }
 
-/// The official ROS-Industrial file, from the env var or the shared folder; None = skip.
-fn official_urdf() -> Option<PathBuf> {
-    let path = std::env::var_os("RHI_UR5_OFFICIAL_URDF")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/external/ur5.urdf")
-        });
-    if path.is_file() {
-        Some(path)
-    } else {
-        println!(
-            "SKIPPED: the official ROS-Industrial ur5.urdf is not at {} (set RHI_UR5_OFFICIAL_URDF)",
-            path.display()
-        );
-        None
-    }
+/// The official ROS-Industrial file, vendored with its licence in
+/// `tests/data/ros-industrial/` (see the README there).
+fn official_urdf() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/ros-industrial/ur5.urdf")
 }
 
 #[test]
 fn official_urdf_loads_with_mesh_fallbacks_and_matches_the_dh_model() {
-    let Some(path) = official_urdf() else { return };
+    let path = official_urdf();
     let (robot, report) = urdf::load_file(&path, &ChainSpec::default()).unwrap();
     assert_eq!(robot.joint_names(), rhi_sim::robot::UR5_JOINTS.to_vec());
     // Seven links carry a collision mesh; each is replaced and reported.

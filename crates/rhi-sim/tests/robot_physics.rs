@@ -332,19 +332,9 @@ fn bodies_added_by_others_are_simulated_after_a_teleport() {
 
 #[test]
 fn the_official_urdf_runs_in_rapier_on_its_fallback_primitives() {
-    let path = std::env::var_os("RHI_UR5_OFFICIAL_URDF")
-        .map(std::path::PathBuf::from)
-        .unwrap_or_else(|| {
-            std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-                .join("../../../shared/external/ur5.urdf")
-        });
-    if !path.is_file() {
-        println!(
-            "SKIPPED: the official ROS-Industrial ur5.urdf is not at {} (set RHI_UR5_OFFICIAL_URDF)",
-            path.display()
-        );
-        return;
-    }
+    // Vendored with its licence (tests/data/ros-industrial/README.md).
+    let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/ros-industrial/ur5.urdf");
     let (robot, _) = rhi_sim::robot::urdf::load_file(&path, &Default::default()).unwrap();
     let arm = Arm::new(robot, ArmConfig::default()).unwrap();
     let mut physics = RobotPhysics::new(&arm, &PhysicsOptions::default()).unwrap();

@@ -1,7 +1,9 @@
 """Real data: the questionnaire of Motyka & Litwin (2019), against that study's own table.
 
-The files live in <repo>/../shared/external/motyka2019 (or $RHI_SHARED_DIR/external/...);
-the tests skip where they are absent.
+The files live in <repo>/../shared/external/motyka2019 (or $RHI_SHARED_DIR/external/...)
+and are not in the repository. Where they are absent the tests skip, except under CI
+(`CI=true`, as GitHub Actions sets it), where a missing file fails them: a CI run must
+never pass by silently not checking the real data.
 """
 
 import os
@@ -23,12 +25,23 @@ def _motyka_dir() -> Path:
     return shared / "external" / "motyka2019"
 
 
+def _in_ci() -> bool:
+    return os.environ.get("CI", "").lower() == "true"
+
+
 @pytest.fixture(scope="module")
 def files():
     d = _motyka_dir()
     q, p = d / "questionnaire.csv", d / "preprocessed_behavioral.csv"
-    if not (q.exists() and p.exists()):
-        pytest.skip(f"Motyka 2019 data not found in {d} (set RHI_SHARED_DIR to the shared folder)")
+    missing = [str(f) for f in (q, p) if not f.is_file()]
+    if missing:
+        message = (
+            f"Motyka 2019 data not found: {', '.join(missing)} "
+            "(set RHI_SHARED_DIR to the shared folder)"
+        )
+        if _in_ci():
+            pytest.fail(f"{message}; CI=true, so missing third-party data is a failure")
+        pytest.skip(message)
     return q, p
 
 

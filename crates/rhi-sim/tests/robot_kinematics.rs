@@ -16,7 +16,7 @@ use nalgebra::{Isometry3, Matrix4, Point3, Vector3};
 use rhi_sim::SimError;
 use rhi_sim::robot::kinematics::ur5_dh_base_link_from_tool0;
 use rhi_sim::robot::urdf::{self, ChainSpec};
-use rhi_sim::robot::{Arm, ArmConfig, Robot, Shape};
+use rhi_sim::robot::{Arm, ArmConfig, Robot, Shape, UrdfWarningKind};
 
 /// The published UR5 DH table (d, a, α), standard convention.
 const D: [f64; 6] = [0.089159, 0.0, 0.0, 0.10915, 0.09465, 0.0823];
@@ -183,7 +183,7 @@ fn official_urdf_loads_with_mesh_fallbacks_and_matches_the_dh_model() {
     let mesh_warnings = report
         .warnings
         .iter()
-        .filter(|w| w.contains("package://"))
+        .filter(|w| w.kind == UrdfWarningKind::MeshReplaced && w.reason.contains("package://"))
         .count();
     assert_eq!(mesh_warnings, 7, "{:?}", report.warnings);
     // The fallback is the solid of the link inertia: ur_description's inertias are

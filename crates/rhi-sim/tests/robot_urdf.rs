@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use nalgebra::Vector3;
 use rhi_sim::SimError;
 use rhi_sim::robot::urdf::{self, ChainSpec, STRING_SOURCE};
-use rhi_sim::robot::{JointKind, Robot, Shape, UR5_URDF};
+use rhi_sim::robot::{Arm, ArmConfig, JointKind, Robot, Shape, UR5_URDF, UrdfWarningKind};
 
 fn fixture(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -170,7 +170,7 @@ fn missing_meshes_fall_back_to_primitives_with_warnings() {
         report
             .warnings
             .iter()
-            .filter(|w| w.contains(needle))
+            .filter(|w| w.to_string().contains(needle))
             .count()
     };
     assert_eq!(
@@ -242,4 +242,103 @@ fn string_source_and_mesh_free_project_file() {
     let forearm = robot.link("forearm_link").unwrap();
     let inertial = forearm.inertial.as_ref().unwrap();
     assert!((inertial.inertia_kg_m2[(2, 2)] - 2.275 * 0.06 * 0.06 / 2.0).abs() < 1e-12);
+}
+
+#[test]
+fn warnings_are_structured_and_kept_by_the_robot_and_the_arm() {
+    let (robot, report) =
+        urdf::load_file(fixture("robot_mesh_fallback.urdf"), &two_joint_spec()).unwrap();
+    // The fixture: the finger joint off the chain (met while collecting the chain's
+    // subtree), then a mesh on each of base, upper and tip (links in tree order).
+    let found: Vec<(UrdfWarningKind, &str)> = report
+        .warnings
+        .iter()
+        .map(|w| (w.kind, w.element.as_str()))
+        .collect();
+    assert_eq!(
+        found,
+        vec![
+            (UrdfWarningKind::JointOffChain, "joint \"finger_joint\""),
+            (UrdfWarningKind::MeshReplaced, "link \"base\""),
+            (UrdfWarningKind::MeshReplaced, "link \"upper\""),
+            (UrdfWarningKind::MeshReplaced, "link \"tip\""),
+        ]
+    );
+    assert!(
+        report.warnings[1]
+            .to_string()
+            .starts_with("link \"base\": collision 0: mesh \"package://meshy/base.stl\" is absent"),
+        "{}",
+        report.warnings[1]
+    );
+    assert_eq!(report.of_kind(UrdfWarningKind::MeshReplaced).count(), 3);
+    assert_eq!(robot.load_report(), &report);
+    let config = ArmConfig {
+        estimated_joints: vec!["j1".into()],
+        fixed_pose_rad: vec![0.0, 0.0],
+        ..ArmConfig::default()
+    };
+    let arm = Arm::new(robot, config).unwrap();
+    assert_eq!(arm.load_warnings().len(), 4);
+    assert_eq!(arm.load_warnings()[3].element, "link \"tip\"");
+}
+
+#[test]
+fn bad_limits_masses_and_origins_are_reported_per_element() {
+    let text = r#"<robot name="bad">
+  <link name="base"/>
+  <link name="a">
+    <inertial><mass value="-1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>
+  </link>
+  <link name="b">
+    <inertial><mass value="NaN"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>
+    <collision><origin xyz="NaN 0 0"/><geometry><sphere radius="0.1"/></geometry></collision>
+    <collision><geometry><sphere radius="0.1"/></geometry></collision>
+  </link>
+  <link name="c">
+    <inertial><origin xyz="0 NaN 0"/><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>
+  </link>
+  <link name="tip">
+    <inertial><mass value="0"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial>
+  </link>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="a"/><axis xyz="0 0 1"/>
+    <limit lower="1" upper="-1" effort="1" velocity="1"/></joint>
+  <joint name="j2" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/>
+    <limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+  <joint name="j3" type="fixed"><parent link="b"/><child link="c"/></joint>
+  <joint name="j4" type="continuous"><parent link="c"/><child link="tip"/><axis xyz="0 0 1"/></joint>
+</robot>"#;
+    let spec = ChainSpec {
+        end_effector_link: "tip".into(),
+        joint_names: vec!["j1".into(), "j2".into(), "j4".into()],
+    };
+    let (robot, report) = urdf::load_str(text, &spec).unwrap();
+    let found: Vec<(UrdfWarningKind, &str)> = report
+        .warnings
+        .iter()
+        .map(|w| (w.kind, w.element.as_str()))
+        .collect();
+    // Joints are converted before links; links in tree order; base (no <inertial>) and
+    // b's second, finite collision are fine.
+    assert_eq!(
+        found,
+        vec![
+            (UrdfWarningKind::UnusableLimits, "joint \"j1\""),
+            (UrdfWarningKind::InvalidMass, "link \"a\""),
+            (UrdfWarningKind::InvalidMass, "link \"b\""),
+            (UrdfWarningKind::NonFiniteOrigin, "link \"b\""),
+            (UrdfWarningKind::NonFiniteOrigin, "link \"c\""),
+            (UrdfWarningKind::InvalidMass, "link \"tip\""),
+        ],
+        "{:?}",
+        report.warnings
+    );
+    assert!(report.warnings[0].reason.contains("lower 1, upper -1"));
+    assert!(report.warnings[1].reason.contains("mass -1 kg"));
+    assert!(report.warnings[3].reason.starts_with("collision 0:"));
+    // What the warnings say was done: no limits on j1, no mass on a, b, c, tip, one
+    // sphere left on b.
+    assert_eq!(robot.chain_joints().next().unwrap().limits, None);
+    assert!(robot.links().iter().all(|l| l.inertial.is_none()));
+    assert_eq!(robot.link("b").unwrap().collisions.len(), 1);
 }

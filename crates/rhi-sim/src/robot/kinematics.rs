@@ -368,6 +368,12 @@ impl Arm {
         Self::new(robot, config)
     }
 
+    /// The warnings of loading the URDF the robot was built from (meshes replaced,
+    /// unusable limits, invalid masses …): [`Robot::load_report`].
+    pub fn load_warnings(&self) -> &[super::UrdfWarning] {
+        &self.robot.load_report.warnings
+    }
+
     /// The robot model.
     pub fn robot(&self) -> &Robot {
         &self.robot

@@ -28,7 +28,7 @@ use nalgebra::{Isometry3, Matrix3, Unit, Vector3};
 
 pub use kinematics::{Arm, ArmConfig, DhJoint, UR5_DH};
 pub use physics::{ARM_GROUP, PhysicsOptions, RobotPhysics, arm_interaction_groups, exclude_arm};
-pub use urdf::{ChainSpec, LoadReport};
+pub use urdf::{ChainSpec, LoadReport, UrdfWarning, UrdfWarningKind};
 
 /// The six joint names of the UR5, root to tip, as in every UR5 URDF.
 pub const UR5_JOINTS: [&str; 6] = [
@@ -177,12 +177,20 @@ pub struct Robot {
     /// For every joint: its index in `chain` if movable.
     pub(crate) chain_index: Vec<Option<usize>>,
     pub(crate) end_effector: usize,
+    /// What the loader substituted or dropped when building it.
+    pub(crate) load_report: LoadReport,
 }
 
 impl Robot {
     /// The robot's name (URDF `<robot name>`).
     pub fn name(&self) -> &str {
         &self.name
+    }
+
+    /// What the loader substituted or dropped when it built this robot from its URDF
+    /// (the [`LoadReport`] that [`urdf::load_file`] also returns).
+    pub fn load_report(&self) -> &LoadReport {
+        &self.load_report
     }
 
     /// The URDF file it came from (`<string>` for in-memory text).

@@ -11,8 +11,8 @@ use nalgebra::Vector3;
 
 use super::super::{Collision, Joint, JointKind, Link, Robot, Shape};
 use super::{
-    ChainSpec, LoadReport, SUPPORTED_JOINT_TYPES, check, joint_element, link_element,
-    pose_to_isometry, urdf_error,
+    ChainSpec, LoadReport, SUPPORTED_JOINT_TYPES, UrdfWarningKind, check, joint_element,
+    link_element, pose_to_isometry, urdf_error,
 };
 use crate::SimError;
 
@@ -75,6 +75,7 @@ pub(super) fn build_robot(
         chain: chain_joints,
         chain_index,
         end_effector: kept.new_index[&chain.end_effector],
+        load_report: LoadReport::default(),
     })
 }
 
@@ -326,12 +327,15 @@ fn keep_attached(
             let child = tree.child_link(joint);
             let kind = joint_kind(&joint.joint_type).unwrap_or(JointKind::Fixed);
             if kind.is_movable() && !chain_set.contains(&j) {
-                report.warnings.push(format!(
-                    "{}: movable joint off the chain {}; it and link \"{}\" with its subtree are ignored",
+                report.warn(
                     joint_element(&joint.name),
-                    chain.describe(urdf),
-                    joint.child.link
-                ));
+                    UrdfWarningKind::JointOffChain,
+                    format!(
+                        "movable joint off the chain {}; it and link \"{}\" with its subtree are ignored",
+                        chain.describe(urdf),
+                        joint.child.link
+                    ),
+                );
                 dropped_roots.push(child);
                 continue;
             }
@@ -360,11 +364,15 @@ fn keep_attached(
     let unreachable = unattached.len();
     if unreachable > 0 {
         let dropped: Vec<&str> = unattached.iter().copied().take(8).collect();
-        report.warnings.push(format!(
-            "{unreachable} link(s) not attached to the chain {} are ignored: {}",
-            chain.describe(urdf),
-            dropped.join(", ")
-        ));
+        report.warn(
+            "robot".to_owned(),
+            UrdfWarningKind::UnattachedLinks,
+            format!(
+                "{unreachable} link(s) not attached to the chain {} are ignored: {}",
+                chain.describe(urdf),
+                dropped.join(", ")
+            ),
+        );
     }
     Kept {
         links: order,
@@ -421,34 +429,38 @@ fn convert_link(
     mesh_dir: Option<&Path>,
     report: &mut LoadReport,
 ) -> Link {
-    let inertial = check::inertial(link);
+    let inertial = check::inertial(link, report);
     let mut collisions = Vec::with_capacity(link.collision.len());
     for (c, collision) in link.collision.iter().enumerate() {
         let origin = pose_to_isometry(&collision.origin);
         match primitive_shape(&collision.geometry) {
-            Some(shape) if check::shape_is_valid(&shape) => collisions.push(Collision {
+            Some(shape) if !check::shape_is_valid(&shape) => report.warn(
+                link_element(&link.name),
+                UrdfWarningKind::InvalidShape,
+                format!("collision {c}: {shape:?} has a non-positive size; ignored"),
+            ),
+            Some(_) if !check::is_finite_pose(&origin) => report.warn(
+                link_element(&link.name),
+                UrdfWarningKind::NonFiniteOrigin,
+                format!("collision {c}: origin is not finite; ignored"),
+            ),
+            Some(shape) => collisions.push(Collision {
                 link_from_shape: origin,
                 shape,
                 replaces_mesh: None,
             }),
-            Some(shape) => report.warnings.push(format!(
-                "{} collision {c}: {shape:?} has a non-positive size; ignored",
-                link_element(&link.name)
-            )),
             None => {
                 let filename = match &collision.geometry {
                     urdf_rs::Geometry::Mesh { filename, .. } => filename.clone(),
                     _ => String::new(),
                 };
-                let (replacement, warning) = check::mesh_fallback(
-                    &link.name,
-                    c,
-                    filename,
-                    inertial.as_ref(),
-                    child_offsets,
-                    mesh_dir,
+                let (replacement, reason) =
+                    check::mesh_fallback(c, filename, inertial.as_ref(), child_offsets, mesh_dir);
+                report.warn(
+                    link_element(&link.name),
+                    UrdfWarningKind::MeshReplaced,
+                    reason,
                 );
-                report.warnings.push(warning);
                 collisions.push(replacement);
             }
         }

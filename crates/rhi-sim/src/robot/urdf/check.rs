@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 
 use super::super::{Collision, Inertial, JointKind, Shape};
-use super::{LoadReport, joint_element, link_element, pose_to_isometry};
+use super::{LoadReport, UrdfWarningKind, joint_element, link_element, pose_to_isometry};
 
 /// The unit axis of a joint: required for a movable joint, `x` (unused) for a fixed one.
 pub(super) fn joint_axis(
@@ -29,12 +29,16 @@ pub(super) fn joint_axis(
 
 /// A joint origin must be finite: every pose downstream of it would be NaN.
 pub(super) fn joint_origin(origin: &Isometry3<f64>) -> Result<(), String> {
-    if !origin.translation.vector.iter().all(|v| v.is_finite())
-        || !origin.rotation.coords.iter().all(|v| v.is_finite())
-    {
+    if !is_finite_pose(origin) {
         return Err("origin is not finite".to_owned());
     }
     Ok(())
+}
+
+/// Whether every coordinate of a pose is finite.
+pub(super) fn is_finite_pose(pose: &Isometry3<f64>) -> bool {
+    pose.translation.vector.iter().all(|v| v.is_finite())
+        && pose.rotation.coords.iter().all(|v| v.is_finite())
 }
 
 /// The position limits of a revolute or prismatic joint; `None` (unlimited, with a
@@ -50,12 +54,14 @@ pub(super) fn joint_limits(
             if lim.lower < lim.upper {
                 Some([lim.lower, lim.upper])
             } else {
-                report.warnings.push(format!(
-                    "{}: no usable limits (lower {}, upper {}); treated as unlimited",
+                report.warn(
                     joint_element(&joint.name),
-                    lim.lower,
-                    lim.upper
-                ));
+                    UrdfWarningKind::UnusableLimits,
+                    format!(
+                        "no usable limits (lower {}, upper {}); treated as unlimited",
+                        lim.lower, lim.upper
+                    ),
+                );
                 None
             }
         }
@@ -68,17 +74,53 @@ pub(super) fn positive_or_inf(v: f64) -> f64 {
     if v > 0.0 { v } else { f64::INFINITY }
 }
 
-/// The link's mass properties; `None` unless the mass is positive.
-pub(super) fn inertial(link: &urdf_rs::Link) -> Option<Inertial> {
+/// The link's mass properties; `None` unless the mass is positive and the inertia and its
+/// origin are finite. A mass that is negative, NaN, or zero with a non-zero inertia, and a
+/// non-finite inertia or origin, are reported (a zero mass with a zero inertia is how
+/// urdf-rs reads a link without `<inertial>`, a frame like `tool0`: not reported).
+pub(super) fn inertial(link: &urdf_rs::Link, report: &mut LoadReport) -> Option<Inertial> {
     let i = &link.inertial.inertia;
-    (link.inertial.mass.value > 0.0).then(|| Inertial {
-        mass_kg: link.inertial.mass.value,
-        link_from_inertial: pose_to_isometry(&link.inertial.origin),
-        inertia_kg_m2: Matrix3::new(
-            i.ixx, i.ixy, i.ixz, //
-            i.ixy, i.iyy, i.iyz, //
-            i.ixz, i.iyz, i.izz,
-        ),
+    let mass_kg = link.inertial.mass.value;
+    let inertia_kg_m2 = Matrix3::new(
+        i.ixx, i.ixy, i.ixz, //
+        i.ixy, i.iyy, i.iyz, //
+        i.ixz, i.iyz, i.izz,
+    );
+    let link_from_inertial = pose_to_isometry(&link.inertial.origin);
+    let element = || link_element(&link.name);
+    if mass_kg.is_nan() || mass_kg <= 0.0 {
+        if mass_kg.is_nan() || mass_kg < 0.0 || inertia_kg_m2 != Matrix3::zeros() {
+            report.warn(
+                element(),
+                UrdfWarningKind::InvalidMass,
+                format!("mass {mass_kg} kg is not positive; the link is treated as massless"),
+            );
+        }
+        return None;
+    }
+    if !mass_kg.is_finite() || !inertia_kg_m2.iter().all(|v| v.is_finite()) {
+        report.warn(
+            element(),
+            UrdfWarningKind::InvalidMass,
+            format!(
+                "mass {mass_kg} kg or inertia {:?} is not finite; the link is treated as massless",
+                inertia_kg_m2.as_slice()
+            ),
+        );
+        return None;
+    }
+    if !is_finite_pose(&link_from_inertial) {
+        report.warn(
+            element(),
+            UrdfWarningKind::NonFiniteOrigin,
+            "inertial origin is not finite; the link is treated as massless".to_owned(),
+        );
+        return None;
+    }
+    Some(Inertial {
+        mass_kg,
+        link_from_inertial,
+        inertia_kg_m2,
     })
 }
 
@@ -95,10 +137,9 @@ pub(super) fn shape_is_valid(shape: &Shape) -> bool {
     }
 }
 
-/// The primitive that replaces collision `index` of link `link_name`, a mesh `filename`,
-/// and the warning that says so.
+/// The primitive that replaces collision `index` of a link, a mesh `filename`, and the
+/// reason of the warning that says so.
 pub(super) fn mesh_fallback(
-    link_name: &str,
     index: usize,
     filename: String,
     inertial: Option<&Inertial>,
@@ -106,9 +147,8 @@ pub(super) fn mesh_fallback(
     mesh_dir: Option<&Path>,
 ) -> (Collision, String) {
     let (link_from_shape, shape, sized_from) = fallback_primitive(inertial, child_offsets);
-    let warning = format!(
-        "{} collision {index}: mesh \"{filename}\" {}; replaced by {} sized from {sized_from}",
-        link_element(link_name),
+    let reason = format!(
+        "collision {index}: mesh \"{filename}\" {}; replaced by {} sized from {sized_from}",
         mesh_status(&filename, mesh_dir),
         describe(&shape)
     );
@@ -117,7 +157,7 @@ pub(super) fn mesh_fallback(
         shape,
         replaces_mesh: Some(filename),
     };
-    (collision, warning)
+    (collision, reason)
 }
 
 fn mesh_status(filename: &str, mesh_dir: Option<&Path>) -> &'static str {

@@ -25,6 +25,7 @@ mod build;
 mod check;
 mod xml;
 
+use std::fmt;
 use std::path::Path;
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
@@ -53,12 +54,76 @@ impl Default for ChainSpec {
     }
 }
 
-/// What the loader substituted or dropped, one human-readable line each (never fatal).
+/// What the loader substituted or dropped (never fatal), in the order it met them.
+///
+/// A [`Robot`] keeps the report of the file it was built from ([`Robot::load_report`],
+/// [`crate::robot::Arm::load_warnings`]), so the world, the CLI and Python can show it.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct LoadReport {
-    /// Warnings, e.g. `link "forearm_link" collision 0: mesh "package://…" is absent;
-    /// replaced by a cylinder …`.
-    pub warnings: Vec<String>,
+    /// One warning per substitution, e.g. `link "forearm_link": collision 0: mesh
+    /// "package://…" is absent; replaced by a cylinder …` (its [`fmt::Display`]).
+    pub warnings: Vec<UrdfWarning>,
+}
+
+impl LoadReport {
+    fn warn(&mut self, element: String, kind: UrdfWarningKind, reason: String) {
+        self.warnings.push(UrdfWarning {
+            element,
+            kind,
+            reason,
+        });
+    }
+
+    /// The warnings of one kind.
+    pub fn of_kind(&self, kind: UrdfWarningKind) -> impl Iterator<Item = &UrdfWarning> {
+        self.warnings.iter().filter(move |w| w.kind == kind)
+    }
+}
+
+/// One thing the loader substituted or dropped.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UrdfWarning {
+    /// The element concerned, named as in [`SimError::Urdf`]: `link "forearm_link"`,
+    /// `joint "finger_joint"`, or `robot` for the file as a whole.
+    pub element: String,
+    /// What kind of substitution it is.
+    pub kind: UrdfWarningKind,
+    /// What the loader found and what it did instead, e.g. `collision 0: mesh
+    /// "package://…" is absent; replaced by a cylinder …`.
+    pub reason: String,
+}
+
+impl fmt::Display for UrdfWarning {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}: {}", self.element, self.reason)
+    }
+}
+
+/// The kinds of [`UrdfWarning`]. Values that would make the robot meaningless (a joint
+/// axis without direction, a non-finite joint origin) are errors, not warnings.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum UrdfWarningKind {
+    /// A collision mesh is replaced by a primitive sized from the link (rhi never loads
+    /// meshes; SPEC.md §3).
+    MeshReplaced,
+    /// A collision primitive with a non-positive or non-finite size is dropped.
+    InvalidShape,
+    /// A revolute or prismatic joint without `lower < upper` (inverted, equal or NaN
+    /// limits) is treated as unlimited.
+    UnusableLimits,
+    /// A link's mass is negative or NaN, or zero with a non-zero inertia, or its inertia
+    /// tensor is not finite: the link is treated as massless. (A zero mass with a zero
+    /// inertia is what urdf-rs gives for a link without `<inertial>`, e.g. `tool0`: no
+    /// warning.)
+    InvalidMass,
+    /// A link's `<inertial>` or collision `<origin>` is not finite: that element is
+    /// dropped.
+    NonFiniteOrigin,
+    /// A movable joint off the chain is dropped with its child link's subtree.
+    JointOffChain,
+    /// Links not connected to the root link (and not below a dropped joint) are dropped.
+    UnattachedLinks,
 }
 
 /// The name used in errors for URDF text that did not come from a file.
@@ -122,7 +187,9 @@ fn load_text(
     })?;
 
     let mut report = LoadReport::default();
-    build::build_robot(&urdf, path, mesh_dir, spec, &mut report).map(|robot| (robot, report))
+    let mut robot = build::build_robot(&urdf, path, mesh_dir, spec, &mut report)?;
+    robot.load_report = report.clone();
+    Ok((robot, report))
 }
 
 /// Every joint type of the URDF format (urdf-rs knows them all).

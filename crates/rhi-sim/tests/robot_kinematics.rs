@@ -16,7 +16,7 @@ use nalgebra::{Isometry3, Matrix4, Point3, Vector3};
 use rhi_sim::SimError;
 use rhi_sim::robot::kinematics::ur5_dh_base_link_from_tool0;
 use rhi_sim::robot::urdf::{self, ChainSpec};
-use rhi_sim::robot::{Arm, ArmConfig, Robot, Shape, UrdfWarningKind};
+use rhi_sim::robot::{Arm, ArmConfig, Robot, Shape, UR5_URDF, UrdfWarningKind};
 
 /// The published UR5 DH table (d, a, α), standard convention.
 const D: [f64; 6] = [0.089159, 0.0, 0.0, 0.10915, 0.09465, 0.0823];
@@ -332,4 +332,39 @@ fn bad_arm_configurations_are_typed_errors() {
         arm.link_pose("hand", arm.home_q()),
         Err(SimError::UnknownFrame { .. })
     ));
+}
+
+#[test]
+fn a_held_pose_outside_the_urdf_limits_is_rejected() {
+    // The project's UR5 with the elbow limited to [0, 0.1] rad; the default pose holds
+    // the elbow at −π/4 = −0.785 rad, outside.
+    let block = UR5_URDF.find("name=\"elbow_joint\"").unwrap();
+    let full = "<limit lower=\"-3.141592653589793\" upper=\"3.141592653589793\"";
+    let at = block + UR5_URDF[block..].find(full).unwrap();
+    let limited = format!(
+        "{}<limit lower=\"0\" upper=\"0.1\"{}",
+        &UR5_URDF[..at],
+        &UR5_URDF[at + full.len()..]
+    );
+    let (robot, _) = urdf::load_str(&limited, &ChainSpec::default()).unwrap();
+    let elbow = robot.joint_index("elbow_joint").unwrap();
+    assert_eq!(
+        robot.chain_joints().nth(elbow).unwrap().limits,
+        Some([0.0, 0.1])
+    );
+    assert!((ArmConfig::default().fixed_pose_rad[elbow] + FRAC_PI_4).abs() < 1e-15);
+    match Arm::new(robot.clone(), ArmConfig::default()) {
+        Err(SimError::Config { key, reason, .. }) => {
+            assert_eq!(key, "arm.fixed_pose_rad");
+            assert!(reason.contains("elbow_joint"), "{reason}");
+            assert!(reason.contains("[0, 0.1]"), "{reason}");
+        }
+        other => panic!("expected a config error, got {other:?}"),
+    }
+    // Inside the limits (and on a bound) the same robot is accepted.
+    for angle in [0.05, 0.0, 0.1] {
+        let mut config = ArmConfig::default();
+        config.fixed_pose_rad[elbow] = angle;
+        assert!(Arm::new(robot.clone(), config).is_ok(), "{angle}");
+    }
 }

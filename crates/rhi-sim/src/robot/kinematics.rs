@@ -295,7 +295,8 @@ pub struct Arm {
 
 impl Arm {
     /// Checks `config` against `robot`: known, distinct estimated joints, one fixed angle
-    /// per chain joint, finite numbers. Errors are [`SimError::Config`] with key `arm.…`.
+    /// per chain joint within that joint's URDF limits, finite numbers. Errors are
+    /// [`SimError::Config`] with key `arm.…`.
     pub fn new(robot: Robot, config: ArmConfig) -> Result<Self, SimError> {
         let bad = |key: &str, value: String, reason: String| SimError::Config {
             key: format!("arm.{key}"),
@@ -320,6 +321,25 @@ impl Arm {
                 format!("{:?}", config.fixed_pose_rad),
                 "not finite".into(),
             ));
+        }
+        // The held pose must be reachable: rapier's joint limits would otherwise pull the
+        // arm away from it at the first step, and the kinematics would describe a pose
+        // the simulated arm never takes.
+        for (k, joint) in robot.chain_joints().enumerate() {
+            let angle = config.fixed_pose_rad[k];
+            if let Some([lower, upper]) = joint.limits {
+                if !(lower..=upper).contains(&angle) {
+                    return Err(bad(
+                        "fixed_pose_rad",
+                        format!("{:?}", config.fixed_pose_rad),
+                        format!(
+                            "entry {k} ({}) = {angle} is outside the joint's URDF limits \
+                             [{lower}, {upper}]",
+                            joint.name
+                        ),
+                    ));
+                }
+            }
         }
         for (key, v) in [
             ("base_xyz_m", &config.base_xyz_m),

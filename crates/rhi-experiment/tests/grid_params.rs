@@ -3,6 +3,7 @@
 //! sweep's world replay still equals lone trials.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+use rhi_core::fe::Param;
 use rhi_experiment::{
     Condition, EstimatorParams, ExperimentConfig, Lab, TrialOptions, summarise, sweep, write_csv,
 };
@@ -48,10 +49,16 @@ fn a_study_file_expands_every_parameter_combination() {
     }
     let got: Vec<(f64, f64, u64)> = conditions
         .iter()
-        .map(|c| (c.params.b1.unwrap(), c.params.a2.unwrap(), c.seed))
+        .map(|c| {
+            (
+                c.params.get(Param::B1).unwrap(),
+                c.params.get(Param::A2).unwrap(),
+                c.seed,
+            )
+        })
         .collect();
     assert_eq!(got, expected);
-    assert!(conditions.iter().all(|c| c.params.a1.is_none()));
+    assert!(conditions.iter().all(|c| c.params.get(Param::A1).is_none()));
 }
 
 #[test]
@@ -109,10 +116,11 @@ fn an_override_equals_a_lab_configured_with_that_value() {
         params: EstimatorParams::default(),
     };
     let overridden = Condition {
-        params: EstimatorParams {
-            b1: Some(30.0),
-            lambda: Some(0.5),
-            ..Default::default()
+        params: {
+            let mut p = EstimatorParams::default();
+            p.insert(Param::B1, 30.0);
+            p.insert(Param::Lambda, 0.5);
+            p
         },
         ..condition
     };
@@ -124,7 +132,7 @@ fn an_override_equals_a_lab_configured_with_that_value() {
     // The override took effect: the lab's own b1 gives another drift.
     let own = base.run_trial(&condition, &options).unwrap();
     assert_ne!(own.row.drift_cm, a.row.drift_cm);
-    assert_eq!(a.row.params.b1, Some(30.0));
+    assert_eq!(a.row.params.get(Param::B1), Some(30.0));
 }
 
 #[test]

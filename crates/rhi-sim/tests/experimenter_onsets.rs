@@ -8,8 +8,10 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rapier3d::prelude::*;
 use rhi_sim::experimenter::{
-    Edge, Experimenter, ExperimenterConfig, Sense, Synchrony, SynchronyTracker,
-    TactileEventDetector, TouchEvent, VisualEventDetector, brush_body, brush_collider, brush_pose,
+    Experimenter, ExperimenterConfig, Synchrony, brush_body, brush_collider, brush_pose,
+};
+use rhi_sim::perception::{
+    Edge, Sense, SynchronyTracker, TactileEventDetector, TouchEvent, VisualEventDetector,
 };
 use rhi_sim::skin::{ARM_COLLISION_GROUP, CylinderPatch, Skin, SkinConfig};
 

@@ -2,8 +2,9 @@
 //! sensation holds against the ground truth, the fake arm's geometry, and touch.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use rhi_sim::experimenter::{Edge, ExperimenterConfig, Sense, Synchrony};
+use rhi_sim::experimenter::{ExperimenterConfig, Synchrony};
 use rhi_sim::fake_arm::{FakeArmConfig, Side};
+use rhi_sim::perception::{Edge, Sense};
 use rhi_sim::world::{Tick, World, WorldConfig};
 
 /// A short trial: stroking from 0.5 s.

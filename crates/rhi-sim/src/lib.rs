@@ -16,6 +16,7 @@ pub mod error;
 pub mod experiment;
 pub mod experimenter;
 pub mod fake_arm;
+pub mod files;
 pub mod learn;
 pub mod log;
 pub mod robot;

@@ -117,7 +117,8 @@ fn a_trial_that_panics_leaves_a_finished_file() {
 #[test]
 fn a_process_killed_without_unwinding_keeps_everything_up_to_the_last_flush() {
     // `mem::forget` skips every destructor, like a killed process: nothing after the last
-    // periodic flush reaches the file, and the file has no summary or end magic.
+    // periodic flush reaches the file, and the file has no summary or end magic. The log
+    // was never renamed into place: what there is lies in its temporary.
     let path = temp_path("abort-forget");
     let mut log = TrialLog::create_with(
         &path,
@@ -133,12 +134,17 @@ fn a_process_killed_without_unwinding_keeps_everything_up_to_the_last_flush() {
         log.write(topics::ESTIMATOR_FREE_ENERGY, t, &FreeEnergy { f: t })
             .unwrap();
     }
+    let temporary = log.temporary_path().to_path_buf();
     std::mem::forget(log);
-    let bytes = std::fs::read(&path).unwrap();
+    assert!(
+        !path.exists(),
+        "the final path is never a half-written file"
+    );
+    let bytes = std::fs::read(&temporary).unwrap();
     assert_ne!(&bytes[bytes.len() - 8..], b"\x89MCAP0\r\n", "not finished");
     let messages = read_all(&bytes, true);
     // Steps 0..=40 (t ≤ 2.0 s) were flushed.
     assert_eq!(messages.len(), 41);
     assert_eq!(messages.last().unwrap().1, 2_000_000_000);
-    std::fs::remove_file(&path).unwrap();
+    std::fs::remove_file(&temporary).unwrap();
 }

@@ -4,7 +4,12 @@
 //!
 //! - [`TrialLog`] writes one file: [`TrialLog::create`], [`TrialLog::write`] per message,
 //!   [`TrialLog::finish`]. Dropping it unfinished (an error, a panic) still finishes the
-//!   file with every message written before.
+//!   file with every message written before. It writes a temporary
+//!   `.NAME.tmp-<pid>-<n>` beside the final path and renames it into place when finished,
+//!   and locks the path (`.NAME.lock`) while it writes: the final path is never a
+//!   half-written file, and two logs cannot write one path.
+//! - [`read()`] reads every complete message back, also from a file cut short (the
+//!   temporary of a killed writer), and says whether it was complete ([`LogEnd`]).
 //! - [`topics`] names every topic of a trial, bound to its message type.
 //! - [`messages`] holds the message structs and their JSON Schemas.
 //!
@@ -24,6 +29,7 @@
 //! | `/estimator/free_energy` | [`FreeEnergy`] | F |
 
 pub mod messages;
+mod reader;
 pub mod topics;
 mod writer;
 
@@ -31,5 +37,6 @@ pub use messages::{
     Belief, ErrorUnits, FreeEnergy, HandPixel, Joints, LogMessage, Prior, SkinProximity,
     TouchEvent, TouchKind, TouchLikelihood, VisualPrediction,
 };
+pub use reader::{LogContents, LogEnd, LoggedMessage, LoggedMetadata, read};
 pub use topics::{Topic, TopicInfo};
 pub use writer::{LogCompression, LogOptions, MESSAGE_ENCODING, SCHEMA_ENCODING, TrialLog};

@@ -1,8 +1,6 @@
 //! [`TrialLog`]: the MCAP file of one trial.
 
 use std::collections::{BTreeMap, HashMap};
-use std::fs::File;
-use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 use mcap::records::{MessageHeader, Metadata};
@@ -11,6 +9,7 @@ use serde::{Deserialize, Serialize};
 use super::messages::LogMessage;
 use super::topics::{Topic, TopicInfo};
 use crate::SimError;
+use crate::files::{AtomicFile, PathLock};
 
 /// Message encoding of every channel (MCAP well-known encoding).
 pub const MESSAGE_ENCODING: &str = "json";
@@ -43,7 +42,8 @@ pub struct LogOptions {
     pub chunk_size_bytes: u64,
     /// Trial time between forced flushes, s: the open chunk is closed and the file
     /// flushed to the operating system, so a process killed without unwinding loses at
-    /// most this much (the file then lacks its summary; `mcap recover` restores it).
+    /// most this much (its temporary then lacks its summary; [`crate::log::read`] reads
+    /// every complete message of it).
     /// Default 1.0 s; 0 flushes after every message; `inf` never (only chunk size).
     pub flush_interval_s: f64,
 }
@@ -61,10 +61,20 @@ impl Default for LogOptions {
 /// The MCAP log of one trial: one channel per topic, JSON messages, a JSON Schema per
 /// message type (schema encoding `jsonschema`), log and publish time in ns of trial time.
 ///
+/// Atomic and locked: the log is written to a temporary beside the final path,
+/// `.NAME.tmp-<pid>-<n>` ([`AtomicFile`]), renamed into place when it is finished, and
+/// the path is locked for the log's lifetime ([`PathLock`], lock file `.NAME.lock`): a
+/// second `TrialLog` on the same path, in another thread or process, fails with
+/// [`SimError::Locked`]. So the final path is never a half-written file, and an existing
+/// file there is replaced only by a finished log.
+///
 /// Crash safety: dropping a `TrialLog` without [`TrialLog::finish`] (an error returned
-/// with `?`, a panic unwinding) still finishes the file, so it ends with its summary
-/// and holds every message written before. Chunks are also closed and flushed every
-/// [`LogOptions::flush_interval_s`] of trial time.
+/// with `?`, a panic unwinding) still finishes the file and renames it into place, so it
+/// ends with its summary and holds every message written before. A process killed
+/// without unwinding (SIGKILL, `mem::forget`) leaves only its temporary, which holds
+/// every chunk flushed before: chunks are closed and flushed every
+/// [`LogOptions::flush_interval_s`] of trial time, and [`crate::log::read`] reads them
+/// back ([`crate::files::temporaries`] finds the temporary).
 ///
 /// ```no_run
 /// # fn main() -> Result<(), rhi_sim::SimError> {
@@ -76,7 +86,8 @@ impl Default for LogOptions {
 /// ```
 pub struct TrialLog {
     path: PathBuf,
-    writer: Option<mcap::Writer<BufWriter<File>>>,
+    temporary: PathBuf,
+    writer: Option<mcap::Writer<AtomicFile>>,
     /// Topic name → (channel id, next sequence number).
     channels: HashMap<&'static str, (u16, u32)>,
     /// Schema name → schema id.
@@ -84,12 +95,16 @@ pub struct TrialLog {
     flush_interval_s: f64,
     last_flush_s: f64,
     messages_written: u64,
+    /// Held until the log is dropped, after the rename on finish. Declared last so it is
+    /// released after the writer.
+    _lock: PathLock,
 }
 
 impl std::fmt::Debug for TrialLog {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("TrialLog")
             .field("path", &self.path)
+            .field("temporary", &self.temporary)
             .field("finished", &self.writer.is_none())
             .field("topics", &self.channels.len())
             .field("messages_written", &self.messages_written)
@@ -98,16 +113,18 @@ impl std::fmt::Debug for TrialLog {
 }
 
 impl TrialLog {
-    /// Creates (or truncates) the log file at `path` with [`LogOptions::default`].
+    /// Starts the log of `path` with [`LogOptions::default`]: locks the path and creates
+    /// the temporary; a file at `path` is replaced when the log is finished.
     ///
     /// # Errors
-    /// [`SimError::Io`] when the file cannot be created, [`SimError::Log`] when the MCAP
-    /// header cannot be written.
+    /// [`SimError::Locked`] when another `TrialLog` (thread or process) writes `path`,
+    /// [`SimError::Io`] when the lock or temporary file cannot be created (e.g. a missing
+    /// folder), [`SimError::Log`] when the MCAP header cannot be written.
     pub fn create(path: impl AsRef<Path>) -> Result<Self, SimError> {
         Self::create_with(path, LogOptions::default())
     }
 
-    /// Creates (or truncates) the log file at `path` with the given options.
+    /// Starts the log of `path` with the given options.
     ///
     /// # Errors
     /// As [`TrialLog::create`], and [`SimError::Config`] for a zero chunk size or a
@@ -128,10 +145,9 @@ impl TrialLog {
                 reason: "must be ≥ 0 (inf = never)".into(),
             });
         }
-        let file = File::create(&path).map_err(|source| SimError::Io {
-            path: path.clone(),
-            source,
-        })?;
+        let lock = PathLock::acquire(&path)?;
+        let file = AtomicFile::create(&path)?;
+        let temporary = file.temporary_path().to_path_buf();
         let compression = match options.compression {
             LogCompression::None => None,
             LogCompression::Zstd => Some(mcap::Compression::Zstd),
@@ -147,22 +163,29 @@ impl TrialLog {
             // placeholder header, and a linear reader recovers everything flushed.
             .disable_seeking(true)
             .library(concat!("rhi-sim ", env!("CARGO_PKG_VERSION")))
-            .create(BufWriter::new(file))
+            .create(file)
             .map_err(|e| log_error(&path, format!("cannot start the file: {e}")))?;
         Ok(Self {
             path,
+            temporary,
             writer: Some(writer),
             channels: HashMap::new(),
             schemas: HashMap::new(),
             flush_interval_s: options.flush_interval_s,
             last_flush_s: 0.0,
             messages_written: 0,
+            _lock: lock,
         })
     }
 
-    /// The file being written.
+    /// The final path of the log (it appears there when the log is finished).
     pub fn path(&self) -> &Path {
         &self.path
+    }
+
+    /// The temporary being written, `.NAME.tmp-<pid>-<n>` beside [`TrialLog::path`].
+    pub fn temporary_path(&self) -> &Path {
+        &self.temporary
     }
 
     /// Number of messages written so far.
@@ -228,7 +251,7 @@ impl TrialLog {
             .map_err(|e| log_error(&self.path, format!("metadata {name}: {e}")))
     }
 
-    /// Closes the open chunk and flushes the file to the operating system.
+    /// Closes the open chunk and flushes the temporary to the operating system.
     ///
     /// # Errors
     /// [`SimError::Log`] when the file cannot be written.
@@ -238,11 +261,13 @@ impl TrialLog {
             .map_err(|e| log_error(&self.path, format!("cannot flush: {e}")))
     }
 
-    /// Finishes the file (last chunk, summary, footer) and returns its path.
+    /// Finishes the file (last chunk, summary, footer), fsyncs it, renames it to its
+    /// final path and returns that path.
     ///
     /// # Errors
     /// [`SimError::Log`] when the summary cannot be written, [`SimError::Io`] when the
-    /// file cannot be flushed.
+    /// file cannot be flushed, [`SimError::Commit`] when it cannot be renamed. On an error
+    /// the temporary is removed and the final path keeps its old content.
     pub fn finish(mut self) -> Result<PathBuf, SimError> {
         self.close()?;
         Ok(std::mem::take(&mut self.path))
@@ -255,13 +280,11 @@ impl TrialLog {
         writer
             .finish()
             .map_err(|e| log_error(&self.path, format!("cannot finish: {e}")))?;
-        writer.into_inner().flush().map_err(|source| SimError::Io {
-            path: self.path.clone(),
-            source,
-        })
+        writer.into_inner().commit()?;
+        Ok(())
     }
 
-    fn writer_mut(&mut self) -> Result<&mut mcap::Writer<BufWriter<File>>, SimError> {
+    fn writer_mut(&mut self) -> Result<&mut mcap::Writer<AtomicFile>, SimError> {
         match self.writer.as_mut() {
             Some(writer) => Ok(writer),
             None => Err(log_error(&self.path, "the log is already finished")),
@@ -297,8 +320,9 @@ impl TrialLog {
 }
 
 impl Drop for TrialLog {
-    /// Finishes the file if [`TrialLog::finish`] was not called, so a trial that fails
-    /// midway still leaves a complete, readable log. An error here cannot be returned;
+    /// Finishes the file and renames it into place if [`TrialLog::finish`] was not called,
+    /// so a trial that fails midway still leaves a complete, readable log at its path.
+    /// An error here cannot be returned;
     /// it is reported on stderr.
     fn drop(&mut self) {
         if let Err(e) = self.close() {

@@ -2,7 +2,7 @@
 by ``python -m mypy.stubtest rhi._rhi --mypy-config-file pyproject.toml``."""
 
 import os
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from typing import Any, Literal, Optional, Union, final
 
 import numpy as np
@@ -28,9 +28,13 @@ __all__ = [
     "experiment_config",
     "intermediate",
     "load_study",
+    "parameters",
+    "plan_chunks",
     "preset_config",
     "presets",
     "readouts",
+    "summarise",
+    "table1_csv",
 ]
 
 __version__: str
@@ -145,6 +149,10 @@ class BodyEstimator:
     def model(self) -> GaussianProcess: ...
 
 def presets() -> list[str]: ...
+def summarise(trials: list[dict[str, Any]]) -> dict[str, Any]: ...
+def plan_chunks(seed: Sequence[int], synchrony: Sequence[str], chunk_trials: int) -> list[_Array]: ...
+def parameters() -> list[dict[str, Any]]: ...
+def table1_csv() -> str: ...
 def preset_config(name: str) -> dict[str, Any]: ...
 @final
 class World:
@@ -179,6 +187,9 @@ class Lab:
     def sweep(self, grid: _Config = None) -> dict[str, Any]: ...
     def conditions(self, grid: _Config = None) -> dict[str, Any]: ...
     def run_conditions(self, conditions: Mapping[str, Any]) -> dict[str, Any]: ...
+    def replicate(
+        self, *, seeds: Optional[int] = None, out: Optional[str] = None
+    ) -> tuple[dict[str, Any], dict[str, Any], dict[str, Any]]: ...
     def __reduce__(self) -> tuple[Any, tuple[dict[str, Any]]]: ...
     def time_trial(
         self,

@@ -30,7 +30,9 @@ from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple
 import numpy as np
 import pandas as pd
 
+from . import _rhi
 from ._rhi import Lab, RhiError
+from ._tables import trial_table
 
 __all__ = ["ChunkError", "IncompleteSweepError", "plan_chunks", "run_chunk", "sweep_on"]
 
@@ -65,29 +67,14 @@ class IncompleteSweepError(RhiError):
 
 
 def plan_chunks(conditions: Mapping[str, Sequence[Any]], chunk_trials: int) -> List[np.ndarray]:
-    """Row indices of each chunk: the conditions grouped by (seed, synchrony) in order of
-    first appearance, groups packed into chunks of about ``chunk_trials`` trials (a group
-    larger than that is cut into pieces, each of which simulates its world once more)."""
-    if int(chunk_trials) < 1:
-        raise ValueError(f"chunk_trials must be at least 1, got {chunk_trials}")
-    size = int(chunk_trials)
-    seeds = np.asarray(conditions["seed"])
-    synchrony = np.asarray(conditions["synchrony"])
-    groups: Dict[Tuple[int, str], List[int]] = {}
-    for i, key in enumerate(zip(seeds.tolist(), synchrony.tolist())):
-        groups.setdefault(key, []).append(i)
-    chunks: List[np.ndarray] = []
-    current: List[int] = []
-    for rows in groups.values():
-        for start in range(0, len(rows), size):
-            piece = rows[start : start + size]
-            if current and len(current) + len(piece) > size:
-                chunks.append(np.asarray(current, dtype=np.int64))
-                current = []
-            current.extend(piece)
-    if current:
-        chunks.append(np.asarray(current, dtype=np.int64))
-    return chunks
+    """Row indices of each chunk (Rust's ``rhi_experiment::plan_chunks``): the conditions
+    grouped by (seed, synchrony) in order of first appearance, groups packed into chunks
+    of about ``chunk_trials`` trials (a group larger than that is cut into pieces, each of
+    which simulates its world once more). ``chunk_trials`` < 1 raises
+    :class:`rhi.ConfigError` (a ValueError)."""
+    seeds = [int(s) for s in np.asarray(conditions["seed"]).tolist()]
+    synchrony = [str(s) for s in np.asarray(conditions["synchrony"]).tolist()]
+    return list(_rhi.plan_chunks(seeds, synchrony, int(chunk_trials)))
 
 
 def _take(conditions: Mapping[str, Sequence[Any]], rows: np.ndarray) -> Columns:
@@ -159,8 +146,6 @@ def sweep_on(
     (see the module's docstring). Raises :class:`ChunkError` for a chunk that failed
     ``retries + 1`` times, :class:`IncompleteSweepError` if trials are missing."""
     from distributed import as_completed
-
-    from .experiment import trial_table
 
     n = len(np.asarray(conditions["distance_cm"]))
     chunks = plan_chunks(conditions, chunk_trials)

@@ -25,7 +25,9 @@ from typing import Any, Dict, Mapping, Optional, Tuple, Union
 import numpy as np
 import pandas as pd
 
+from . import distributed
 from ._rhi import Lab, load_study
+from ._tables import steps_table, trial_table
 
 __all__ = ["lab_for", "replicate", "run_trial", "steps_table", "sweep", "trial_table"]
 
@@ -53,30 +55,6 @@ def _jsonable(value: Any) -> Any:
     if isinstance(value, os.PathLike):
         return os.fspath(value)
     raise TypeError(f"cannot use a value of type {type(value).__name__} in a configuration")
-
-
-def trial_table(columns: Mapping[str, Any]) -> pd.DataFrame:
-    """The trial table from Rust's columns: one row per trial, the columns of
-    ``rhi_sim::experiment::TrialRow`` in order (distance_cm, side, modality, synchrony,
-    variant, seed, drift_cm, relative_drift, settle_error_rad, tactile_onsets,
-    visual_onsets, duration_s)."""
-    return pd.DataFrame({k: np.asarray(v) for k, v in columns.items()})
-
-
-def steps_table(columns: Mapping[str, np.ndarray]) -> pd.DataFrame:
-    """The recorded steps of a trial: one row per estimator step; a vector field becomes
-    one column per component (``belief_rad_0``, …; ``g_v_0``/``g_v_1`` are the image
-    coordinates u, v in normalised units; ``seen_touch_*`` is NaN where no fake arm was
-    seen)."""
-    out: Dict[str, np.ndarray] = {}
-    for name, values in columns.items():
-        a = np.asarray(values)
-        if a.ndim == 1:
-            out[name] = a
-        else:
-            for k in range(a.shape[1]):
-                out[f"{name}_{k}"] = a[:, k]
-    return pd.DataFrame(out)
 
 
 def run_trial(
@@ -176,8 +154,6 @@ def sweep(
             table = trial_table(lab.sweep(grid_dict))
         table.attrs.update(trials_requested=len(table), trials_returned=len(table))
         return table
-    from . import distributed
-
     conditions = _condition_columns(rows) if rows is not None else lab.conditions(grid_dict)
     return distributed.sweep_on(
         client,

@@ -34,18 +34,16 @@ from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple
 import numpy as np
 import pandas as pd
 
+from . import _rhi
 from ._rhi import Lab, RhiError
 from .experiment import Config, lab_for
 
 __all__ = ["DEFAULT_BOUNDS", "fit_participants", "participant_loss"]
 
-#: Default search bounds of each fittable estimator parameter (SPEC.md §1 units).
+#: Default search bounds of each fittable estimator parameter (SPEC.md §1 units): Rust's
+#: parameter registry (``rhi_core::fe::Param``), the same the CLI and the sweeps use.
 DEFAULT_BOUNDS: Dict[str, Tuple[float, float]] = {
-    "a1": (1e-3, 100.0),
-    "b1": (1.0, 1000.0),
-    "a2": (1e-3, 100.0),
-    "b2": (0.1, 1000.0),
-    "lambda": (1e-3, 10.0),
+    p["name"]: (float(p["low"]), float(p["high"])) for p in _rhi.parameters()
 }
 
 
@@ -72,6 +70,12 @@ def _model_drift(
         columns[name] = np.repeat([float(t[name]) for t in thetas], d * k).tolist()
     drift = np.asarray(lab.run_conditions(columns)["drift_cm"], dtype=float)
     return drift.reshape(len(thetas), d, k).mean(axis=2)
+
+
+def _scalar(value: Any) -> float:
+    """A parameter's value in the configuration: a variance vector is one value for all
+    its components (``rhi_core::fe::Param``), read from the first."""
+    return float(value[0]) if isinstance(value, (list, tuple)) else float(value)
 
 
 def participant_loss(model_cm: np.ndarray, human_cm: np.ndarray) -> float:
@@ -160,7 +164,8 @@ def fit_participants(
     xatol: float = 1e-3,
     retries: int = 1,
 ) -> pd.DataFrame:
-    """Fits ``params`` (estimator parameters: a1, b1, a2, b2, lambda) per participant to
+    """Fits ``params`` (estimator parameters of :data:`DEFAULT_BOUNDS`: a1, b1, a2, b2,
+    lambda, sigma_x, sigma_p, sigma_v, sigma_vt) per participant to
     that participant's drift across distances, with the loss of the module's docstring.
 
     ``human_df``: long format, one row per trial or per participant × distance, with
@@ -212,7 +217,7 @@ def fit_participants(
                 "drift_cm": means.to_numpy(dtype=float),
                 "seeds": list(range(first_seed, first_seed + seeds)),
                 "variant": variant,
-                "start": {p: lab.config["estimator"][p] for p in names},
+                "start": {p: _scalar(lab.config["estimator"][p]) for p in names},
                 "scan_points": max(int(scan_points), 3),
                 "xatol": xatol,
             }

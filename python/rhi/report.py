@@ -1,17 +1,21 @@
 """``python -m rhi report``: the robot replication through the bindings beside the human
 analysis, as tables and figures in one folder.
 
-- Robot: :func:`rhi.replicate` (the configuration's grid, ``seeds`` seeds per condition)
-  → ``trials.csv`` and ``robot_summary.csv`` (mean and SD of the drift per condition).
+- Robot: :meth:`rhi.Lab.replicate` (the configuration's grid, ``seeds`` seeds per
+  condition), computed and written by Rust exactly as ``rhi replicate`` writes them:
+  ``trials.csv``/``.json``, ``summary.csv``/``.json`` (mean and SD of the drift per
+  condition) and ``comparison.csv``/``.json`` (the robot beside Table I) — the same files,
+  byte for byte, as ``rhi replicate`` for the same configuration.
 - Humans: the paper's Table I with t and p recomputed (:func:`rhi.stats.table1`) →
   ``table1.csv``; a human data set in the paper's design, the SYNTHETIC one of
   :func:`rhi.stats.synthetic_experiment` by default or a user's tidy CSV files
   (``--human-dir`` with ``localisations.csv`` and ``questionnaire.csv``), analysed by
   :func:`rhi.stats.analyse_experiment` → ``human_ttests.csv`` (one-sample t-tests of
   the proprioceptive drift per distance, Bonferroni) and ``human_partial_correlations.csv``.
-- ``comparison.csv``: per distance, the human drift (Table I and the data set) and the
-  robot's (synchronous, proprioception + visuo-tactile), absolute (cm) and relative
-  (drift / distance); printed as a table.
+- ``human_comparison.csv``: per distance, Rust's comparison with the human statistics
+  beside it (Table I's t and p recomputed, the data set's drift after exclusion with
+  Bonferroni-corrected p), absolute (cm) and relative (drift / distance); printed as a
+  table.
 - Figures (PNG): ``drift_vs_distance.png`` (absolute and relative drift, humans and
   robot) and ``time_course.png`` (one trial), with the trial's steps in
   ``time_course.csv``.
@@ -31,11 +35,12 @@ from typing import Any, Dict, List, Mapping, Optional, Sequence, Union
 import pandas as pd
 
 from . import experiment, stats
+from ._rhi import load_study, summarise
+from ._tables import table, trial_table
 
 __all__ = ["Report", "comparison_table", "main", "robot_summary", "run_report"]
 
 PathLike = Union[str, "os.PathLike[str]"]
-GROUP = ["distance_cm", "side", "modality", "synchrony", "variant"]
 
 
 @dataclass
@@ -44,41 +49,54 @@ class Report:
 
     out: Path
     trials: pd.DataFrame
-    robot_summary: pd.DataFrame
+    summary: pd.DataFrame
     table1: pd.DataFrame
     human_ttests: pd.DataFrame
     human_partial_correlations: pd.DataFrame
     human_synthetic: bool
     comparison: pd.DataFrame
+    human_comparison: pd.DataFrame
     time_course: pd.DataFrame
     files: List[Path] = field(default_factory=list)
 
 
 def robot_summary(trials: pd.DataFrame) -> pd.DataFrame:
-    """Mean and sample SD of the drift per condition (all columns but the seed), in the
-    order of first appearance: n, drift_mean_cm, drift_sd_cm, relative_mean,
-    relative_sd."""
-    g = trials.groupby(GROUP, sort=False)
-    out = g["drift_cm"].agg(n="count", drift_mean_cm="mean", drift_sd_cm="std").reset_index()
-    rel = g["relative_drift"].agg(relative_mean="mean", relative_sd="std").reset_index(drop=True)
-    return pd.concat([out, rel], axis=1)
+    """The summary per condition of a trial table, computed by Rust
+    (``rhi_experiment::summarise``, what ``summary.csv`` of ``rhi replicate`` and
+    ``rhi sweep`` holds): one row per condition — every column but the seed, swept
+    estimator parameters included — in the order of first appearance, with n,
+    drift_mean_cm, drift_sd_cm, relative_mean, relative_sd."""
+    records = trials.drop(columns=[c for c in ("log",) if c in trials.columns]).to_dict("records")
+    return table(summarise(records))
 
 
 def comparison_table(
     table1: pd.DataFrame,
     human_ttests: pd.DataFrame,
-    robot: pd.DataFrame,
+    comparison: pd.DataFrame,
 ) -> pd.DataFrame:
-    """One row per distance (the union of the three sources): the human drift of Table I
-    (``human_table1_*``, cm, with the recomputed t and p), of the human data set
-    (``human_data_*``, cm, after exclusion, with Bonferroni-corrected p) and the robot's
-    (``robot_*``, cm, over seeds), each with its relative drift (mean / distance)."""
+    """Rust's robot-vs-human comparison (``comparison``, as :meth:`rhi.Lab.replicate`
+    returns it) with the human statistics beside it, one row per distance (the union of
+    the sources): Table I (``human_table1_*``, cm, with t and p recomputed from its
+    summary figures), the human data set (``human_data_*``, cm, after exclusion, with
+    Bonferroni-corrected p) and the robot's (``robot_*``, cm, over seeds, as Rust
+    computed them), each with its relative drift (mean / distance)."""
+    rust = pd.DataFrame(
+        {
+            "distance_cm": comparison["distance_cm"].astype(float),
+            "human_table1_mean_cm": comparison["human_mean_cm"],
+            "human_table1_sd_cm": comparison["human_sd_cm"],
+            "human_table1_n": comparison["human_n"],
+            "robot_mean_cm": comparison["robot_mean_cm"],
+            "robot_sd_cm": comparison["robot_sd_cm"],
+            "robot_n": comparison["robot_n"],
+            "human_table1_relative": comparison["human_relative"],
+            "robot_relative": comparison["robot_relative"],
+        }
+    )
     t1 = pd.DataFrame(
         {
             "distance_cm": table1["Condition"].astype(float),
-            "human_table1_mean_cm": table1["mean"] / 10.0,
-            "human_table1_sd_cm": table1["std"] / 10.0,
-            "human_table1_n": table1["n"],
             "human_table1_t": table1["t_recomputed"],
             "human_table1_p": table1["p_recomputed"],
         }
@@ -92,20 +110,11 @@ def comparison_table(
             "human_data_p_bonferroni": human_ttests["p_bonferroni"],
         }
     )
-    rb = pd.DataFrame(
-        {
-            "distance_cm": robot["distance_cm"].astype(float),
-            "robot_mean_cm": robot["drift_mean_cm"],
-            "robot_sd_cm": robot["drift_sd_cm"],
-            "robot_n": robot["n"],
-        }
-    )
-    out = t1.merge(hd, on="distance_cm", how="outer").merge(rb, on="distance_cm", how="outer")
+    out = rust.merge(t1, on="distance_cm", how="outer").merge(hd, on="distance_cm", how="outer")
     out = out.sort_values("distance_cm").reset_index(drop=True)
-    for prefix in ("human_table1", "human_data", "robot"):
-        out[f"{prefix}_relative"] = out[f"{prefix}_mean_cm"] / out["distance_cm"]
+    out["human_data_relative"] = out["human_data_mean_cm"] / out["distance_cm"]
     for c in ("human_table1_n", "human_data_n", "robot_n"):
-        out[c] = out[c].astype("Int64")
+        out[c] = pd.to_numeric(out[c]).astype("Float64").round().astype("Int64")
     return out
 
 
@@ -149,19 +158,17 @@ def run_report(
     files: List[Path] = []
     started = time.perf_counter()
 
-    # The robot.
+    # The robot: computed and written by Rust, as `rhi replicate` does.
     lab = experiment.lab_for(config, preset=preset)
     cfg = lab.config
-    trials = experiment.replicate(seeds=seeds, lab=lab)
-    summary = robot_summary(trials)
+    trial_cols, summary_cols, comparison_cols = lab.replicate(seeds=seeds, out=str(folder))
+    trials = trial_table(trial_cols)
+    summary = table(summary_cols)
+    robot = table(comparison_cols)
+    for name in ("trials", "summary", "comparison"):
+        files.extend([folder / f"{name}.csv", folder / f"{name}.json"])
     side = cfg["grid"]["sides"][0]
     variant = cfg["estimator"]["visuo_tactile"]
-    reference = summary[
-        (summary["modality"] == "both")
-        & (summary["synchrony"] == "synchronous")
-        & (summary["variant"] == variant)
-        & (summary["side"] == side)
-    ]
     _print(f"robot: {len(trials)} trials (preset {cfg['preset']!r}, {trials['seed'].nunique()} seeds)", verbose)
 
     # The humans.
@@ -170,7 +177,7 @@ def run_report(
     analysis = stats.analyse_experiment(human)
     ttests = analysis.ttests["proprioceptive_drift_mm"]
     pcs = analysis.partial_correlations if analysis.partial_correlations is not None else pd.DataFrame()
-    comparison = comparison_table(t1, ttests, reference)
+    comparison = comparison_table(t1, ttests, robot)
 
     # One trial's time course.
     row, trace = experiment.run_trial(
@@ -178,12 +185,10 @@ def run_report(
     )
 
     tables: Dict[str, pd.DataFrame] = {
-        "trials.csv": trials,
-        "robot_summary.csv": summary,
         "table1.csv": t1,
         "human_ttests.csv": ttests,
         "human_partial_correlations.csv": pcs,
-        "comparison.csv": comparison,
+        "human_comparison.csv": comparison,
         "time_course.csv": trace,
     }
     for name, df in tables.items():
@@ -232,28 +237,26 @@ def run_report(
     return Report(
         out=folder,
         trials=trials,
-        robot_summary=summary,
+        summary=summary,
         table1=t1,
         human_ttests=ttests,
         human_partial_correlations=pcs,
         human_synthetic=human.synthetic,
-        comparison=comparison,
+        comparison=robot,
+        human_comparison=comparison,
         time_course=trace,
         files=files,
     )
 
 
 def _load_config(path: Optional[str]) -> Dict[str, Any]:
+    """A configuration file: a study file (TOML, read by Rust's own loader, as
+    ``rhi sweep --config``) or a JSON dict nested the same way."""
     if path is None:
         return {}
-    text = Path(path).read_text(encoding="utf-8")
     if path.endswith(".toml"):
-        try:
-            import tomllib
-        except ImportError:  # Python < 3.11
-            raise SystemExit(f"{path}: reading TOML needs Python 3.11 (tomllib); give JSON instead") from None
-        return dict(tomllib.loads(text))
-    return dict(json.loads(text))
+        return dict(load_study(path))
+    return dict(json.loads(Path(path).read_text(encoding="utf-8")))
 
 
 def _parser() -> argparse.ArgumentParser:

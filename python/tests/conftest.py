@@ -47,3 +47,25 @@ def cargo_example(name: str) -> Path:
     if not path.is_file():
         pytest.fail(f"example binary {path} was not built")
     return path
+
+
+@lru_cache(maxsize=1)
+def rhi_binary() -> Path:
+    """The workspace's `rhi` command (dev profile, as `cargo test --workspace` builds it),
+    built if needed, respecting CARGO_TARGET_DIR."""
+    cargo = shutil.which("cargo")
+    if cargo is None:
+        pytest.fail("cargo not found: the `rhi` command cannot be built")
+    build = subprocess.run(
+        [cargo, "build", "-q", "--workspace", "--bins"], cwd=REPO, capture_output=True, text=True, timeout=1800
+    )
+    if build.returncode != 0:
+        pytest.fail(f"cargo build --bin rhi failed:\n{build.stderr}")
+    meta = subprocess.run(
+        [cargo, "metadata", "-q", "--format-version", "1", "--no-deps"],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    return Path(json.loads(meta.stdout)["target_directory"]) / "debug" / "rhi"

@@ -12,6 +12,8 @@ import pytest
 import rhi
 from rhi import report
 
+from conftest import rhi_binary
+
 TINY = {"trial": {"duration_s": 6.0}, "grid": {"distances_cm": [15.0, 25.0, 40.0]}}
 
 
@@ -25,11 +27,15 @@ def test_report_writes_tables_and_figures(tiny):
     names = {p.name for p in tiny.files}
     for name in (
         "trials.csv",
-        "robot_summary.csv",
+        "trials.json",
+        "summary.csv",
+        "summary.json",
+        "comparison.csv",
+        "comparison.json",
         "table1.csv",
         "human_ttests.csv",
         "human_partial_correlations.csv",
-        "comparison.csv",
+        "human_comparison.csv",
         "time_course.csv",
         "config.json",
         "drift_vs_distance.png",
@@ -46,7 +52,7 @@ def test_report_writes_tables_and_figures(tiny):
 
 
 def test_comparison_puts_table1_the_data_set_and_the_robot_side_by_side(tiny):
-    c = pd.read_csv(tiny.out / "comparison.csv")
+    c = pd.read_csv(tiny.out / "human_comparison.csv")
     # The union of Table I's distances (15..40 by 5) and the robot's.
     assert c["distance_cm"].tolist() == [15.0, 20.0, 25.0, 30.0, 35.0, 40.0]
     t1 = rhi.stats.table1()
@@ -96,9 +102,47 @@ def test_command_line(tmp_path):
     assert done.returncode == 0, done.stderr
     assert "robot" in done.stdout and "wrote" in done.stdout
     assert (tmp_path / "cli" / "comparison.csv").is_file()
+    assert (tmp_path / "cli" / "human_comparison.csv").is_file()
 
 
 def test_command_line_errors(tmp_path, capsys):
     # Reported on stderr with exit status 2 (in-process, to save an interpreter start-up).
     assert report.main(["report", "--out", str(tmp_path / "bad"), "--duration-s", "-1", "--quiet"]) == 2
     assert "trial.duration_s" in capsys.readouterr().err
+
+
+def test_report_writes_the_files_of_rhi_replicate_byte_for_byte(tiny, tmp_path):
+    # The same configuration through the command line: Rust writes both, so the tables
+    # must be the same bytes (SPEC: Rust owns every table).
+    study = tmp_path / "tiny.toml"
+    study.write_text(
+        "[trial]\nduration_s = 6.0\n[grid]\ndistances_cm = [15.0, 25.0, 40.0]\nseeds = 2\n",
+        encoding="utf-8",
+    )
+    out = tmp_path / "cli"
+    done = subprocess.run(
+        [str(rhi_binary()), "replicate", "--config", str(study), "--out", str(out), "--no-figures"],
+        capture_output=True, text=True, timeout=600, check=False,
+    )
+    assert done.returncode == 0, done.stderr
+    for name in ("trials.csv", "trials.json", "summary.csv", "summary.json", "comparison.csv", "comparison.json"):
+        assert (out / name).read_bytes() == (tiny.out / name).read_bytes(), name
+
+
+def test_summary_of_a_b1_sweep_keeps_the_b1_values_apart():
+    # One row per b1 value and condition, as pandas groups the same trials (the old
+    # Python summary grouped without the swept columns and merged the b1 values).
+    trials = rhi.sweep(
+        {"distances_cm": [15.0, 30.0], "modalities": ["both"], "synchrony": ["synchronous"],
+         "b1": [30.0, 90.0], "seeds": 2},
+        config={"trial": {"duration_s": 6.0}},
+    )
+    summary = report.robot_summary(trials)
+    assert len(summary) == 2 * 2
+    assert sorted(summary["b1"].tolist()) == [30.0, 30.0, 90.0, 90.0]
+    expected = trials.groupby(["distance_cm", "b1"], sort=False)["drift_cm"].agg(["count", "mean", "std"])
+    for _, row in summary.iterrows():
+        e = expected.loc[(row["distance_cm"], row["b1"])]
+        assert row["n"] == e["count"] == 2
+        assert row["drift_mean_cm"] == pytest.approx(e["mean"], rel=1e-12)
+        assert row["drift_sd_cm"] == pytest.approx(e["std"], rel=1e-9)

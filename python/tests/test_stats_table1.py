@@ -125,16 +125,21 @@ def test_table1_matches_the_papers_text():
     assert (t1.drop(index=20)["p_bonferroni"] > 0.10).all()
 
 
-def test_packaged_copy_equals_project_copy():
+def test_bound_table_is_the_crates_copy_and_the_printed_table():
+    # Python reads Table I through the bindings: the one copy, in the crate that reads it.
     packaged = rs.read_table1_csv()
-    pd.testing.assert_frame_equal(packaged, pd.read_csv(REPO / "data" / "table1_proprioceptive_drift.csv"))
+    crate_copy = REPO / "crates" / "rhi-experiment" / "data" / "table1_proprioceptive_drift.csv"
+    pd.testing.assert_frame_equal(packaged, pd.read_csv(crate_copy))
     assert list(packaged.itertuples(index=False, name=None)) == PRINTED
 
 
 def test_project_copy_equals_shared_copy():
     shared = _shared_dir() / "data" / "table1_proprioceptive_drift.csv"
     if not shared.exists():
-        pytest.skip(f"shared Table I not found at {shared} (set RHI_SHARED_DIR to the shared folder)")
+        message = f"shared Table I not found at {shared} (set RHI_SHARED_DIR to the shared folder)"
+        if os.environ.get("CI") == "true":
+            pytest.fail(message)
+        pytest.skip(message)
     pd.testing.assert_frame_equal(rs.read_table1_csv(), pd.read_csv(shared))
 
 

@@ -369,7 +369,8 @@ pub fn summarise_compare(rows: &[CompareRow]) -> Vec<CompareSummary> {
 #[cfg(test)]
 mod tests {
     #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
-    use crate::*;
+    use super::*;
+    use rhi_core::bci::BciConfig;
 
     #[test]
     fn bimodality_of_known_shapes() {

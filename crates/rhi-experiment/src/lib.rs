@@ -34,7 +34,9 @@ pub use params::{EstimatorParams, SWEEPABLE, parameter_name};
 pub use record::{StepWorld, TrialRecord};
 pub use replicate::{REPLICATION_FILES, Replication, replicate};
 pub use runner::{Lab, TrialOptions, TrialOutcome, TrialRow};
-pub use sweep::{Summary, describe, mean_sd, summarise, sweep};
+pub use sweep::{
+    StreamKey, Summary, describe, mean_sd, plan_chunks, stream_groups, summarise, sweep,
+};
 
 /// The serde name of a value (e.g. `"synchronous"` for [`Synchrony::Synchronous`]), as the
 /// tables and logs write it.

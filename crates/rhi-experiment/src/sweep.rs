@@ -7,7 +7,10 @@ use crate::runner::{Lab, TrialOptions, TrialRow};
 use crate::serde_name;
 use rayon::prelude::*;
 use rhi_sim::SimError;
+use rhi_sim::experimenter::Synchrony;
 use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+use std::hash::Hash;
 
 /// Runs one trial per condition, in parallel, and returns the rows in the order of
 /// `conditions` (so the table is the same whatever the number of threads). `progress` is
@@ -29,17 +32,8 @@ pub fn sweep(
         condition: describe(c),
         source: Box::new(e),
     };
-    // Groups of condition indices sharing a seed and synchrony, in order of appearance.
-    let mut groups: Vec<Vec<usize>> = Vec::new();
-    for (i, c) in conditions.iter().enumerate() {
-        match groups.iter_mut().find(|g| {
-            let first = &conditions[g[0]];
-            first.seed == c.seed && first.synchrony == c.synchrony
-        }) {
-            Some(g) => g.push(i),
-            None => groups.push(vec![i]),
-        }
-    }
+    let keys: Vec<StreamKey> = conditions.iter().map(StreamKey::of).collect();
+    let groups = stream_groups(&keys);
     let done: Vec<Vec<(usize, TrialRow)>> = groups
         .par_iter()
         .map(|group| {
@@ -66,6 +60,79 @@ pub fn sweep(
         rows[i] = Some(row);
     }
     Ok(rows.into_iter().flatten().collect())
+}
+
+/// What determines a condition's world stream besides the lab: its seed and synchrony
+/// ([`Lab::stream`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct StreamKey {
+    /// The seed of the world.
+    pub seed: u64,
+    /// The synchrony of the stroking.
+    pub synchrony: Synchrony,
+}
+
+impl StreamKey {
+    /// The key of a condition.
+    #[must_use]
+    pub fn of(c: &Condition) -> Self {
+        Self {
+            seed: c.seed,
+            synchrony: c.synchrony,
+        }
+    }
+}
+
+/// Indices of the conditions that share a world stream (equal keys, e.g. [`StreamKey`]),
+/// one group per key in order of first appearance, each group in the conditions' order.
+#[must_use]
+pub fn stream_groups<K: Eq + Hash + Clone>(keys: &[K]) -> Vec<Vec<usize>> {
+    let mut index: HashMap<K, usize> = HashMap::new();
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    for (i, key) in keys.iter().enumerate() {
+        match index.get(key) {
+            Some(&g) => groups[g].push(i),
+            None => {
+                index.insert(key.clone(), groups.len());
+                groups.push(vec![i]);
+            }
+        }
+    }
+    groups
+}
+
+/// The chunks of a distributed sweep (`rhi.sweep(client=…)`): the conditions' stream
+/// groups ([`stream_groups`]) packed, in order, into chunks of at most `chunk_trials`
+/// trials; a group larger than that is cut into pieces (each of which simulates its world
+/// once more). Returns the row indices of each chunk.
+///
+/// # Errors
+/// [`SimError::Config`] naming `chunk_trials` if it is 0.
+pub fn plan_chunks<K: Eq + Hash + Clone>(
+    keys: &[K],
+    chunk_trials: usize,
+) -> Result<Vec<Vec<usize>>, SimError> {
+    if chunk_trials == 0 {
+        return Err(SimError::Config {
+            key: "chunk_trials".to_owned(),
+            value: "0".to_owned(),
+            reason: "must be at least 1".to_owned(),
+        });
+    }
+    let mut chunks: Vec<Vec<usize>> = Vec::new();
+    let mut current: Vec<usize> = Vec::new();
+    for group in stream_groups(keys) {
+        for piece in group.chunks(chunk_trials) {
+            if !current.is_empty() && current.len() + piece.len() > chunk_trials {
+                chunks.push(std::mem::take(&mut current));
+            }
+            current.extend_from_slice(piece);
+        }
+    }
+    if !current.is_empty() {
+        chunks.push(current);
+    }
+    Ok(chunks)
 }
 
 /// A condition in words, for error messages and progress bars.

@@ -191,7 +191,11 @@ fn core_kind(e: &CoreError) -> Kind {
 /// The class of a [`SimError`].
 fn sim_kind(e: &SimError) -> Kind {
     match e {
-        SimError::Io { .. } | SimError::Log { .. } => Kind::Log,
+        SimError::Io { .. }
+        | SimError::Log { .. }
+        | SimError::Locked { .. }
+        | SimError::Commit { .. }
+        | SimError::Unfinished { .. } => Kind::Log,
         SimError::Urdf { .. } | SimError::Config { .. } | SimError::UnknownFrame { .. } => {
             Kind::Config
         }

@@ -5,25 +5,45 @@ use std::time::Instant;
 
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use rhi_core::fe::{Estimator, EstimatorConfig, Modality, Sensations, State, Trace};
+use rhi_core::fe::{Estimator, EstimatorConfig, Modality, Param, Sensations, State, Trace};
 use rhi_core::gp::GaussianProcess;
 
 use crate::conv;
 use crate::errors::{self, Kind};
 use crate::gp::PyGaussianProcess;
 
-/// The preset's configuration with `overrides` laid over it by serde (so every default
-/// comes from Rust).
+/// The preset's configuration with `overrides` laid over it: a number for a parameter of
+/// the registry (`rhi_core::fe::Param`: a1, b1, …, and the variances, which then take that
+/// value on every component) is set through the registry; every other key is laid over by
+/// serde (so every default comes from Rust and unknown keys are rejected).
 pub fn estimator_config(
     preset: &str,
     overrides: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<EstimatorConfig> {
     let base = EstimatorConfig::preset(preset).map_err(errors::core)?;
-    let over = match overrides {
+    let mut over = match overrides {
         Some(d) => conv::to_json(d.as_any(), "")?,
         None => serde_json::Value::Object(serde_json::Map::new()),
     };
-    conv::deserialize_over(conv::json_of(&base)?, over, "estimator config", "")
+    let mut scalars = Vec::new();
+    if let Some(map) = over.as_object_mut() {
+        let keys: Vec<String> = map.keys().cloned().collect();
+        for key in keys {
+            if let (Some(param), Some(value)) = (
+                Param::from_name(&key),
+                map.get(&key).and_then(serde_json::Value::as_f64),
+            ) {
+                map.remove(&key);
+                scalars.push((param, value));
+            }
+        }
+    }
+    let mut config: EstimatorConfig =
+        conv::deserialize_over(conv::json_of(&base)?, over, "estimator config", "")?;
+    for (param, value) in scalars {
+        param.set(&mut config, value);
+    }
+    Ok(config)
 }
 
 /// The names of the estimator presets (`EstimatorConfig::presets`).

@@ -3,7 +3,8 @@
 //!
 //! Bindings only (STYLE.md): every numpy, shape and dtype check is in [`conv`], every
 //! mapping of a Rust error to a Python exception in [`errors`], and one file wraps each
-//! area: [`gp`], [`estimator`], [`world`], [`experiment`], [`bci`], [`compare`]. Long
+//! area: [`gp`], [`estimator`], [`world`], [`experiment`], [`bci`], [`compare`], and
+//! [`tables`] (Rust's tables for Python). Long
 //! calls release the GIL (`py.detach`).
 
 mod bci;
@@ -13,6 +14,7 @@ mod errors;
 mod estimator;
 mod experiment;
 mod gp;
+mod tables;
 mod world;
 
 use pyo3::prelude::*;
@@ -30,6 +32,10 @@ fn _rhi(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(experiment::config::experiment_config, m)?)?;
     m.add_function(wrap_pyfunction!(experiment::config::load_study, m)?)?;
     m.add_function(wrap_pyfunction!(experiment::pickle::lab_from_state, m)?)?;
+    m.add_function(wrap_pyfunction!(tables::summarise, m)?)?;
+    m.add_function(wrap_pyfunction!(tables::plan_chunks, m)?)?;
+    m.add_function(wrap_pyfunction!(tables::parameters, m)?)?;
+    m.add_function(wrap_pyfunction!(tables::table1_csv, m)?)?;
     m.add_class::<bci::PyCausalInference>()?;
     m.add_function(wrap_pyfunction!(bci::readouts, m)?)?;
     m.add_function(wrap_pyfunction!(compare::compare, m)?)?;

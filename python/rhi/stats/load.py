@@ -31,6 +31,8 @@ import numpy as np
 import pandas as pd
 from numpy.typing import ArrayLike
 
+from .._rhi import RhiError
+
 __all__ = [
     "HANDS",
     "LOCALISATION_COLUMNS",
@@ -71,7 +73,7 @@ PAPER_SCORE_RANGE: Tuple[float, float] = (-100.0, 100.0)
 _DATAFRAME_SOURCE = "<DataFrame>"
 
 
-class HumanDataError(ValueError):
+class HumanDataError(RhiError, ValueError):
     """Invalid human data: names the file (``path``), the ``column`` and the ``row``.
 
     ``row`` counts data rows from 1, the header excluded, so in a plain CSV file row *r*

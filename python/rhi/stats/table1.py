@@ -2,33 +2,29 @@
 
 Table I ("Descriptive and inference statistics from proprioceptive drift data in each
 condition") prints, per distance, the mean and SD of the proprioceptive drift in mm, the
-degrees of freedom and the one-sample t-test against zero. The project ships its own copy
-of the table (``rhi/data/table1_proprioceptive_drift.csv``, identical to
-``data/table1_proprioceptive_drift.csv``, SPEC.md §6) and recomputes t and p from the
-printed summary figures with n = df + 1.
+degrees of freedom and the one-sample t-test against zero. The table ships once, with
+the Rust crate that reads it (``crates/rhi-experiment/data/table1_proprioceptive_drift.csv``,
+SPEC.md §6); Python reads that same text through the bindings and recomputes t and p
+from the printed summary figures with n = df + 1.
 """
 
 from __future__ import annotations
 
-from importlib import resources
+import io
 
 import numpy as np
 import pandas as pd
 
+from .._rhi import table1_csv
 from .inference import bonferroni, ttest_from_summary
 
-__all__ = ["TABLE1_RESOURCE", "read_table1_csv", "table1"]
-
-#: Resource path of the packaged Table I, relative to the ``rhi`` package.
-TABLE1_RESOURCE = "data/table1_proprioceptive_drift.csv"
+__all__ = ["read_table1_csv", "table1"]
 
 
 def read_table1_csv() -> pd.DataFrame:
-    """The packaged Table I as stored: columns ``distance_cm``, ``mean_mm``, ``std_mm``,
-    ``df``, ``t``, ``p`` (the printed values)."""
-    ref = resources.files("rhi").joinpath(TABLE1_RESOURCE)
-    with ref.open("r", encoding="utf-8") as f:
-        return pd.read_csv(f)
+    """Table I as stored (the Rust crate's copy): columns ``distance_cm``, ``mean_mm``,
+    ``std_mm``, ``df``, ``t``, ``p`` (the printed values)."""
+    return pd.read_csv(io.StringIO(table1_csv()))
 
 
 def table1() -> pd.DataFrame:

@@ -310,6 +310,44 @@ impl PyLab {
         rows_dict_with(py, &rows, &names)
     }
 
+    /// The paper's replication (what `rhi replicate` runs, `rhi_experiment::replicate`):
+    /// every condition of the configuration's grid (`seeds` seeds per condition, default
+    /// `grid.seeds`), in parallel without the GIL. Returns (trials, summary, comparison) as
+    /// dicts of columns, all three computed in Rust; with `out` (an existing folder), also
+    /// writes them there as `rhi replicate` does (trials/summary/comparison .csv/.json),
+    /// byte for byte the same files for the same configuration.
+    #[pyo3(signature = (*, seeds = None, out = None))]
+    #[allow(clippy::type_complexity)]
+    fn replicate<'py>(
+        &self,
+        py: Python<'py>,
+        seeds: Option<u64>,
+        out: Option<PathBuf>,
+    ) -> RhiResult<(Bound<'py, PyDict>, Bound<'py, PyDict>, Bound<'py, PyDict>)> {
+        let lab = match seeds {
+            Some(seeds) => {
+                let mut config = self.inner.config().clone();
+                config.grid.seeds = seeds;
+                Lab::with_gv(config, self.inner.gv().clone())?
+            }
+            None => self.inner.clone(),
+        };
+        let replication = errors::guard("Lab.replicate", || {
+            py.detach(|| {
+                let r = rhi_experiment::replicate(&lab, &|| {})?;
+                if let Some(dir) = &out {
+                    r.write(dir)?;
+                }
+                Ok::<_, rhi_sim::SimError>(r)
+            })
+        })?;
+        Ok((
+            rows_dict(py, &replication.rows)?,
+            columns::columns(py, &replication.summaries)?,
+            columns::columns(py, &replication.comparison)?,
+        ))
+    }
+
     /// Pickling: the configuration and g_v's training set (g_v is refitted to it on
     /// unpickling, deterministically, without sampling the world again).
     fn __reduce__<'py>(

@@ -204,3 +204,22 @@ def test_the_model_must_be_fitted_and_map_to_two_image_coordinates(models):
         rhi.BodyEstimator(model=three)
     with pytest.raises(TypeError):
         rhi.BodyEstimator(model=np.zeros(3))
+
+
+def test_registry_parameters_are_estimator_fields_and_variances_take_one_value():
+    # The one parameter registry (rhi_core::fe::Param): every name is a field of the
+    # estimator's configuration, and a variance given as one number sets every component.
+    config = rhi.preset_config("calibrated")
+    names = [p["name"] for p in rhi._rhi.parameters()]
+    assert {"a1", "b1", "a2", "b2", "lambda", "sigma_x", "sigma_p", "sigma_v", "sigma_vt"} == set(names)
+    assert set(names) <= set(config)
+    for p in rhi._rhi.parameters():
+        assert 0 < p["low"] < p["high"]
+    gp = rhi.GaussianProcess(length_scales=[1.0] * 3, signal_variance=1.0, noise_variance=1e-4)
+    gp.fit(np.zeros((1, 3)), np.zeros((1, 2)))
+    est = rhi.BodyEstimator("calibrated", model=gp, initial_belief=[0.0, 0.0, 0.0], sigma_p=2.0, b1=30.0)
+    assert est.config["sigma_p"] == [2.0, 2.0, 2.0]
+    assert est.config["b1"] == 30.0
+    # Lists still go through the configuration's own fields.
+    est = rhi.BodyEstimator("calibrated", model=gp, initial_belief=[0.0, 0.0, 0.0], sigma_p=[1.0, 2.0, 3.0])
+    assert est.config["sigma_p"] == [1.0, 2.0, 3.0]

@@ -185,3 +185,11 @@ def test_world_ticks_feed_the_estimator_and_its_learned_gv_sees_the_hand():
         world.drift_cm(home[:2], home)
     with pytest.raises(TypeError, match="skin_colour"):
         rhi.World({"skin_colour": 1})
+
+
+def test_synchrony_short_names_are_serde_aliases_everywhere():
+    # "sync"/"async" are accepted by the type itself, so a grid takes them too.
+    lab = rhi.Lab({"trial": {"duration_s": 6.0}})
+    full = lab.conditions({"distances_cm": [20.0], "modalities": ["both"], "synchrony": ["synchronous", "asynchronous"], "seeds": 1})
+    short = lab.conditions({"distances_cm": [20.0], "modalities": ["both"], "synchrony": ["sync", "async"], "seeds": 1})
+    assert short["synchrony"] == full["synchrony"] == ["synchronous", "asynchronous"]

@@ -6,6 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+import rhi
 import rhi.stats as rs
 
 LOC_HEADER = "participant,distance_cm,phase,hand,trial,position_mm\n"
@@ -147,3 +148,11 @@ def test_dataframe_input_is_validated_too():
     with pytest.raises(rs.HumanDataError) as info:
         rs.proprioceptive_drift(df)
     assert (info.value.column, info.value.row) == ("position_mm", 2)
+
+
+def test_human_data_error_is_an_rhi_error_and_a_value_error():
+    # The package's promise: every domain error is an rhi.RhiError.
+    from rhi.stats import HumanDataError
+
+    assert issubclass(HumanDataError, rhi.RhiError)
+    assert issubclass(HumanDataError, ValueError)

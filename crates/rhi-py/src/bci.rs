@@ -11,7 +11,7 @@ use rhi_core::bci::{
 };
 
 use crate::conv;
-use crate::errors::{self, Kind};
+use crate::errors::{self, Kind, RhiResult};
 
 /// The causal-inference observer.
 #[pyclass(module = "rhi._rhi", name = "CausalInference")]
@@ -107,7 +107,7 @@ impl PyCausalInference {
     /// "prior_sd_s"} or None (spatial only), "p_common"}.
     #[new]
     #[pyo3(signature = (config = None))]
-    fn new(config: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+    fn new(config: Option<&Bound<'_, PyAny>>) -> RhiResult<Self> {
         let over = conv::optional_dict(config, "config")?;
         let config: BciConfig = conv::deserialize_over(
             conv::json_of(&BciConfig::default())?,
@@ -116,7 +116,7 @@ impl PyCausalInference {
             "",
         )?;
         Ok(Self {
-            inner: CausalInference::new(config).map_err(errors::core)?,
+            inner: CausalInference::new(config)?,
         })
     }
 
@@ -130,14 +130,13 @@ impl PyCausalInference {
         felt_cm: &Bound<'py, PyAny>,
         seen_cm: &Bound<'py, PyAny>,
         touch: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
+    ) -> RhiResult<Bound<'py, PyAny>> {
         let (cues, len) = cues(felt_cm, seen_cm, touch)?;
         let p = cues
             .iter()
             .map(|c| self.inner.posterior_common(c))
-            .collect::<Result<Vec<f64>, _>>()
-            .map_err(errors::core)?;
-        conv::scalar_or_array(py, p, len)
+            .collect::<Result<Vec<f64>, _>>()?;
+        Ok(conv::scalar_or_array(py, p, len)?)
     }
 
     /// ln p(cues | C = 1) and ln p(cues | C = 2): {"common", "separate"}.
@@ -148,13 +147,12 @@ impl PyCausalInference {
         felt_cm: &Bound<'py, PyAny>,
         seen_cm: &Bound<'py, PyAny>,
         touch: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyDict>> {
+    ) -> RhiResult<Bound<'py, PyDict>> {
         let (cues, len) = cues(felt_cm, seen_cm, touch)?;
         let ll = cues
             .iter()
             .map(|c| self.inner.log_likelihoods(c))
-            .collect::<Result<Vec<_>, _>>()
-            .map_err(errors::core)?;
+            .collect::<Result<Vec<_>, _>>()?;
         let d = PyDict::new(py);
         d.set_item(
             "common",
@@ -177,14 +175,13 @@ impl PyCausalInference {
         felt_cm: &Bound<'py, PyAny>,
         seen_cm: &Bound<'py, PyAny>,
         touch: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyDict>> {
+    ) -> RhiResult<Bound<'py, PyDict>> {
         let (cues, len) = cues(felt_cm, seen_cm, touch)?;
         let e = cues
             .iter()
             .map(|c| self.inner.estimates(c))
-            .collect::<Result<Vec<_>, _>>()
-            .map_err(errors::core)?;
-        estimates_dict(py, &e, len)
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(estimates_dict(py, &e, len)?)
     }
 
     /// The reported positions of both hands under read-out `readout` ("selection",
@@ -200,7 +197,7 @@ impl PyCausalInference {
         seen_cm: &Bound<'py, PyAny>,
         touch: Option<&Bound<'py, PyAny>>,
         u: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyDict>> {
+    ) -> RhiResult<Bound<'py, PyDict>> {
         let kind: Readout = conv::enum_from_name(readout, "readout")?;
         let (cues, len) = cues(felt_cm, seen_cm, touch)?;
         let u = match (kind, u.filter(|u| !u.is_none())) {
@@ -208,7 +205,8 @@ impl PyCausalInference {
                 return Err(errors::error(
                     Kind::Config,
                     "readout \"matching\" needs the uniform draw(s) `u` (its expectation is readout \"averaging\")",
-                ));
+                )
+                .into());
             }
             (Readout::Matching, Some(u)) => {
                 let (mut v, ulen) = conv::broadcast(&[("u", u)])?;
@@ -223,14 +221,16 @@ impl PyCausalInference {
                                 "`u`: expected a scalar or an array of shape ({},), got shape ({n},)",
                                 cues.len()
                             ),
-                        ));
+                        )
+                        .into());
                     }
                 }
             }
             (_, Some(_)) => {
                 return Err(errors::type_error(format!(
                     "`u` is only used by readout \"matching\", not {readout:?}"
-                )));
+                ))
+                .into());
             }
             (_, None) => Vec::new(),
         };
@@ -241,9 +241,9 @@ impl PyCausalInference {
         let mut real = Vec::with_capacity(cues.len());
         let mut rubber = Vec::with_capacity(cues.len());
         for (i, c) in cues.iter().enumerate() {
-            let e = self.inner.estimates(c).map_err(errors::core)?;
+            let e = self.inner.estimates(c)?;
             let h = match kind {
-                Readout::Matching => e.matched(u[i]).map_err(errors::core)?,
+                Readout::Matching => e.matched(u[i])?,
                 _ => e.expected(kind),
             };
             real.push(h.real_cm);
@@ -307,7 +307,6 @@ impl PyCausalInference {
         let model = &self.inner;
         let out = errors::guard("CausalInference.simulate_trial", || {
             py.detach(|| simulate_trial(model, kind, &stimuli, seed))
-                .map_err(errors::core)
         })?;
         let d = PyDict::new(py);
         let col = |f: &dyn Fn(&rhi_core::bci::StrokeReadout) -> f64| {

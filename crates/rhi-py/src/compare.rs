@@ -24,7 +24,7 @@ pub fn compare<'py>(
     py: Python<'py>,
     lab: &PyLab,
     compare: Option<&Bound<'py, PyAny>>,
-) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>)> {
+) -> errors::RhiResult<(Bound<'py, PyDict>, Bound<'py, PyDict>)> {
     let lab = lab.lab();
     let over = conv::optional_dict(compare, "compare")?;
     let config: CompareConfig = conv::deserialize_over(
@@ -33,7 +33,7 @@ pub fn compare<'py>(
         "config",
         "compare",
     )?;
-    config.validate().map_err(errors::RhiErr::from)?;
+    config.validate()?;
     let rows = errors::guard("rhi.compare", || {
         py.detach(|| run_compare(lab, &config, &|| {}))
     })?;

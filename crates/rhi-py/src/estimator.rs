@@ -9,7 +9,7 @@ use rhi_core::fe::{Estimator, EstimatorConfig, Modality, Param, Sensations, Stat
 use rhi_core::gp::GaussianProcess;
 
 use crate::conv;
-use crate::errors::{self, Kind};
+use crate::errors::{self, Kind, RhiResult};
 use crate::gp::PyGaussianProcess;
 
 /// The preset's configuration with `overrides` laid over it: a number for a parameter of
@@ -19,8 +19,8 @@ use crate::gp::PyGaussianProcess;
 pub fn estimator_config(
     preset: &str,
     overrides: Option<&Bound<'_, PyDict>>,
-) -> PyResult<EstimatorConfig> {
-    let base = EstimatorConfig::preset(preset).map_err(errors::core)?;
+) -> RhiResult<EstimatorConfig> {
+    let base = EstimatorConfig::preset(preset)?;
     let mut over = match overrides {
         Some(d) => conv::to_json(d.as_any(), "")?,
         None => serde_json::Value::Object(serde_json::Map::new()),
@@ -54,9 +54,9 @@ pub fn presets() -> Vec<&'static str> {
 
 /// The estimator configuration of a preset as a dict (every field of EstimatorConfig).
 #[pyfunction]
-pub fn preset_config<'py>(py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyAny>> {
-    let config = EstimatorConfig::preset(name).map_err(errors::core)?;
-    conv::to_py(py, &config)
+pub fn preset_config<'py>(py: Python<'py>, name: &str) -> RhiResult<Bound<'py, PyAny>> {
+    let config = EstimatorConfig::preset(name)?;
+    Ok(conv::to_py(py, &config)?)
 }
 
 /// The free-energy body estimator (SPEC.md §1): the belief x̂ about the joint angles
@@ -297,7 +297,7 @@ impl PyBodyEstimator {
         model: PyRef<'_, PyGaussianProcess>,
         initial_belief: Option<&Bound<'_, PyAny>>,
         overrides: Option<&Bound<'_, PyDict>>,
-    ) -> PyResult<Self> {
+    ) -> RhiResult<Self> {
         let config = estimator_config(preset, overrides)?;
         let n = config.n_joints;
         let belief = match initial_belief {
@@ -305,7 +305,7 @@ impl PyBodyEstimator {
             _ => vec![0.0; n],
         };
         let gp = model.fitted()?.clone();
-        let inner = Estimator::new(config, gp, &belief).map_err(errors::core)?;
+        let inner = Estimator::new(config, gp, &belief)?;
         Ok(Self {
             inner,
             preset: preset.to_owned(),
@@ -326,12 +326,12 @@ impl PyBodyEstimator {
         touch: f64,
         seen_touch: Option<&Bound<'py, PyAny>>,
         synchrony_s: Option<f64>,
-    ) -> PyResult<Bound<'py, PyDict>> {
+    ) -> RhiResult<Bound<'py, PyDict>> {
         let n = self.inner.config().n_joints;
         let s = sensations_row(n, joints, own_hand, touch, seen_touch, synchrony_s)?;
         let dt = self.inner.config().dt_s;
-        let state = self.inner.step(&s).map_err(errors::core)?;
-        state_dict(py, state, dt)
+        let state = self.inner.step(&s)?;
+        Ok(state_dict(py, state, dt)?)
     }
 
     /// Runs one step per row of `sensations`, a dict of arrays with T rows: "joints"
@@ -349,16 +349,15 @@ impl PyBodyEstimator {
         let inner = &mut self.inner;
         let trace = errors::guard("BodyEstimator.run", || {
             py.detach(|| run_columns(inner, &cols))
-                .map_err(errors::core)
         })?;
         trace_dict(py, &trace)
     }
 
     /// Restarts from belief x̂ = μ_x = `belief` (n,), every error unit at 0, step count 0.
-    fn reset(&mut self, belief: &Bound<'_, PyAny>) -> PyResult<()> {
+    fn reset(&mut self, belief: &Bound<'_, PyAny>) -> RhiResult<()> {
         let n = self.inner.config().n_joints;
         let belief = conv::vector(belief, "belief", Some(n))?;
-        self.inner.reset(&belief).map_err(errors::core)
+        Ok(self.inner.reset(&belief)?)
     }
 
     /// The Rust-only reference of the overhead bench (benches/python_overhead.py): converts
@@ -386,9 +385,8 @@ impl PyBodyEstimator {
                     let trace = inner.run(&series)?;
                     std::hint::black_box(&trace);
                 }
-                Ok(start.elapsed().as_secs_f64())
+                Ok::<f64, rhi_core::CoreError>(start.elapsed().as_secs_f64())
             })
-            .map_err(errors::core)
         })?;
         Ok(seconds / repeats as f64)
     }

@@ -7,7 +7,7 @@ use rhi_core::faer::MatRef;
 use rhi_core::gp::{GaussianProcess, Hyper, HyperFit, Hyperparameters, Mean};
 
 use crate::conv::{self, Matrix};
-use crate::errors::{self, Kind};
+use crate::errors::{self, Kind, RhiResult};
 
 /// A Gaussian process with a squared-exponential kernel, one length scale per input
 /// dimension, several outputs sharing the kernel, and a constant mean per output
@@ -199,7 +199,6 @@ impl PyGaussianProcess {
         };
         let gp = errors::guard("GaussianProcess.fit", || {
             py.detach(|| GaussianProcess::fit(mat(&x), mat(&y), hyper, mean))
-                .map_err(errors::core)
         })?;
         slf.borrow_mut().adopt(gp, None);
         Ok(slf)
@@ -231,7 +230,6 @@ impl PyGaussianProcess {
             py.detach(|| {
                 GaussianProcess::fit_hyperparameters(mat(&x), mat(&y), hyper, &fixed, mean)
             })
-            .map_err(errors::core)
         })?;
         slf.borrow_mut().adopt(gp, Some(report));
         Ok(slf)
@@ -246,7 +244,6 @@ impl PyGaussianProcess {
         let (gp, x) = self.query(x, "X")?;
         let out = errors::guard("GaussianProcess.predict", || {
             py.detach(|| gp.predict_batch(mat(&x)))
-                .map_err(errors::core)
         })?;
         let (m, o) = (out.nrows(), out.ncols());
         let mut data = Vec::with_capacity(m * o);
@@ -266,7 +263,6 @@ impl PyGaussianProcess {
         let (gp, x) = self.query(x, "X")?;
         let out = errors::guard("GaussianProcess.predict_var", || {
             py.detach(|| gp.predict_var_batch(mat(&x)))
-                .map_err(errors::core)
         })?;
         Ok(conv::array1(py, &out))
     }
@@ -277,15 +273,14 @@ impl PyGaussianProcess {
         &self,
         py: Python<'py>,
         x: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    ) -> RhiResult<Bound<'py, PyArray2<f64>>> {
         let gp = self.fitted()?;
         let (d, o) = (gp.input_dim(), gp.output_dim());
         let x = conv::vector(x, "x", Some(d))?;
         let mut mean = vec![0.0; o];
         let mut jac = vec![0.0; o * d];
-        gp.predict_jacobian(&x, &mut mean, &mut jac)
-            .map_err(errors::core)?;
-        conv::array2(py, &jac, o, d)
+        gp.predict_jacobian(&x, &mut mean, &mut jac)?;
+        Ok(conv::array2(py, &jac, o, d)?)
     }
 
     /// Gradient of the latent variance at one point `x` (D,): a (D,) array.
@@ -293,12 +288,11 @@ impl PyGaussianProcess {
         &self,
         py: Python<'py>,
         x: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    ) -> RhiResult<Bound<'py, PyArray1<f64>>> {
         let gp = self.fitted()?;
         let x = conv::vector(x, "x", Some(gp.input_dim()))?;
         let mut grad = vec![0.0; gp.input_dim()];
-        gp.predict_var_gradient(&x, &mut grad)
-            .map_err(errors::core)?;
+        gp.predict_var_gradient(&x, &mut grad)?;
         Ok(conv::array1(py, &grad))
     }
 

@@ -7,7 +7,7 @@ use rhi_sim::learn::{LearnConfig, learn_gv};
 use rhi_sim::world::{Tick, World, WorldConfig};
 
 use crate::conv;
-use crate::errors;
+use crate::errors::{self, RhiResult};
 use crate::gp::PyGaussianProcess;
 
 /// The world configuration: `config` laid over `WorldConfig::default()` by serde.
@@ -137,9 +137,7 @@ impl PyWorld {
         if let Some(s) = seed {
             config.seed = s;
         }
-        let inner = errors::guard("World()", || {
-            py.detach(|| World::new(config)).map_err(errors::sim)
-        })?;
+        let inner = errors::guard("World()", || py.detach(|| World::new(config)))?;
         Ok(Self { inner })
     }
 
@@ -148,9 +146,7 @@ impl PyWorld {
     /// onsets)}.
     fn tick<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let inner = &mut self.inner;
-        let t = errors::guard("World.tick", || {
-            py.detach(|| inner.tick()).map_err(errors::sim)
-        })?;
+        let t = errors::guard("World.tick", || py.detach(|| inner.tick()))?;
         tick_dict(py, &t)
     }
 
@@ -159,9 +155,7 @@ impl PyWorld {
     /// (n, 3)}.
     fn run<'py>(&mut self, py: Python<'py>, n: usize) -> PyResult<Bound<'py, PyDict>> {
         let inner = &mut self.inner;
-        let ticks = errors::guard("World.run", || {
-            py.detach(|| inner.run(n)).map_err(errors::sim)
-        })?;
+        let ticks = errors::guard("World.run", || py.detach(|| inner.run(n)))?;
         let n_est = self.inner.home_x().len();
         ticks_dict(py, &ticks, n_est)
     }
@@ -173,11 +167,11 @@ impl PyWorld {
 
     /// Drift of an estimate `x_hat` from `x_true` (estimated joints, rad): the horizontal
     /// displacement of the end-effector toward the fake arm, cm (SPEC.md §4).
-    fn drift_cm(&self, x_hat: &Bound<'_, PyAny>, x_true: &Bound<'_, PyAny>) -> PyResult<f64> {
+    fn drift_cm(&self, x_hat: &Bound<'_, PyAny>, x_true: &Bound<'_, PyAny>) -> RhiResult<f64> {
         let n = self.inner.home_x().len();
         let a = conv::vector(x_hat, "x_hat", Some(n))?;
         let b = conv::vector(x_true, "x_true", Some(n))?;
-        self.inner.drift_cm(&a, &b).map_err(errors::sim)
+        Ok(self.inner.drift_cm(&a, &b)?)
     }
 
     /// Learns g_v in this world (46 noisy samples along a random horizontal trajectory,
@@ -198,7 +192,6 @@ impl PyWorld {
         let world = &self.inner;
         let learned = errors::guard("World.learn_gv", || {
             py.detach(|| learn_gv(world.arm(), world.camera(), &lc))
-                .map_err(errors::sim)
         })?;
         Ok(PyGaussianProcess::from_fitted(
             learned.gp,

@@ -13,24 +13,20 @@ import pytest
 REPO = Path(__file__).resolve().parents[2]
 
 
-@lru_cache(maxsize=1)
-def _examples_dir() -> Path:
-    """Builds every example of the workspace (one cargo call: after `cargo test
-    --workspace` this reuses its artifacts, with the same unified features, instead of
-    rebuilding dependencies per package as `cargo run -p` would) and returns their
-    folder, respecting CARGO_TARGET_DIR."""
+def _build(what: list, label: str) -> Path:
+    """Builds `what` (cargo arguments after `build -q`) in the workspace, once per
+    session (one cargo call: after `cargo test --workspace` this reuses its artifacts, with
+    the same unified features, instead of rebuilding dependencies per package as
+    `cargo run -p` would), and returns the dev profile's folder, respecting
+    CARGO_TARGET_DIR."""
     cargo = shutil.which("cargo")
     if cargo is None:
-        pytest.skip("cargo not found: the Rust example binaries cannot be built")
+        pytest.fail(f"cargo not found: {label} cannot be built")
     build = subprocess.run(
-        [cargo, "build", "-q", "--workspace", "--examples"],
-        cwd=REPO,
-        capture_output=True,
-        text=True,
-        timeout=1800,
+        [cargo, "build", "-q", *what], cwd=REPO, capture_output=True, text=True, timeout=1800
     )
     if build.returncode != 0:
-        pytest.fail(f"cargo build --workspace --examples failed:\n{build.stderr}")
+        pytest.fail(f"cargo build {' '.join(what)} failed:\n{build.stderr}")
     meta = subprocess.run(
         [cargo, "metadata", "-q", "--format-version", "1", "--no-deps"],
         cwd=REPO,
@@ -38,7 +34,13 @@ def _examples_dir() -> Path:
         text=True,
         check=True,
     )
-    return Path(json.loads(meta.stdout)["target_directory"]) / "debug" / "examples"
+    return Path(json.loads(meta.stdout)["target_directory"]) / "debug"
+
+
+@lru_cache(maxsize=1)
+def _examples_dir() -> Path:
+    """Every example of the workspace, built; their folder."""
+    return _build(["--workspace", "--examples"], "the Rust example binaries") / "examples"
 
 
 def cargo_example(name: str) -> Path:
@@ -52,20 +54,8 @@ def cargo_example(name: str) -> Path:
 @lru_cache(maxsize=1)
 def rhi_binary() -> Path:
     """The workspace's `rhi` command (dev profile, as `cargo test --workspace` builds it),
-    built if needed, respecting CARGO_TARGET_DIR."""
-    cargo = shutil.which("cargo")
-    if cargo is None:
-        pytest.fail("cargo not found: the `rhi` command cannot be built")
-    build = subprocess.run(
-        [cargo, "build", "-q", "--workspace", "--bins"], cwd=REPO, capture_output=True, text=True, timeout=1800
-    )
-    if build.returncode != 0:
-        pytest.fail(f"cargo build --bin rhi failed:\n{build.stderr}")
-    meta = subprocess.run(
-        [cargo, "metadata", "-q", "--format-version", "1", "--no-deps"],
-        cwd=REPO,
-        capture_output=True,
-        text=True,
-        check=True,
-    )
-    return Path(json.loads(meta.stdout)["target_directory"]) / "debug" / "rhi"
+    built if needed."""
+    path = _build(["--workspace", "--bins"], "the `rhi` command") / "rhi"
+    if not path.is_file():
+        pytest.fail(f"the rhi binary {path} was not built")
+    return path

@@ -3,7 +3,7 @@
 A complete log comes from ``rhi.run_trial(..., mcap=path)``; the expectations come from
 the official ``mcap`` reader on the complete file (its summary's chunk indexes and
 ``make_reader``), never from rhi.io itself. The kill -9 test runs the ``rhi`` binary
-(``$RHI_BIN``, or built with ``cargo build --bin rhi``; under ``CI=true`` a missing cargo
+(built by ``conftest.rhi_binary``; under ``CI=true`` a missing cargo
 fails the test instead of skipping it).
 """
 
@@ -12,13 +12,11 @@ from __future__ import annotations
 import json
 import math
 import os
-import shutil
 import signal
 import subprocess
 import sys
 import time
 import warnings
-from functools import lru_cache
 from pathlib import Path
 from typing import Dict, List, Tuple
 
@@ -27,6 +25,8 @@ import pandas as pd
 import pytest
 
 # The official reader is the independent peer here (and rhi.io needs it): no skipping.
+from conftest import rhi_binary
+
 import mcap.reader as mcap_reader
 from mcap.data_stream import ReadDataStream
 from mcap.records import Chunk, Message
@@ -35,7 +35,6 @@ from mcap.stream_reader import breakup_chunk
 import rhi
 from rhi.io import TruncatedLogWarning
 
-REPO = Path(__file__).resolve().parents[2]
 SHORT = {"trial": {"duration_s": 6.0}}
 MAGIC_LEN = 8
 OP_CHUNK, OP_DATA_END, OP_FOOTER = 0x06, 0x0F, 0x02
@@ -215,31 +214,6 @@ def test_a_missing_log_with_a_writer_temporary_names_it_and_recovers_on_request(
     assert sum(len(f) for f in frames.values()) > 0
     with pytest.raises(FileNotFoundError):
         rhi.io.read_trial_log(tmp_path / "other.mcap", recover=True)
-
-
-@lru_cache(maxsize=1)
-def rhi_binary() -> Path:
-    given = os.environ.get("RHI_BIN")
-    if given:
-        return Path(given)
-    cargo = shutil.which("cargo")
-    if cargo is None:
-        if os.environ.get("CI") == "true":
-            pytest.fail("cargo not found: the rhi binary cannot be built (CI needs it)")
-        pytest.skip("cargo not found: the rhi binary cannot be built")
-    build = subprocess.run(
-        [cargo, "build", "-q", "--bin", "rhi"], cwd=REPO, capture_output=True, text=True, timeout=1800
-    )
-    if build.returncode != 0:
-        pytest.fail(f"cargo build --bin rhi failed:\n{build.stderr}")
-    meta = subprocess.run(
-        [cargo, "metadata", "-q", "--format-version", "1", "--no-deps"],
-        cwd=REPO,
-        capture_output=True,
-        text=True,
-        check=True,
-    )
-    return Path(json.loads(meta.stdout)["target_directory"]) / "debug" / "rhi"
 
 
 @pytest.mark.skipif(sys.platform == "win32", reason="SIGKILL is POSIX")

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import json
 import os
+import warnings
 from functools import lru_cache
 from typing import Any, Dict, Mapping, Optional, Tuple, Union
 
@@ -37,7 +38,11 @@ PathLike = Union[str, "os.PathLike[str]"]
 
 @lru_cache(maxsize=4)
 def _cached_lab(key: str, preset: str) -> Lab:
-    return Lab(json.loads(key), preset=preset)
+    lab = Lab(json.loads(key), preset=preset)
+    # What building the world warned about (URDF substitutions), once per lab.
+    for message in lab.warnings:
+        warnings.warn(message, RuntimeWarning, stacklevel=3)
+    return lab
 
 
 def lab_for(config: Config = None, *, preset: str = "calibrated") -> Lab:

@@ -123,3 +123,14 @@ def test_no_panic_exception_type_escapes():
             f()
         assert isinstance(info.value, (rhi.RhiError, TypeError)), repr(info.value)
         assert type(info.value).__name__ != "PanicException"
+
+
+def test_a_trial_distance_out_of_range_is_a_config_error():
+    # Shared with the study files and `rhi trial --distance-cm` (issue 13, item 7): a
+    # distance of 0 gave relative_drift = -inf with no error.
+    lab = rhi.Lab({"trial": {"duration_s": 1.0, "settle_s": 0.5}})
+    for d in (0.0, 1e9, 1e-300):
+        with pytest.raises(rhi.ConfigError, match="distance_cm"):
+            lab.run_trial(d)
+    with pytest.raises(rhi.ConfigError, match="distance_cm"):
+        lab.run_conditions({"distance_cm": [15.0, 0.0]})

@@ -3,7 +3,7 @@
 use super::common::{CliError, ConfigArgs, spinner};
 use rhi::core::fe::Param;
 use rhi::experiment::calibrate::{CalibrationOptions, calibrate};
-use rhi::experiment::{Lab, human, table1};
+use rhi::experiment::{human, table1};
 use std::path::PathBuf;
 
 #[derive(Debug, clap::Args)]
@@ -60,7 +60,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
         None => table1(),
     };
     let bar = spinner("learning g_v in the simulated world");
-    let lab = Lab::new(config)?;
+    let lab = super::common::new_lab(config)?;
     bar.set_message("calibrating (each step is a sweep over distances × seeds)");
     let result = calibrate(&lab, &human, &options)?;
     bar.finish_and_clear();

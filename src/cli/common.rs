@@ -81,6 +81,16 @@ impl ConfigArgs {
     }
 }
 
+/// Builds the lab of `config` (the world and g_v) and prints what building the world warned
+/// about (the URDF loader's substitutions) on stderr.
+pub fn new_lab(config: ExperimentConfig) -> Result<rhi::experiment::Lab, CliError> {
+    let lab = rhi::experiment::Lab::new(config)?;
+    for warning in lab.warnings() {
+        eprintln!("rhi: warning: {warning}");
+    }
+    Ok(lab)
+}
+
 /// A spinner for a step of unknown length (hidden when stderr is not a terminal).
 pub fn spinner(message: &str) -> ProgressBar {
     let bar = ProgressBar::new_spinner();

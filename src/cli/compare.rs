@@ -2,7 +2,7 @@
 //! selection (Bayesian causal inference) on the same simulated trials.
 
 use super::common::{CliError, ConfigArgs, out_dir, spinner, trials_bar};
-use rhi::experiment::{Lab, compare, summarise_compare, write_csv, write_json};
+use rhi::experiment::{compare, summarise_compare, write_csv, write_json};
 use rhi::report::{figures, tables};
 use std::path::PathBuf;
 
@@ -40,7 +40,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
     config.validate()?;
     out_dir(&args.out)?;
     let bar = spinner("learning g_v in the simulated world");
-    let lab = Lab::new(config)?;
+    let lab = super::common::new_lab(config)?;
     bar.finish_and_clear();
     let c = lab.config().compare.clone();
     let worlds = c.synchrony.len() * c.seeds as usize;

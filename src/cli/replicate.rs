@@ -41,7 +41,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
     let started = Instant::now();
 
     let bar = spinner("learning g_v in the simulated world");
-    let lab = Lab::new(config)?;
+    let lab = super::common::new_lab(config)?;
     bar.finish_and_clear();
     let gv_fit = &lab.gv().fit;
     eprintln!(

@@ -1,7 +1,7 @@
 //! `rhi sweep --config FILE.toml`: any grid of conditions.
 
 use super::common::{CliError, ConfigArgs, out_dir, spinner, trials_bar};
-use rhi::experiment::{ExperimentConfig, Lab, summarise, sweep, write_csv, write_json};
+use rhi::experiment::{ExperimentConfig, summarise, sweep, write_csv, write_json};
 use rhi::report::tables;
 use std::path::PathBuf;
 
@@ -28,7 +28,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
     }
     out_dir(&args.out)?;
     let bar = spinner("learning g_v in the simulated world");
-    let lab = Lab::new(config)?;
+    let lab = super::common::new_lab(config)?;
     bar.finish_and_clear();
     let conditions = lab.config().grid.conditions();
     let bar = trials_bar(conditions.len(), "sweep");

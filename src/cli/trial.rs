@@ -1,7 +1,7 @@
 //! `rhi trial`: one trial, with its MCAP log.
 
 use super::common::{CliError, ConfigArgs, out_dir, spinner};
-use rhi::experiment::{Condition, Lab, TrialOptions, describe};
+use rhi::experiment::{Condition, TrialOptions, describe};
 use rhi::sim::experimenter::Synchrony;
 use rhi::sim::fake_arm::Side;
 use rhi_core::fe::{Modality, VisuoTactile};
@@ -85,14 +85,12 @@ pub fn run(args: Args) -> Result<(), CliError> {
         seed: config.grid.first_seed,
         params: Default::default(),
     };
-    if !(condition.distance_cm.is_finite() && condition.distance_cm > 0.0) {
-        return Err(CliError::config(format!(
-            "--distance-cm = {}: must be a positive number of cm",
-            condition.distance_cm
-        )));
-    }
+    // The one check every entry point shares (study files, Python, this flag).
+    condition
+        .validate()
+        .map_err(|e| CliError::config(format!("--distance-cm: {e}")))?;
     let bar = spinner("learning g_v in the simulated world");
-    let lab = Lab::new(config)?;
+    let lab = super::common::new_lab(config)?;
     bar.set_message(format!("trial: {}", describe(&condition)));
     let options = TrialOptions {
         record: false,

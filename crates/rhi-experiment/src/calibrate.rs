@@ -279,6 +279,15 @@ pub fn calibrate(
     let best = result.state().get_best_param().cloned().unwrap_or(start);
     let fitted = fitted_loss.config_at(&best);
     let points = evaluate(lab, &worlds, &fitted, human)?;
+    let fit_chi2 = chi2(&points);
+    if !fit_chi2.is_finite() {
+        return Err(bad(
+            "optimiser",
+            &format!(
+                "the fit ended with χ² = {fit_chi2}: no finite fit was found for the human table"
+            ),
+        ));
+    }
     Ok(Calibration {
         params: options
             .params

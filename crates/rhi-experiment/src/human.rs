@@ -40,16 +40,53 @@ impl HumanDrift {
     }
 }
 
-/// Parses a Table-I-shaped CSV (`distance_cm,mean_mm,std_mm,df,t,p`).
+impl HumanDrift {
+    /// What a row must hold for the calibration and the comparison to mean anything: a
+    /// distance in [0.1, 500] cm, a finite mean, a finite positive SD and at least one degree
+    /// of freedom. Returns the column, its value and why it is wrong.
+    fn check(&self) -> Result<(), (&'static str, String, &'static str)> {
+        if crate::config::check_distance_cm("distance_cm", self.distance_cm).is_err() {
+            return Err((
+                "distance_cm",
+                self.distance_cm.to_string(),
+                "must be a distance in [0.1, 500] cm",
+            ));
+        }
+        if !self.mean_mm.is_finite() {
+            return Err(("mean_mm", self.mean_mm.to_string(), "must be finite"));
+        }
+        if !(self.std_mm.is_finite() && self.std_mm > 0.0) {
+            return Err((
+                "std_mm",
+                self.std_mm.to_string(),
+                "must be finite and > 0 (it weights the fit)",
+            ));
+        }
+        if self.df == 0 {
+            return Err(("df", "0".to_owned(), "needs at least one degree of freedom"));
+        }
+        Ok(())
+    }
+}
+
+/// Parses a Table-I-shaped CSV (`distance_cm,mean_mm,std_mm,df,t,p`); every row is
+/// checked (a NaN mean, a zero SD, … are rejected naming the row and the column).
 pub fn parse_table(text: &str, origin: &str) -> Result<Vec<HumanDrift>, SimError> {
     let mut reader = csv::Reader::from_reader(text.as_bytes());
     let mut rows = Vec::new();
     for (i, record) in reader.deserialize::<HumanDrift>().enumerate() {
+        let at = || format!("{origin}: row {}", i + 2);
         let row = record.map_err(|e| SimError::Config {
-            key: format!("{origin}: row {}", i + 2),
+            key: at(),
             value: String::new(),
             reason: e.to_string(),
         })?;
+        row.check()
+            .map_err(|(column, value, reason)| SimError::Config {
+                key: format!("{}, column {column}", at()),
+                value,
+                reason: reason.to_owned(),
+            })?;
         rows.push(row);
     }
     if rows.is_empty() {

@@ -26,7 +26,8 @@ pub use compare::{
     summarise_compare,
 };
 pub use config::{
-    Account, CompareConfig, Condition, ExperimentConfig, Grid, ROBOT_DISTANCES_CM, TrialConfig,
+    Account, CompareConfig, Condition, ExperimentConfig, Grid, MAX_DISTANCE_CM, MIN_DISTANCE_CM,
+    ROBOT_DISTANCES_CM, TrialConfig, check_distance_cm,
 };
 pub use human::{HumanDrift, table1};
 pub use output::{write_csv, write_json};

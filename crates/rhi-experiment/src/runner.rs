@@ -121,6 +121,7 @@ pub struct TrialOptions {
 pub struct Lab {
     config: ExperimentConfig,
     gv: LearnedGv,
+    warnings: Vec<String>,
 }
 
 impl Lab {
@@ -132,7 +133,17 @@ impl Lab {
         config.validate()?;
         let world = World::new(config.world.clone())?;
         let gv = rhi_sim::learn::learn_gv(world.arm(), world.camera(), &config.learn)?;
-        Ok(Self { config, gv })
+        let warnings = world
+            .arm()
+            .load_warnings()
+            .iter()
+            .map(|w| format!("URDF {}: {w}", world.arm().robot().source().display()))
+            .collect();
+        Ok(Self {
+            config,
+            gv,
+            warnings,
+        })
     }
 
     /// A lab with an already learned g_v (e.g. shared between calibration steps).
@@ -141,7 +152,11 @@ impl Lab {
     /// Any configuration error, naming its key.
     pub fn with_gv(config: ExperimentConfig, gv: LearnedGv) -> Result<Self, SimError> {
         config.validate()?;
-        Ok(Self { config, gv })
+        Ok(Self {
+            config,
+            gv,
+            warnings: Vec::new(),
+        })
     }
 
     /// A lab whose g_v is refitted to an already sampled training set (the data of
@@ -185,12 +200,20 @@ impl Lab {
         Ok(Self {
             config,
             gv: LearnedGv { gp, fit, data },
+            warnings: Vec::new(),
         })
     }
 
     /// The configuration.
     pub fn config(&self) -> &ExperimentConfig {
         &self.config
+    }
+
+    /// What building the world warned about (the URDF loader's substitutions: a missing
+    /// mesh replaced by a primitive, unusable limits, invalid masses, …), one line each;
+    /// empty for the project's own UR5 and for labs built from another lab's g_v.
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
     }
 
     /// The learned visual forward model and its training data.
@@ -276,6 +299,7 @@ impl Lab {
         condition: &Condition,
         options: &TrialOptions,
     ) -> Result<TrialOutcome, SimError> {
+        condition.validate()?;
         if stream.seed() != condition.seed || stream.synchrony() != condition.synchrony {
             return Err(SimError::Config {
                 key: "stream".to_owned(),

@@ -8,6 +8,33 @@ use rhi_sim::fake_arm::Side;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
+/// The largest distance between the real and the fake hand a condition may have, cm: far
+/// beyond any drift (SPEC.md §5.4: below 1 mm at 100 cm) and within the camera's view.
+pub const MAX_DISTANCE_CM: f64 = 500.0;
+
+/// The smallest distance a condition may have, cm: below a millimetre the two hands
+/// coincide for the camera (1 px ≈ 2 mm there) and the relative drift (drift / distance)
+/// means nothing.
+pub const MIN_DISTANCE_CM: f64 = 0.1;
+
+/// Checks a condition's distance, the one rule every entry point shares (study files,
+/// `rhi trial --distance-cm`, Python's `run_trial` and condition tables): finite, in
+/// [[`MIN_DISTANCE_CM`], [`MAX_DISTANCE_CM`]] cm.
+///
+/// # Errors
+/// [`SimError::Config`] naming `key` and the value.
+pub fn check_distance_cm(key: &str, distance_cm: f64) -> Result<(), SimError> {
+    if distance_cm.is_finite() && (MIN_DISTANCE_CM..=MAX_DISTANCE_CM).contains(&distance_cm) {
+        Ok(())
+    } else {
+        Err(SimError::Config {
+            key: key.to_owned(),
+            value: distance_cm.to_string(),
+            reason: format!("every distance must be in [{MIN_DISTANCE_CM}, {MAX_DISTANCE_CM}] cm"),
+        })
+    }
+}
+
 /// One condition of the experiment: one trial is run per condition.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Condition {
@@ -27,6 +54,18 @@ pub struct Condition {
     /// none: the lab's estimator.
     #[serde(default, skip_serializing_if = "EstimatorParams::is_empty")]
     pub params: EstimatorParams,
+}
+
+impl Condition {
+    /// Checks what the condition itself holds (its distance, [`check_distance_cm`]); the
+    /// estimator overrides are checked against the lab's configuration when the trial's
+    /// estimator is built.
+    ///
+    /// # Errors
+    /// [`SimError::Config`] naming `distance_cm`.
+    pub fn validate(&self) -> Result<(), SimError> {
+        check_distance_cm("distance_cm", self.distance_cm)
+    }
 }
 
 /// A grid of conditions: every combination of the lists, each with `seeds` seeds
@@ -115,13 +154,7 @@ impl Grid {
             });
         }
         for &d in &self.distances_cm {
-            if !(d.is_finite() && d > 0.0 && d <= 500.0) {
-                return Err(SimError::Config {
-                    key: "grid.distances_cm".to_owned(),
-                    value: d.to_string(),
-                    reason: "every distance must be in (0, 500] cm".to_owned(),
-                });
-            }
+            check_distance_cm("grid.distances_cm", d)?;
         }
         let mut seen: Vec<rhi_core::fe::Param> = Vec::new();
         for (key, values) in &self.params {

@@ -6,7 +6,9 @@ mod grid;
 mod trial;
 
 pub use compare::{Account, CompareConfig};
-pub use grid::{Condition, Grid, ROBOT_DISTANCES_CM};
+pub use grid::{
+    Condition, Grid, MAX_DISTANCE_CM, MIN_DISTANCE_CM, ROBOT_DISTANCES_CM, check_distance_cm,
+};
 pub use trial::TrialConfig;
 
 use crate::params::EstimatorParams;
@@ -72,6 +74,7 @@ impl ExperimentConfig {
     /// # Errors
     /// The first invalid value, naming its key.
     pub fn validate(&self) -> Result<(), SimError> {
+        self.check_per_trial_keys()?;
         self.estimator.validate().map_err(|e| SimError::Config {
             key: "estimator".to_owned(),
             value: String::new(),
@@ -104,6 +107,58 @@ impl ExperimentConfig {
                         })?;
                 }
             }
+        }
+        Ok(())
+    }
+
+    /// The world keys that every trial sets itself (from its condition, the grid and the
+    /// trial protocol): a value other than the default would be silently overridden, so
+    /// it is rejected with the key to use instead.
+    ///
+    /// # Errors
+    /// [`SimError::Config`] naming the `world.` key and the key to use.
+    fn check_per_trial_keys(&self) -> Result<(), SimError> {
+        let default = WorldConfig::default();
+        let w = &self.world;
+        let set_per_trial = |key: &str, value: String, instead: &str| SimError::Config {
+            key: format!("world.{key}"),
+            value,
+            reason: format!("is set by every trial of an experiment; use {instead}"),
+        };
+        if w.seed != default.seed {
+            return Err(set_per_trial(
+                "seed",
+                w.seed.to_string(),
+                "grid.first_seed (compare.first_seed; --seed on the command line)",
+            ));
+        }
+        if w.fake_arm.distance_cm != default.fake_arm.distance_cm {
+            return Err(set_per_trial(
+                "fake_arm.distance_cm",
+                w.fake_arm.distance_cm.to_string(),
+                "grid.distances_cm (compare.distances_cm; --distance-cm for `rhi trial`)",
+            ));
+        }
+        if w.fake_arm.side != default.fake_arm.side {
+            return Err(set_per_trial(
+                "fake_arm.side",
+                crate::serde_name(&w.fake_arm.side),
+                "grid.sides (compare.side; --side for `rhi trial`)",
+            ));
+        }
+        if w.experimenter.synchrony != default.experimenter.synchrony {
+            return Err(set_per_trial(
+                "experimenter.synchrony",
+                crate::serde_name(&w.experimenter.synchrony),
+                "grid.synchrony (compare.synchrony; --synchrony for `rhi trial`)",
+            ));
+        }
+        if w.experimenter.start_s != default.experimenter.start_s {
+            return Err(set_per_trial(
+                "experimenter.start_s",
+                w.experimenter.start_s.to_string(),
+                "trial.settle_s (stroking starts when the settle phase ends)",
+            ));
         }
         Ok(())
     }

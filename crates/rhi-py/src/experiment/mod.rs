@@ -425,6 +425,13 @@ impl PyLab {
         Ok(seconds / repeats as f64)
     }
 
+    /// What building the world warned about (the URDF loader's substitutions: a missing
+    /// mesh replaced, unusable limits, invalid masses), one string each.
+    #[getter]
+    fn warnings(&self) -> Vec<String> {
+        self.inner.warnings().to_vec()
+    }
+
     /// The configuration (validated) as a dict.
     #[getter]
     fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {

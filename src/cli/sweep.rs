@@ -56,6 +56,16 @@ pub fn run(args: Args) -> Result<(), CliError> {
 }
 
 fn to_toml(config: &ExperimentConfig) -> Result<String, CliError> {
-    toml::to_string_pretty(config)
-        .map_err(|e| CliError::run(format!("cannot print the configuration: {e}")))
+    let text = toml::to_string_pretty(config)
+        .map_err(|e| CliError::run(format!("cannot print the configuration: {e}")))?;
+    // TOML has no null: an unset `world.urdf` (the project's own UR5) would vanish from the
+    // listing, so it is shown as a comment that a user can uncomment.
+    if config.world.urdf.is_some() {
+        return Ok(text);
+    }
+    Ok(text.replacen(
+        "[world]\n",
+        "[world]\n# urdf = \"path/to/robot.urdf\"  # default: unset, the project's own UR5 (assets/ur5.urdf)\n",
+        1,
+    ))
 }

@@ -93,7 +93,7 @@ pub struct Calibration {
 /// of the loss: only the estimator changes between evaluations.
 #[derive(Debug)]
 pub struct CalibrationWorlds {
-    streams: Vec<WorldStream>,
+    streams: Vec<std::sync::Arc<WorldStream>>,
 }
 
 impl CalibrationWorlds {

@@ -231,7 +231,9 @@ pub fn compare(
                 condition: describe(c),
                 source: Box::new(e),
             };
-            let stream = lab.stream(seed, synchrony).map_err(|e| failed(&first, e))?;
+            let stream = lab
+                .simulate_stream(seed, synchrony)
+                .map_err(|e| failed(&first, e))?;
             let touch = stream.touch_log();
             let strokes = observer_strokes(touch);
             let mut rows = Vec::new();

@@ -8,6 +8,7 @@
 //! Data flows one way: [`ExperimentConfig`] → [`Lab`] (the world and the learned g_v) →
 //! [`Lab::run_trial`] per [`Condition`] → [`TrialRow`]s → [`summarise`] / CSV / JSON.
 
+pub mod cache;
 pub mod calibrate;
 pub mod compare;
 pub mod config;
@@ -21,6 +22,7 @@ pub mod sweep;
 pub mod tables;
 mod trial_log;
 
+pub use cache::{DEFAULT_STREAM_CACHE_BYTES, StreamCache, StreamCacheStats};
 pub use compare::{
     CompareRow, CompareSummary, bimodality_coefficient, compare, intermediate_fraction,
     summarise_compare,

@@ -1,5 +1,6 @@
 //! One trial of SPEC.md §4, and the [`Lab`] that runs trials with one learned g_v.
 
+use crate::cache::StreamCache;
 use crate::config::{Condition, ExperimentConfig};
 use crate::params::EstimatorParams;
 use crate::record::{StepWorld, TrialRecord};
@@ -16,6 +17,7 @@ use rhi_sim::stream::WorldStream;
 use rhi_sim::world::{World, WorldConfig};
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
+use std::sync::Arc;
 
 /// One row of the result table: the outcome of one trial.
 ///
@@ -122,6 +124,8 @@ pub struct Lab {
     config: ExperimentConfig,
     gv: LearnedGv,
     warnings: Vec<String>,
+    // Shared by clones of this lab (same configuration, same streams).
+    streams: Arc<StreamCache>,
 }
 
 impl Lab {
@@ -143,6 +147,7 @@ impl Lab {
             config,
             gv,
             warnings,
+            streams: Arc::default(),
         })
     }
 
@@ -156,6 +161,7 @@ impl Lab {
             config,
             gv,
             warnings: Vec::new(),
+            streams: Arc::default(),
         })
     }
 
@@ -201,6 +207,7 @@ impl Lab {
             config,
             gv: LearnedGv { gp, fit, data },
             warnings: Vec::new(),
+            streams: Arc::default(),
         })
     }
 
@@ -255,14 +262,43 @@ impl Lab {
         }
     }
 
-    /// Simulates the world of `seed` and `synchrony` for a whole trial (the physics, the
-    /// skin, the brushes and their touch events), shared by every distance, side,
-    /// modality, reading and parameter set of that seed and synchrony.
+    /// The world of `seed` and `synchrony` over a whole trial (the physics, the skin, the
+    /// brushes and their touch events), shared by every distance, side, modality, reading
+    /// and parameter set of that seed and synchrony: simulated once, then kept in the
+    /// lab's bounded cache ([`crate::cache`]) for every later trial that needs it.
     ///
     /// # Errors
     /// Errors of the world.
-    pub fn stream(&self, seed: u64, synchrony: Synchrony) -> Result<WorldStream, SimError> {
+    pub fn stream(&self, seed: u64, synchrony: Synchrony) -> Result<Arc<WorldStream>, SimError> {
+        self.streams
+            .get_or_simulate(seed, synchrony, self.n_ticks(), || {
+                self.simulate_stream(seed, synchrony)
+            })
+    }
+
+    /// [`Lab::stream`] simulated anew, without the cache (for streams used once, e.g. the
+    /// long trials of `rhi compare`).
+    ///
+    /// # Errors
+    /// Errors of the world.
+    pub fn simulate_stream(
+        &self,
+        seed: u64,
+        synchrony: Synchrony,
+    ) -> Result<WorldStream, SimError> {
         WorldStream::simulate(self.stream_config(seed, synchrony), self.n_ticks())
+    }
+
+    /// The lab's cache of world streams (its size, hits and misses; [`StreamCache::clear`]).
+    pub fn stream_cache(&self) -> &StreamCache {
+        &self.streams
+    }
+
+    /// This lab with a cache of at most `limit_bytes` (0: streams are not kept), empty.
+    #[must_use]
+    pub fn with_stream_cache_limit(mut self, limit_bytes: usize) -> Self {
+        self.streams = Arc::new(StreamCache::with_limit(limit_bytes));
+        self
     }
 
     /// Estimator steps of a trial.

@@ -85,6 +85,32 @@ impl WorldStream {
         self.world.arm()
     }
 
+    /// An estimate of the memory the stream holds, bytes: its ticks with every vector they
+    /// own, its touch log, and a fixed allowance for the world after the last tick (the
+    /// rapier scene of the arm, the skin, the camera; measured at well under 1 MiB).
+    #[must_use]
+    pub fn approx_bytes(&self) -> usize {
+        const WORLD_ALLOWANCE: usize = 1 << 20;
+        let f64s = |v: &Vec<f64>| v.capacity() * std::mem::size_of::<f64>();
+        let ticks: usize = self
+            .ticks
+            .iter()
+            .map(|t| {
+                std::mem::size_of::<Tick>()
+                    + f64s(&t.sensations.joints_rad)
+                    + f64s(&t.truth.joints_rad)
+                    + f64s(&t.truth.estimated_joints_rad)
+                    + f64s(&t.truth.proximity)
+                    + t.truth.touch_events.capacity()
+                        * std::mem::size_of::<crate::perception::TouchEvent>()
+            })
+            .sum();
+        let touch = self.touch.events().len()
+            * std::mem::size_of::<crate::perception::TouchEvent>()
+            + self.touch.pairs().len() * std::mem::size_of::<crate::perception::StrokePair>();
+        WORLD_ALLOWANCE + ticks + touch
+    }
+
     /// The stream seen through the fake arm `fake`: its o_v at every tick, bit for bit what
     /// [`World::tick`] reports as `seen_touch` in a world with the same configuration but
     /// fake arm `fake`.

@@ -425,6 +425,20 @@ impl PyLab {
         Ok(seconds / repeats as f64)
     }
 
+    /// The lab's cache of simulated world streams (every sweep, condition table and fit
+    /// on this lab reuses the streams of the seeds and synchronies it has already
+    /// simulated): a dict with `streams`, `bytes` (estimated), `limit_bytes`, `hits`,
+    /// `misses`.
+    #[getter]
+    fn stream_cache<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        conv::to_py(py, &self.inner.stream_cache().stats())
+    }
+
+    /// Drops every cached world stream of this lab (they are simulated again when needed).
+    fn clear_streams(&self) {
+        self.inner.stream_cache().clear();
+    }
+
     /// What building the world warned about (the URDF loader's substitutions: a missing
     /// mesh replaced, unusable limits, invalid masses), one string each.
     #[getter]

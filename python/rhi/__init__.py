@@ -12,14 +12,29 @@ optional (``pip install rhi[dask]``) and imported only when a client is given.
 
 Errors: every domain error is an :class:`RhiError`; :class:`ConfigError`,
 :class:`ShapeError` and :class:`NotFiniteError` are also ``ValueError`` s,
-:class:`NumericalError` an ``ArithmeticError``, :class:`LogError` an ``OSError``.
-An unknown keyword or configuration key raises ``TypeError``. Arrays of any real dtype
+:class:`NumericalError` an ``ArithmeticError``, :class:`LogError` an ``OSError``,
+:class:`BusyError` a ``RuntimeError``. An unknown keyword or configuration key raises ``TypeError``. Arrays of any real dtype
 (float, int, bool) and any memory layout are accepted and converted to float64.
+
+Threads: long calls release the GIL, so one object may be used by several threads; no
+call ever fails with pyo3's ``PanicException`` or deadlocks. Per class:
+
+- :class:`GaussianProcess`: ``predict`` and ``predict_var`` run in parallel; ``fit`` and
+  ``fit_hyperparameters`` train without blocking them, then wait for the running
+  predictions (which use the previous model) before installing the new one.
+- :class:`BodyEstimator` and :class:`World`: one call changes the object at a time.
+  ``BodyEstimator.step``/``run``/``reset``/``time_run``/setting ``modality`` and
+  ``World.tick``/``run`` raise :class:`BusyError` while another thread's call on the same
+  object runs (the message names the class and both methods); their readers (``state``,
+  ``steps``, ``config``, ``World.time_s``, ``home_x``, ``learn_gv``, …) wait for it.
+- :class:`Lab` and :class:`rhi.bci.CausalInference` are immutable: any number of threads
+  may call them at once.
 """
 
 from . import bci, io, stats
 from ._rhi import (
     BodyEstimator,
+    BusyError,
     ConfigError,
     GaussianProcess,
     Lab,
@@ -42,6 +57,7 @@ from .fit import fit_participants
 
 __all__ = [
     "BodyEstimator",
+    "BusyError",
     "ConfigError",
     "GaussianProcess",
     "Lab",

@@ -12,6 +12,7 @@ __all__ = [
     "__version__",
     "_lab_from_state",
     "BodyEstimator",
+    "BusyError",
     "CausalInference",
     "ConfigError",
     "GaussianProcess",
@@ -67,8 +68,12 @@ class SimulationError(RhiError):
 class LogError(RhiError, OSError):
     """A file could not be read or written."""
 
+class BusyError(RhiError, RuntimeError):
+    """The object is in use by a call in another thread; wait for it or use another object."""
+
 @final
 class GaussianProcess:
+    """Thread-safe: predictions run in parallel; fit/fit_hyperparameters wait for them."""
     def __new__(
         cls,
         *,
@@ -111,6 +116,8 @@ class GaussianProcess:
 
 @final
 class BodyEstimator:
+    """One call changes it at a time: step/run/reset/time_run/modality= raise BusyError
+    while another thread's call runs; the readers wait."""
     def __new__(
         cls,
         preset: str = "calibrated",
@@ -156,6 +163,8 @@ def table1_csv() -> str: ...
 def preset_config(name: str) -> dict[str, Any]: ...
 @final
 class World:
+    """One call changes it at a time: tick/run raise BusyError while another thread's
+    call runs; the readers wait."""
     def __new__(cls, config: _Config = None, *, seed: Optional[int] = None) -> World: ...
     def tick(self) -> dict[str, Any]: ...
     def run(self, n: int) -> dict[str, Any]: ...
@@ -171,6 +180,7 @@ class World:
 
 @final
 class Lab:
+    """Immutable: any number of threads may call it at once."""
     def __new__(cls, config: _Config = None, *, preset: str = "calibrated") -> Lab: ...
     def run_trial(
         self,
@@ -214,6 +224,7 @@ def load_study(
 def _lab_from_state(state: dict[str, Any]) -> Lab: ...
 @final
 class CausalInference:
+    """Immutable: any number of threads may call it at once."""
     def __new__(cls, config: _Config = None) -> CausalInference: ...
     def posterior_common(
         self, felt_cm: ArrayLike, seen_cm: ArrayLike, touch: Optional[Any] = None

@@ -18,6 +18,7 @@ HIERARCHY = {
     "NotFiniteError": (ValueError,),
     "NumericalError": (ArithmeticError,),
     "SimulationError": (),
+    "BusyError": (RuntimeError,),
     "LogError": (OSError,),
 }
 

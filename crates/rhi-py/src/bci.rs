@@ -14,7 +14,9 @@ use crate::conv;
 use crate::errors::{self, Kind, RhiResult};
 
 /// The causal-inference observer.
-#[pyclass(module = "rhi._rhi", name = "CausalInference")]
+///
+/// Immutable (`frozen`): any number of threads may call it at once.
+#[pyclass(module = "rhi._rhi", name = "CausalInference", frozen)]
 pub struct PyCausalInference {
     inner: CausalInference,
 }

@@ -10,7 +10,8 @@
 //! ├── NotFiniteError(RhiError, ValueError)   a NaN or an infinity in an input
 //! ├── NumericalError(RhiError, ArithmeticError)  not positive definite, diverged, optimiser
 //! ├── SimulationError(RhiError)              the simulated world failed (physics, a Rust panic)
-//! └── LogError(RhiError, OSError)            a file (MCAP log, URDF, …) could not be read or written
+//! ├── LogError(RhiError, OSError)            a file (MCAP log, URDF, …) could not be read or written
+//! └── BusyError(RhiError, RuntimeError)      the object is in use by a call in another thread
 //! ```
 //!
 //! The classes need two bases each (`ConfigError` is both an `RhiError` and a
@@ -19,7 +20,9 @@
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
-use pyo3::exceptions::{PyArithmeticError, PyException, PyOSError, PyTypeError, PyValueError};
+use pyo3::exceptions::{
+    PyArithmeticError, PyException, PyOSError, PyRuntimeError, PyTypeError, PyValueError,
+};
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyDict, PyTuple, PyType};
@@ -35,6 +38,7 @@ struct Classes {
     numerical: Py<PyType>,
     simulation: Py<PyType>,
     log: Py<PyType>,
+    busy: Py<PyType>,
 }
 
 static CLASSES: PyOnceLock<Classes> = PyOnceLock::new();
@@ -56,6 +60,8 @@ pub enum Kind {
     Simulation,
     /// `rhi.LogError`.
     Log,
+    /// `rhi.BusyError`.
+    Busy,
 }
 
 fn new_class<'py>(
@@ -122,6 +128,14 @@ fn classes(py: Python<'_>) -> PyResult<&Classes> {
                 "A file (the MCAP log, a URDF, a table) could not be read or written \
                  (an OSError).",
             )?,
+            busy: sub(
+                "BusyError",
+                py.get_type::<PyRuntimeError>(),
+                "The object is in use by a call in another thread (one that released the GIL, \
+                 such as BodyEstimator.run or World.run) and this call would change it under \
+                 that call (a RuntimeError); the message names the class and both methods. \
+                 Wait for the other call to return, or give each thread its own object.",
+            )?,
             rhi,
         })
     })
@@ -139,6 +153,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
         ("NumericalError", &c.numerical),
         ("SimulationError", &c.simulation),
         ("LogError", &c.log),
+        ("BusyError", &c.busy),
     ] {
         m.add(name, class.bind(py))?;
     }
@@ -158,6 +173,7 @@ pub fn error(kind: Kind, message: impl Into<String>) -> PyErr {
                 Kind::Numerical => &c.numerical,
                 Kind::Simulation => &c.simulation,
                 Kind::Log => &c.log,
+                Kind::Busy => &c.busy,
             };
             PyErr::from_type(class.bind(py).clone(), message)
         }

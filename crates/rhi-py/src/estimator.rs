@@ -11,6 +11,7 @@ use rhi_core::gp::GaussianProcess;
 use crate::conv;
 use crate::errors::{self, Kind, RhiResult};
 use crate::gp::PyGaussianProcess;
+use crate::sync::Shared;
 
 /// The preset's configuration with `overrides` laid over it: a number for a parameter of
 /// the registry (`rhi_core::fe::Param`: a1, b1, …, and the variances, which then take that
@@ -62,10 +63,18 @@ pub fn preset_config<'py>(py: Python<'py>, name: &str) -> RhiResult<Bound<'py, P
 /// The free-energy body estimator (SPEC.md §1): the belief x̂ about the joint angles
 /// descends the free energy of its prediction errors, with the visual forward model g_v
 /// a trained `rhi.GaussianProcess` (n joint angles → 2 normalised image coordinates).
-#[pyclass(module = "rhi._rhi", name = "BodyEstimator")]
+///
+/// Shared by threads (issue 13): one call changes it at a time. `step`, `run`, `reset`,
+/// `time_run` and setting `modality` raise `rhi.BusyError` while another thread's call on
+/// the same estimator is running (`run` and `time_run` release the GIL); the readers
+/// (`state`, `steps`, `config`, `modality`, `model`) wait for it.
+#[pyclass(module = "rhi._rhi", name = "BodyEstimator", frozen)]
 pub struct PyBodyEstimator {
-    inner: Estimator<GaussianProcess>,
+    inner: Shared<Estimator<GaussianProcess>>,
     preset: String,
+    /// n, fixed at construction: read without the lock, so that a call that would change
+    /// the estimator raises `BusyError` at once instead of waiting to convert its input.
+    n_joints: usize,
 }
 
 /// One row of sensations from Python arguments.
@@ -294,6 +303,7 @@ impl PyBodyEstimator {
     #[pyo3(signature = (preset = "calibrated", *, model, initial_belief = None, **overrides))]
     fn new(
         preset: &str,
+        py: Python<'_>,
         model: PyRef<'_, PyGaussianProcess>,
         initial_belief: Option<&Bound<'_, PyAny>>,
         overrides: Option<&Bound<'_, PyDict>>,
@@ -304,10 +314,11 @@ impl PyBodyEstimator {
             Some(b) if !b.is_none() => conv::vector(b, "initial_belief", Some(n))?,
             _ => vec![0.0; n],
         };
-        let gp = model.fitted()?.clone();
+        let gp = model.fitted_clone(py)?;
         let inner = Estimator::new(config, gp, &belief)?;
         Ok(Self {
-            inner,
+            inner: Shared::new("BodyEstimator", inner),
+            n_joints: n,
             preset: preset.to_owned(),
         })
     }
@@ -316,10 +327,10 @@ impl PyBodyEstimator {
     /// rad; `own_hand` s_v (2,) or None (not seen); `touch` s_t ∈ {0, 1}; `seen_touch`
     /// o_v (2,) or None (no fake arm seen); `synchrony_s` δ, s, or None (no pair of onsets
     /// yet). Image locations in normalised units (pixels / 640). Returns the state (see
-    /// `state`).
+    /// `state`). Raises `rhi.BusyError` while another thread's call on this estimator runs.
     #[pyo3(signature = (joints, *, own_hand = None, touch = 0.0, seen_touch = None, synchrony_s = None))]
     fn step<'py>(
-        &mut self,
+        &self,
         py: Python<'py>,
         joints: &Bound<'py, PyAny>,
         own_hand: Option<&Bound<'py, PyAny>>,
@@ -327,11 +338,14 @@ impl PyBodyEstimator {
         seen_touch: Option<&Bound<'py, PyAny>>,
         synchrony_s: Option<f64>,
     ) -> RhiResult<Bound<'py, PyDict>> {
-        let n = self.inner.config().n_joints;
+        let n = self.n_joints;
         let s = sensations_row(n, joints, own_hand, touch, seen_touch, synchrony_s)?;
-        let dt = self.inner.config().dt_s;
-        let state = self.inner.step(&s)?;
-        Ok(state_dict(py, state, dt)?)
+        // The dict is built after the lock is released: building it may run Python code.
+        let (state, dt) = self.inner.try_write("step", |inner| {
+            let state = inner.step(&s)?.clone();
+            Ok((state, inner.config().dt_s))
+        })?;
+        Ok(state_dict(py, &state, dt)?)
     }
 
     /// Runs one step per row of `sensations`, a dict of arrays with T rows: "joints"
@@ -339,70 +353,80 @@ impl PyBodyEstimator {
     /// = not seen (default: never seen); "synchrony_s" (T,), NaN = no pair yet (default:
     /// none); "own_hand" (T, 2), NaN row = not seen. Returns the trace: "belief", "prior",
     /// "e_x", "e_p" (T, n), "e_v" (T, 2), "e_vt" (T, 1 or 2), "g_v" (T, 2), "g_t",
-    /// "free_energy", "time_s" (T,). Runs without the GIL.
+    /// "free_energy", "time_s" (T,). Runs without the GIL; raises `rhi.BusyError` while
+    /// another thread's call on this estimator runs, and any other thread's call that would
+    /// change it during the run raises `rhi.BusyError`.
     fn run<'py>(
-        &mut self,
+        &self,
         py: Python<'py>,
         sensations: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyDict>> {
-        let cols = SensationColumns::from_dict(sensations, self.inner.config().n_joints)?;
-        let inner = &mut self.inner;
-        let trace = errors::guard("BodyEstimator.run", || {
-            py.detach(|| run_columns(inner, &cols))
+    ) -> RhiResult<Bound<'py, PyDict>> {
+        let cols = SensationColumns::from_dict(sensations, self.n_joints)?;
+        let trace = self.inner.try_write("run", |inner| {
+            Ok(errors::guard("BodyEstimator.run", || {
+                py.detach(|| run_columns(inner, &cols))
+            })?)
         })?;
-        trace_dict(py, &trace)
+        Ok(trace_dict(py, &trace)?)
     }
 
     /// Restarts from belief x̂ = μ_x = `belief` (n,), every error unit at 0, step count 0.
-    fn reset(&mut self, belief: &Bound<'_, PyAny>) -> RhiResult<()> {
-        let n = self.inner.config().n_joints;
-        let belief = conv::vector(belief, "belief", Some(n))?;
-        Ok(self.inner.reset(&belief)?)
+    /// Raises `rhi.BusyError` while another thread's call on this estimator runs.
+    fn reset(&self, belief: &Bound<'_, PyAny>) -> RhiResult<()> {
+        let belief = conv::vector(belief, "belief", Some(self.n_joints))?;
+        self.inner
+            .try_write("reset", |inner| Ok(inner.reset(&belief)?))
     }
 
     /// The Rust-only reference of the overhead bench (benches/python_overhead.py): converts
     /// `sensations` once to the `Vec<Sensations>` a Rust caller would hold, then runs
     /// `reset(belief)` + `Estimator::run` `repeats` times in Rust without the GIL and
     /// returns the mean seconds per reset + run. The state is left as after the last run.
+    /// Raises `rhi.BusyError` while another thread's call on this estimator runs.
     #[pyo3(signature = (sensations, belief, *, repeats = 100))]
     fn time_run(
-        &mut self,
+        &self,
         py: Python<'_>,
         sensations: &Bound<'_, PyAny>,
         belief: &Bound<'_, PyAny>,
         repeats: usize,
-    ) -> PyResult<f64> {
-        let n = self.inner.config().n_joints;
+    ) -> RhiResult<f64> {
+        let n = self.n_joints;
         let series = SensationColumns::from_dict(sensations, n)?.to_series();
         let belief = conv::vector(belief, "belief", Some(n))?;
         let repeats = repeats.max(1);
-        let inner = &mut self.inner;
-        let seconds = errors::guard("BodyEstimator.time_run", || {
-            py.detach(|| {
-                let start = Instant::now();
-                for _ in 0..repeats {
-                    inner.reset(&belief)?;
-                    let trace = inner.run(&series)?;
-                    std::hint::black_box(&trace);
-                }
-                Ok::<f64, rhi_core::CoreError>(start.elapsed().as_secs_f64())
-            })
+        let seconds = self.inner.try_write("time_run", |inner| {
+            Ok(errors::guard("BodyEstimator.time_run", || {
+                py.detach(|| {
+                    let start = Instant::now();
+                    for _ in 0..repeats {
+                        inner.reset(&belief)?;
+                        let trace = inner.run(&series)?;
+                        std::hint::black_box(&trace);
+                    }
+                    Ok::<f64, rhi_core::CoreError>(start.elapsed().as_secs_f64())
+                })
+            })?)
         })?;
         Ok(seconds / repeats as f64)
     }
 
     /// The current state: "belief", "prior", "e_x", "e_p", "g_t_gradient" (n,), "e_v",
     /// "g_v" (2,), "e_vt" (1 or 2,), "g_v_jacobian" (2, n), floats "g_t", "free_energy",
-    /// "time_s" and the int "steps".
+    /// "time_s" and the int "steps". Waits for a call running in another thread.
     #[getter]
-    fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        state_dict(py, self.inner.state(), self.inner.config().dt_s)
+    fn state<'py>(&self, py: Python<'py>) -> RhiResult<Bound<'py, PyDict>> {
+        let (state, dt) = self
+            .inner
+            .read(py, "state", |e| (e.state().clone(), e.config().dt_s))?;
+        Ok(state_dict(py, &state, dt)?)
     }
 
     /// The configuration (validated) as a dict.
     #[getter]
-    fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        conv::to_py(py, self.inner.config())
+    fn config<'py>(&self, py: Python<'py>) -> RhiResult<Bound<'py, PyAny>> {
+        let config = self.inner.read(py, "config", |e| e.config().clone())?;
+        Ok(conv::to_py(py, &config)?)
     }
 
     /// The preset the configuration started from.
@@ -413,39 +437,54 @@ impl PyBodyEstimator {
 
     /// The modality in use: "proprioception", "visuotactile" or "both". Settable, e.g. to
     /// switch from the settle phase (proprioception) to the stimulation (SPEC.md §4).
+    /// Setting it raises `rhi.BusyError` while another thread's call on this estimator runs.
     #[getter]
-    fn modality(&self) -> String {
-        conv::enum_name(&self.inner.modality())
+    fn modality(&self, py: Python<'_>) -> RhiResult<String> {
+        self.inner
+            .read(py, "modality", |e| conv::enum_name(&e.modality()))
     }
 
     #[setter]
-    fn set_modality(&mut self, modality: &str) -> PyResult<()> {
+    fn set_modality(&self, modality: &str) -> RhiResult<()> {
         let m: Modality = conv::enum_from_name(modality, "modality")?;
-        self.inner.set_modality(m);
-        Ok(())
+        self.inner.try_write("modality", |inner| {
+            inner.set_modality(m);
+            Ok(())
+        })
     }
 
     /// Steps taken since construction or the last reset.
     #[getter]
-    fn steps(&self) -> usize {
-        self.inner.state().steps()
+    fn steps(&self, py: Python<'_>) -> RhiResult<usize> {
+        self.inner.read(py, "steps", |e| e.state().steps())
     }
 
     /// The forward model g_v (a copy).
     #[getter]
-    fn model(&self) -> PyGaussianProcess {
-        PyGaussianProcess::from_fitted(self.inner.model().clone(), None)
+    fn model(&self, py: Python<'_>) -> RhiResult<PyGaussianProcess> {
+        let gp = self.inner.read(py, "model", |e| e.model().clone())?;
+        Ok(PyGaussianProcess::from_fitted(gp, None))
     }
 
+    /// Does not wait: shows "running in another thread" while a call holds the estimator.
     fn __repr__(&self) -> String {
-        let c = self.inner.config();
-        format!(
-            "BodyEstimator(preset={:?}, n_joints={}, modality={:?}, visuo_tactile={:?}, steps={})",
-            self.preset,
-            c.n_joints,
-            conv::enum_name(&self.inner.modality()),
-            conv::enum_name(&c.visuo_tactile),
-            self.inner.state().steps()
-        )
+        self.inner
+            .peek(|e| {
+                let c = e.config();
+                format!(
+                    "BodyEstimator(preset={:?}, n_joints={}, modality={:?}, visuo_tactile={:?}, steps={})",
+                    self.preset,
+                    c.n_joints,
+                    conv::enum_name(&e.modality()),
+                    conv::enum_name(&c.visuo_tactile),
+                    e.state().steps()
+                )
+            })
+            .unwrap_or_else(|| {
+                format!(
+                    "BodyEstimator(preset={:?}, in use by a call in another thread)",
+                    self.preset
+                )
+            })
     }
 }

@@ -7,13 +7,23 @@ use rhi_core::faer::MatRef;
 use rhi_core::gp::{GaussianProcess, Hyper, HyperFit, Hyperparameters, Mean};
 
 use crate::conv::{self, Matrix};
-use crate::errors::{self, Kind, RhiResult};
+use crate::errors::{self, Kind, RhiErr, RhiResult};
+use crate::sync::Shared;
 
 /// A Gaussian process with a squared-exponential kernel, one length scale per input
 /// dimension, several outputs sharing the kernel, and a constant mean per output
 /// (SPEC.md §2). Hyperparameters are given at construction; `fit` trains on data.
-#[pyclass(module = "rhi._rhi", name = "GaussianProcess")]
+///
+/// Shared by threads (issue 13): the state is behind an `RwLock`, so predictions run in
+/// parallel and `fit` / `fit_hyperparameters` train without the lock, then wait for the
+/// running predictions before installing the new model.
+#[pyclass(module = "rhi._rhi", name = "GaussianProcess", frozen)]
 pub struct PyGaussianProcess {
+    state: Shared<GpState>,
+}
+
+/// The hyperparameters as given, and the trained process.
+struct GpState {
     /// As given: one value per input dimension, or one value for all (`broadcast`).
     length_scales: Vec<f64>,
     broadcast: bool,
@@ -24,29 +34,18 @@ pub struct PyGaussianProcess {
     report: Option<HyperFit>,
 }
 
-impl PyGaussianProcess {
-    /// The trained process, or `rhi.RhiError` before `fit`.
-    pub fn fitted(&self) -> PyResult<&GaussianProcess> {
-        self.fitted.as_ref().ok_or_else(|| {
-            errors::error(
-                Kind::Rhi,
-                "the GaussianProcess is not fitted yet: call fit(X, Y) or fit_hyperparameters(X, Y) first",
-            )
-        })
-    }
+fn not_fitted() -> RhiErr {
+    errors::error(
+        Kind::Rhi,
+        "the GaussianProcess is not fitted yet: call fit(X, Y) or fit_hyperparameters(X, Y) first",
+    )
+    .into()
+}
 
-    /// Wraps an already trained process (e.g. the g_v a simulated world learned).
-    pub fn from_fitted(gp: GaussianProcess, report: Option<HyperFit>) -> Self {
-        let h = gp.hyperparameters().clone();
-        Self {
-            length_scales: h.length_scales,
-            broadcast: false,
-            signal_variance: h.signal_variance,
-            noise_variance: h.noise_variance,
-            mean: gp.mean_kind(),
-            fitted: Some(gp),
-            report,
-        }
+impl GpState {
+    /// The trained process, or `rhi.RhiError` before `fit`.
+    fn fitted(&self) -> RhiResult<&GaussianProcess> {
+        self.fitted.as_ref().ok_or_else(not_fitted)
     }
 
     fn hyperparameters(&self, d: usize) -> Hyperparameters {
@@ -70,11 +69,49 @@ impl PyGaussianProcess {
         self.fitted = Some(gp);
         self.report = report;
     }
+}
 
-    fn query(&self, x: &Bound<'_, PyAny>, name: &str) -> PyResult<(&GaussianProcess, Matrix)> {
-        let gp = self.fitted()?;
-        let m = conv::matrix(x, name, None, Some(gp.input_dim()))?;
-        Ok((gp, m))
+impl PyGaussianProcess {
+    fn of(state: GpState) -> Self {
+        Self {
+            state: Shared::new("GaussianProcess", state),
+        }
+    }
+
+    /// A copy of the trained process (waiting for a running `fit` to install its model),
+    /// or `rhi.RhiError` before `fit`.
+    pub fn fitted_clone(&self, py: Python<'_>) -> RhiResult<GaussianProcess> {
+        self.state.read(py, "fitted", |s| s.fitted().cloned())?
+    }
+
+    /// Wraps an already trained process (e.g. the g_v a simulated world learned).
+    pub fn from_fitted(gp: GaussianProcess, report: Option<HyperFit>) -> Self {
+        let h = gp.hyperparameters().clone();
+        Self::of(GpState {
+            length_scales: h.length_scales,
+            broadcast: false,
+            signal_variance: h.signal_variance,
+            noise_variance: h.noise_variance,
+            mean: gp.mean_kind(),
+            fitted: Some(gp),
+            report,
+        })
+    }
+
+    /// The input dimension, checked before converting a query (waits for a writer).
+    fn input_dim_of(&self, py: Python<'_>, method: &str) -> RhiResult<usize> {
+        self.state
+            .read(py, method, |s| s.fitted().map(GaussianProcess::input_dim))?
+    }
+
+    /// `f` on the state (waiting with the GIL released while a `fit` installs its model).
+    fn read<R: Send>(
+        &self,
+        py: Python<'_>,
+        what: &str,
+        f: impl FnOnce(&GpState) -> R + Send,
+    ) -> RhiResult<R> {
+        self.state.read(py, what, f)
     }
 }
 
@@ -173,7 +210,7 @@ impl PyGaussianProcess {
             }
         };
         conv::check_finite("length_scales", &ls.shape, &ls.data)?;
-        Ok(Self {
+        Ok(Self::of(GpState {
             length_scales: ls.data,
             broadcast,
             signal_variance: conv::scalar(signal_variance, "signal_variance")?,
@@ -181,26 +218,27 @@ impl PyGaussianProcess {
             mean: conv::enum_from_name(mean, "mean")?,
             fitted: None,
             report: None,
-        })
+        }))
     }
 
     /// Trains on inputs `X` (N, D) and targets `Y` (N, O) (a 1-D `Y` is one output) with
-    /// the hyperparameters as they are; returns self.
+    /// the hyperparameters as they are; returns self. Thread-safe: trains without the GIL
+    /// and without locking the process, then waits for predictions running in other
+    /// threads (which use the previous model) before installing the new one; of two
+    /// concurrent fits, the one finishing last wins.
     fn fit<'py>(
         slf: Bound<'py, Self>,
         x: &Bound<'py, PyAny>,
         y: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, Self>> {
+    ) -> RhiResult<Bound<'py, Self>> {
         let py = slf.py();
         let (x, y) = training(x, y)?;
-        let (hyper, mean) = {
-            let me = slf.borrow();
-            (me.hyperparameters(x.cols), me.mean)
-        };
+        let me = slf.get();
+        let (hyper, mean) = me.read(py, "fit", |s| (s.hyperparameters(x.cols), s.mean))?;
         let gp = errors::guard("GaussianProcess.fit", || {
             py.detach(|| GaussianProcess::fit(mat(&x), mat(&y), hyper, mean))
         })?;
-        slf.borrow_mut().adopt(gp, None);
+        me.state.write_wait(py, "fit", |s| s.adopt(gp, None))?;
         Ok(slf)
     }
 
@@ -208,61 +246,80 @@ impl PyGaussianProcess {
     /// L-BFGS), starting from the current ones, holding those named in `fixed`
     /// ("length_scale" for all of them, "length_scale_0", …, "signal_variance",
     /// "noise_variance"); trains on the data and returns self. The report is in
-    /// `fit_report`.
+    /// `fit_report`. Thread-safe as `fit`: waits for running predictions before
+    /// installing the result.
     #[pyo3(signature = (x, y, fixed = None))]
     fn fit_hyperparameters<'py>(
         slf: Bound<'py, Self>,
         x: &Bound<'py, PyAny>,
         y: &Bound<'py, PyAny>,
         fixed: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, Self>> {
+    ) -> RhiResult<Bound<'py, Self>> {
         let py = slf.py();
         let (x, y) = training(x, y)?;
         let fixed = match fixed {
             Some(f) if !f.is_none() => parse_fixed(f, x.cols)?,
             _ => Vec::new(),
         };
-        let (hyper, mean) = {
-            let me = slf.borrow();
-            (me.hyperparameters(x.cols), me.mean)
-        };
+        let me = slf.get();
+        let (hyper, mean) = me.read(py, "fit_hyperparameters", |s| {
+            (s.hyperparameters(x.cols), s.mean)
+        })?;
         let (gp, report) = errors::guard("GaussianProcess.fit_hyperparameters", || {
             py.detach(|| {
                 GaussianProcess::fit_hyperparameters(mat(&x), mat(&y), hyper, &fixed, mean)
             })
         })?;
-        slf.borrow_mut().adopt(gp, Some(report));
+        me.state
+            .write_wait(py, "fit_hyperparameters", |s| s.adopt(gp, Some(report)))?;
         Ok(slf)
     }
 
-    /// Posterior mean at the rows of `X` (M, D): an (M, O) array.
+    /// Posterior mean at the rows of `X` (M, D): an (M, O) array. Runs without the GIL,
+    /// in parallel with predictions in other threads.
     fn predict<'py>(
         &self,
         py: Python<'py>,
         x: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let (gp, x) = self.query(x, "X")?;
+        let d = self.input_dim_of(py, "predict")?;
+        let x = conv::matrix(x, "X", None, Some(d))?;
         let out = errors::guard("GaussianProcess.predict", || {
-            py.detach(|| gp.predict_batch(mat(&x)))
+            self.state.read_detached(py, "predict", |s| {
+                let gp = s.fitted()?;
+                if gp.input_dim() != d {
+                    return Err(refitted("predict"));
+                }
+                let out = gp.predict_batch(mat(&x))?;
+                let (m, o) = (out.nrows(), out.ncols());
+                let mut data = Vec::with_capacity(m * o);
+                for i in 0..m {
+                    data.extend((0..o).map(|k| out[(i, k)]));
+                }
+                Ok::<_, RhiErr>((data, m, o))
+            })?
         })?;
-        let (m, o) = (out.nrows(), out.ncols());
-        let mut data = Vec::with_capacity(m * o);
-        for i in 0..m {
-            data.extend((0..o).map(|k| out[(i, k)]));
-        }
+        let (data, m, o) = out;
         conv::array2(py, &data, m, o)
     }
 
     /// Variance of the latent function (without the noise σ_n²) at the rows of `X` (M, D):
-    /// an (M,) array.
+    /// an (M,) array. Runs without the GIL, in parallel with other predictions.
     fn predict_var<'py>(
         &self,
         py: Python<'py>,
         x: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let (gp, x) = self.query(x, "X")?;
+        let d = self.input_dim_of(py, "predict_var")?;
+        let x = conv::matrix(x, "X", None, Some(d))?;
         let out = errors::guard("GaussianProcess.predict_var", || {
-            py.detach(|| gp.predict_var_batch(mat(&x)))
+            self.state.read_detached(py, "predict_var", |s| {
+                let gp = s.fitted()?;
+                if gp.input_dim() != d {
+                    return Err(refitted("predict_var"));
+                }
+                Ok::<_, RhiErr>(gp.predict_var_batch(mat(&x))?)
+            })?
         })?;
         Ok(conv::array1(py, &out))
     }
@@ -274,12 +331,19 @@ impl PyGaussianProcess {
         py: Python<'py>,
         x: &Bound<'py, PyAny>,
     ) -> RhiResult<Bound<'py, PyArray2<f64>>> {
-        let gp = self.fitted()?;
-        let (d, o) = (gp.input_dim(), gp.output_dim());
+        let d = self.input_dim_of(py, "jacobian")?;
         let x = conv::vector(x, "x", Some(d))?;
-        let mut mean = vec![0.0; o];
-        let mut jac = vec![0.0; o * d];
-        gp.predict_jacobian(&x, &mut mean, &mut jac)?;
+        let (jac, o) = self.read(py, "jacobian", |s| {
+            let gp = s.fitted()?;
+            if gp.input_dim() != d {
+                return Err(refitted("jacobian"));
+            }
+            let o = gp.output_dim();
+            let mut mean = vec![0.0; o];
+            let mut jac = vec![0.0; o * d];
+            gp.predict_jacobian(&x, &mut mean, &mut jac)?;
+            Ok::<_, RhiErr>((jac, o))
+        })??;
         Ok(conv::array2(py, &jac, o, d)?)
     }
 
@@ -289,105 +353,136 @@ impl PyGaussianProcess {
         py: Python<'py>,
         x: &Bound<'py, PyAny>,
     ) -> RhiResult<Bound<'py, PyArray1<f64>>> {
-        let gp = self.fitted()?;
-        let x = conv::vector(x, "x", Some(gp.input_dim()))?;
-        let mut grad = vec![0.0; gp.input_dim()];
-        gp.predict_var_gradient(&x, &mut grad)?;
+        let d = self.input_dim_of(py, "predict_var_gradient")?;
+        let x = conv::vector(x, "x", Some(d))?;
+        let grad = self.read(py, "predict_var_gradient", |s| {
+            let gp = s.fitted()?;
+            if gp.input_dim() != d {
+                return Err(refitted("predict_var_gradient"));
+            }
+            let mut grad = vec![0.0; d];
+            gp.predict_var_gradient(&x, &mut grad)?;
+            Ok::<_, RhiErr>(grad)
+        })??;
         Ok(conv::array1(py, &grad))
     }
 
     /// Log marginal likelihood of the training data, summed over outputs, nats.
-    fn log_marginal_likelihood(&self) -> PyResult<f64> {
-        Ok(self.fitted()?.log_marginal_likelihood())
+    fn log_marginal_likelihood(&self, py: Python<'_>) -> RhiResult<f64> {
+        self.read(py, "log_marginal_likelihood", |s| {
+            s.fitted().map(GaussianProcess::log_marginal_likelihood)
+        })?
     }
 
     /// Length scales l_d (the fitted ones after `fit_hyperparameters`).
     #[getter]
-    fn length_scales<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        conv::array1(py, &self.length_scales)
+    fn length_scales<'py>(&self, py: Python<'py>) -> RhiResult<Bound<'py, PyArray1<f64>>> {
+        let ls = self.read(py, "length_scales", |s| s.length_scales.clone())?;
+        Ok(conv::array1(py, &ls))
     }
 
     /// Signal variance σ_f².
     #[getter]
-    fn signal_variance(&self) -> f64 {
-        self.signal_variance
+    fn signal_variance(&self, py: Python<'_>) -> RhiResult<f64> {
+        self.read(py, "signal_variance", |s| s.signal_variance)
     }
 
     /// Noise variance σ_n².
     #[getter]
-    fn noise_variance(&self) -> f64 {
-        self.noise_variance
+    fn noise_variance(&self, py: Python<'_>) -> RhiResult<f64> {
+        self.read(py, "noise_variance", |s| s.noise_variance)
     }
 
     /// "data" or "zero".
     #[getter]
-    fn mean(&self) -> String {
-        conv::enum_name(&self.mean)
+    fn mean(&self, py: Python<'_>) -> RhiResult<String> {
+        self.read(py, "mean", |s| conv::enum_name(&s.mean))
     }
 
     /// Whether `fit` or `fit_hyperparameters` has run.
     #[getter]
-    fn is_fitted(&self) -> bool {
-        self.fitted.is_some()
+    fn is_fitted(&self, py: Python<'_>) -> RhiResult<bool> {
+        self.read(py, "is_fitted", |s| s.fitted.is_some())
     }
 
     /// Input dimension D.
     #[getter]
-    fn input_dim(&self) -> PyResult<usize> {
-        Ok(self.fitted()?.input_dim())
+    fn input_dim(&self, py: Python<'_>) -> RhiResult<usize> {
+        self.input_dim_of(py, "input_dim")
     }
 
     /// Output dimension O.
     #[getter]
-    fn output_dim(&self) -> PyResult<usize> {
-        Ok(self.fitted()?.output_dim())
+    fn output_dim(&self, py: Python<'_>) -> RhiResult<usize> {
+        self.read(py, "output_dim", |s| {
+            s.fitted().map(GaussianProcess::output_dim)
+        })?
     }
 
     /// Number N of training points.
     #[getter]
-    fn n_train(&self) -> PyResult<usize> {
-        Ok(self.fitted()?.n_train())
+    fn n_train(&self, py: Python<'_>) -> RhiResult<usize> {
+        self.read(py, "n_train", |s| s.fitted().map(GaussianProcess::n_train))?
     }
 
     /// The constant mean m_o of each output: (O,).
     #[getter]
-    fn mean_constants<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        Ok(conv::array1(py, self.fitted()?.mean_constants()))
+    fn mean_constants<'py>(&self, py: Python<'py>) -> RhiResult<Bound<'py, PyArray1<f64>>> {
+        let m = self.read(py, "mean_constants", |s| {
+            s.fitted().map(|gp| gp.mean_constants().to_vec())
+        })??;
+        Ok(conv::array1(py, &m))
     }
 
     /// The absolute diagonal jitter that had to be added to K (0 when none).
     #[getter]
-    fn jitter(&self) -> PyResult<f64> {
-        Ok(self.fitted()?.jitter())
+    fn jitter(&self, py: Python<'_>) -> RhiResult<f64> {
+        self.read(py, "jitter", |s| s.fitted().map(GaussianProcess::jitter))?
     }
 
     /// The report of the last `fit_hyperparameters` (iterations, starts, failed_starts,
     /// lml_initial, lml_final), or None.
     #[getter]
-    fn fit_report<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
-        self.report.as_ref().map(|r| report_dict(py, r)).transpose()
+    fn fit_report<'py>(&self, py: Python<'py>) -> RhiResult<Option<Bound<'py, PyDict>>> {
+        let report = self.read(py, "fit_report", |s| s.report.clone())?;
+        Ok(report.as_ref().map(|r| report_dict(py, r)).transpose()?)
     }
 
-    fn __repr__(&self) -> String {
-        let ls = if self.broadcast {
-            format!("{}", self.length_scales[0])
-        } else {
-            format!("{:?}", self.length_scales)
-        };
-        let fitted = match &self.fitted {
-            Some(gp) => format!(
-                ", fitted on {} points, {} -> {}",
-                gp.n_train(),
-                gp.input_dim(),
-                gp.output_dim()
-            ),
-            None => String::new(),
-        };
-        format!(
-            "GaussianProcess(length_scales={ls}, signal_variance={}, noise_variance={}, mean={:?}{fitted})",
-            self.signal_variance,
-            self.noise_variance,
-            conv::enum_name(&self.mean)
-        )
+    fn __repr__(&self, py: Python<'_>) -> RhiResult<String> {
+        self.read(py, "__repr__", |s| {
+            let ls = if s.broadcast {
+                format!("{}", s.length_scales[0])
+            } else {
+                format!("{:?}", s.length_scales)
+            };
+            let fitted = match &s.fitted {
+                Some(gp) => format!(
+                    ", fitted on {} points, {} -> {}",
+                    gp.n_train(),
+                    gp.input_dim(),
+                    gp.output_dim()
+                ),
+                None => String::new(),
+            };
+            format!(
+                "GaussianProcess(length_scales={ls}, signal_variance={}, noise_variance={}, mean={:?}{fitted})",
+                s.signal_variance,
+                s.noise_variance,
+                conv::enum_name(&s.mean)
+            )
+        })
     }
+}
+
+/// A `fit` in another thread changed the input dimension between the check of a query
+/// and the prediction.
+fn refitted(method: &str) -> RhiErr {
+    errors::error(
+        Kind::Shape,
+        format!(
+            "GaussianProcess.{method}: the process was refitted with another input dimension \
+             by another thread during the call; call it again"
+        ),
+    )
+    .into()
 }

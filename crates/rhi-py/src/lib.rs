@@ -5,7 +5,9 @@
 //! mapping of a Rust error to a Python exception in [`errors`], and one file wraps each
 //! area: [`gp`], [`estimator`], [`world`], [`experiment`], [`bci`], [`compare`], and
 //! [`tables`] (Rust's tables for Python). Long
-//! calls release the GIL (`py.detach`).
+//! calls release the GIL (`py.detach`); every wrapped value that a method can change is
+//! shared between threads through [`sync`] (no pyo3 borrow flag, so no `PanicException`
+//! when a thread calls a method while another thread's call runs without the GIL).
 
 mod bci;
 mod compare;
@@ -14,6 +16,7 @@ mod errors;
 mod estimator;
 mod experiment;
 mod gp;
+mod sync;
 mod tables;
 mod world;
 

@@ -7,8 +7,9 @@ use rhi_sim::learn::{LearnConfig, learn_gv};
 use rhi_sim::world::{Tick, World, WorldConfig};
 
 use crate::conv;
-use crate::errors::{self, RhiResult};
+use crate::errors::{self, RhiErr, RhiResult};
 use crate::gp::PyGaussianProcess;
+use crate::sync::Shared;
 
 /// The world configuration: `config` laid over `WorldConfig::default()` by serde.
 pub fn world_config(config: Option<&Bound<'_, PyAny>>) -> PyResult<WorldConfig> {
@@ -121,9 +122,14 @@ fn ticks_dict<'py>(py: Python<'py>, ticks: &[Tick], n_est: usize) -> PyResult<Bo
 
 /// The simulated world (SPEC.md §3): the UR5 in rapier, the head camera, the skin, the
 /// experimenter's brushes and the fake arm. `tick()` advances one sensor period.
-#[pyclass(module = "rhi._rhi", name = "World")]
+///
+/// Shared by threads (issue 13): `tick` and `run` raise `rhi.BusyError` while another
+/// thread's call on the same world is running (`tick`, `run` and `learn_gv` release the
+/// GIL); the readers (`home_x`, `drift_cm`, `learn_gv`, `time_s`, `sensor_period_s`,
+/// `config`) wait for it.
+#[pyclass(module = "rhi._rhi", name = "World", frozen)]
 pub struct PyWorld {
-    inner: World,
+    inner: Shared<World>,
 }
 
 #[pymethods]
@@ -138,50 +144,61 @@ impl PyWorld {
             config.seed = s;
         }
         let inner = errors::guard("World()", || py.detach(|| World::new(config)))?;
-        Ok(Self { inner })
+        Ok(Self {
+            inner: Shared::new("World", inner),
+        })
     }
 
     /// Advances one sensor period: {"index", "time_s", "sensations" (the keywords of
     /// `BodyEstimator.step`), "truth" (joint angles, hands, proximity, touch events,
-    /// onsets)}.
-    fn tick<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let inner = &mut self.inner;
-        let t = errors::guard("World.tick", || py.detach(|| inner.tick()))?;
-        tick_dict(py, &t)
+    /// onsets)}. Raises `rhi.BusyError` while another thread's call on this world runs.
+    fn tick<'py>(&self, py: Python<'py>) -> RhiResult<Bound<'py, PyDict>> {
+        let t = self.inner.try_write("tick", |inner| {
+            Ok(errors::guard("World.tick", || py.detach(|| inner.tick()))?)
+        })?;
+        Ok(tick_dict(py, &t)?)
     }
 
     /// Advances `n` sensor periods without the GIL: {"time_s" (n,), "sensations" (the dict
     /// `BodyEstimator.run` reads), "estimated_joints_rad" (n, n_joints), "end_effector_m"
-    /// (n, 3)}.
-    fn run<'py>(&mut self, py: Python<'py>, n: usize) -> PyResult<Bound<'py, PyDict>> {
-        let inner = &mut self.inner;
-        let ticks = errors::guard("World.run", || py.detach(|| inner.run(n)))?;
-        let n_est = self.inner.home_x().len();
-        ticks_dict(py, &ticks, n_est)
+    /// (n, 3)}. Raises `rhi.BusyError` while another thread's call on this world runs.
+    fn run<'py>(&self, py: Python<'py>, n: usize) -> RhiResult<Bound<'py, PyDict>> {
+        let (ticks, n_est) = self.inner.try_write("run", |inner| {
+            let ticks = errors::guard("World.run", || py.detach(|| inner.run(n)))?;
+            Ok((ticks, inner.home_x().len()))
+        })?;
+        Ok(ticks_dict(py, &ticks, n_est)?)
     }
 
     /// The true angles of the estimated joints in the held pose, rad.
-    fn home_x<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
-        conv::array1(py, &self.inner.home_x())
+    fn home_x<'py>(&self, py: Python<'py>) -> RhiResult<Bound<'py, numpy::PyArray1<f64>>> {
+        let x = self.inner.read(py, "home_x", World::home_x)?;
+        Ok(conv::array1(py, &x))
     }
 
     /// Drift of an estimate `x_hat` from `x_true` (estimated joints, rad): the horizontal
     /// displacement of the end-effector toward the fake arm, cm (SPEC.md §4).
-    fn drift_cm(&self, x_hat: &Bound<'_, PyAny>, x_true: &Bound<'_, PyAny>) -> RhiResult<f64> {
-        let n = self.inner.home_x().len();
+    fn drift_cm(
+        &self,
+        py: Python<'_>,
+        x_hat: &Bound<'_, PyAny>,
+        x_true: &Bound<'_, PyAny>,
+    ) -> RhiResult<f64> {
+        let n = self.inner.read(py, "drift_cm", |w| w.home_x().len())?;
         let a = conv::vector(x_hat, "x_hat", Some(n))?;
         let b = conv::vector(x_true, "x_true", Some(n))?;
-        Ok(self.inner.drift_cm(&a, &b)?)
+        Ok(self.inner.read(py, "drift_cm", |w| w.drift_cm(&a, &b))??)
     }
 
     /// Learns g_v in this world (46 noisy samples along a random horizontal trajectory,
-    /// the paper's GP; `config` over rhi_sim::learn::LearnConfig's defaults).
+    /// the paper's GP; `config` over rhi_sim::learn::LearnConfig's defaults). Runs without
+    /// the GIL; waits for a call running in another thread.
     #[pyo3(signature = (config = None))]
     fn learn_gv(
         &self,
         py: Python<'_>,
         config: Option<&Bound<'_, PyAny>>,
-    ) -> PyResult<PyGaussianProcess> {
+    ) -> RhiResult<PyGaussianProcess> {
         let over = conv::optional_dict(config, "config")?;
         let lc: LearnConfig = conv::deserialize_over(
             conv::json_of(&LearnConfig::default())?,
@@ -189,9 +206,11 @@ impl PyWorld {
             "learn config",
             "",
         )?;
-        let world = &self.inner;
         let learned = errors::guard("World.learn_gv", || {
-            py.detach(|| learn_gv(world.arm(), world.camera(), &lc))
+            let learned = self.inner.read_detached(py, "learn_gv", |world| {
+                learn_gv(world.arm(), world.camera(), &lc)
+            })??;
+            Ok::<_, RhiErr>(learned)
         })?;
         Ok(PyGaussianProcess::from_fitted(
             learned.gp,
@@ -201,28 +220,35 @@ impl PyWorld {
 
     /// World time, s.
     #[getter]
-    fn time_s(&self) -> f64 {
-        self.inner.time_s()
+    fn time_s(&self, py: Python<'_>) -> RhiResult<f64> {
+        self.inner.read(py, "time_s", World::time_s)
     }
 
     /// Sensor period Δt, s.
     #[getter]
-    fn sensor_period_s(&self) -> f64 {
-        self.inner.sensor_period_s()
+    fn sensor_period_s(&self, py: Python<'_>) -> RhiResult<f64> {
+        self.inner
+            .read(py, "sensor_period_s", World::sensor_period_s)
     }
 
     /// The configuration as a dict.
     #[getter]
-    fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        conv::to_py(py, self.inner.config())
+    fn config<'py>(&self, py: Python<'py>) -> RhiResult<Bound<'py, PyAny>> {
+        let config = self.inner.read(py, "config", |w| w.config().clone())?;
+        Ok(conv::to_py(py, &config)?)
     }
 
+    /// Does not wait: shows "in use" while a call in another thread holds the world.
     fn __repr__(&self) -> String {
-        format!(
-            "World(time_s={}, seed={}, fake_arm distance_cm={})",
-            self.inner.time_s(),
-            self.inner.config().seed,
-            self.inner.config().fake_arm.distance_cm
-        )
+        self.inner
+            .peek(|w| {
+                format!(
+                    "World(time_s={}, seed={}, fake_arm distance_cm={})",
+                    w.time_s(),
+                    w.config().seed,
+                    w.config().fake_arm.distance_cm
+                )
+            })
+            .unwrap_or_else(|| "World(in use by a call in another thread)".to_owned())
     }
 }

@@ -27,7 +27,10 @@ use crate::gp::PyGaussianProcess;
 
 /// An experiment with its learned visual forward model g_v: runs trials of any condition
 /// and sweeps of grids (rhi_experiment::Lab).
-#[pyclass(module = "rhi._rhi", name = "Lab")]
+///
+/// Immutable (`frozen`): every method only reads, so any number of threads may call it at
+/// once (the long ones run without the GIL).
+#[pyclass(module = "rhi._rhi", name = "Lab", frozen)]
 pub struct PyLab {
     inner: Lab,
 }

@@ -15,7 +15,8 @@ use crate::experiment::columns::columns;
 
 /// The summary per condition (`rhi_experiment::summarise`: mean ± SD of the drift over
 /// the seeds of every condition, swept parameters kept apart) of trial rows given as a
-/// list of dicts with the trial table's columns (NaN parameter values = not overridden).
+/// list of dicts with the trial table's columns (NaN parameter values = not overridden; a
+/// NaN elsewhere is an error naming the row).
 #[pyfunction]
 pub fn summarise<'py>(
     py: Python<'py>,
@@ -28,10 +29,13 @@ pub fn summarise<'py>(
                 "trials[{i}] must be a dict of the trial table's columns"
             ))
         })?;
+        // A NaN in a parameter column means "not overridden" (as in condition tables).
         let clean = PyDict::new(py);
         for (k, v) in record.iter() {
-            let missing = v.extract::<f64>().is_ok_and(f64::is_nan);
-            if !missing {
+            let parameter = k
+                .extract::<String>()
+                .is_ok_and(|k| Param::from_name(&k).is_some());
+            if !(parameter && v.extract::<f64>().is_ok_and(f64::is_nan)) {
                 clean.set_item(k, v)?;
             }
         }

@@ -1,6 +1,6 @@
 //! rhi-sim: the simulated world of rhi (SPEC.md §3, §4).
 //!
-//! - [`robot`]: the UR5 from URDF ([`robot::urdf`] is the only file touching urdf-rs),
+//! - [`robot`]: the UR5 from URDF ([`robot::urdf`] is the only module touching urdf-rs),
 //!   its kinematics and its rapier multibody.
 //! - [`camera`]: the pinhole head camera.
 //! - [`skin`]: the 117 proximity cells on the forearm.
@@ -10,7 +10,8 @@
 //! - [`world`]: the world that steps physics and samples sensations at 20 Hz.
 //! - [`stream`]: a world simulated once over a trial and viewed through any fake arm.
 //! - [`learn`]: learning the visual forward model g_v from simulated data.
-//! - [`log`]: MCAP logging of trials.
+//! - [`log`]: MCAP logging of trials, and reading logs back (truncated ones too).
+//! - [`files`]: atomic file writes and locks on paths.
 
 pub mod camera;
 pub mod error;

@@ -2,28 +2,18 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use rhi_sim::SimError;
 use rhi_sim::files::{AtomicFile, temporaries, write_atomic};
 
-/// A fresh, empty folder for one test.
+mod files_support;
+
 fn folder(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("rhi-files-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    files_support::folder("files", name)
 }
 
-/// Every file name in `dir`, sorted.
-fn names(dir: &Path) -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    names.sort();
-    names
-}
+use files_support::names;
 
 #[test]
 fn write_atomic_replaces_the_file_and_leaves_nothing_else() {

@@ -2,7 +2,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use std::io::{BufRead, BufReader};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::{Command, Stdio};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
@@ -16,21 +16,13 @@ const CHILD_LOG_ENV: &str = "RHI_TEST_LOG_CHILD";
 
 const END_MAGIC: &[u8] = b"\x89MCAP0\r\n";
 
+mod files_support;
+
 fn folder(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("rhi-log-atomic-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    files_support::folder("log-atomic", name)
 }
 
-fn names(dir: &Path) -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    names.sort();
-    names
-}
+use files_support::names;
 
 /// Step k of the deterministic test trial: /joints/true then /estimator/free_energy.
 fn write_step(log: &mut TrialLog, k: u32) {

@@ -105,9 +105,8 @@ impl WorldStream {
                         * std::mem::size_of::<crate::perception::TouchEvent>()
             })
             .sum();
-        let touch = self.touch.events().len()
-            * std::mem::size_of::<crate::perception::TouchEvent>()
-            + self.touch.pairs().len() * std::mem::size_of::<crate::perception::StrokePair>();
+        let touch =
+            std::mem::size_of_val(self.touch.events()) + std::mem::size_of_val(self.touch.pairs());
         WORLD_ALLOWANCE + ticks + touch
     }
 

@@ -66,8 +66,7 @@ def robot_summary(trials: pd.DataFrame) -> pd.DataFrame:
     ``rhi sweep`` holds): one row per condition — every column but the seed, swept
     estimator parameters included — in the order of first appearance, with n,
     drift_mean_cm, drift_sd_cm, relative_mean, relative_sd."""
-    records = trials.drop(columns=[c for c in ("log",) if c in trials.columns]).to_dict("records")
-    return table(summarise(records))
+    return table(summarise(trials.to_dict("records")))
 
 
 def comparison_table(

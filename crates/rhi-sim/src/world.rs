@@ -514,14 +514,13 @@ impl World {
                 origin.y + offset.y,
                 origin.z + offset.z,
             ];
-            if fake_present {
-                if let Some(e) = self
+            if fake_present
+                && let Some(e) = self
                     .visual
                     .update(t, [offset.x, offset.y, offset.z], stroke_dir)
-                {
-                    self.synchrony.record(&e);
-                    self.events.push(e);
-                }
+            {
+                self.synchrony.record(&e);
+                self.events.push(e);
             }
             if let Some(e) = self.tactile.update(t, self.skin.is_active()) {
                 self.synchrony.record(&e);

@@ -2,23 +2,22 @@
 //! with its process.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use std::io::{BufRead, BufReader, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::process::Child;
 use std::sync::mpsc;
 use std::time::Duration;
 
 use rhi_sim::SimError;
 use rhi_sim::files::PathLock;
 
+mod files_support;
+
 /// Set in a child process of this test binary: the path the child locks.
 const CHILD_LOCK_ENV: &str = "RHI_TEST_LOCK_CHILD";
 
 fn folder(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("rhi-lock-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    files_support::folder("lock", name)
 }
 
 fn assert_locked(result: Result<PathLock, SimError>, path: &Path) {
@@ -125,35 +124,12 @@ fn child_process_holding_a_lock() {
 /// This test binary run as [`child_process_holding_a_lock`] on `path`, and its first
 /// stdout line that says what happened.
 fn spawn_child(path: &Path) -> (Child, String) {
-    let mut child = Command::new(std::env::current_exe().unwrap())
-        .args(["--exact", "child_process_holding_a_lock", "--nocapture"])
-        .args(["--test-threads", "1"])
-        .env(CHILD_LOCK_ENV, path)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let stdout = child.stdout.take().unwrap();
-    let (tx, rx) = mpsc::channel();
-    std::thread::spawn(move || {
-        for line in BufReader::new(stdout).lines() {
-            let Ok(line) = line else { break };
-            // libtest prints "test NAME ... " before the child's own output on its line.
-            let found = ["LOCKED", "REFUSED", "ERROR"]
-                .iter()
-                .filter_map(|w| line.find(w))
-                .min();
-            // Keep draining: a child writing to a closed pipe would fail.
-            if let Some(at) = found {
-                let _ = tx.send(line[at..].to_owned());
-            }
-        }
-    });
-    let line = rx
-        .recv_timeout(Duration::from_secs(60))
-        .expect("the child process reports within 60 s");
-    (child, line)
+    files_support::spawn_self(
+        "child_process_holding_a_lock",
+        CHILD_LOCK_ENV,
+        path,
+        &["LOCKED", "REFUSED", "ERROR"],
+    )
 }
 
 #[test]

@@ -1,10 +1,7 @@
 //! A trial log appears at its path only when finished, and one path has one writer.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use std::io::{BufRead, BufReader};
 use std::path::PathBuf;
-use std::process::{Command, Stdio};
-use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 use rhi_sim::SimError;
@@ -172,26 +169,13 @@ fn child_process_writing_a_log() {
 fn a_writer_killed_with_sigkill_leaves_a_recoverable_temporary_and_no_final_file() {
     let dir = folder("sigkill");
     let path = dir.join("trial.mcap");
-    let mut child = Command::new(std::env::current_exe().unwrap())
-        .args(["--exact", "child_process_writing_a_log", "--nocapture"])
-        .args(["--test-threads", "1"])
-        .env(CHILD_LOG_ENV, &path)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let stdout = child.stdout.take().unwrap();
-    let (tx, rx) = mpsc::channel();
-    std::thread::spawn(move || {
-        for line in BufReader::new(stdout).lines() {
-            let Ok(line) = line else { break };
-            // libtest prints "test NAME ... " before the child's own output on its line.
-            if let Some(at) = line.find("WRITING ") {
-                let _ = tx.send(PathBuf::from(&line[at + "WRITING ".len()..]));
-            }
-        }
-    });
-    let temporary = rx.recv_timeout(Duration::from_secs(60)).unwrap();
+    let (mut child, line) = files_support::spawn_self(
+        "child_process_writing_a_log",
+        CHILD_LOG_ENV,
+        &path,
+        &["WRITING "],
+    );
+    let temporary = PathBuf::from(&line["WRITING ".len()..]);
     // Wait until the temporary holds many flushed chunks.
     let deadline = Instant::now() + Duration::from_secs(60);
     while std::fs::metadata(&temporary).map_or(0, |m| m.len()) < 200_000 {

@@ -51,10 +51,10 @@ impl Objective<'_> {
     }
 
     fn evaluate(&self, theta: &[f64]) -> Result<(f64, Vec<f64>), CoreError> {
-        if let Some((t, c, g)) = &*self.cache.borrow() {
-            if t.as_slice() == theta {
-                return Ok((*c, g.clone()));
-            }
+        if let Some((t, c, g)) = &*self.cache.borrow()
+            && t.as_slice() == theta
+        {
+            return Ok((*c, g.clone()));
         }
         let hyper = Hyperparameters::from_log_vector(&self.full(theta))?;
         let f = factorise_and_solve(self.training, &hyper, self.options)?;

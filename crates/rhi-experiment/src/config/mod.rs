@@ -193,11 +193,12 @@ impl ExperimentConfig {
         }
         let own = EstimatorConfig::preset_for(&self.preset, e.visuo_tactile);
         let other = EstimatorConfig::preset_for(&self.preset, reading);
-        if let (Ok(own), Ok(other)) = (own, other) {
-            if own.a1 == e.a1 && own.b1 == e.b1 {
-                e.a1 = other.a1;
-                e.b1 = other.b1;
-            }
+        if let (Ok(own), Ok(other)) = (own, other)
+            && own.a1 == e.a1
+            && own.b1 == e.b1
+        {
+            e.a1 = other.a1;
+            e.b1 = other.b1;
         }
         e.visuo_tactile = reading;
         e

@@ -327,18 +327,18 @@ impl Arm {
         // the simulated arm never takes.
         for (k, joint) in robot.chain_joints().enumerate() {
             let angle = config.fixed_pose_rad[k];
-            if let Some([lower, upper]) = joint.limits {
-                if !(lower..=upper).contains(&angle) {
-                    return Err(bad(
-                        "fixed_pose_rad",
-                        format!("{:?}", config.fixed_pose_rad),
-                        format!(
-                            "entry {k} ({}) = {angle} is outside the joint's URDF limits \
+            if let Some([lower, upper]) = joint.limits
+                && !(lower..=upper).contains(&angle)
+            {
+                return Err(bad(
+                    "fixed_pose_rad",
+                    format!("{:?}", config.fixed_pose_rad),
+                    format!(
+                        "entry {k} ({}) = {angle} is outside the joint's URDF limits \
                              [{lower}, {upper}]",
-                            joint.name
-                        ),
-                    ));
-                }
+                        joint.name
+                    ),
+                ));
             }
         }
         for (key, v) in [

@@ -20,3 +20,40 @@ pub fn names(dir: &Path) -> Vec<String> {
     names.sort();
     names
 }
+
+/// This test binary run again as its test `test` (a child process), with `env_key` set to
+/// `path`, and the first stdout line of the child's own output that starts with one of
+/// `markers` (from the marker on: libtest prints "test NAME ... " before it on its line).
+/// The child's stdout keeps being drained, so that it never writes to a closed pipe.
+pub fn spawn_self(
+    test: &str,
+    env_key: &str,
+    path: &Path,
+    markers: &'static [&'static str],
+) -> (std::process::Child, String) {
+    use std::io::{BufRead, BufReader};
+    use std::process::{Command, Stdio};
+    let mut child = Command::new(std::env::current_exe().unwrap())
+        .args(["--exact", test, "--nocapture"])
+        .args(["--test-threads", "1"])
+        .env(env_key, path)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let stdout = child.stdout.take().unwrap();
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        for line in BufReader::new(stdout).lines() {
+            let Ok(line) = line else { break };
+            if let Some(at) = markers.iter().filter_map(|m| line.find(m)).min() {
+                let _ = tx.send(line[at..].to_owned());
+            }
+        }
+    });
+    let line = rx
+        .recv_timeout(std::time::Duration::from_secs(60))
+        .expect("the child process reports within 60 s");
+    (child, line)
+}

@@ -300,10 +300,10 @@ fn insert_joints(
         joints.push(handle);
         prismatic.push(joint.kind == JointKind::Prismatic);
     }
-    if let Some(&first) = joints.first() {
-        if let Some((multibody, _)) = world.multibody_joints.get_mut(first) {
-            multibody.set_self_contacts_enabled(false);
-        }
+    if let Some(&first) = joints.first()
+        && let Some((multibody, _)) = world.multibody_joints.get_mut(first)
+    {
+        multibody.set_self_contacts_enabled(false);
     }
     Ok((joints, prismatic))
 }

@@ -78,16 +78,16 @@ impl RobotPhysics {
             } else {
                 JointAxis::AngX
             };
-            if let Some((multibody, link_id)) = self.world.multibody_joints.get_mut(handle) {
-                if let Some(link) = multibody.link_mut(link_id) {
-                    link.joint.data.set_motor(
-                        axis,
-                        self.commanded[i] as Real,
-                        self.commanded_velocity[i] as Real,
-                        k,
-                        c,
-                    );
-                }
+            if let Some((multibody, link_id)) = self.world.multibody_joints.get_mut(handle)
+                && let Some(link) = multibody.link_mut(link_id)
+            {
+                link.joint.data.set_motor(
+                    axis,
+                    self.commanded[i] as Real,
+                    self.commanded_velocity[i] as Real,
+                    k,
+                    c,
+                );
             }
         }
     }
@@ -237,10 +237,10 @@ impl RobotPhysics {
         // `update_rigid_bodies` moves the bodies without flagging the move, so the
         // colliders would stay behind: re-attaching them recomputes their world pose.
         for &handle in self.link_colliders.iter().flatten() {
-            if let Some(collider) = world.colliders.get_mut(handle) {
-                if let Some(&local) = collider.position_wrt_parent() {
-                    collider.set_position_wrt_parent(local);
-                }
+            if let Some(collider) = world.colliders.get_mut(handle)
+                && let Some(&local) = collider.position_wrt_parent()
+            {
+                collider.set_position_wrt_parent(local);
             }
         }
         Ok(())

@@ -202,14 +202,14 @@ fn fallback_primitive(
     child_offsets: &[Vector3<f64>],
 ) -> (Isometry3<f64>, Shape, &'static str) {
     const MIN_SIZE_M: f64 = 0.005;
-    if let Some(inertial) = inertial {
-        if let Some((frame, shape)) = solid_from_inertia(inertial) {
-            return (
-                inertial.link_from_inertial * frame,
-                shape,
-                "the link inertia",
-            );
-        }
+    if let Some(inertial) = inertial
+        && let Some((frame, shape)) = solid_from_inertia(inertial)
+    {
+        return (
+            inertial.link_from_inertial * frame,
+            shape,
+            "the link inertia",
+        );
     }
     let farthest = child_offsets
         .iter()

@@ -16,17 +16,17 @@ use super::{KNOWN_JOINT_TYPES, SUPPORTED_JOINT_TYPES, joint_element};
 /// [`crate::SimError::Urdf`]; `None` if every typed joint tag is known.
 pub(super) fn unknown_joint_type(text: &str) -> Option<(String, String)> {
     for tag in scan_joint_tags(text) {
-        if let (Some(kind), name) = (&tag.kind, &tag.name) {
-            if !KNOWN_JOINT_TYPES.contains(&kind.as_str()) {
-                return Some((
-                    joint_element(name.as_deref().unwrap_or("?")),
-                    format!(
-                        "unknown joint type \"{kind}\" (line {}); expected one of {}",
-                        tag.line,
-                        SUPPORTED_JOINT_TYPES.join(", ")
-                    ),
-                ));
-            }
+        if let (Some(kind), name) = (&tag.kind, &tag.name)
+            && !KNOWN_JOINT_TYPES.contains(&kind.as_str())
+        {
+            return Some((
+                joint_element(name.as_deref().unwrap_or("?")),
+                format!(
+                    "unknown joint type \"{kind}\" (line {}); expected one of {}",
+                    tag.line,
+                    SUPPORTED_JOINT_TYPES.join(", ")
+                ),
+            ));
         }
     }
     None

@@ -1,9 +1,12 @@
 //! What every subcommand shares: the configuration options, errors, progress bars.
 
 use indicatif::{ProgressBar, ProgressStyle};
-use rhi::experiment::ExperimentConfig;
+use rhi::experiment::{
+    Cancel, Condition, ExperimentConfig, Lab, ResultDir, TrialRow, config_hash, sweep_with,
+};
 use rhi::sim::SimError;
 use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 use std::time::Duration;
 
 /// An error of a subcommand: its message and exit code.
@@ -31,6 +34,10 @@ impl CliError {
 impl From<SimError> for CliError {
     fn from(e: SimError) -> Self {
         match e {
+            SimError::Cancelled => Self {
+                message: "interrupted".to_owned(),
+                code: super::EXIT_INTERRUPTED,
+            },
             SimError::Config { .. } | SimError::Urdf { .. } => Self::config(e.to_string()),
             other => Self::run(other.to_string()),
         }
@@ -109,6 +116,114 @@ pub fn trials_bar(n: usize, message: &str) -> ProgressBar {
     }
     bar.set_message(message.to_owned());
     bar
+}
+
+/// The stop flag of this process: set by the first Ctrl-C (SIGINT) or SIGTERM
+/// ([`install_interrupt_handler`]); every long loop of a command polls it.
+pub fn cancel() -> &'static Cancel {
+    static CANCEL: OnceLock<Cancel> = OnceLock::new();
+    CANCEL.get_or_init(Cancel::new)
+}
+
+/// Installs the handler of Ctrl-C and SIGTERM: the first sets [`cancel`] (the running
+/// command stops within a world tick, keeps what finished and exits with 130); a second
+/// exits at once with 130.
+pub fn install_interrupt_handler() {
+    let result = ctrlc::set_handler(|| {
+        let cancel = cancel();
+        if cancel.is_cancelled() {
+            eprintln!("\nrhi: interrupted again; exiting now");
+            std::process::exit(i32::from(super::EXIT_INTERRUPTED));
+        }
+        eprintln!("\nrhi: interrupted; stopping (Ctrl-C again to exit at once)");
+        cancel.cancel();
+    });
+    if let Err(e) = result {
+        eprintln!("rhi: warning: cannot catch Ctrl-C ({e}); an interrupt ends rhi at once");
+    }
+}
+
+/// Opens `out` as the result folder of a run of `command` over `config` with `trials`
+/// trials ([`ResultDir::open`]): locked, with a manifest that says `complete: false` until
+/// [`ResultDir::finish`]; with `resume`, the folder's earlier run of the same command and
+/// configuration is continued.
+pub fn result_dir(
+    out: &Path,
+    command: &str,
+    config: &ExperimentConfig,
+    trials: usize,
+    resume: bool,
+) -> Result<ResultDir, CliError> {
+    let hash = config_hash(config)?;
+    Ok(ResultDir::open(out, command, &hash, trials, resume)?)
+}
+
+/// Runs `conditions` on `lab` as the trials of the result folder `dir`: the journal's
+/// finished trials (of a resumed run) are kept, the others run (in parallel, each
+/// appended to the journal as it finishes, `bar` advanced), and the full table is
+/// returned in the conditions' order. Stops on Ctrl-C with exit code 130 and a message
+/// saying how many trials were kept and how to resume.
+pub fn run_journaled(
+    lab: &Lab,
+    dir: &mut ResultDir,
+    conditions: &[Condition],
+    bar: &ProgressBar,
+) -> Result<Vec<TrialRow>, CliError> {
+    let (journal, mut rows) = dir.journal(conditions)?;
+    let missing: Vec<usize> = (0..conditions.len())
+        .filter(|&i| rows[i].is_none())
+        .collect();
+    let kept = conditions.len() - missing.len();
+    if kept > 0 {
+        eprintln!(
+            "rhi: resuming: {kept} of {} trials already finished in {}",
+            conditions.len(),
+            dir.path().display()
+        );
+    }
+    bar.inc(kept as u64);
+    let todo: Vec<Condition> = missing.iter().map(|&i| conditions[i]).collect();
+    let append_error: std::sync::Mutex<Option<SimError>> = std::sync::Mutex::new(None);
+    let finished = std::sync::atomic::AtomicUsize::new(kept);
+    let result = sweep_with(
+        lab,
+        &todo,
+        &|j, row| {
+            if let Err(e) = journal.append(missing[j], row) {
+                if let Ok(mut slot) = append_error.lock() {
+                    slot.get_or_insert(e);
+                }
+                cancel().cancel();
+            }
+            finished.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            bar.inc(1);
+        },
+        cancel(),
+    );
+    if let Some(e) = append_error.lock().ok().and_then(|mut s| s.take()) {
+        return Err(e.into());
+    }
+    let done = match result {
+        Ok(done) => done,
+        Err(SimError::Cancelled) => {
+            bar.abandon();
+            return Err(CliError {
+                message: format!(
+                    "interrupted: {} of {} trials finished and kept in {} (the tables are not \
+                     written); run the same command with --resume to finish",
+                    finished.load(std::sync::atomic::Ordering::Relaxed),
+                    conditions.len(),
+                    journal.path().display(),
+                ),
+                code: super::EXIT_INTERRUPTED,
+            });
+        }
+        Err(e) => return Err(e.into()),
+    };
+    for (j, row) in done.into_iter().enumerate() {
+        rows[missing[j]] = Some(row);
+    }
+    Ok(rows.into_iter().flatten().collect())
 }
 
 /// Creates the output folder.

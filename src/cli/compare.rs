@@ -1,8 +1,8 @@
 //! `rhi compare`: prediction-error fusion (the free-energy estimator) against hypothesis
 //! selection (Bayesian causal inference) on the same simulated trials.
 
-use super::common::{CliError, ConfigArgs, out_dir, spinner, trials_bar};
-use rhi::experiment::{compare, summarise_compare, write_csv, write_json};
+use super::common::{CliError, ConfigArgs, result_dir, spinner, trials_bar};
+use rhi::experiment::{compare_with, summarise_compare};
 use rhi::report::{figures, tables};
 use std::path::PathBuf;
 
@@ -38,21 +38,25 @@ pub fn run(args: Args) -> Result<(), CliError> {
         config.compare.stimulation_s = t;
     }
     config.validate()?;
-    out_dir(&args.out)?;
+    let mut dir = result_dir(&args.out, "rhi compare", &config, 0, false)?;
     let bar = spinner("learning g_v in the simulated world");
     let lab = super::common::new_lab(config)?;
     bar.finish_and_clear();
     let c = lab.config().compare.clone();
     let worlds = c.synchrony.len() * c.seeds as usize;
     let bar = trials_bar(worlds, "compare (one world per seed and synchrony)");
-    let rows = compare(&lab, &c, &|| bar.inc(1))?;
+    let rows = compare_with(&lab, &c, &|| bar.inc(1), super::common::cancel())?;
     bar.finish_and_clear();
     let summaries = summarise_compare(&rows);
-    write_csv(&rows, &args.out.join("compare_trials.csv"))?;
-    write_json(&rows, &args.out.join("compare_trials.json"))?;
-    write_csv(&summaries, &args.out.join("compare_summary.csv"))?;
-    write_json(&summaries, &args.out.join("compare_summary.json"))?;
-    let written = figures::compare_figure(&args.out.join("compare"), &c, &rows, &summaries)?;
+    dir.write_csv("compare_trials.csv", &rows)?;
+    dir.write_json("compare_trials.json", &rows)?;
+    dir.write_csv("compare_summary.csv", &summaries)?;
+    dir.write_json("compare_summary.json", &summaries)?;
+    let staging = dir.staging()?;
+    // Named as drawn (in the staging folder); the same names once moved into place.
+    let written = figures::compare_figure(&staging.join("compare"), &c, &rows, &summaries)?;
+    dir.commit_staged()?;
+    dir.finish()?;
     if args.json {
         println!(
             "{}",

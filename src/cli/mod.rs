@@ -35,12 +35,15 @@ enum Command {
 }
 
 /// Exit codes: 0 success, 1 a failure while running, 2 bad usage or configuration
-/// (clap uses 2 for bad arguments too).
+/// (clap uses 2 for bad arguments too), 130 interrupted.
 pub(crate) const EXIT_RUN: u8 = 1;
 pub(crate) const EXIT_CONFIG: u8 = 2;
+/// Interrupted (Ctrl-C or SIGTERM): 128 + SIGINT, as shells report it.
+pub(crate) const EXIT_INTERRUPTED: u8 = 130;
 
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
+    common::install_interrupt_handler();
     let result = match cli.command {
         Command::Replicate(a) => replicate::run(a),
         Command::Trial(a) => trial::run(a),

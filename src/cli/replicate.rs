@@ -1,8 +1,8 @@
 //! `rhi replicate`: the README's main job.
 
-use super::common::{CliError, ConfigArgs, out_dir, spinner, trials_bar};
+use super::common::{CliError, ConfigArgs, result_dir, run_journaled, spinner, trials_bar};
 use rhi::experiment::tables::ComparisonRow;
-use rhi::experiment::{Condition, Lab, Replication, TrialOptions, replicate};
+use rhi::experiment::{Condition, Lab, Replication, TrialOptions, table1};
 use rhi::report::figures::{DriftPoint, camera_view_figure, drift_figure, time_course_figure};
 use rhi::report::{scene, tables};
 use rhi::sim::experimenter::Synchrony;
@@ -26,6 +26,10 @@ pub struct Args {
     /// Skip the figures.
     #[arg(long)]
     no_figures: bool,
+    /// Continue an interrupted run in `--out` (same configuration): keep the trials it
+    /// finished, run the others.
+    #[arg(long)]
+    resume: bool,
 }
 
 /// The distance of the single trials drawn in the time-course and camera figures, cm.
@@ -37,7 +41,8 @@ pub fn run(args: Args) -> Result<(), CliError> {
         config.grid.seeds = seeds;
     }
     config.validate()?;
-    out_dir(&args.out)?;
+    let n = config.grid.conditions().len();
+    let mut dir = result_dir(&args.out, "rhi replicate", &config, n, args.resume)?;
     let started = Instant::now();
 
     let bar = spinner("learning g_v in the simulated world");
@@ -50,23 +55,27 @@ pub fn run(args: Args) -> Result<(), CliError> {
         gv_fit.lml_final
     );
 
-    let n = lab.config().grid.conditions().len();
+    let conditions = lab.config().grid.conditions();
     let bar = trials_bar(n, "robot sweep");
+    let rows = run_journaled(&lab, &mut dir, &conditions, &bar)?;
+    bar.finish_and_clear();
     let Replication {
         rows,
         summaries,
         comparison,
     } = {
-        let replication = replicate(&lab, &|| bar.inc(1))?;
-        replication.write(&args.out)?;
+        let replication = Replication::of(&lab, rows, &table1());
+        replication.write_into(&mut dir)?;
         replication
     };
-    bar.finish_and_clear();
 
     let mut figures = Vec::new();
     if !args.no_figures {
-        figures = write_figures(&lab, &args.out, &comparison)?;
+        let staging = dir.staging()?;
+        write_figures(&lab, &staging, &comparison)?;
+        figures = dir.commit_staged()?;
     }
+    dir.finish()?;
     let elapsed = started.elapsed().as_secs_f64();
 
     if args.json {
@@ -152,6 +161,7 @@ fn write_figures(
     let record = TrialOptions {
         record: true,
         mcap: None,
+        cancel: super::common::cancel().clone(),
     };
     let both = condition(Modality::Both);
     let outcome = lab.run_trial(&both, &record)?;

@@ -1,7 +1,7 @@
 //! `rhi sweep --config FILE.toml`: any grid of conditions.
 
-use super::common::{CliError, ConfigArgs, out_dir, spinner, trials_bar};
-use rhi::experiment::{ExperimentConfig, summarise, sweep, write_csv, write_json};
+use super::common::{CliError, ConfigArgs, result_dir, run_journaled, spinner, trials_bar};
+use rhi::experiment::{ExperimentConfig, summarise};
 use rhi::report::tables;
 use std::path::PathBuf;
 
@@ -18,6 +18,10 @@ pub struct Args {
     /// Print the full configuration (preset + file) as TOML and exit: every key a file may set.
     #[arg(long)]
     print_config: bool,
+    /// Continue an interrupted sweep in `--out` (same configuration): keep the trials it
+    /// finished, run only the missing ones.
+    #[arg(long)]
+    resume: bool,
 }
 
 pub fn run(args: Args) -> Result<(), CliError> {
@@ -26,19 +30,26 @@ pub fn run(args: Args) -> Result<(), CliError> {
         print!("{}", to_toml(&config)?);
         return Ok(());
     }
-    out_dir(&args.out)?;
+    let conditions = config.grid.conditions();
+    let mut dir = result_dir(
+        &args.out,
+        "rhi sweep",
+        &config,
+        conditions.len(),
+        args.resume,
+    )?;
     let bar = spinner("learning g_v in the simulated world");
     let lab = super::common::new_lab(config)?;
     bar.finish_and_clear();
-    let conditions = lab.config().grid.conditions();
     let bar = trials_bar(conditions.len(), "sweep");
-    let rows = sweep(&lab, &conditions, &|| bar.inc(1))?;
+    let rows = run_journaled(&lab, &mut dir, &conditions, &bar)?;
     bar.finish_and_clear();
     let summaries = summarise(&rows);
-    write_csv(&rows, &args.out.join("trials.csv"))?;
-    write_json(&rows, &args.out.join("trials.json"))?;
-    write_csv(&summaries, &args.out.join("summary.csv"))?;
-    write_json(&summaries, &args.out.join("summary.json"))?;
+    dir.write_csv("trials.csv", &rows)?;
+    dir.write_json("trials.json", &rows)?;
+    dir.write_csv("summary.csv", &summaries)?;
+    dir.write_json("summary.json", &summaries)?;
+    dir.finish()?;
     if args.json {
         println!(
             "{}",

@@ -95,8 +95,28 @@ pub fn run(args: Args) -> Result<(), CliError> {
     let options = TrialOptions {
         record: false,
         mcap: Some(args.out.join("trial.mcap")),
+        cancel: super::common::cancel().clone(),
     };
-    let outcome = lab.run_trial(&condition, &options)?;
+    let outcome = match lab.run_trial(&condition, &options) {
+        Err(rhi::sim::SimError::Cancelled) => {
+            bar.finish_and_clear();
+            let log = args.out.join("trial.mcap");
+            // The world is simulated before the log is opened.
+            let message = if log.exists() {
+                format!(
+                    "interrupted; the log {} is closed and holds the steps up to the interrupt",
+                    log.display()
+                )
+            } else {
+                "interrupted while simulating the world; no log was written".to_owned()
+            };
+            return Err(CliError {
+                message,
+                code: super::EXIT_INTERRUPTED,
+            });
+        }
+        other => other?,
+    };
     bar.finish_and_clear();
     if args.json {
         println!(

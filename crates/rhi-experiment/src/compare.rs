@@ -51,6 +51,7 @@ use rayon::prelude::*;
 use rhi_core::bci::{CausalInference, Stimulus, TouchTimes, simulate_trial};
 use rhi_core::fe::{Modality, VisuoTactile};
 use rhi_sim::SimError;
+use rhi_sim::cancel::Cancel;
 use rhi_sim::experimenter::Synchrony;
 use rhi_sim::perception::TouchLog;
 use serde::Serialize;
@@ -195,6 +196,20 @@ pub fn compare(
     compare: &CompareConfig,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Vec<CompareRow>, SimError> {
+    compare_with(lab, compare, progress, &Cancel::never())
+}
+
+/// [`compare`] that stops once `cancel` is set (polled before every world tick and
+/// estimator step).
+///
+/// # Errors
+/// [`SimError::Cancelled`]; otherwise as [`compare`].
+pub fn compare_with(
+    lab: &Lab,
+    compare: &CompareConfig,
+    progress: &(dyn Fn() + Sync),
+    cancel: &Cancel,
+) -> Result<Vec<CompareRow>, SimError> {
     compare.validate()?;
     let times = compare.times();
     let last = times.last().copied().unwrap_or(0.0);
@@ -213,6 +228,7 @@ pub fn compare(
     let options = TrialOptions {
         record: true,
         mcap: None,
+        cancel: cancel.clone(),
     };
     let done: Vec<Vec<CompareRow>> = worlds
         .par_iter()
@@ -227,12 +243,15 @@ pub fn compare(
                 params: Default::default(),
             };
             let first = condition(compare.distances_cm[0], VisuoTactile::Likelihood);
-            let failed = |c: &Condition, e: SimError| SimError::Trial {
-                condition: describe(c),
-                source: Box::new(e),
+            let failed = |c: &Condition, e: SimError| match e {
+                SimError::Cancelled => e,
+                e => SimError::Trial {
+                    condition: describe(c),
+                    source: Box::new(e),
+                },
             };
             let stream = lab
-                .simulate_stream(seed, synchrony)
+                .simulate_stream_with(seed, synchrony, cancel)
                 .map_err(|e| failed(&first, e))?;
             let touch = stream.touch_log();
             let strokes = observer_strokes(touch);

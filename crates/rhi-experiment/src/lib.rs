@@ -17,6 +17,7 @@ pub mod output;
 pub mod params;
 pub mod record;
 pub mod replicate;
+pub mod results;
 pub mod runner;
 pub mod sweep;
 pub mod tables;
@@ -24,8 +25,8 @@ mod trial_log;
 
 pub use cache::{DEFAULT_STREAM_CACHE_BYTES, StreamCache, StreamCacheStats};
 pub use compare::{
-    CompareRow, CompareSummary, bimodality_coefficient, compare, intermediate_fraction,
-    summarise_compare,
+    CompareRow, CompareSummary, bimodality_coefficient, compare, compare_with,
+    intermediate_fraction, summarise_compare,
 };
 pub use config::{
     Account, CompareConfig, Condition, ExperimentConfig, Grid, MAX_DISTANCE_CM, MIN_DISTANCE_CM,
@@ -35,10 +36,12 @@ pub use human::{HumanDrift, table1};
 pub use output::{write_csv, write_json};
 pub use params::{EstimatorParams, SWEEPABLE, parameter_name};
 pub use record::{StepWorld, TrialRecord};
-pub use replicate::{REPLICATION_FILES, Replication, replicate};
+pub use replicate::{REPLICATION_FILES, Replication, replicate, replicate_with};
+pub use results::{Journal, MANIFEST_FILE, Manifest, ResultDir, config_hash};
+pub use rhi_sim::cancel::Cancel;
 pub use runner::{Lab, TrialOptions, TrialOutcome, TrialRow};
 pub use sweep::{
-    StreamKey, Summary, describe, mean_sd, plan_chunks, stream_groups, summarise, sweep,
+    StreamKey, Summary, describe, mean_sd, plan_chunks, stream_groups, summarise, sweep, sweep_with,
 };
 
 /// The serde name of a value (e.g. `"synchronous"` for [`Synchrony::Synchronous`]), as the

@@ -1,36 +1,54 @@
-//! Writing tables: CSV with a header (enums by serde name) and JSON arrays of objects.
+//! Writing tables: CSV with a header (enums by serde name) and JSON arrays of objects,
+//! each file written atomically ([`rhi_sim::files::write_atomic`]: a temporary in the same
+//! folder, flushed and renamed into place), so a reader never sees half a table.
 
 use rhi_sim::SimError;
+use rhi_sim::files::write_atomic;
 use serde::Serialize;
 use std::path::Path;
 
-/// Writes rows as CSV with a header (the columns of [`TrialRow`], enums by serde name).
+fn io_error(path: &Path, source: std::io::Error) -> SimError {
+    SimError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// The bytes of `rows` as CSV with a header (the columns of the row type, enums by serde
+/// name); `path` only names the file in errors.
+///
+/// # Errors
+/// [`SimError::Io`] naming `path` if a row cannot be serialised.
+pub fn csv_bytes<T: Serialize>(rows: &[T], path: &Path) -> Result<Vec<u8>, SimError> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    for r in rows {
+        w.serialize(r).map_err(|e| io_error(path, e.into()))?;
+    }
+    w.into_inner()
+        .map_err(|e| io_error(path, std::io::Error::other(e.to_string())))
+}
+
+/// The bytes of `rows` as a pretty JSON array of objects, ending in a newline.
+///
+/// # Errors
+/// [`SimError::Io`] naming `path` if a row cannot be serialised.
+pub fn json_bytes<T: Serialize>(rows: &[T], path: &Path) -> Result<Vec<u8>, SimError> {
+    let text = serde_json::to_string_pretty(rows).map_err(|e| io_error(path, e.into()))?;
+    Ok((text + "\n").into_bytes())
+}
+
+/// Writes rows as CSV with a header, atomically.
 ///
 /// # Errors
 /// [`SimError::Io`] naming the file.
 pub fn write_csv<T: Serialize>(rows: &[T], path: &Path) -> Result<(), SimError> {
-    let io = |e: std::io::Error| SimError::Io {
-        path: path.to_path_buf(),
-        source: e,
-    };
-    let mut w = csv::Writer::from_path(path).map_err(|e| io(e.into()))?;
-    for r in rows {
-        w.serialize(r).map_err(|e| io(e.into()))?;
-    }
-    w.flush().map_err(io)
+    write_atomic(path, &csv_bytes(rows, path)?)
 }
 
-/// Writes rows as a JSON array of objects.
+/// Writes rows as a JSON array of objects, atomically.
 ///
 /// # Errors
 /// [`SimError::Io`] naming the file.
 pub fn write_json<T: Serialize>(rows: &[T], path: &Path) -> Result<(), SimError> {
-    let text = serde_json::to_string_pretty(rows).map_err(|e| SimError::Io {
-        path: path.to_path_buf(),
-        source: e.into(),
-    })?;
-    std::fs::write(path, text + "\n").map_err(|source| SimError::Io {
-        path: path.to_path_buf(),
-        source,
-    })
+    write_atomic(path, &json_bytes(rows, path)?)
 }

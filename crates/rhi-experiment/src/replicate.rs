@@ -4,10 +4,12 @@
 
 use crate::human::{HumanDrift, table1};
 use crate::output::{write_csv, write_json};
+use crate::results::ResultDir;
 use crate::runner::{Lab, TrialRow};
-use crate::sweep::{Summary, summarise, sweep};
+use crate::sweep::{Summary, summarise, sweep_with};
 use crate::tables::{ComparisonRow, comparison, robot_reference};
 use rhi_sim::SimError;
+use rhi_sim::cancel::Cancel;
 use std::path::{Path, PathBuf};
 
 /// The tables of a replication.
@@ -60,6 +62,30 @@ impl Replication {
         write_json(&self.comparison, &path("comparison.json"))?;
         Ok(REPLICATION_FILES.iter().map(|f| path(f)).collect())
     }
+
+    /// Writes [`REPLICATION_FILES`] into a result folder (atomically, listed in its
+    /// manifest): the same bytes as [`Replication::write`].
+    ///
+    /// # Errors
+    /// [`SimError::Io`] naming the file.
+    pub fn write_into(&self, dir: &mut ResultDir) -> Result<Vec<PathBuf>, SimError> {
+        let [
+            trials_csv,
+            trials_json,
+            summary_csv,
+            summary_json,
+            comparison_csv,
+            comparison_json,
+        ] = REPLICATION_FILES;
+        Ok(vec![
+            dir.write_csv(trials_csv, &self.rows)?,
+            dir.write_json(trials_json, &self.rows)?,
+            dir.write_csv(summary_csv, &self.summaries)?,
+            dir.write_json(summary_json, &self.summaries)?,
+            dir.write_csv(comparison_csv, &self.comparison)?,
+            dir.write_json(comparison_json, &self.comparison)?,
+        ])
+    }
 }
 
 /// Runs every condition of `lab`'s grid ([`sweep`]) and builds the tables against the
@@ -68,7 +94,20 @@ impl Replication {
 /// # Errors
 /// The first failing trial's error, prefixed by its condition.
 pub fn replicate(lab: &Lab, progress: &(dyn Fn() + Sync)) -> Result<Replication, SimError> {
+    replicate_with(lab, &|_, _| progress(), &Cancel::never())
+}
+
+/// [`replicate`] through [`sweep_with`]: each finished row goes to `on_row`, and the run
+/// stops once `cancel` is set.
+///
+/// # Errors
+/// [`SimError::Cancelled`]; otherwise as [`replicate`].
+pub fn replicate_with(
+    lab: &Lab,
+    on_row: &(dyn Fn(usize, &TrialRow) + Sync),
+    cancel: &Cancel,
+) -> Result<Replication, SimError> {
     let conditions = lab.config().grid.conditions();
-    let rows = sweep(lab, &conditions, progress)?;
+    let rows = sweep_with(lab, &conditions, on_row, cancel)?;
     Ok(Replication::of(lab, rows, &table1()))
 }

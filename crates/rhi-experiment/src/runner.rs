@@ -8,11 +8,13 @@ use crate::trial_log;
 use rhi_core::fe::{Estimator, Modality, Sensations};
 use rhi_core::gp::GaussianProcess;
 use rhi_sim::SimError;
+use rhi_sim::cancel::Cancel;
 use rhi_sim::experimenter::Synchrony;
 use rhi_sim::fake_arm::FakeArmConfig;
 use rhi_sim::learn::LearnedGv;
 use rhi_sim::log::TrialLog;
 use rhi_sim::perception::Sense;
+use rhi_sim::robot::Arm;
 use rhi_sim::stream::WorldStream;
 use rhi_sim::world::{World, WorldConfig};
 use serde::{Deserialize, Serialize};
@@ -109,19 +111,24 @@ pub struct TrialOutcome {
     pub log: Option<PathBuf>,
 }
 
-/// What to keep of a trial besides its row.
-#[derive(Debug, Clone, Default, PartialEq)]
+/// What to keep of a trial besides its row, and how to stop it.
+#[derive(Debug, Clone, Default)]
 pub struct TrialOptions {
     /// Keep every step ([`TrialOutcome::record`]).
     pub record: bool,
     /// Write every time series to this MCAP file.
     pub mcap: Option<PathBuf>,
+    /// Polled before every world tick and estimator step: once set, the trial ends with
+    /// [`SimError::Cancelled`] (its log, if any, is finished and readable).
+    pub cancel: Cancel,
 }
 
 /// An experiment with its learned visual forward model: runs trials of any condition.
 #[derive(Debug, Clone)]
 pub struct Lab {
     config: ExperimentConfig,
+    // The arm of `config.world`, its URDF read once: every world of the lab is built from it.
+    arm: Arm,
     gv: LearnedGv,
     warnings: Vec<String>,
     // Shared by clones of this lab (same configuration, same streams).
@@ -135,7 +142,8 @@ impl Lab {
     /// Any configuration error, naming its key; errors of the world or of the GP fit.
     pub fn new(config: ExperimentConfig) -> Result<Self, SimError> {
         config.validate()?;
-        let world = World::new(config.world.clone())?;
+        let arm = World::load_arm(&config.world)?;
+        let world = World::with_arm(config.world.clone(), arm.clone())?;
         let gv = rhi_sim::learn::learn_gv(world.arm(), world.camera(), &config.learn)?;
         let warnings = world
             .arm()
@@ -145,6 +153,7 @@ impl Lab {
             .collect();
         Ok(Self {
             config,
+            arm,
             gv,
             warnings,
             streams: Arc::default(),
@@ -157,8 +166,10 @@ impl Lab {
     /// Any configuration error, naming its key.
     pub fn with_gv(config: ExperimentConfig, gv: LearnedGv) -> Result<Self, SimError> {
         config.validate()?;
+        let arm = World::load_arm(&config.world)?;
         Ok(Self {
             config,
+            arm,
             gv,
             warnings: Vec::new(),
             streams: Arc::default(),
@@ -202,9 +213,11 @@ impl Lab {
                 ),
             });
         }
+        let arm = World::load_arm(&config.world)?;
         let (gp, fit) = rhi_sim::learn::fit_gp(&data)?;
         Ok(Self {
             config,
+            arm,
             gv: LearnedGv { gp, fit, data },
             warnings: Vec::new(),
             streams: Arc::default(),
@@ -270,9 +283,22 @@ impl Lab {
     /// # Errors
     /// Errors of the world.
     pub fn stream(&self, seed: u64, synchrony: Synchrony) -> Result<Arc<WorldStream>, SimError> {
+        self.stream_with(seed, synchrony, &Cancel::never())
+    }
+
+    /// [`Lab::stream`], polling `cancel` before every tick of a stream it simulates.
+    ///
+    /// # Errors
+    /// Errors of the world; [`SimError::Cancelled`] (nothing is cached then).
+    pub fn stream_with(
+        &self,
+        seed: u64,
+        synchrony: Synchrony,
+        cancel: &Cancel,
+    ) -> Result<Arc<WorldStream>, SimError> {
         self.streams
             .get_or_simulate(seed, synchrony, self.n_ticks(), || {
-                self.simulate_stream(seed, synchrony)
+                self.simulate_stream_with(seed, synchrony, cancel)
             })
     }
 
@@ -286,7 +312,31 @@ impl Lab {
         seed: u64,
         synchrony: Synchrony,
     ) -> Result<WorldStream, SimError> {
-        WorldStream::simulate(self.stream_config(seed, synchrony), self.n_ticks())
+        self.simulate_stream_with(seed, synchrony, &Cancel::never())
+    }
+
+    /// [`Lab::simulate_stream`], polling `cancel` before every tick.
+    ///
+    /// # Errors
+    /// Errors of the world; [`SimError::Cancelled`].
+    pub fn simulate_stream_with(
+        &self,
+        seed: u64,
+        synchrony: Synchrony,
+        cancel: &Cancel,
+    ) -> Result<WorldStream, SimError> {
+        let world = self.world(self.stream_config(seed, synchrony))?;
+        WorldStream::simulate_with(world, self.n_ticks(), cancel)
+    }
+
+    /// A world of this lab (e.g. [`Lab::world_config`] of a condition) built from the
+    /// lab's arm, without reading its URDF again.
+    ///
+    /// # Errors
+    /// Errors of the world; [`SimError::Config`] naming `arm` if `config.arm` is not the
+    /// lab's.
+    pub fn world(&self, config: WorldConfig) -> Result<World, SimError> {
+        World::with_arm(config, self.arm.clone())
     }
 
     /// The lab's cache of world streams (its size, hits and misses; [`StreamCache::clear`]).
@@ -319,7 +369,7 @@ impl Lab {
         condition: &Condition,
         options: &TrialOptions,
     ) -> Result<TrialOutcome, SimError> {
-        let stream = self.stream(condition.seed, condition.synchrony)?;
+        let stream = self.stream_with(condition.seed, condition.synchrony, &options.cancel)?;
         self.run_on(&stream, condition, options)
     }
 
@@ -400,6 +450,7 @@ impl Lab {
         let mut drift_cm = 0.0;
         let mut sensations = Sensations::proprioceptive(&x_true);
         for (k, tick) in ticks.iter().enumerate() {
+            options.cancel.check()?;
             if k == settle_ticks {
                 settle_error_rad = max_abs_diff(estimator.state().belief(), &x_true);
                 estimator.set_modality(c.modality);

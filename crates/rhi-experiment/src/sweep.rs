@@ -7,6 +7,7 @@ use crate::runner::{Lab, TrialOptions, TrialRow};
 use crate::serde_name;
 use rayon::prelude::*;
 use rhi_sim::SimError;
+use rhi_sim::cancel::Cancel;
 use rhi_sim::experimenter::Synchrony;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
@@ -27,10 +28,33 @@ pub fn sweep(
     conditions: &[Condition],
     progress: &(dyn Fn() + Sync),
 ) -> Result<Vec<TrialRow>, SimError> {
-    let options = TrialOptions::default();
-    let failed = |c: &Condition, e: SimError| SimError::Trial {
-        condition: describe(c),
-        source: Box::new(e),
+    sweep_with(lab, conditions, &|_, _| progress(), &Cancel::never())
+}
+
+/// [`sweep`] that hands each finished row to `on_row` (with its index in `conditions`,
+/// from the worker threads, as soon as it is done: a study journal keeps them) and stops
+/// when `cancel` is set: every trial polls it before each world tick and estimator step,
+/// so the sweep ends within a tick of the flag.
+///
+/// # Errors
+/// [`SimError::Cancelled`] once `cancel` is set (the rows already handed to `on_row` are
+/// the finished ones); otherwise as [`sweep`].
+pub fn sweep_with(
+    lab: &Lab,
+    conditions: &[Condition],
+    on_row: &(dyn Fn(usize, &TrialRow) + Sync),
+    cancel: &Cancel,
+) -> Result<Vec<TrialRow>, SimError> {
+    let options = TrialOptions {
+        cancel: cancel.clone(),
+        ..TrialOptions::default()
+    };
+    let failed = |c: &Condition, e: SimError| match e {
+        SimError::Cancelled => e,
+        e => SimError::Trial {
+            condition: describe(c),
+            source: Box::new(e),
+        },
     };
     let keys: Vec<StreamKey> = conditions.iter().map(StreamKey::of).collect();
     let groups = stream_groups(&keys);
@@ -38,8 +62,9 @@ pub fn sweep(
         .par_iter()
         .map(|group| {
             let first = &conditions[group[0]];
+            cancel.check()?;
             let stream = lab
-                .stream(first.seed, first.synchrony)
+                .stream_with(first.seed, first.synchrony, cancel)
                 .map_err(|e| failed(first, e))?;
             group
                 .par_iter()
@@ -48,9 +73,9 @@ pub fn sweep(
                     let row = lab
                         .run_on(&stream, c, &options)
                         .map(|o| (i, o.row))
-                        .map_err(|e| failed(c, e));
-                    progress();
-                    row
+                        .map_err(|e| failed(c, e))?;
+                    on_row(i, &row.1);
+                    Ok::<_, SimError>(row)
                 })
                 .collect::<Result<Vec<_>, _>>()
         })

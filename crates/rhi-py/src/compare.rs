@@ -5,8 +5,7 @@
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rhi_experiment::{
-    CompareConfig, bimodality_coefficient, compare as run_compare, intermediate_fraction,
-    summarise_compare,
+    CompareConfig, bimodality_coefficient, compare_with, intermediate_fraction, summarise_compare,
 };
 
 use crate::conv;
@@ -34,8 +33,8 @@ pub fn compare<'py>(
         "compare",
     )?;
     config.validate()?;
-    let rows = errors::guard("rhi.compare", || {
-        py.detach(|| run_compare(lab, &config, &|| {}))
+    let rows = errors::interruptible(py, "rhi.compare", |cancel| {
+        compare_with(lab, &config, &|| {}, cancel)
     })?;
     let summary = summarise_compare(&rows);
     Ok((columns(py, &rows)?, columns(py, &summary)?))

@@ -28,6 +28,7 @@ use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyDict, PyTuple, PyType};
 use rhi_core::CoreError;
 use rhi_sim::SimError;
+use rhi_sim::cancel::Cancel;
 
 /// The exception classes, created once per interpreter.
 struct Classes {
@@ -301,4 +302,70 @@ where
             ))
         }
     }
+}
+
+/// How often a waiting call lets Python run its signal handlers (Ctrl-C), at most.
+const SIGNAL_POLL: std::time::Duration = std::time::Duration::from_millis(50);
+
+/// Runs `f` on a worker thread, without the GIL, while this thread waits in slices of at
+/// most [`SIGNAL_POLL`] and lets Python run its signal handlers between them. When a
+/// handler raises (Ctrl-C's `KeyboardInterrupt`), the [`Cancel`] given to `f` is set, the
+/// worker (which polls it every world tick and estimator step) is joined, and the
+/// handler's exception is raised: a long sweep stops well within 0.5 s of Ctrl-C. A panic
+/// of `f` becomes `rhi.SimulationError` ([`guard`]); `f` never touches Python.
+pub fn interruptible<T, E>(
+    py: Python<'_>,
+    what: &str,
+    f: impl FnOnce(&Cancel) -> Result<T, E> + Send,
+) -> PyResult<T>
+where
+    T: Send,
+    E: Send,
+    RhiErr: From<E>,
+{
+    let cancel = Cancel::new();
+    // Set by the worker when it is done; the waiting thread sleeps on the condition.
+    let done = (std::sync::Mutex::new(false), std::sync::Condvar::new());
+    let wait = || {
+        let (flag, condition) = &done;
+        let guard = flag
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        let (guard, _) = condition
+            .wait_timeout_while(guard, SIGNAL_POLL, |finished| !*finished)
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        *guard
+    };
+    std::thread::scope(|scope| {
+        let worker = scope.spawn(|| {
+            let out = guard(what, || f(&cancel));
+            let (flag, condition) = &done;
+            *flag
+                .lock()
+                .unwrap_or_else(std::sync::PoisonError::into_inner) = true;
+            condition.notify_all();
+            out
+        });
+        let joined = |worker: std::thread::ScopedJoinHandle<'_, PyResult<T>>| {
+            worker.join().unwrap_or_else(|_| {
+                Err(error(
+                    Kind::Simulation,
+                    format!(
+                        "internal error in {what} (its worker thread panicked); please report it"
+                    ),
+                ))
+            })
+        };
+        loop {
+            if py.detach(wait) {
+                return py.detach(|| joined(worker));
+            }
+            if let Err(interrupt) = py.check_signals() {
+                cancel.cancel();
+                // The worker ends within a tick; its result (Cancelled) is dropped.
+                let _ = py.detach(|| joined(worker));
+                return Err(interrupt);
+            }
+        }
+    })
 }

@@ -119,4 +119,8 @@ pub enum SimError {
         #[source]
         source: Box<SimError>,
     },
+    /// The work was cancelled ([`crate::cancel::Cancel`]: Ctrl-C, a `KeyboardInterrupt`)
+    /// before it finished; what had finished is kept where the caller keeps it.
+    #[error("cancelled (interrupted before it finished)")]
+    Cancelled,
 }

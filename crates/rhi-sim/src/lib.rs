@@ -12,8 +12,10 @@
 //! - [`learn`]: learning the visual forward model g_v from simulated data.
 //! - [`log`]: MCAP logging of trials, and reading logs back (truncated ones too).
 //! - [`files`]: atomic file writes and locks on paths.
+//! - [`cancel`]: the stop flag long loops poll (Ctrl-C, `KeyboardInterrupt`).
 
 pub mod camera;
+pub mod cancel;
 pub mod error;
 pub mod experimenter;
 pub mod fake_arm;

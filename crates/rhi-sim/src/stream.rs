@@ -8,6 +8,7 @@
 //! seed and synchrony and views it through the fake arm of each condition.
 
 use crate::SimError;
+use crate::cancel::Cancel;
 use crate::experimenter::Synchrony;
 use crate::fake_arm::{FakeArm, FakeArmConfig};
 use crate::perception::TouchLog;
@@ -29,10 +30,23 @@ impl WorldStream {
     /// # Errors
     /// Errors of the world.
     pub fn simulate(config: WorldConfig, n_ticks: usize) -> Result<Self, SimError> {
-        let mut world = World::new(config)?;
+        Self::simulate_with(World::new(config)?, n_ticks, &Cancel::never())
+    }
+
+    /// Runs `n_ticks` ticks of `world` (fresh from [`World::new`] or [`World::with_arm`]),
+    /// polling `cancel` before every tick.
+    ///
+    /// # Errors
+    /// Errors of the world; [`SimError::Cancelled`] as soon as `cancel` is set.
+    pub fn simulate_with(
+        mut world: World,
+        n_ticks: usize,
+        cancel: &Cancel,
+    ) -> Result<Self, SimError> {
         let mut ticks = Vec::with_capacity(n_ticks);
         let mut events = Vec::new();
         for _ in 0..n_ticks {
+            cancel.check()?;
             let tick = world.tick()?;
             events.extend_from_slice(&tick.truth.touch_events);
             ticks.push(tick);

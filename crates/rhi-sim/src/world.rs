@@ -290,13 +290,40 @@ impl World {
     /// Builds the world: loads the arm, places it at its held pose with the motors holding
     /// it, lays the skin, inserts the brush, places the camera and the fake arm.
     pub fn new(config: WorldConfig) -> Result<Self, SimError> {
-        let arm = match &config.urdf {
-            None => Arm::ur5(config.arm.clone())?,
+        let arm = Self::load_arm(&config)?;
+        Self::with_arm(config, arm)
+    }
+
+    /// The arm of `config`: its URDF (`urdf`, or the project's own UR5) read and checked
+    /// against `arm`. [`World::with_arm`] builds worlds from it without reading the file
+    /// again (a study reads its URDF once).
+    ///
+    /// # Errors
+    /// Errors of the URDF ([`SimError::Urdf`], naming the file) or of `arm.…`.
+    pub fn load_arm(config: &WorldConfig) -> Result<Arm, SimError> {
+        match &config.urdf {
+            None => Arm::ur5(config.arm.clone()),
             Some(path) => {
                 let (robot, _report) = urdf::load_file(path, &ChainSpec::default())?;
-                Arm::new(robot, config.arm.clone())?
+                Arm::new(robot, config.arm.clone())
             }
-        };
+        }
+    }
+
+    /// [`World::new`] with an arm already loaded by [`World::load_arm`] from the same
+    /// `urdf` and `arm` keys (checked: an arm of another `arm` configuration is a
+    /// [`SimError::Config`] naming `arm`).
+    ///
+    /// # Errors
+    /// As [`World::new`].
+    pub fn with_arm(config: WorldConfig, arm: Arm) -> Result<Self, SimError> {
+        if arm.config() != &config.arm {
+            return Err(SimError::Config {
+                key: "arm".to_owned(),
+                value: format!("{:?}", config.arm),
+                reason: "the arm given was built from another `arm` configuration".to_owned(),
+            });
+        }
         let rate = config.sensor_rate_hz;
         let period = 1.0 / rate;
         let ratio = period / config.physics.dt_s;

@@ -15,7 +15,7 @@ use std::time::Instant;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rhi_core::fe::{Modality, Param, VisuoTactile};
-use rhi_experiment::{Condition, EstimatorParams, Grid, Lab, TrialOptions, sweep};
+use rhi_experiment::{Condition, EstimatorParams, Grid, Lab, ResultDir, TrialOptions, sweep_with};
 use rhi_sim::fake_arm::Side;
 use serde_json::Value;
 
@@ -242,10 +242,14 @@ impl PyLab {
         mcap: Option<PathBuf>,
     ) -> PyResult<(Bound<'py, PyDict>, Option<Bound<'py, PyDict>>)> {
         let c = self.condition(distance_cm, side, modality, synchrony, variant, seed)?;
-        let options = TrialOptions { record, mcap };
         let lab = &self.inner;
-        let outcome = errors::guard("Lab.run_trial", || {
-            py.detach(|| lab.run_trial(&c, &options))
+        let outcome = errors::interruptible(py, "Lab.run_trial", |cancel| {
+            let options = TrialOptions {
+                record,
+                mcap,
+                cancel: cancel.clone(),
+            };
+            lab.run_trial(&c, &options)
         })?;
         let row = rows_dict(py, std::slice::from_ref(&outcome.row))?;
         // One row: the columns' single values.
@@ -288,8 +292,8 @@ impl PyLab {
     ) -> PyResult<Bound<'py, PyDict>> {
         let conditions = self.grid(grid)?.conditions();
         let lab = &self.inner;
-        let rows = errors::guard("Lab.sweep", || {
-            py.detach(|| sweep(lab, &conditions, &|| {}))
+        let rows = errors::interruptible(py, "Lab.sweep", |cancel| {
+            sweep_with(lab, &conditions, &|_, _| {}, cancel)
         })?;
         rows_dict(py, &rows)
     }
@@ -307,8 +311,8 @@ impl PyLab {
     ) -> PyResult<Bound<'py, PyDict>> {
         let (conditions, names) = self.conditions_of(conditions)?;
         let lab = &self.inner;
-        let rows = errors::guard("Lab.run_conditions", || {
-            py.detach(|| sweep(lab, &conditions, &|| {}))
+        let rows = errors::interruptible(py, "Lab.run_conditions", |cancel| {
+            sweep_with(lab, &conditions, &|_, _| {}, cancel)
         })?;
         rows_dict_with(py, &rows, &names)
     }
@@ -316,9 +320,12 @@ impl PyLab {
     /// The paper's replication (what `rhi replicate` runs, `rhi_experiment::replicate`):
     /// every condition of the configuration's grid (`seeds` seeds per condition, default
     /// `grid.seeds`), in parallel without the GIL. Returns (trials, summary, comparison) as
-    /// dicts of columns, all three computed in Rust; with `out` (an existing folder), also
-    /// writes them there as `rhi replicate` does (trials/summary/comparison .csv/.json),
-    /// byte for byte the same files for the same configuration.
+    /// dicts of columns, all three computed in Rust; with `out` (a folder, created if
+    /// needed), also writes them there as `rhi replicate` does (trials/summary/comparison
+    /// .csv/.json, byte for byte the same files for the same configuration): locked while
+    /// writing (a second writer gets `LogError`), each file renamed into place whole, and
+    /// `rhi-manifest.json` saying `complete: true` last. Ctrl-C raises `KeyboardInterrupt`
+    /// within a world tick and writes nothing.
     #[pyo3(signature = (*, seeds = None, out = None))]
     #[allow(clippy::type_complexity)]
     fn replicate<'py>(
@@ -335,14 +342,16 @@ impl PyLab {
             }
             None => self.inner.clone(),
         };
-        let replication = errors::guard("Lab.replicate", || {
-            py.detach(|| {
-                let r = rhi_experiment::replicate(&lab, &|| {})?;
-                if let Some(dir) = &out {
-                    r.write(dir)?;
-                }
-                Ok::<_, rhi_sim::SimError>(r)
-            })
+        let replication = errors::interruptible(py, "Lab.replicate", |cancel| {
+            let r = rhi_experiment::replicate_with(&lab, &|_, _| {}, cancel)?;
+            if let Some(dir) = &out {
+                let hash = rhi_experiment::config_hash(lab.config())?;
+                let n = r.rows.len();
+                let mut dir = ResultDir::open(dir, "rhi.Lab.replicate", &hash, n, false)?;
+                r.write_into(&mut dir)?;
+                dir.finish()?;
+            }
+            Ok::<_, rhi_sim::SimError>(r)
         })?;
         Ok((
             rows_dict(py, &replication.rows)?,
@@ -412,7 +421,7 @@ impl PyLab {
         let c = self.condition(distance_cm, side, modality, synchrony, variant, seed)?;
         let options = TrialOptions {
             record: true,
-            mcap: None,
+            ..TrialOptions::default()
         };
         let repeats = repeats.max(1);
         let lab = &self.inner;

@@ -1,0 +1,489 @@
+//! Result folders that are never half-written, never shared by two runs, and resumable.
+//!
+//! A [`ResultDir`] is an output folder owned by one run:
+//!
+//! - **Locked.** The run holds [`PathLock`] on the folder (`DIR/.rhi.lock`) from
+//!   [`ResultDir::open`] to the end: a second writer, another thread or another process,
+//!   gets [`SimError::Locked`]. The operating system releases the lock when the process
+//!   dies.
+//! - **Atomic files.** Every table and figure is written under a temporary name in the
+//!   folder, flushed and renamed into place ([`rhi_sim::files`]); figures are drawn into a
+//!   staging folder inside `DIR` and renamed out of it. A reader sees a file's old content
+//!   or its whole new content, never a part.
+//! - **A manifest**, `DIR/rhi-manifest.json` ([`Manifest`], [`MANIFEST_FILE`]): the
+//!   command, a hash of its configuration, the rhi version, start and end times, the files
+//!   of the run, and `complete`, which becomes `true` only after every file is in place.
+//!   A new run into a folder with a manifest first removes the files that manifest lists
+//!   (they are rhi's own outputs), so a folder never holds the tables of one run beside
+//!   the figures of another; files rhi did not write are left alone.
+//! - **A journal of finished trials**, `DIR/.rhi-journal.jsonl` ([`Journal`]): one JSON
+//!   line per finished trial, written as it finishes. A run that is killed or interrupted
+//!   can be resumed ([`ResultDir::open`] with `resume`): the manifest must name the same
+//!   command and configuration hash, the journal's rows are kept, and only the missing
+//!   trials are run; the tables are then the same, byte for byte, as an uninterrupted
+//!   run's (every trial is deterministic given its condition).
+
+use crate::config::Condition;
+use crate::runner::TrialRow;
+use crate::sweep::describe;
+use rhi_sim::SimError;
+use rhi_sim::files::{PathLock, write_atomic};
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+use std::fs::{File, OpenOptions};
+use std::io::{self, BufRead, BufReader, Write};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::time::SystemTime;
+
+/// The manifest's file name inside a result folder.
+pub const MANIFEST_FILE: &str = "rhi-manifest.json";
+
+/// The journal's file name inside a result folder.
+pub const JOURNAL_FILE: &str = ".rhi-journal.jsonl";
+
+/// The staging folder's name inside a result folder (figures are drawn there, then
+/// renamed into place).
+pub const STAGING_DIR: &str = ".rhi-staging";
+
+/// The version of the manifest's format.
+pub const MANIFEST_FORMAT: u32 = 1;
+
+/// What a result folder says about the run that wrote it (`rhi-manifest.json`).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Manifest {
+    /// The format of this file ([`MANIFEST_FORMAT`]).
+    pub format: u32,
+    /// The command that wrote the folder, e.g. `rhi sweep` or `rhi.Lab.replicate`.
+    pub command: String,
+    /// SHA-256 (hex) of the run's configuration ([`config_hash`]): a resumed run must
+    /// have the same.
+    pub config_hash: String,
+    /// The rhi version that wrote the folder.
+    pub rhi_version: String,
+    /// When the run started (RFC 3339, UTC).
+    pub started: String,
+    /// When the last file was in place (RFC 3339, UTC); `None` while running.
+    pub finished: Option<String>,
+    /// The trials of the run.
+    pub trials: usize,
+    /// The files of the run, relative to the folder, in the order written.
+    pub files: Vec<String>,
+    /// `true` once every file of the run is in place; written last.
+    pub complete: bool,
+}
+
+/// SHA-256 (hex) of a configuration's JSON (serde order; the same configuration always
+/// gives the same hash), and of anything else that decides the run's rows (e.g. a
+/// command's overriding flags, already folded into the configuration by the caller).
+///
+/// # Errors
+/// [`SimError::Config`] if the configuration cannot be serialised (it always can).
+pub fn config_hash<T: Serialize>(config: &T) -> Result<String, SimError> {
+    let text = serde_json::to_string(config).map_err(|e| SimError::Config {
+        key: "config".to_owned(),
+        value: String::new(),
+        reason: format!("cannot be serialised for its hash: {e}"),
+    })?;
+    let digest = Sha256::digest(text.as_bytes());
+    Ok(digest.iter().map(|b| format!("{b:02x}")).collect())
+}
+
+/// The current time as RFC 3339 (UTC, seconds).
+fn now() -> String {
+    humantime::format_rfc3339_seconds(SystemTime::now()).to_string()
+}
+
+fn io_at(path: &Path) -> impl Fn(io::Error) -> SimError + '_ {
+    move |source| SimError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// An output folder owned by one run (module documentation).
+#[derive(Debug)]
+pub struct ResultDir {
+    dir: PathBuf,
+    manifest: Manifest,
+    // Held to the end of the run: a second writer gets `SimError::Locked`.
+    _lock: PathLock,
+}
+
+impl ResultDir {
+    /// Creates (if needed) and locks `dir` for a run of `command` with configuration hash
+    /// `hash` and `trials` trials, and writes its manifest with `complete: false`.
+    ///
+    /// Without `resume`, the files an earlier manifest lists and its journal are removed
+    /// first. With `resume`, the folder's manifest must be of the same command and hash;
+    /// its journal is kept ([`ResultDir::journal`] reads it back).
+    ///
+    /// # Errors
+    /// [`SimError::Locked`] if another writer holds the folder; [`SimError::Io`] naming
+    /// the file that cannot be created, read or removed; [`SimError::Config`] with key
+    /// `resume` if there is nothing to resume or the folder holds another study.
+    pub fn open(
+        dir: &Path,
+        command: &str,
+        hash: &str,
+        trials: usize,
+        resume: bool,
+    ) -> Result<Self, SimError> {
+        std::fs::create_dir_all(dir).map_err(io_at(dir))?;
+        let lock = PathLock::acquire(dir)?;
+        let manifest_path = dir.join(MANIFEST_FILE);
+        let old = read_manifest(&manifest_path)?;
+        let resume_error = |reason: String| SimError::Config {
+            key: "resume".to_owned(),
+            value: dir.display().to_string(),
+            reason,
+        };
+        if resume {
+            match &old {
+                None => {
+                    return Err(resume_error(format!(
+                        "there is nothing to resume: the folder has no {MANIFEST_FILE} \
+                         (run without --resume)"
+                    )));
+                }
+                Some(m) if m.command != command || m.config_hash != hash => {
+                    return Err(resume_error(format!(
+                        "the folder holds a run of `{}` with configuration {}, not this \
+                         `{command}` with configuration {}: resume with the same \
+                         command and configuration, or write elsewhere",
+                        m.command,
+                        short(&m.config_hash),
+                        short(hash)
+                    )));
+                }
+                Some(_) => {}
+            }
+        } else if let Some(m) = &old {
+            for name in &m.files {
+                remove_if_present(&dir.join(name))?;
+            }
+            remove_if_present(&dir.join(JOURNAL_FILE))?;
+        }
+        // Leftovers of an interrupted run's figures.
+        let staging = dir.join(STAGING_DIR);
+        if staging.exists() {
+            std::fs::remove_dir_all(&staging).map_err(io_at(&staging))?;
+        }
+        let manifest = Manifest {
+            format: MANIFEST_FORMAT,
+            command: command.to_owned(),
+            config_hash: hash.to_owned(),
+            rhi_version: env!("CARGO_PKG_VERSION").to_owned(),
+            started: match (&old, resume) {
+                (Some(m), true) => m.started.clone(),
+                _ => now(),
+            },
+            finished: None,
+            trials,
+            files: Vec::new(),
+            complete: false,
+        };
+        let this = Self {
+            dir: dir.to_path_buf(),
+            manifest,
+            _lock: lock,
+        };
+        this.write_manifest()?;
+        Ok(this)
+    }
+
+    /// The folder.
+    pub fn path(&self) -> &Path {
+        &self.dir
+    }
+
+    /// The manifest as it stands.
+    pub fn manifest(&self) -> &Manifest {
+        &self.manifest
+    }
+
+    fn write_manifest(&self) -> Result<(), SimError> {
+        let path = self.dir.join(MANIFEST_FILE);
+        let text = serde_json::to_string_pretty(&self.manifest).map_err(|e| SimError::Io {
+            path: path.clone(),
+            source: e.into(),
+        })?;
+        write_atomic(&path, (text + "\n").as_bytes())
+    }
+
+    fn record(&mut self, name: &str) {
+        if !self.manifest.files.iter().any(|f| f == name) {
+            self.manifest.files.push(name.to_owned());
+        }
+    }
+
+    /// Writes `rows` as CSV to `DIR/name`, atomically, and lists it in the manifest.
+    ///
+    /// # Errors
+    /// [`SimError::Io`] naming the file.
+    pub fn write_csv<T: Serialize>(&mut self, name: &str, rows: &[T]) -> Result<PathBuf, SimError> {
+        let path = self.dir.join(name);
+        write_atomic(&path, &crate::output::csv_bytes(rows, &path)?)?;
+        self.record(name);
+        Ok(path)
+    }
+
+    /// Writes `rows` as a JSON array to `DIR/name`, atomically, and lists it.
+    ///
+    /// # Errors
+    /// [`SimError::Io`] naming the file.
+    pub fn write_json<T: Serialize>(
+        &mut self,
+        name: &str,
+        rows: &[T],
+    ) -> Result<PathBuf, SimError> {
+        let path = self.dir.join(name);
+        write_atomic(&path, &crate::output::json_bytes(rows, &path)?)?;
+        self.record(name);
+        Ok(path)
+    }
+
+    /// A fresh staging folder inside the result folder: draw files there, then
+    /// [`ResultDir::commit_staged`] moves them into place.
+    ///
+    /// # Errors
+    /// [`SimError::Io`] naming the staging folder.
+    pub fn staging(&self) -> Result<PathBuf, SimError> {
+        let staging = self.dir.join(STAGING_DIR);
+        std::fs::create_dir_all(&staging).map_err(io_at(&staging))?;
+        Ok(staging)
+    }
+
+    /// Moves every file written into the staging folder into the result folder (each one
+    /// rename, so each appears whole), lists them and removes the staging folder. Returns
+    /// their final paths, sorted by name.
+    ///
+    /// # Errors
+    /// [`SimError::Io`] naming the file that cannot be moved.
+    pub fn commit_staged(&mut self) -> Result<Vec<PathBuf>, SimError> {
+        let staging = self.dir.join(STAGING_DIR);
+        let mut names = Vec::new();
+        for entry in std::fs::read_dir(&staging).map_err(io_at(&staging))? {
+            let entry = entry.map_err(io_at(&staging))?;
+            if entry.file_type().map_err(io_at(&entry.path()))?.is_file() {
+                names.push(entry.file_name().to_string_lossy().into_owned());
+            }
+        }
+        names.sort();
+        let mut out = Vec::new();
+        for name in names {
+            let from = staging.join(&name);
+            let to = self.dir.join(&name);
+            // The figure writers close their files; flush them to disk before the rename.
+            File::open(&from)
+                .and_then(|f| f.sync_all())
+                .map_err(io_at(&from))?;
+            std::fs::rename(&from, &to).map_err(|source| SimError::Commit {
+                path: to.clone(),
+                temporary: from.clone(),
+                source,
+            })?;
+            self.record(&name);
+            out.push(to);
+        }
+        std::fs::remove_dir(&staging).map_err(io_at(&staging))?;
+        Ok(out)
+    }
+
+    /// The run's journal of finished trials over `conditions` (the run's, in order): the
+    /// rows a resumed run already has (by index), and the journal to append the others
+    /// to. A fresh run starts an empty journal.
+    ///
+    /// # Errors
+    /// [`SimError::Io`] naming the journal; [`SimError::Config`] with key `resume` if a
+    /// journal row is not the trial of its condition (the journal belongs to another
+    /// study).
+    pub fn journal(
+        &mut self,
+        conditions: &[Condition],
+    ) -> Result<(Journal, Vec<Option<TrialRow>>), SimError> {
+        let path = self.dir.join(JOURNAL_FILE);
+        let rows = read_journal(&path, conditions)?;
+        let file = OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(&path)
+            .map_err(io_at(&path))?;
+        Ok((
+            Journal {
+                path,
+                file: Mutex::new(file),
+            },
+            rows,
+        ))
+    }
+
+    /// Marks the run complete: the end time and `complete: true`, written last (after
+    /// every file is in place). The journal stays (a later `--resume` of a complete folder
+    /// runs nothing and writes the same tables).
+    ///
+    /// # Errors
+    /// [`SimError::Io`] naming the manifest.
+    pub fn finish(mut self) -> Result<Manifest, SimError> {
+        if self.dir.join(JOURNAL_FILE).exists() {
+            self.record(JOURNAL_FILE);
+        }
+        self.manifest.finished = Some(now());
+        self.manifest.complete = true;
+        self.write_manifest()?;
+        Ok(self.manifest.clone())
+    }
+}
+
+fn short(hash: &str) -> &str {
+    hash.get(..12).unwrap_or(hash)
+}
+
+fn remove_if_present(path: &Path) -> Result<(), SimError> {
+    match std::fs::remove_file(path) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == io::ErrorKind::NotFound => Ok(()),
+        Err(source) => Err(SimError::Io {
+            path: path.to_path_buf(),
+            source,
+        }),
+    }
+}
+
+/// Reads a folder's manifest, `None` if there is none.
+///
+/// # Errors
+/// [`SimError::Io`] naming the manifest if it cannot be read or is not a manifest.
+pub fn read_manifest(path: &Path) -> Result<Option<Manifest>, SimError> {
+    let text = match std::fs::read_to_string(path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(None),
+        Err(source) => {
+            return Err(SimError::Io {
+                path: path.to_path_buf(),
+                source,
+            });
+        }
+    };
+    serde_json::from_str(&text)
+        .map(Some)
+        .map_err(|e| SimError::Io {
+            path: path.to_path_buf(),
+            source: io::Error::new(
+                io::ErrorKind::InvalidData,
+                format!("not an rhi manifest: {e}"),
+            ),
+        })
+}
+
+/// One line of the journal.
+#[derive(Debug, Serialize, Deserialize)]
+struct JournalLine {
+    /// Index of the trial in the run's conditions.
+    index: usize,
+    row: TrialRow,
+}
+
+/// Where a run appends each finished trial (one JSON line, written whole in one write
+/// and flushed at once), so that a killed run keeps every trial that finished.
+#[derive(Debug)]
+pub struct Journal {
+    path: PathBuf,
+    file: Mutex<File>,
+}
+
+impl Journal {
+    /// Appends the finished trial `index` (callable from worker threads).
+    ///
+    /// # Errors
+    /// [`SimError::Io`] naming the journal.
+    pub fn append(&self, index: usize, row: &TrialRow) -> Result<(), SimError> {
+        let line = JournalLine {
+            index,
+            row: row.clone(),
+        };
+        let mut text = serde_json::to_string(&line).map_err(|e| SimError::Io {
+            path: self.path.clone(),
+            source: e.into(),
+        })?;
+        text.push('\n');
+        let mut file = self
+            .file
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        file.write_all(text.as_bytes()).map_err(io_at(&self.path))
+    }
+
+    /// The journal's path.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+}
+
+/// Whether `row` is the trial of condition `c`.
+fn is_trial_of(row: &TrialRow, c: &Condition) -> bool {
+    row.distance_cm == c.distance_cm
+        && row.side == c.side
+        && row.modality == c.modality
+        && row.synchrony == c.synchrony
+        && row.variant == c.variant
+        && row.seed == c.seed
+        && row.params == c.params
+}
+
+fn read_journal(path: &Path, conditions: &[Condition]) -> Result<Vec<Option<TrialRow>>, SimError> {
+    let mut rows: Vec<Option<TrialRow>> = vec![None; conditions.len()];
+    let file = match File::open(path) {
+        Ok(f) => f,
+        Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(rows),
+        Err(source) => {
+            return Err(SimError::Io {
+                path: path.to_path_buf(),
+                source,
+            });
+        }
+    };
+    let mismatch = |line: usize, reason: String| SimError::Config {
+        key: "resume".to_owned(),
+        value: format!("{} line {line}", path.display()),
+        reason,
+    };
+    let mut lines = BufReader::new(file).split(b'\n').peekable();
+    let mut number = 0;
+    while let Some(bytes) = lines.next() {
+        number += 1;
+        let bytes = bytes.map_err(io_at(path))?;
+        let last = lines.peek().is_none();
+        let parsed: Result<JournalLine, _> = serde_json::from_slice(&bytes);
+        let line = match parsed {
+            Ok(line) => line,
+            // A run killed while appending leaves a partial last line: that trial is
+            // simply run again.
+            Err(_) if last => break,
+            Err(e) => return Err(mismatch(number, format!("not a journal line: {e}"))),
+        };
+        let Some(c) = conditions.get(line.index) else {
+            return Err(mismatch(
+                number,
+                format!(
+                    "trial {} of a study with {} trials: the journal belongs to another study",
+                    line.index,
+                    conditions.len()
+                ),
+            ));
+        };
+        if !is_trial_of(&line.row, c) {
+            return Err(mismatch(
+                number,
+                format!(
+                    "its row is not the trial of condition {} ({}): the journal belongs to \
+                     another study",
+                    line.index,
+                    describe(c)
+                ),
+            ));
+        }
+        rows[line.index] = Some(line.row);
+    }
+    Ok(rows)
+}

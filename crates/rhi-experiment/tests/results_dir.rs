@@ -1,0 +1,168 @@
+//! `ResultDir` on its own (no simulation): the lock, the manifest's life cycle, the
+//! journal's reading of a cut last line and of a journal of another study, the staging of
+//! figures. The command-level behaviour (Ctrl-C, kill -9, --resume) is in the workspace's
+//! `tests/result_folders.rs`.
+
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use rhi_core::fe::{Modality, VisuoTactile};
+use rhi_experiment::results::{JOURNAL_FILE, MANIFEST_FILE, read_manifest};
+use rhi_experiment::{Condition, EstimatorParams, ResultDir, TrialRow};
+use rhi_sim::SimError;
+use rhi_sim::experimenter::Synchrony;
+use rhi_sim::fake_arm::Side;
+use std::path::PathBuf;
+
+fn folder(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("results_dir-{name}"));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+fn condition(seed: u64) -> Condition {
+    Condition {
+        distance_cm: 15.0,
+        side: Side::Medial,
+        modality: Modality::Both,
+        synchrony: Synchrony::Synchronous,
+        variant: VisuoTactile::Likelihood,
+        seed,
+        params: EstimatorParams::default(),
+    }
+}
+
+/// A row of `c` with an arbitrary, not round drift (to check exact round trips).
+fn row(c: &Condition, drift_cm: f64) -> TrialRow {
+    TrialRow {
+        distance_cm: c.distance_cm,
+        side: c.side,
+        modality: c.modality,
+        synchrony: c.synchrony,
+        variant: c.variant,
+        seed: c.seed,
+        params: c.params,
+        drift_cm,
+        relative_drift: drift_cm / c.distance_cm,
+        settle_error_rad: 0.1 + drift_cm * 1e-3,
+        tactile_onsets: 5,
+        visual_onsets: 5,
+        duration_s: 12.0,
+    }
+}
+
+#[test]
+fn a_second_writer_is_locked_out_until_the_first_is_done() {
+    let dir = folder("lock");
+    let first = ResultDir::open(&dir, "test", "h", 0, false).unwrap();
+    match ResultDir::open(&dir, "test", "h", 0, false) {
+        Err(SimError::Locked { path, .. }) => assert_eq!(path, dir),
+        other => panic!("expected Locked, got {other:?}"),
+    }
+    first.finish().unwrap();
+    ResultDir::open(&dir, "test", "h", 0, false).unwrap();
+}
+
+#[test]
+fn the_manifest_says_complete_only_after_finish_and_lists_the_files() {
+    let dir = folder("manifest");
+    let mut out = ResultDir::open(&dir, "test", "abc", 2, false).unwrap();
+    let m = read_manifest(&dir.join(MANIFEST_FILE)).unwrap().unwrap();
+    assert!(!m.complete);
+    assert_eq!(m.finished, None);
+    out.write_csv("t.csv", &[row(&condition(1), 0.5)]).unwrap();
+    let staging = out.staging().unwrap();
+    std::fs::write(staging.join("b.svg"), "<svg/>").unwrap();
+    std::fs::write(staging.join("a.png"), "png").unwrap();
+    let moved = out.commit_staged().unwrap();
+    assert_eq!(moved, vec![dir.join("a.png"), dir.join("b.svg")]);
+    assert!(!staging.exists());
+    let m = out.finish().unwrap();
+    assert!(m.complete);
+    assert!(m.finished.is_some());
+    assert_eq!(m.files, ["t.csv", "a.png", "b.svg"]);
+    assert_eq!(read_manifest(&dir.join(MANIFEST_FILE)).unwrap().unwrap(), m);
+}
+
+#[test]
+fn a_new_run_removes_the_listed_files_of_the_old_one_only() {
+    let dir = folder("replace");
+    let mut out = ResultDir::open(&dir, "test", "one", 0, false).unwrap();
+    out.write_json("old.json", &[1.0_f64]).unwrap();
+    out.finish().unwrap();
+    std::fs::write(dir.join("user.txt"), "kept").unwrap();
+    let out = ResultDir::open(&dir, "test", "two", 0, false).unwrap();
+    assert!(!dir.join("old.json").exists());
+    assert!(dir.join("user.txt").exists());
+    drop(out);
+}
+
+#[test]
+fn the_journal_round_trips_rows_exactly_and_skips_a_cut_last_line() {
+    let dir = folder("journal");
+    let conditions: Vec<Condition> = (1..=3).map(condition).collect();
+    let drifts = [0.1 + 0.2, std::f64::consts::PI / 7.0, -1.0e-17];
+    {
+        let mut out = ResultDir::open(&dir, "test", "h", 3, false).unwrap();
+        let (journal, rows) = out.journal(&conditions).unwrap();
+        assert!(rows.iter().all(Option::is_none));
+        journal.append(2, &row(&conditions[2], drifts[2])).unwrap();
+        journal.append(0, &row(&conditions[0], drifts[0])).unwrap();
+    }
+    // A writer killed in the middle of its third line.
+    let path = dir.join(JOURNAL_FILE);
+    let mut text = std::fs::read_to_string(&path).unwrap();
+    text.push_str("{\"index\":1,\"row\":{\"distance_cm\":15.0,\"si");
+    std::fs::write(&path, text).unwrap();
+
+    let mut out = ResultDir::open(&dir, "test", "h", 3, true).unwrap();
+    let (_, rows) = out.journal(&conditions).unwrap();
+    assert_eq!(rows[0], Some(row(&conditions[0], drifts[0])));
+    assert_eq!(rows[1], None);
+    assert_eq!(rows[2], Some(row(&conditions[2], drifts[2])));
+    // Bit for bit.
+    assert_eq!(
+        rows[0].as_ref().unwrap().drift_cm.to_bits(),
+        drifts[0].to_bits()
+    );
+}
+
+#[test]
+fn a_journal_of_another_study_is_refused_naming_the_line() {
+    let dir = folder("foreign");
+    let conditions: Vec<Condition> = (1..=2).map(condition).collect();
+    {
+        let mut out = ResultDir::open(&dir, "test", "h", 2, false).unwrap();
+        let (journal, _) = out.journal(&conditions).unwrap();
+        journal.append(0, &row(&conditions[0], 0.3)).unwrap();
+    }
+    let other: Vec<Condition> = (5..=6).map(condition).collect();
+    let mut out = ResultDir::open(&dir, "test", "h", 2, true).unwrap();
+    match out.journal(&other) {
+        Err(SimError::Config { key, value, reason }) => {
+            assert_eq!(key, "resume");
+            assert!(value.ends_with("line 1"), "{value}");
+            assert!(reason.contains("another study"), "{reason}");
+        }
+        other => panic!("expected a resume error, got {other:?}"),
+    }
+}
+
+#[test]
+fn resume_needs_the_same_command_and_configuration() {
+    let dir = folder("resume");
+    assert!(matches!(
+        ResultDir::open(&dir, "test", "h", 0, true),
+        Err(SimError::Config { key, .. }) if key == "resume"
+    ));
+    ResultDir::open(&dir, "test", "h", 0, false)
+        .unwrap()
+        .finish()
+        .unwrap();
+    for (command, hash) in [("other", "h"), ("test", "g")] {
+        assert!(matches!(
+            ResultDir::open(&dir, command, hash, 0, true),
+            Err(SimError::Config { key, .. }) if key == "resume"
+        ));
+    }
+    ResultDir::open(&dir, "test", "h", 0, true).unwrap();
+}

@@ -52,6 +52,7 @@ from ._rhi import (
     presets,
 )
 from .compare import bimodality_coefficient, compare, intermediate_fraction
+from .profile import profile
 from .experiment import replicate, run_trial, sweep, trial_table
 from .fit import fit_participants
 
@@ -72,6 +73,7 @@ __all__ = [
     "bci",
     "bimodality_coefficient",
     "compare",
+    "profile",
     "experiment_config",
     "fit_participants",
     "intermediate_fraction",

@@ -1,9 +1,10 @@
 //! `rhi calibrate`: fit the visuo-tactile likelihood to the human drift of Table I.
 
-use super::common::{CliError, ConfigArgs, spinner};
+use super::common::{CliError, ConfigArgs, result_dir, spinner, trials_bar};
 use rhi::core::fe::Param;
 use rhi::experiment::calibrate::{CalibrationOptions, calibrate};
-use rhi::experiment::{human, table1};
+use rhi::experiment::profile::{ProfileOptions, profile};
+use rhi::experiment::{ExperimentConfig, HumanDrift, human, table1};
 use std::path::PathBuf;
 
 #[derive(Debug, clap::Args)]
@@ -26,6 +27,21 @@ pub struct Args {
     /// Print the result as JSON.
     #[arg(long)]
     json: bool,
+    /// After the fit, profile the χ² of each parameter of `--profile-param` (the other
+    /// fitted parameters re-optimised at every value): prints the Δχ² = 1 and 4 intervals
+    /// and the drift they predict at 5 and 10 cm, and writes the profiles and a figure
+    /// into `--out`.
+    #[arg(long)]
+    profile: bool,
+    /// Parameters to profile (repeatable; default a1, b1, b2, sigma_p, sigma_vt, lambda).
+    #[arg(long = "profile-param", value_parser = parse_param, value_name = "PARAM")]
+    profile_params: Vec<Param>,
+    /// Grid points per profiled parameter.
+    #[arg(long, value_name = "N")]
+    profile_points: Option<usize>,
+    /// Output folder of `--profile`.
+    #[arg(long, default_value = "results/profile")]
+    out: PathBuf,
 }
 
 /// An estimator parameter by its name in rhi-core's registry.
@@ -59,6 +75,9 @@ pub fn run(args: Args) -> Result<(), CliError> {
         Some(path) => human::read_table(path)?,
         None => table1(),
     };
+    if args.profile {
+        return run_profile(&args, config, options, &human);
+    }
     let bar = spinner("learning g_v in the simulated world");
     let lab = super::common::new_lab(config)?;
     bar.set_message("calibrating (each step is a sweep over distances × seeds)");
@@ -92,5 +111,112 @@ pub fn run(args: Args) -> Result<(), CliError> {
             p.distance_cm, p.human_mean_cm, p.human_sem_cm, p.robot_mean_cm, p.robot_sd_cm, p.z
         );
     }
+    Ok(())
+}
+
+fn open_or_nan(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v:.4}")
+    } else {
+        "open".to_owned()
+    }
+}
+
+/// `rhi calibrate --profile`.
+fn run_profile(
+    args: &Args,
+    config: ExperimentConfig,
+    calibration: CalibrationOptions,
+    human: &[HumanDrift],
+) -> Result<(), CliError> {
+    let mut options = ProfileOptions {
+        calibration,
+        ..ProfileOptions::default()
+    };
+    if !args.profile_params.is_empty() {
+        options.params = args.profile_params.clone();
+    }
+    if let Some(n) = args.profile_points {
+        options.points = n;
+    }
+    options.validate()?;
+    // The result folder's configuration: the study's and the profile's options.
+    let mut dir = result_dir(
+        &args.out,
+        "rhi calibrate --profile",
+        &(&config, &options),
+        0,
+        false,
+    )?;
+    let bar = spinner("learning g_v in the simulated world");
+    let lab = super::common::new_lab(config)?;
+    bar.finish_and_clear();
+    let bar = trials_bar(options.params.len() * options.points, "profile points");
+    let started = std::time::Instant::now();
+    let result = profile(
+        &lab,
+        human,
+        &options,
+        &|| bar.inc(1),
+        super::common::cancel(),
+    )?;
+    bar.finish_and_clear();
+    let seconds = started.elapsed().as_secs_f64();
+    dir.write_csv("profile_points.csv", &result.points)?;
+    dir.write_json("profile_points.json", &result.points)?;
+    dir.write_csv("profile_intervals.csv", &result.intervals)?;
+    dir.write_json("profile_intervals.json", &result.intervals)?;
+    dir.write_json("profile_fit.json", std::slice::from_ref(&result.fit))?;
+    let staging = dir.staging()?;
+    rhi::report::figures::profile_figure(&staging.join("profile"), &result)?;
+    dir.commit_staged()?;
+    dir.finish()?;
+    if args.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&result.intervals).unwrap_or_default()
+        );
+        return Ok(());
+    }
+    println!(
+        "Profile likelihoods of the calibration ({} seeds per distance; fit: {}; χ² = {:.3}, smallest found {:.3})\n",
+        options.calibration.seeds,
+        result
+            .fit
+            .params
+            .iter()
+            .map(|(n, v)| format!("{n} = {v:.5}"))
+            .collect::<Vec<_>>()
+            .join(", "),
+        result.fit.chi2,
+        result.chi2_min
+    );
+    println!(
+        "parameter |     best | Δχ² ≤ 1: low … high   | Δχ² ≤ 4: low … high   | drift 5 cm (Δχ² ≤ 4) | drift 10 cm (Δχ² ≤ 4)"
+    );
+    println!("{}", "-".repeat(118));
+    for i in &result.intervals {
+        println!(
+            "{:>9} | {:8.4} | {:>9} … {:<9} | {:>9} … {:<9} | {:6.3} … {:<6.3} cm    | {:6.3} … {:<6.3} cm",
+            i.parameter,
+            i.best,
+            open_or_nan(i.lo_1),
+            open_or_nan(i.hi_1),
+            open_or_nan(i.lo_4),
+            open_or_nan(i.hi_4),
+            i.drift_5cm_lo_4,
+            i.drift_5cm_hi_4,
+            i.drift_10cm_lo_4,
+            i.drift_10cm_hi_4,
+        );
+    }
+    println!(
+        "\n\"open\": Δχ² stays below the level to the grid's edge (×/÷ {} around the best value).\n{} grid points, {} loss evaluations in {:.1} s; wrote profile_points.csv/json, profile_intervals.csv/json, profile_fit.json and profile.svg/png to {}",
+        options.span,
+        result.points.len(),
+        result.evaluations,
+        seconds,
+        args.out.display()
+    );
     Ok(())
 }

@@ -147,10 +147,10 @@ pub fn install_interrupt_handler() {
 /// trials ([`ResultDir::open`]): locked, with a manifest that says `complete: false` until
 /// [`ResultDir::finish`]; with `resume`, the folder's earlier run of the same command and
 /// configuration is continued.
-pub fn result_dir(
+pub fn result_dir<C: serde::Serialize>(
     out: &Path,
     command: &str,
-    config: &ExperimentConfig,
+    config: &C,
     trials: usize,
     resume: bool,
 ) -> Result<ResultDir, CliError> {

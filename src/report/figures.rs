@@ -603,3 +603,109 @@ fn draw_compare<DB: DrawingBackend>(
     }
     Ok(())
 }
+
+/// The figure of `rhi calibrate --profile`: one panel per parameter, Δχ² of its profile
+/// against log10 of its value (clipped at 10), with the Δχ² = 1 and 4 levels dashed and
+/// the best fit marked.
+pub fn profile_figure(
+    stem: &Path,
+    profiles: &rhi_experiment::profile::Profiles,
+) -> Result<Vec<PathBuf>, ReportError> {
+    let names: Vec<String> = profiles
+        .intervals
+        .iter()
+        .map(|i| i.parameter.clone())
+        .collect();
+    let curves: Vec<Vec<(f64, f64)>> = names
+        .iter()
+        .map(|n| {
+            profiles
+                .points
+                .iter()
+                .filter(|p| &p.parameter == n && p.delta_chi2.is_finite())
+                .map(|p| (p.value.log10(), p.delta_chi2.min(10.0)))
+                .collect()
+        })
+        .collect();
+    let best: Vec<f64> = profiles.intervals.iter().map(|i| i.best.log10()).collect();
+    let columns = names.len().clamp(1, 3);
+    let rows = names.len().div_ceil(columns).max(1);
+    let size = (460 * columns as u32, 340 * rows as u32);
+    let draw = |root_rows: usize, root_cols: usize| {
+        move |b: Backend<'_, '_>| match b {
+            Backend::Svg(a) => draw_profiles(a, (root_rows, root_cols), &names, &curves, &best),
+            Backend::Png(a) => draw_profiles(a, (root_rows, root_cols), &names, &curves, &best),
+        }
+    };
+    svg_and_png_generic(stem, size, draw(rows, columns))
+}
+
+fn draw_profiles<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    grid: (usize, usize),
+    names: &[String],
+    curves: &[Vec<(f64, f64)>],
+    best: &[f64],
+) -> Result<(), String> {
+    let panels = root.split_evenly(grid);
+    for (i, name) in names.iter().enumerate() {
+        let Some(area) = panels.get(i) else { break };
+        let points = &curves[i];
+        // The grid's own span (range_of would reach down to 0, as drift axes do).
+        let (lo, hi) = points
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                (lo.min(p.0), hi.max(p.0))
+            });
+        let (x0, x1) = if lo.is_finite() && hi > lo {
+            let pad = 0.03 * (hi - lo);
+            (lo - pad, hi + pad)
+        } else {
+            (-1.0, 1.0)
+        };
+        let mut chart = ChartBuilder::on(area)
+            .caption(format!("profile of {name}"), (FAMILY, 17))
+            .margin(10)
+            .x_label_area_size(40)
+            .y_label_area_size(48)
+            .build_cartesian_2d(x0..x1, 0.0..10.5)
+            .map_err(|e| e.to_string())?;
+        chart
+            .configure_mesh()
+            .x_desc(format!("log10 {name}"))
+            .y_desc("Δχ² (clipped at 10)")
+            .label_style((FAMILY, 13))
+            .draw()
+            .map_err(|e| e.to_string())?;
+        for (level, label) in [(1.0, "Δχ² = 1 (68 %)"), (4.0, "Δχ² = 4 (95 %)")] {
+            draw_line(
+                &mut chart,
+                vec![(x0, level), (x1, level)],
+                PALETTE[7],
+                true,
+                (i == 0).then(|| label.to_owned()),
+            )?;
+        }
+        draw_line(&mut chart, points.clone(), PALETTE[0], false, None)?;
+        chart
+            .draw_series(
+                points
+                    .iter()
+                    .map(|&p| Circle::new(p, 3, PALETTE[0].filled())),
+            )
+            .map_err(|e| e.to_string())?;
+        if best[i].is_finite() {
+            draw_line(
+                &mut chart,
+                vec![(best[i], 0.0), (best[i], 10.5)],
+                PALETTE[1],
+                true,
+                (i == 0).then(|| "profile minimum".to_owned()),
+            )?;
+        }
+        if i == 0 {
+            draw_legend(&mut chart)?;
+        }
+    }
+    Ok(())
+}

@@ -123,7 +123,7 @@ pub fn evaluate(
 ) -> Result<Vec<CalibrationPoint>, SimError> {
     let mut config = lab.config().clone();
     config.estimator = estimator.clone();
-    let lab = Lab::with_gv(config, lab.gv().clone())?;
+    let lab = lab.with_config(config)?;
     let side = lab.config().grid.sides.first().copied().unwrap_or_default();
     let options = TrialOptions::default();
     human

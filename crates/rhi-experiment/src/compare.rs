@@ -216,7 +216,7 @@ pub fn compare_with(
     let mut config: ExperimentConfig = lab.config().clone();
     // One more step than needed, so that the read-out at the last time exists.
     config.trial.duration_s = config.trial.settle_s + last + config.estimator.dt_s;
-    let lab = Lab::with_gv(config, lab.gv().clone())?;
+    let lab = lab.with_config(config)?;
     let settle_s = lab.config().trial.settle_s;
     let observer = CausalInference::new(compare.bci)?;
     let accounts = compare.accounts();

@@ -15,6 +15,7 @@ pub mod config;
 pub mod human;
 pub mod output;
 pub mod params;
+pub mod profile;
 pub mod record;
 pub mod replicate;
 pub mod results;

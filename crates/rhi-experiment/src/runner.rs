@@ -176,6 +176,39 @@ impl Lab {
         })
     }
 
+    /// This lab's g_v under another configuration (e.g. other estimator parameters, a
+    /// longer trial, more seeds), without learning g_v or reading the URDF again when the
+    /// world's `urdf` and `arm` are unchanged. The stream cache is shared when the streams
+    /// would be the same (the same `world` and `trial.settle_s`: the cache's key holds the
+    /// seed, the synchrony and the trial's length), else the new lab starts an empty one.
+    ///
+    /// # Errors
+    /// Any configuration error, naming its key; errors of the URDF if it changed.
+    pub fn with_config(&self, config: ExperimentConfig) -> Result<Self, SimError> {
+        config.validate()?;
+        let same_arm = config.world.urdf == self.config.world.urdf
+            && config.world.arm == self.config.world.arm;
+        let arm = if same_arm {
+            self.arm.clone()
+        } else {
+            World::load_arm(&config.world)?
+        };
+        let same_streams = config.world == self.config.world
+            && config.trial.settle_s == self.config.trial.settle_s;
+        let streams = if same_streams {
+            Arc::clone(&self.streams)
+        } else {
+            Arc::default()
+        };
+        Ok(Self {
+            config,
+            arm,
+            gv: self.gv.clone(),
+            warnings: self.warnings.clone(),
+            streams,
+        })
+    }
+
     /// A lab whose g_v is refitted to an already sampled training set (the data of
     /// [`Lab::gv`]): what a worker process rebuilds from a shipped lab without sampling the
     /// world again. The fit is deterministic, so the same data give the same g_v, bit for

@@ -3,7 +3,7 @@
 //!
 //! Bindings only (STYLE.md): every numpy, shape and dtype check is in [`conv`], every
 //! mapping of a Rust error to a Python exception in [`errors`], and one file wraps each
-//! area: [`gp`], [`estimator`], [`world`], [`experiment`], [`bci`], [`compare`], and
+//! area: [`gp`], [`estimator`], [`world`], [`experiment`], [`bci`], [`compare`], [`profile`], and
 //! [`tables`] (Rust's tables for Python). Long
 //! calls release the GIL (`py.detach`); every wrapped value that a method can change is
 //! shared between threads through [`sync`] (no pyo3 borrow flag, so no `PanicException`
@@ -16,6 +16,7 @@ mod errors;
 mod estimator;
 mod experiment;
 mod gp;
+mod profile;
 mod sync;
 mod tables;
 mod world;
@@ -44,5 +45,6 @@ fn _rhi(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(compare::compare, m)?)?;
     m.add_function(wrap_pyfunction!(compare::bimodality, m)?)?;
     m.add_function(wrap_pyfunction!(compare::intermediate, m)?)?;
+    m.add_function(wrap_pyfunction!(profile::profile, m)?)?;
     Ok(())
 }

@@ -338,7 +338,7 @@ impl PyLab {
             Some(seeds) => {
                 let mut config = self.inner.config().clone();
                 config.grid.seeds = seeds;
-                Lab::with_gv(config, self.inner.gv().clone())?
+                self.inner.with_config(config)?
             }
             None => self.inner.clone(),
         };

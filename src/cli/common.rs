@@ -53,7 +53,9 @@ pub struct ConfigArgs {
     /// A TOML file overriding any parameter (its keys are those of `rhi sweep --print-config`).
     #[arg(long, value_name = "FILE.toml")]
     pub config: Option<PathBuf>,
-    /// First seed of the trials (and the seed of g_v learning).
+    /// First seed of the trials (`grid.first_seed`): the seed of a trial's world stream,
+    /// as `seed` in Python's `run_trial`. Learning g_v keeps its own seed, `learn.seed`
+    /// (set it in the TOML file).
     #[arg(long)]
     pub seed: Option<u64>,
 }
@@ -72,9 +74,10 @@ impl ConfigArgs {
             None => ExperimentConfig::with_preset(preset)
                 .map_err(|e| CliError::config(format!("--preset: {e}")))?,
         };
+        // One seed, one meaning (CLI, TOML, Python): the trials' seed only; g_v's
+        // learning is the lab's, seeded by `learn.seed`.
         if let Some(seed) = self.seed {
             config.grid.first_seed = seed;
-            config.learn.seed = seed;
         }
         config.validate()?;
         Ok(config)

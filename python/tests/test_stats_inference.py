@@ -116,7 +116,7 @@ def test_partial_correlations_equal_pingouin(seed):
     m = _measures(seed)
     m.loc[[3, 50], "visual_drift_mm"] = np.nan  # listwise deletion
     res = rs.partial_correlations(m, COLS)
-    assert list(res.columns) == ["x", "y", "covar", "n", "r", "df", "p-value"]
+    assert list(res.columns) == ["x", "y", "covar", "n", "r", "df", "p-value", "method"]
     assert len(res) == 3
     complete = m.dropna()
     for row, (x, y) in zip(res.itertuples(index=False), itertools.combinations(COLS, 2)):
@@ -144,7 +144,7 @@ def test_partial_correlation_textbook_formula():
 def test_partial_correlations_by_condition_equal_pingouin():
     m = _measures(11)
     res = rs.partial_correlations(m, COLS, by="distance_cm")
-    assert list(res.columns) == ["Condition", "x", "y", "covar", "n", "r", "df", "p-value"]
+    assert list(res.columns) == ["Condition", "x", "y", "covar", "n", "r", "df", "p-value", "method"]
     assert len(res) == 18
     for row in res.itertuples(index=False):
         sub = m[m["distance_cm"] == row.Condition]

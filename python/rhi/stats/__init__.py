@@ -1,17 +1,26 @@
-"""Statistics of the paper's human rubber-hand experiment (SPEC.md §6).
+"""Statistics of human rubber-hand experiments (SPEC.md §6), for any design.
 
-Pure Python on numpy, scipy and pandas; it never touches the native model (``rhi._rhi``).
+On numpy, scipy, pandas, pingouin and statsmodels; it never touches the native model
+(``rhi._rhi``) except to read the paper's Table I.
 
-- Load: :func:`load_experiment` reads the two tidy CSV files (localisations and
-  questionnaire) into a validated :class:`HumanExperiment`; bad input raises
-  :class:`HumanDataError` (a ``ValueError``) naming file, column and row.
+- Design: the condition columns are *factors* (``factors=[...]``; default
+  ``distance_cm`` and, where present, ``synchrony``, whose values may be spelled
+  sync/async as everywhere in rhi; :mod:`rhi.stats.factors`). They run through loading,
+  validation, measures, exclusion (per cell), tests, correction and the report.
+- Load: :func:`load_experiment` reads the two CSV files (localisations and
+  questionnaire; long or wide, found and stated in :attr:`HumanExperiment.formats`) into
+  a validated :class:`HumanExperiment`; bad input raises :class:`HumanDataError` (a
+  ``ValueError``) naming file, column and row.
 - Measures: :func:`proprioceptive_drift`, :func:`visual_drift` (mean post − mean pre, mm)
-  and :func:`illusion_index` (mean S1–S3 − mean S4–S10, groups configurable), together
-  in :func:`participant_measures`.
-- Analysis: :func:`exclude_outliers` (beyond k = 2 SD of the condition mean),
-  :func:`ttest_by_condition` (one-sample t-tests against 0 with Bonferroni correction,
-  the paper's Table I columns), :func:`partial_correlations`; all of it in
-  :func:`analyse_experiment`.
+  and :func:`illusion_index` (mean S1–S3 − mean S4–S10, groups ``illusion=``/
+  ``control=``), together in :func:`participant_measures`.
+- Analysis: :func:`exclude_outliers` (beyond k = 2 SD of the cell mean),
+  :func:`ttest_by_condition` (the paper's Table I columns), and the reviewers' tables
+  from pingouin/statsmodels, each with a ``method`` column: :func:`one_sample_tests`
+  (CI, Cohen's d, BF10, corrected p), :func:`contrast_tests` (synchronous vs
+  asynchronous), :func:`rm_anova` (with sphericity correction), :func:`rm_correlations`
+  beside the paper's pooled :func:`partial_correlations`, :func:`correct_pvalues`
+  (Bonferroni, Holm, FDR); all of it in :func:`analyse_experiment`.
 - The paper's Table I: :func:`table1`, with t and p recomputed by
   :func:`ttest_from_summary`.
 - Data without people: :func:`synthetic_experiment` (SYNTHETIC, seeded) and the real
@@ -22,6 +31,18 @@ Pure Python on numpy, scipy and pandas; it never touches the native model (``rhi
 from .analysis import HumanAnalysis, analyse_experiment, participant_measures
 from .drift import drift, proprioceptive_drift, visual_drift
 from .exclusion import MEASURES, Exclusion, exclude_outliers
+from .factors import DEFAULT_FACTORS, SYNCHRONY_LEVELS, normalise_synchrony
+from .hypothesis import (
+    CORRECTIONS,
+    IncompleteDataWarning,
+    contrast_tests,
+    correct_pvalues,
+    design,
+    one_sample_tests,
+    rm_anova,
+    rm_correlation,
+    rm_correlations,
+)
 from .illusion import DEFAULT_CONTROL, DEFAULT_ILLUSION, illusion_index
 from .inference import (
     TTEST_COLUMNS,
@@ -63,6 +84,18 @@ from .synthetic import PAPER_DISTANCES_CM, STATEMENT_CENTRES, synthetic_experime
 from .table1 import read_table1_csv, table1
 
 __all__ = [
+    "CORRECTIONS",
+    "DEFAULT_FACTORS",
+    "IncompleteDataWarning",
+    "SYNCHRONY_LEVELS",
+    "contrast_tests",
+    "correct_pvalues",
+    "design",
+    "normalise_synchrony",
+    "one_sample_tests",
+    "rm_anova",
+    "rm_correlation",
+    "rm_correlations",
     "DEFAULT_CONTROL",
     "DEFAULT_ILLUSION",
     "HANDS",

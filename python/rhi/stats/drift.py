@@ -10,40 +10,38 @@ toward the real hand is negative.
 
 from __future__ import annotations
 
+from typing import List, Optional, Sequence
+
 import pandas as pd
 
+from .factors import check_factors
 from .load import HANDS, validate_localisations
 
 __all__ = ["drift", "proprioceptive_drift", "visual_drift"]
 
 
-def drift(localisations: pd.DataFrame, hand: str) -> pd.DataFrame:
-    """Drift of one hand's localisations, in mm, per participant and distance.
+def drift(
+    localisations: pd.DataFrame, hand: str, *, factors: Optional[Sequence[str]] = None
+) -> pd.DataFrame:
+    """Drift of one hand's localisations, in mm, per participant and cell of the design.
 
-    Returns columns ``participant``, ``distance_cm``, ``pre_mm`` (mean of the pre
-    localisations), ``post_mm`` (mean of the post ones) and ``drift_mm`` = ``post_mm`` −
-    ``pre_mm``; one row per participant and distance, sorted by both.
-    ``hand`` is ``"real"`` (proprioceptive drift) or ``"rubber"`` (visual drift).
+    Returns columns ``participant``, the ``factors`` (default ``distance_cm`` and, if
+    present, ``synchrony``), ``pre_mm`` (mean of the pre localisations), ``post_mm``
+    (mean of the post ones) and ``drift_mm`` = ``post_mm`` − ``pre_mm``; one row per
+    participant and cell, sorted. ``hand`` is ``"real"`` (proprioceptive drift) or
+    ``"rubber"`` (visual drift).
     """
     if hand not in HANDS:
         raise ValueError(f"hand must be one of {', '.join(HANDS)}; got {hand!r}")
-    loc = validate_localisations(localisations)
+    factors = check_factors(factors, localisations.columns)
+    loc = validate_localisations(localisations, factors=factors)
     one = loc[loc["hand"] == hand]
+    key: List[str] = ["participant", *factors]
     if one.empty:
-        return pd.DataFrame(
-            {
-                "participant": pd.Series(dtype=object),
-                "distance_cm": pd.Series(dtype=loc["distance_cm"].dtype),
-                "pre_mm": pd.Series(dtype=float),
-                "post_mm": pd.Series(dtype=float),
-                "drift_mm": pd.Series(dtype=float),
-            }
-        )
-    means = (
-        one.groupby(["participant", "distance_cm", "phase"], sort=True)["position_mm"]
-        .mean()
-        .unstack("phase")
-    )
+        empty = {c: pd.Series(dtype=loc[c].dtype) for c in key}
+        empty.update({c: pd.Series(dtype=float) for c in ("pre_mm", "post_mm", "drift_mm")})
+        return pd.DataFrame(empty)
+    means = one.groupby([*key, "phase"], sort=True)["position_mm"].mean().unstack("phase")
     out = pd.DataFrame(
         {
             "pre_mm": means["pre"].astype(float),
@@ -54,19 +52,24 @@ def drift(localisations: pd.DataFrame, hand: str) -> pd.DataFrame:
     return out.reset_index()
 
 
-def proprioceptive_drift(localisations: pd.DataFrame) -> pd.DataFrame:
-    """Proprioceptive drift (real hand), mm: columns ``participant``, ``distance_cm``,
-    ``proprioceptive_drift_mm``."""
-    d = drift(localisations, "real")
-    return d[["participant", "distance_cm", "drift_mm"]].rename(
+def proprioceptive_drift(
+    localisations: pd.DataFrame, *, factors: Optional[Sequence[str]] = None
+) -> pd.DataFrame:
+    """Proprioceptive drift (real hand), mm, + = toward the rubber hand: columns
+    ``participant``, the factors, ``proprioceptive_drift_mm``."""
+    factors = check_factors(factors, localisations.columns)
+    d = drift(localisations, "real", factors=factors)
+    return d[["participant", *factors, "drift_mm"]].rename(
         columns={"drift_mm": "proprioceptive_drift_mm"}
     )
 
 
-def visual_drift(localisations: pd.DataFrame) -> pd.DataFrame:
-    """Visual drift (rubber hand), mm: columns ``participant``, ``distance_cm``,
-    ``visual_drift_mm``."""
-    d = drift(localisations, "rubber")
-    return d[["participant", "distance_cm", "drift_mm"]].rename(
+def visual_drift(localisations: pd.DataFrame, *, factors: Optional[Sequence[str]] = None) -> pd.DataFrame:
+    """Visual drift (rubber hand), mm, + = away from the real hand (the line's
+    orientation), so a seen rubber hand drifting toward the real one is negative: columns
+    ``participant``, the factors, ``visual_drift_mm``."""
+    factors = check_factors(factors, localisations.columns)
+    d = drift(localisations, "rubber", factors=factors)
+    return d[["participant", *factors, "drift_mm"]].rename(
         columns={"drift_mm": "visual_drift_mm"}
     )

@@ -1,8 +1,8 @@
 """Exclusion of outliers beyond k standard deviations of the condition mean.
 
 The paper: "Data exceeding a range of two standard deviations around the mean was
-excluded from further analysis" (SPEC.md §6). Read here as: per condition and per
-measure, a value x is excluded when |x − mean| > k · SD, mean and SD (ddof = 1) taken
+excluded from further analysis" (SPEC.md §6). Read here as: per cell of the design (one
+combination of the factors, e.g. 25 cm × synchronous) and per measure, a value x is excluded when |x − mean| > k · SD, mean and SD (ddof = 1) taken
 over that condition's values of that measure, in one pass (the mean and SD are not
 recomputed after excluding). A participant excluded from one measure keeps the others,
 which is why Table I's df differ between conditions.
@@ -11,10 +11,12 @@ which is why Table I's df differ between conditions.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional, Sequence
+from typing import Optional, Sequence, Union
 
 import numpy as np
 import pandas as pd
+
+from .factors import check_factors
 
 __all__ = ["MEASURES", "Exclusion", "exclude_outliers"]
 
@@ -40,25 +42,36 @@ class Exclusion:
     excluded: pd.DataFrame
     #: The k of the criterion |x − mean| > k · SD.
     k: float
+    #: The factors whose cells were examined one by one.
+    factors: tuple = ("distance_cm",)
 
 
 def exclude_outliers(
     measures: pd.DataFrame,
     columns: Optional[Sequence[str]] = None,
     *,
-    condition: str = "distance_cm",
+    factors: Optional[Sequence[str]] = None,
+    condition: Union[str, Sequence[str], None] = None,
     k: float = 2.0,
 ) -> Exclusion:
-    """Exclude values beyond ``k`` (default 2) SD of their condition's mean.
+    """Exclude values beyond ``k`` (default 2) SD of their cell's mean.
 
-    ``columns`` defaults to those of :data:`MEASURES` present in ``measures``. Values
-    exactly k SD from the mean are kept ("exceeding" the range excludes). Missing values
-    are ignored. Conditions with fewer than two values of a measure exclude nothing.
+    ``factors``: the columns whose combinations are the cells (default ``distance_cm``
+    and, if present, ``synchrony``; ``condition`` is the old name). ``columns`` defaults
+    to those of :data:`MEASURES` present in ``measures``. Values exactly k SD from the
+    mean are kept ("exceeding" the range excludes). Missing values are ignored. Cells
+    with fewer than two values of a measure exclude nothing.
     """
     if not (np.isfinite(k) and k > 0):
         raise ValueError(f"k must be a positive number of standard deviations; got {k!r}")
-    if condition not in measures.columns:
-        raise KeyError(f"no condition column {condition!r}")
+    if condition is not None:
+        if factors is not None:
+            raise TypeError("give factors= or its old name condition=, not both")
+        factors = [condition] if isinstance(condition, str) else list(condition)
+    factors = list(check_factors(factors, measures.columns))
+    absent_f = [f for f in factors if f not in measures.columns]
+    if absent_f:
+        raise KeyError(f"no factor column(s) {', '.join(map(repr, absent_f))}")
     if columns is None:
         columns = [c for c in MEASURES if c in measures.columns]
     columns = list(columns)
@@ -72,7 +85,7 @@ def exclude_outliers(
     reports = []
     for col in columns:
         values = data[col].astype(float)
-        grouped = values.groupby(data[condition], sort=False)
+        grouped = values.groupby([data[f] for f in factors], sort=False)
         mean = grouped.transform("mean")
         std = grouped.transform(lambda v: v.std(ddof=1))
         lower, upper = mean - k * std, mean + k * std
@@ -91,4 +104,4 @@ def exclude_outliers(
         excluded = pd.concat(reports, ignore_index=True)
     else:
         excluded = pd.DataFrame(columns=ids + _REPORT_COLUMNS)
-    return Exclusion(data=data, excluded=excluded, k=float(k))
+    return Exclusion(data=data, excluded=excluded, k=float(k), factors=tuple(factors))

@@ -8,11 +8,12 @@ same routine serves other questionnaires (e.g. Motyka & Litwin 2019: Q1–Q3 vs 
 
 from __future__ import annotations
 
-from typing import Sequence, Tuple
+from typing import Optional, Sequence, Tuple
 
 import numpy as np
 import pandas as pd
 
+from .factors import check_factors
 from .load import HumanDataError, validate_questionnaire
 
 __all__ = ["DEFAULT_CONTROL", "DEFAULT_ILLUSION", "illusion_index"]
@@ -28,12 +29,15 @@ def illusion_index(
     *,
     illusion: Sequence[str] = DEFAULT_ILLUSION,
     control: Sequence[str] = DEFAULT_CONTROL,
-    conditions: Sequence[str] = ("distance_cm",),
+    factors: Optional[Sequence[str]] = None,
+    conditions: Optional[Sequence[str]] = None,
     require_all: bool = True,
 ) -> pd.DataFrame:
-    """Illusion index per participant and condition.
+    """Illusion index per participant and cell of the design.
 
-    Returns columns ``participant``, the ``conditions`` columns, ``illusion_mean`` (mean
+    ``factors``: the condition columns (default ``distance_cm`` and, if present,
+    ``synchrony``; ``conditions`` is their old name). Returns columns ``participant``, the
+    factors, ``illusion_mean`` (mean
     score of the ``illusion`` statements), ``control_mean`` (mean of the ``control``
     statements) and ``illusion_index`` = ``illusion_mean`` − ``control_mean``, in score
     units (−200..200 at most on the paper's −100..100 scale). Statements in neither group
@@ -49,14 +53,22 @@ def illusion_index(
     overlap = sorted(set(ill) & set(ctl))
     if overlap:
         raise ValueError(f"statements in both groups: {', '.join(overlap)}")
-    conditions = tuple(conditions)
+    if conditions is not None:
+        if factors is not None and tuple(factors) != tuple(conditions):
+            raise TypeError("give factors= or its old name conditions=, not both")
+        factors = conditions
+    conditions = check_factors(factors, questionnaire.columns)
     q = _validated(questionnaire, conditions)
     present = set(q["statement"])
     absent = [s for s in (*ill, *ctl) if s not in present]
     if absent:
-        raise ValueError(
+        raise HumanDataError(
             f"statement(s) {', '.join(absent)} occur nowhere in the questionnaire; "
-            f"statements present: {', '.join(sorted(present))}"
+            f"statements present: {', '.join(sorted(present, key=_natural))}; name the groups "
+            "with illusion=[...] and control=[...] (--illusion/--control in python -m rhi "
+            "report)",
+            path=questionnaire.attrs.get("source", "<DataFrame>"),
+            column="statement",
         )
     key = ["participant", *conditions]
     wanted = q[q["statement"].isin((*ill, *ctl))]
@@ -86,6 +98,13 @@ def illusion_index(
     out = groups.merge(ill_mean, on=key, how="left").merge(ctl_mean, on=key, how="left")
     out["illusion_index"] = out["illusion_mean"] - out["control_mean"]
     return out
+
+
+def _natural(name: str) -> Tuple[str, int]:
+    """S2 before S10."""
+    head = name.rstrip("0123456789")
+    tail = name[len(head):]
+    return head, int(tail) if tail else -1
 
 
 def _validated(questionnaire: pd.DataFrame, conditions: Tuple[str, ...]) -> pd.DataFrame:

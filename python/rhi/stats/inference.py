@@ -12,7 +12,7 @@ All p-values are two-sided.
 from __future__ import annotations
 
 import itertools
-from typing import NamedTuple, Optional, Sequence, Tuple
+from typing import NamedTuple, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import pandas as pd
@@ -164,7 +164,7 @@ def ttest_by_condition(
     measures: pd.DataFrame,
     column: str,
     *,
-    condition: str = "distance_cm",
+    condition: Union[str, Sequence[str]] = "distance_cm",
     popmean: float = 0.0,
     n_comparisons: Optional[int] = None,
 ) -> pd.DataFrame:
@@ -175,13 +175,30 @@ def ttest_by_condition(
     ``Condition`` (the condition value, e.g. the distance in cm), ``mean``, ``std``
     (sample SD), ``df`` (n − 1), ``t-value``, ``p-value`` (two-sided), ``p_bonferroni``
     (corrected over the conditions tested, or ``n_comparisons``) and ``n``. A condition
-    with fewer than two values gets NaN statistics.
+    with fewer than two values gets NaN statistics. With several condition columns
+    (``condition=["distance_cm", "synchrony"]``) they replace ``Condition``, one row per
+    cell, and the correction runs over all cells. For CIs, effect sizes and Bayes factors
+    see :func:`rhi.stats.one_sample_tests`.
     """
-    for c in (column, condition):
+    conds = [condition] if isinstance(condition, str) else list(condition)
+    for c in (column, *conds):
         if c not in measures.columns:
             raise KeyError(f"no column {c!r}; columns are {', '.join(map(str, measures.columns))}")
+    from .hypothesis import check_finite
+
+    check_finite(measures, [column])
+    if len(conds) > 1:
+        single = ttest_by_condition(
+            measures.assign(_cell=list(zip(*(measures[c] for c in conds)))),
+            column,
+            condition="_cell",
+            popmean=popmean,
+            n_comparisons=n_comparisons,
+        )
+        cells = pd.DataFrame(single["Condition"].tolist(), columns=conds)
+        return pd.concat([cells, single.drop(columns="Condition")], axis=1)
     rows = []
-    for cond, values in measures.groupby(condition, sort=True)[column]:
+    for cond, values in measures.groupby(conds[0], sort=True)[column]:
         v = values.dropna().to_numpy(dtype=float)
         n = v.size
         if n >= 2:
@@ -211,6 +228,9 @@ def partial_correlation(
     cols = [x, y, *covar]
     if len(set(cols)) != len(cols):
         raise ValueError(f"x, y and covar must be distinct columns; got {cols}")
+    from .hypothesis import check_finite
+
+    check_finite(data, cols)  # ±inf: a HumanDataError naming column and row
     d = data[cols].astype(float).dropna()
     n, k = len(d), len(covar)
     df = n - 2 - k
@@ -249,7 +269,8 @@ def partial_correlations(
     ``by="distance_cm"`` for one set per condition, in a ``Condition`` column).
 
     Returns columns ``x``, ``y``, ``covar`` (comma-separated), ``n``, ``r``, ``df``,
-    ``p-value``.
+    ``p-value``, ``method``. Beside it, :func:`rhi.stats.rm_correlations` treats the
+    cells of one participant as repeated measures.
     """
     columns = list(columns)
     if len(columns) < 2 or len(set(columns)) != len(columns):
@@ -272,7 +293,13 @@ def partial_correlations(
                 "df": pc.df,
                 "p-value": pc.p,
             }
-            if by is not None:
+            if by is None:
+                row["method"] = (
+                    "partial Pearson correlation, rows pooled over cells (the paper's; a "
+                    "participant's cells are not independent observations)"
+                )
+            else:
                 row = {"Condition": cond, **row}
+                row["method"] = f"partial Pearson correlation within each {by}"
             rows.append(row)
     return pd.DataFrame(rows)

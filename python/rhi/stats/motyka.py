@@ -8,10 +8,12 @@ control). The raw file is wide: one row per participant, columns ``ID``, ``Gr``,
 ``sex``, ``Q1_syn`` … ``Q6_syn``, ``Q1_asyn`` … ``Q6_asyn``.
 
 :func:`read_motyka2019_questionnaire` turns it into the tidy questionnaire form of
-:mod:`rhi.stats.load` with one extra condition column, ``stroking`` (``sync`` or
-``async``), so that :func:`rhi.stats.illusion_index` computes the study's illusion
-strength with ``illusion=MOTYKA2019_ILLUSION, control=MOTYKA2019_CONTROL,
-conditions=("distance_cm", "stroking")``.
+:mod:`rhi.stats.load` with a second factor, ``synchrony``
+(``synchronous`` or ``asynchronous``, the words of the rest of rhi), so that
+:func:`rhi.stats.illusion_index` computes the study's illusion strength with
+``illusion=MOTYKA2019_ILLUSION, control=MOTYKA2019_CONTROL,
+factors=MOTYKA2019_CONDITIONS``; distance varies between participants, synchrony within
+(a mixed design: :func:`rhi.stats.rm_anova` runs ``pingouin.mixed_anova`` on it).
 """
 
 from __future__ import annotations
@@ -42,18 +44,18 @@ MOTYKA2019_SCORE_RANGE: Tuple[float, float] = (-3.0, 3.0)
 #: Distance between the real and the rubber hand of each group, cm.
 MOTYKA2019_DISTANCE_CM: Dict[str, int] = {"C": 8, "F": 24}
 #: The condition columns of the tidy table (besides ``participant``).
-MOTYKA2019_CONDITIONS: Tuple[str, ...] = ("distance_cm", "stroking")
+MOTYKA2019_CONDITIONS: Tuple[str, ...] = ("distance_cm", "synchrony")
 
-_STROKING = {"syn": "sync", "asyn": "async"}
+_STROKING = {"syn": "synchronous", "asyn": "asynchronous"}
 
 
 def read_motyka2019_questionnaire(path: PathLike) -> pd.DataFrame:
     """Read the wide questionnaire file into the tidy form.
 
     Returns columns ``participant`` (the ``ID``, as text), ``distance_cm`` (8 or 24),
-    ``stroking`` (``sync``/``async``), ``statement`` (``Q1`` … ``Q6``), ``score``
-    (−3..3) and ``group`` (``C``/``F``), sorted by participant (numerically), stroking
-    and statement. Errors (:class:`HumanDataError`) name the file, the wide column and the
+    ``synchrony`` (``synchronous``/``asynchronous``), ``statement`` (``Q1`` … ``Q6``),
+    ``score`` (−3..3) and ``group`` (``C``/``F``), sorted by participant (numerically),
+    synchrony (synchronous first) and statement. Errors (:class:`HumanDataError`) name the file, the wide column and the
     row.
     """
     name = os.fspath(path)
@@ -90,7 +92,7 @@ def read_motyka2019_questionnaire(path: PathLike) -> pd.DataFrame:
                 {
                     "participant": ids.to_numpy(),
                     "distance_cm": groups.map(MOTYKA2019_DISTANCE_CM).to_numpy(),
-                    "stroking": _STROKING[stroking],
+                    "synchrony": _STROKING[stroking],
                     "statement": statement,
                     "score": values,
                     "group": groups.to_numpy(),
@@ -99,8 +101,11 @@ def read_motyka2019_questionnaire(path: PathLike) -> pd.DataFrame:
         )
     tidy = pd.concat(rows, ignore_index=True)
     order = tidy["participant"].map(lambda v: (0, int(v), "") if v.isdigit() else (1, 0, v))
-    tidy = tidy.assign(_order=order).sort_values(["_order", "stroking", "statement"], kind="stable")
-    tidy = tidy.drop(columns="_order").reset_index(drop=True)
+    sync_first = tidy["synchrony"] != "synchronous"
+    tidy = tidy.assign(_order=order, _sync=sync_first).sort_values(
+        ["_order", "_sync", "statement"], kind="stable"
+    )
+    tidy = tidy.drop(columns=["_order", "_sync"]).reset_index(drop=True)
     return validate_questionnaire(
         tidy, score_range=MOTYKA2019_SCORE_RANGE, conditions=MOTYKA2019_CONDITIONS, source=name
     )

@@ -38,6 +38,7 @@ from typing import Dict, Mapping, Optional, Sequence, Tuple, Union
 import numpy as np
 import pandas as pd
 
+from .factors import normalise_synchrony
 from .illusion import DEFAULT_CONTROL, DEFAULT_ILLUSION
 from .load import PAPER_SCORE_RANGE, HumanExperiment, validate_localisations, validate_questionnaire
 from .table1 import read_table1_csv
@@ -94,6 +95,9 @@ def synthetic_experiment(
     bias_sd_mm: float = 20.0,
     score_noise_sd: float = 20.0,
     score_range: Tuple[float, float] = PAPER_SCORE_RANGE,
+    synchrony: Optional[Sequence[str]] = None,
+    async_drift_mean_mm: PerDistance = 0.0,
+    async_illusion_index_mean: PerDistance = -20.0,
 ) -> HumanExperiment:
     """Draw a synthetic human experiment in the paper's design (see the module docstring).
 
@@ -104,6 +108,13 @@ def synthetic_experiment(
     mean 35 at 15 cm falling linearly to 20 at 40 cm. ``localisation_sd_mm`` is the trial
     noise of one pointing response, ``bias_sd_mm`` the SD of a participant's constant
     localisation error. Write the result with :meth:`HumanExperiment.to_csv`.
+
+    ``synchrony``: None (the paper's design: synchronous stroking only, no synchrony
+    column) or the levels to draw, e.g. ``("synchronous", "asynchronous")``: then every
+    table has a ``synchrony`` factor, crossed with distance within participants, and the
+    asynchronous cells have proprioceptive drift mean ``async_drift_mean_mm`` (default 0,
+    the classic control) and illusion index mean ``async_illusion_index_mean`` (default
+    −20), with the same spreads as the synchronous ones.
     """
     if int(seed) != seed:
         raise TypeError(f"seed must be an integer; got {seed!r}")
@@ -134,6 +145,25 @@ def synthetic_experiment(
     mu_v = _per_distance(visual_drift_mean_mm, distances, vis_mean, "visual_drift_mean_mm")
     sd_v = _per_distance(visual_drift_sd_mm, distances, vis_sd, "visual_drift_sd_mm")
     mu_i = _per_distance(illusion_index_mean, distances, ill_mean, "illusion_index_mean")
+    # The cells: distances (× synchrony levels, synchronous first as given).
+    levels: Tuple[Optional[str], ...] = (None,)
+    if synchrony is not None:
+        levels = tuple(normalise_synchrony(v) or "" for v in synchrony)
+        if not levels or "" in levels or len(set(levels)) != len(levels):
+            raise ValueError(
+                f"synchrony must name distinct levels among synchronous, asynchronous (or "
+                f"sync, async); got {synchrony!r}"
+            )
+        mu_pa = _per_distance(async_drift_mean_mm, distances, {}, "async_drift_mean_mm")
+        mu_ia = _per_distance(async_illusion_index_mean, distances, {}, "async_illusion_index_mean")
+        asyn = [lv == "asynchronous" for lv in levels]
+        mu_p = np.concatenate([mu_pa if a else mu_p for a in asyn])
+        mu_i = np.concatenate([mu_ia if a else mu_i for a in asyn])
+        sd_p = np.tile(sd_p, len(levels))
+        mu_v = np.tile(mu_v, len(levels))
+        sd_v = np.tile(sd_v, len(levels))
+    cell_distance = [d for _ in levels for d in distances]
+    cell_synchrony = [lv for lv in levels for _ in distances]
 
     # The measured drift adds the difference of two trial means to the true drift.
     measurement_var = 2.0 * localisation_sd_mm**2 / n_trials
@@ -155,7 +185,7 @@ def synthetic_experiment(
     effect_sd = np.sqrt(max(illusion_index_sd**2 - noise_index_var, 0.0))
 
     rng = np.random.default_rng(int(seed))
-    n_d = len(distances)
+    n_d = len(cell_distance)
     participants = [f"P{i + 1:02d}" for i in range(n_participants)]
     bias = rng.normal(0.0, bias_sd_mm, size=(n_participants, 2))  # real, rubber
     drift_p = mu_p + true_sd["drift_sd_mm"] * rng.standard_normal((n_participants, n_d))
@@ -165,7 +195,7 @@ def synthetic_experiment(
 
     lo, hi = float(score_range[0]), float(score_range[1])
     # Localisations, axes (participant, distance, hand [real, rubber], phase [pre, post], trial).
-    dist_arr = np.asarray(distances)
+    dist_arr = np.asarray(cell_distance)
     true_pos = np.stack([np.zeros(n_d), 10.0 * dist_arr], axis=-1)  # (D, H)
     shift = np.stack([drift_p, drift_v], axis=-1)  # (P, D, H)
     after = np.array([0.0, 1.0])  # the drift applies to the post phase only
@@ -175,7 +205,8 @@ def synthetic_experiment(
     axes = (n_participants, n_d, 2, 2, n_trials)
     grid = np.meshgrid(*(np.arange(k) for k in axes), indexing="ij")
     p_i, d_i, h_i, ph_i, t_i = (g.ravel() for g in grid)
-    dist_labels = np.array([int(d) if d == int(d) else d for d in distances], dtype=object)
+    dist_labels = np.array([int(d) if d == int(d) else d for d in cell_distance], dtype=object)
+    sync_labels = np.asarray(cell_synchrony, dtype=object)
     loc = pd.DataFrame(
         {
             "participant": np.asarray(participants, dtype=object)[p_i],
@@ -186,6 +217,10 @@ def synthetic_experiment(
             "position_mm": position.ravel(),
         }
     )
+    factors: Tuple[str, ...] = ("distance_cm",)
+    if synchrony is not None:
+        loc.insert(2, "synchrony", sync_labels[d_i])
+        factors = ("distance_cm", "synchrony")
     # Questionnaires, axes (participant, distance, statement).
     scores = centres + offset[:, None, None] + is_ill * effect[..., None]
     scores = np.clip(scores + rng.normal(0.0, score_noise_sd, size=scores.shape), lo, hi)
@@ -200,17 +235,24 @@ def synthetic_experiment(
             "score": scores.ravel(),
         }
     )
+    if synchrony is not None:
+        q.insert(2, "synchrony", sync_labels[qd])
     loc["synthetic"] = True
     q["synthetic"] = True
     source = "<synthetic_experiment>"
     return HumanExperiment(
-        localisations=validate_localisations(loc, source=source),
-        questionnaire=validate_questionnaire(q, score_range=score_range, source=source),
+        localisations=validate_localisations(loc, factors=factors, source=source),
+        questionnaire=validate_questionnaire(
+            q, score_range=score_range, factors=factors, source=source
+        ),
         score_range=(lo, hi),
         synthetic=True,
         description=(
             f"SYNTHETIC data from rhi.stats.synthetic_experiment(seed={int(seed)}): "
-            f"{n_participants} simulated participants × {n_d} distances × {n_trials} "
-            "localisations; not measured on people"
+            f"{n_participants} simulated participants × {len(distances)} distances"
+            + ("" if synchrony is None else f" × {len(levels)} synchrony levels")
+            + f" × {n_trials} localisations; not measured on people"
         ),
+        factors=factors,
+        formats={"localisations": "long", "questionnaire": "long"},
     )

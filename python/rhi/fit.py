@@ -29,6 +29,7 @@ both from one drift curve per participant is not claimed to recover both.
 
 from __future__ import annotations
 
+import warnings
 from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
@@ -37,8 +38,14 @@ import pandas as pd
 from . import _rhi
 from ._rhi import Lab, RhiError
 from .experiment import Config, lab_for
+from .stats.factors import normalise_synchrony
+from .stats.hypothesis import IncompleteDataWarning
 
-__all__ = ["DEFAULT_BOUNDS", "fit_participants", "participant_loss"]
+__all__ = ["DEFAULT_BOUNDS", "DRIFT_COLUMNS", "fit_participants", "participant_loss"]
+
+#: The drift columns :func:`fit_participants` reads, first present wins (the unit in the
+#: name; mm is converted to cm).
+DRIFT_COLUMNS: Tuple[str, ...] = ("drift_cm", "proprioceptive_drift_cm", "proprioceptive_drift_mm")
 
 #: Default search bounds of each fittable estimator parameter (SPEC.md §1 units): Rust's
 #: parameter registry (``rhi_core::fe::Param``), the same the CLI and the sweeps use.
@@ -169,8 +176,16 @@ def fit_participants(
     that participant's drift across distances, with the loss of the module's docstring.
 
     ``human_df``: long format, one row per trial or per participant × distance, with
-    columns ``participant``, ``distance_cm``, ``drift_cm`` (cm) and optionally
-    ``synchrony`` (then only "synchronous"/"sync" rows are used). ``bounds``: search
+    columns ``participant``, ``distance_cm``, the drift and optionally ``synchrony`` (then
+    only the synchronous rows are used; "sync" and any case accepted, as everywhere in
+    rhi). The drift is the first of ``drift_cm``, ``proprioceptive_drift_cm`` or
+    ``proprioceptive_drift_mm`` (converted to cm) present, so the per-participant measures
+    of :mod:`rhi.stats` go in as they are, e.g.
+    ``fit_participants(rhi.stats.analyse_experiment(exp).exclusion.data)``. Missing
+    values (outliers excluded by :func:`rhi.stats.exclude_outliers`) are dropped with an
+    :class:`rhi.stats.IncompleteDataWarning` that names the participant and distance, and
+    a participant left with fewer distances than the data set has is named in that
+    warning too (a participant with none is left out). ``bounds``: search
     interval per parameter (default :data:`DEFAULT_BOUNDS`), positive. ``seeds``: model
     trials per distance (seeds ``first_seed`` …), fixed, so the fit is reproducible.
     ``config``/``preset``/``lab``: the model (trial length, the parameters not fitted).
@@ -181,11 +196,18 @@ def fit_participants(
     Returns one row per participant (in order of first appearance): ``participant``, the
     fitted parameters, ``loss_cm2``, ``rmse_cm``, ``converged`` (the optimiser's success),
     ``evaluations`` (model evaluations), ``at_bound`` (a parameter ended on a bound), and
-    ``residual_cm_<d>`` = model − human mean drift at each distance d.
+    ``residual_cm_<d>`` = model − human mean drift at each distance d, in distance order
+    (NaN where the participant has no value there).
     """
-    for column in ("participant", "distance_cm", "drift_cm"):
+    for column in ("participant", "distance_cm"):
         if column not in human_df.columns:
             raise KeyError(f"human_df needs a `{column}` column; it has {list(human_df.columns)}")
+    drift_col = next((c for c in DRIFT_COLUMNS if c in human_df.columns), None)
+    if drift_col is None:
+        raise KeyError(
+            f"human_df needs a drift column, one of {', '.join(DRIFT_COLUMNS)} (the unit in the "
+            f"name: rhi.stats gives proprioceptive_drift_mm); it has {list(human_df.columns)}"
+        )
     names = list(params)
     if not names:
         raise ValueError("params must name at least one estimator parameter")
@@ -201,13 +223,34 @@ def fit_participants(
         raise ValueError(f"seeds must be at least 1, got {seeds}")
     data = human_df
     if "synchrony" in data.columns:
-        data = data[data["synchrony"].isin(["synchronous", "sync"])]
+        data = data[data["synchrony"].map(normalise_synchrony) == "synchronous"]
+    drift = pd.to_numeric(data[drift_col], errors="coerce").astype(float)
+    if drift_col.endswith("_mm"):
+        drift = drift / 10.0
+    if np.isinf(drift.to_numpy()).any():
+        i = int(np.flatnonzero(np.isinf(drift.to_numpy()))[0])
+        raise ValueError(f"human_df row {i + 1}: {drift_col} is not finite ({drift.iloc[i]})")
+    data = data.assign(_drift_cm=drift)
+    missing = data[data["_drift_cm"].isna()]
+    all_distances = sorted(pd.unique(data["distance_cm"].astype(float)))
     lab = lab if lab is not None else lab_for(config, preset=preset)
     tasks = []
+    notes = []
+    if len(missing):
+        cells = ", ".join(
+            f"{p} at {float(d):g} cm" for p, d in zip(missing["participant"], missing["distance_cm"])
+        )
+        notes.append(f"{drift_col} missing (e.g. excluded) for {cells}: those cells are dropped")
     for participant, rows in data.groupby("participant", sort=False):
-        means = rows.groupby("distance_cm", sort=True)["drift_cm"].mean()
-        if means.isna().any() or len(means) == 0:
-            raise ValueError(f"participant {participant!r}: drift_cm must be finite at every distance")
+        means = rows.groupby("distance_cm", sort=True)["_drift_cm"].mean().dropna()
+        if len(means) == 0:
+            notes.append(f"participant {participant!r} has no drift left and is not fitted")
+            continue
+        if len(means) < len(all_distances):
+            notes.append(
+                f"participant {participant!r} is fitted on {len(means)} of {len(all_distances)} "
+                f"distances ({', '.join(f'{float(d):g}' for d in means.index)} cm)"
+            )
         tasks.append(
             {
                 "participant": participant,
@@ -222,6 +265,8 @@ def fit_participants(
                 "xatol": xatol,
             }
         )
+    if notes:
+        warnings.warn("fit_participants: " + "; ".join(notes), IncompleteDataWarning, stacklevel=2)
     if client is None:
         results = [_fit_one(lab, t) for t in tasks]
     else:
@@ -239,4 +284,10 @@ def fit_participants(
                     f"fitting participant {task['participant']!r} failed {retries + 1} times: "
                     f"{type(error).__name__}: {error}"
                 ) from error
-    return pd.DataFrame(results)
+    out = pd.DataFrame(results)
+    # Residual columns in distance order, whichever participant came first.
+    residuals = sorted(
+        (c for c in out.columns if c.startswith("residual_cm_")),
+        key=lambda c: float(c[len("residual_cm_"):]),
+    )
+    return out[[c for c in out.columns if not c.startswith("residual_cm_")] + residuals]

@@ -7,15 +7,22 @@ analysis, as tables and figures in one folder.
   condition) and ``comparison.csv``/``.json`` (the robot beside Table I) — the same files,
   byte for byte, as ``rhi replicate`` for the same configuration.
 - Humans: the paper's Table I with t and p recomputed (:func:`rhi.stats.table1`) →
-  ``table1.csv``; a human data set in the paper's design, the SYNTHETIC one of
-  :func:`rhi.stats.synthetic_experiment` by default or a user's tidy CSV files
-  (``--human-dir`` with ``localisations.csv`` and ``questionnaire.csv``), analysed by
-  :func:`rhi.stats.analyse_experiment` → ``human_ttests.csv`` (one-sample t-tests of
-  the proprioceptive drift per distance, Bonferroni) and ``human_partial_correlations.csv``.
+  ``table1.csv``; a human data set, the SYNTHETIC one of
+  :func:`rhi.stats.synthetic_experiment` by default (distance × synchronous/asynchronous)
+  or a user's CSV files (``--human-dir`` with ``localisations.csv`` and
+  ``questionnaire.csv``, or ``--localisations``/``--questionnaire``; long or wide;
+  ``--factors``, ``--illusion``/``--control``), analysed by
+  :func:`rhi.stats.analyse_experiment` → ``human_tests.csv`` (every measure against 0 per
+  cell: CI, Cohen's d, BF10, corrected p, ``--correction``), ``human_ttests.csv`` (the
+  proprioceptive drift in Table I's columns), ``human_contrasts.csv`` (synchronous −
+  asynchronous per distance), ``human_anova.csv`` (rm/mixed ANOVA, sphericity-corrected),
+  ``human_excluded.csv`` (who was excluded, from which measure and cell),
+  ``human_partial_correlations.csv`` (the paper's, pooled) and
+  ``human_rm_correlations.csv`` (repeated-measures correlations).
 - ``human_comparison.csv``: per distance, Rust's comparison with the human statistics
-  beside it (Table I's t and p recomputed, the data set's drift after exclusion with
-  Bonferroni-corrected p), absolute (cm) and relative (drift / distance); printed as a
-  table.
+  beside it (Table I's t and p recomputed, with Bonferroni p; the data set's drift after
+  exclusion with its corrected p; both synchrony levels where the data have them),
+  absolute (cm) and relative (drift / distance); printed as a table.
 - Figures (PNG): ``drift_vs_distance.png`` (absolute and relative drift, humans and
   robot) and ``time_course.png`` (one trial), with the trial's steps in
   ``time_course.csv``.
@@ -30,8 +37,9 @@ import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Dict, List, Mapping, Optional, Sequence, Union
+from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
+import numpy as np
 import pandas as pd
 
 from . import experiment, stats
@@ -58,6 +66,18 @@ class Report:
     human_comparison: pd.DataFrame
     time_course: pd.DataFrame
     files: List[Path] = field(default_factory=list)
+    #: One-sample tests of every measure per cell (:func:`rhi.stats.one_sample_tests`).
+    human_tests: Optional[pd.DataFrame] = None
+    #: The rm/mixed ANOVA of every measure (:func:`rhi.stats.rm_anova`).
+    human_anova: Optional[pd.DataFrame] = None
+    #: Synchronous − asynchronous per distance (:func:`rhi.stats.contrast_tests`).
+    human_contrasts: Optional[pd.DataFrame] = None
+    #: Who was excluded, from which measure and cell (:func:`rhi.stats.exclude_outliers`).
+    human_excluded: Optional[pd.DataFrame] = None
+    #: Repeated-measures correlations (:func:`rhi.stats.rm_correlations`).
+    human_rm_correlations: Optional[pd.DataFrame] = None
+    #: The human design's factors.
+    human_factors: Tuple[str, ...] = ()
 
 
 def robot_summary(trials: pd.DataFrame) -> pd.DataFrame:
@@ -69,17 +89,43 @@ def robot_summary(trials: pd.DataFrame) -> pd.DataFrame:
     return table(summarise(trials.to_dict("records")))
 
 
+def _ci95_half_width(sd: pd.Series, n: pd.Series) -> pd.Series:
+    """Half-width of the 95 % confidence interval of a mean from its sample SD and n
+    (Student's t with n − 1 df); NaN for n < 2."""
+    from scipy import stats as sps
+
+    n = pd.to_numeric(n, errors="coerce").astype(float)
+    sd = pd.to_numeric(sd, errors="coerce").astype(float)
+    q = pd.Series(np.where(n >= 2, sps.t.ppf(0.975, np.maximum(n - 1, 1)), np.nan), index=n.index)
+    return q * sd / np.sqrt(n)
+
+
 def comparison_table(
     table1: pd.DataFrame,
-    human_ttests: pd.DataFrame,
+    human_tests: pd.DataFrame,
     comparison: pd.DataFrame,
+    robot_summary: Optional[pd.DataFrame] = None,
+    variant: Optional[str] = None,
 ) -> pd.DataFrame:
     """Rust's robot-vs-human comparison (``comparison``, as :meth:`rhi.Lab.replicate`
     returns it) with the human statistics beside it, one row per distance (the union of
-    the sources): Table I (``human_table1_*``, cm, with t and p recomputed from its
-    summary figures), the human data set (``human_data_*``, cm, after exclusion, with
-    Bonferroni-corrected p) and the robot's (``robot_*``, cm, over seeds, as Rust
-    computed them), each with its relative drift (mean / distance)."""
+    the sources), every drift in cm (+ = toward the rubber hand):
+
+    - ``human_table1_*``: Table I (mean, SD, n = df + 1, the 95 % CI half-width of the
+      mean, t and p recomputed from its summary figures, and ``human_table1_p_bonferroni``
+      over its six distances, as the paper corrects);
+    - ``human_data_*``: the human data set's proprioceptive drift after exclusion (the
+      ``proprioceptive_drift_mm`` rows of :func:`rhi.stats.one_sample_tests`, converted
+      to cm: mean, SD, n, 95 % CI, p and ``p_corrected`` with the ``correction`` named);
+      with a ``synchrony`` factor, the synchronous cells, and the asynchronous ones as
+      ``human_data_async_*``;
+    - ``robot_*``: the robot's synchronous trials (mean, SD over seeds, n seeds, as Rust
+      computed them, and ``robot_ci95_cm``, the 95 % CI half-width of the mean over
+      seeds); ``robot_async_*`` the asynchronous ones from ``robot_summary`` (Rust's
+      summary: modality ``both``, visuo-tactile reading ``variant``, the first row per
+      distance, as Rust picks the synchronous ones) when given;
+    - each series' relative drift (mean / distance).
+    """
     rust = pd.DataFrame(
         {
             "distance_cm": comparison["distance_cm"].astype(float),
@@ -93,35 +139,103 @@ def comparison_table(
             "robot_relative": comparison["robot_relative"],
         }
     )
+    rust["robot_ci95_cm"] = _ci95_half_width(rust["robot_sd_cm"], rust["robot_n"])
     t1 = pd.DataFrame(
         {
             "distance_cm": table1["Condition"].astype(float),
+            "human_table1_ci95_cm": _ci95_half_width(table1["std"] / 10.0, table1["n"]),
             "human_table1_t": table1["t_recomputed"],
             "human_table1_p": table1["p_recomputed"],
+            "human_table1_p_bonferroni": table1["p_bonferroni"],
         }
     )
-    hd = pd.DataFrame(
-        {
-            "distance_cm": human_ttests["Condition"].astype(float),
-            "human_data_mean_cm": human_ttests["mean"] / 10.0,
-            "human_data_sd_cm": human_ttests["std"] / 10.0,
-            "human_data_n": human_ttests["n"],
-            "human_data_p_bonferroni": human_ttests["p_bonferroni"],
-        }
-    )
-    out = rust.merge(t1, on="distance_cm", how="outer").merge(hd, on="distance_cm", how="outer")
+    out = rust.merge(t1, on="distance_cm", how="outer")
+    drift = human_tests[human_tests["measure"] == "proprioceptive_drift_mm"]
+    extra = [c for c in drift.columns[: list(drift.columns).index("n")] if c not in ("measure", "distance_cm", "synchrony")]
+    if extra:
+        # More factors than distance and synchrony: no single value per distance.
+        drift = drift.iloc[0:0]
+    series = [("human_data", drift)]
+    if "synchrony" in drift.columns:
+        series = [
+            ("human_data", drift[drift["synchrony"] == "synchronous"]),
+            ("human_data_async", drift[drift["synchrony"] == "asynchronous"]),
+        ]
+    for prefix, rows in series:
+        hd = pd.DataFrame(
+            {
+                "distance_cm": rows["distance_cm"].astype(float),
+                f"{prefix}_mean_cm": rows["mean"] / 10.0,
+                f"{prefix}_sd_cm": rows["sd"] / 10.0,
+                f"{prefix}_n": rows["n"],
+                f"{prefix}_ci95_low_cm": rows["ci95_low"] / 10.0,
+                f"{prefix}_ci95_high_cm": rows["ci95_high"] / 10.0,
+                f"{prefix}_p": rows["p"],
+                f"{prefix}_p_corrected": rows["p_corrected"],
+                f"{prefix}_correction": rows["correction"],
+            }
+        )
+        out = out.merge(hd, on="distance_cm", how="outer")
+    if robot_summary is not None:
+        # As Rust picks the synchronous reference (`rhi_experiment::robot_reference`):
+        # every modality on, the configured reading, the first summary per distance.
+        s = robot_summary
+        keep = (s["modality"] == "both") & (s["synchrony"] == "asynchronous")
+        if variant is not None and "variant" in s.columns:
+            keep &= s["variant"] == variant
+        ra = s[keep].drop_duplicates("distance_cm", keep="first")
+        if len(ra):
+            out = out.merge(
+                pd.DataFrame(
+                    {
+                        "distance_cm": ra["distance_cm"].astype(float),
+                        "robot_async_mean_cm": ra["drift_mean_cm"],
+                        "robot_async_sd_cm": ra["drift_sd_cm"],
+                        "robot_async_n": ra["n"],
+                    }
+                ),
+                on="distance_cm",
+                how="outer",
+            )
+            out["robot_async_ci95_cm"] = _ci95_half_width(out["robot_async_sd_cm"], out["robot_async_n"])
     out = out.sort_values("distance_cm").reset_index(drop=True)
-    out["human_data_relative"] = out["human_data_mean_cm"] / out["distance_cm"]
-    for c in ("human_table1_n", "human_data_n", "robot_n"):
-        out[c] = pd.to_numeric(out[c]).astype("Float64").round().astype("Int64")
+    for prefix in ("human_data", "human_data_async", "robot_async"):
+        if f"{prefix}_mean_cm" in out.columns:
+            out[f"{prefix}_relative"] = out[f"{prefix}_mean_cm"] / out["distance_cm"]
+    for c in ("human_table1_n", "human_data_n", "human_data_async_n", "robot_n", "robot_async_n"):
+        if c in out.columns:
+            out[c] = pd.to_numeric(out[c]).astype("Float64").round().astype("Int64")
     return out
 
 
-def _human_experiment(human_dir: Optional[PathLike], synthetic_seed: int) -> stats.HumanExperiment:
-    if human_dir is None:
-        return stats.synthetic_experiment(synthetic_seed)
-    folder = Path(human_dir)
-    return stats.load_experiment(folder / "localisations.csv", folder / "questionnaire.csv")
+def _human_experiment(
+    human_dir: Optional[PathLike],
+    synthetic_seed: int,
+    *,
+    localisations: Optional[PathLike] = None,
+    questionnaire: Optional[PathLike] = None,
+    factors: Optional[Sequence[str]] = None,
+    illusion: Optional[Sequence[str]] = None,
+    control: Optional[Sequence[str]] = None,
+    synthetic_synchrony: bool = True,
+) -> stats.HumanExperiment:
+    if human_dir is None and localisations is None and questionnaire is None:
+        return stats.synthetic_experiment(
+            synthetic_seed,
+            synchrony=("synchronous", "asynchronous") if synthetic_synchrony else None,
+        )
+    folder = Path(human_dir) if human_dir is not None else None
+    loc = Path(localisations) if localisations is not None else None
+    q = Path(questionnaire) if questionnaire is not None else None
+    if loc is None:
+        if folder is None:
+            raise TypeError("--questionnaire needs --localisations (or --human-dir)")
+        loc = folder / "localisations.csv"
+    if q is None:
+        if folder is None:
+            raise TypeError("--localisations needs --questionnaire (or --human-dir)")
+        q = folder / "questionnaire.csv"
+    return stats.load_experiment(loc, q, factors=factors, illusion=illusion, control=control)
 
 
 def _print(message: str, verbose: bool) -> None:
@@ -136,6 +250,12 @@ def run_report(
     config: Optional[Mapping[str, Any]] = None,
     preset: str = "calibrated",
     human_dir: Optional[PathLike] = None,
+    localisations: Optional[PathLike] = None,
+    questionnaire: Optional[PathLike] = None,
+    factors: Optional[Sequence[str]] = None,
+    illusion: Optional[Sequence[str]] = None,
+    control: Optional[Sequence[str]] = None,
+    correction: str = "bonferroni",
     synthetic_seed: int = 0,
     figure_distance_cm: float = 15.0,
     verbose: bool = True,
@@ -143,8 +263,16 @@ def run_report(
     """Runs the robot replication and the human analysis and writes the report into
     ``out`` (created if needed). ``config`` is an experiment configuration dict (see
     :func:`rhi.experiment_config`) over ``preset``; ``seeds`` overrides its
-    ``grid.seeds``. ``human_dir``: a folder with ``localisations.csv`` and
-    ``questionnaire.csv``; None = the synthetic data set drawn with ``synthetic_seed``."""
+    ``grid.seeds``.
+
+    The human data: ``human_dir`` (a folder with ``localisations.csv`` and
+    ``questionnaire.csv``) or the two files ``localisations``/``questionnaire``, long or
+    wide, with the design's ``factors`` (default ``distance_cm`` and, if present,
+    ``synchrony``) and the questionnaire's statement groups ``illusion``/``control``
+    (see :func:`rhi.stats.load_experiment`); None = the SYNTHETIC data set drawn with
+    ``synthetic_seed`` (distance × synchronous/asynchronous). ``correction``: the
+    multiple-comparison correction of the human tests (``bonferroni``, ``holm``,
+    ``fdr_bh``), over all cells of a measure."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -152,6 +280,18 @@ def run_report(
 
     from . import plot
 
+    if correction not in stats.CORRECTIONS:
+        raise TypeError(f"unknown correction {correction!r}; one of {', '.join(stats.CORRECTIONS)}")
+    # The human data first: a mistake in a file fails before the robot runs.
+    human = _human_experiment(
+        human_dir,
+        synthetic_seed,
+        localisations=localisations,
+        questionnaire=questionnaire,
+        factors=factors,
+        illusion=illusion,
+        control=control,
+    )
     folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)
     files: List[Path] = []
@@ -168,15 +308,23 @@ def run_report(
         files.extend([folder / f"{name}.csv", folder / f"{name}.json"])
     side = cfg["grid"]["sides"][0]
     variant = cfg["estimator"]["visuo_tactile"]
-    _print(f"robot: {len(trials)} trials (preset {cfg['preset']!r}, {trials['seed'].nunique()} seeds)", verbose)
+    n_seeds = int(trials["seed"].nunique())
+    _print(f"robot: {len(trials)} trials (preset {cfg['preset']!r}, {n_seeds} seeds)", verbose)
 
     # The humans.
     t1 = stats.table1()
-    human = _human_experiment(human_dir, synthetic_seed)
-    analysis = stats.analyse_experiment(human)
+    analysis = stats.analyse_experiment(human, correction=correction)
     ttests = analysis.ttests["proprioceptive_drift_mm"]
+    tests = analysis.tests if analysis.tests is not None else pd.DataFrame()
     pcs = analysis.partial_correlations if analysis.partial_correlations is not None else pd.DataFrame()
-    comparison = comparison_table(t1, ttests, robot)
+    comparison = comparison_table(t1, tests, robot, summary, variant=variant)
+    _print(
+        f"humans: {analysis.measures['participant'].nunique()} participants, factors "
+        f"{' × '.join(analysis.factors)}, formats {human.formats or 'long'}; "
+        f"{len(analysis.exclusion.excluded)} value(s) excluded (|x − mean| > "
+        f"{analysis.exclusion.k:g} SD of the cell)",
+        verbose,
+    )
 
     # One trial's time course.
     row, trace = experiment.run_trial(
@@ -186,7 +334,16 @@ def run_report(
     tables: Dict[str, pd.DataFrame] = {
         "table1.csv": t1,
         "human_ttests.csv": ttests,
+        "human_tests.csv": tests,
+        "human_anova.csv": analysis.anova if analysis.anova is not None else pd.DataFrame(),
+        "human_contrasts.csv": (
+            analysis.contrasts if analysis.contrasts is not None else pd.DataFrame()
+        ),
+        "human_excluded.csv": analysis.exclusion.excluded,
         "human_partial_correlations.csv": pcs,
+        "human_rm_correlations.csv": (
+            analysis.rm_correlations if analysis.rm_correlations is not None else pd.DataFrame()
+        ),
         "human_comparison.csv": comparison,
         "time_course.csv": trace,
     }
@@ -197,9 +354,12 @@ def run_report(
     (folder / "config.json").write_text(json.dumps(cfg, indent=2) + "\n", encoding="utf-8")
     files.append(folder / "config.json")
 
-    human_label = "SYNTHETIC data set" if human.synthetic else f"data set ({human.description})"
+    human_label = "SYNTHETIC data set" if human.synthetic else "data set"
     fig = plot.drift_vs_distance(
-        comparison, title=f"Proprioceptive drift: humans (Table I; {human_label}) and the robot"
+        comparison,
+        title="Proprioceptive drift: humans and robot",
+        data_label=human_label,
+        robot_seeds=n_seeds,
     )
     fig.savefig(folder / "drift_vs_distance.png", dpi=120)
     plt.close(fig)
@@ -207,29 +367,28 @@ def run_report(
     fig = plot.time_course(
         trace,
         settle_s=float(cfg["trial"]["settle_s"]),
-        title=f"One trial: {figure_distance_cm:g} cm, synchronous, proprio. + visuo-tactile "
-        f"(drift {row['drift_cm']:.2f} cm)",
+        title=f"One trial: {figure_distance_cm:g} cm, synchronous (drift {row['drift_cm']:.2f} cm)",
     )
     fig.savefig(folder / "time_course.png", dpi=120)
     plt.close(fig)
     files.append(folder / "time_course.png")
 
     if verbose:
-        shown = comparison[
-            [
-                "distance_cm",
-                "human_table1_mean_cm",
-                "human_table1_sd_cm",
-                "human_table1_p",
-                "human_data_mean_cm",
-                "human_data_sd_cm",
-                "robot_mean_cm",
-                "robot_sd_cm",
-                "human_table1_relative",
-                "robot_relative",
-            ]
+        wanted = [
+            "distance_cm",
+            "human_table1_mean_cm",
+            "human_table1_p_bonferroni",
+            "human_data_mean_cm",
+            "human_data_p_corrected",
+            "human_data_async_mean_cm",
+            "robot_mean_cm",
+            "robot_sd_cm",
+            "robot_async_mean_cm",
         ]
-        print(f"\nHuman (Table I; {human_label}) vs robot drift, cm:\n")
+        shown = comparison[[c for c in wanted if c in comparison.columns]]
+        print(f"\nHuman (Table I; {human_label}) vs robot proprioceptive drift, cm "
+              "(+ = toward the rubber hand); p corrected: Table I Bonferroni over its 6 "
+              f"distances, the data set {correction} over its cells:\n")
         print(shown.to_string(index=False, float_format=lambda v: f"{v:.3f}", na_rep="—"))
         print(f"\nwrote {len(files)} files to {folder} in {time.perf_counter() - started:.1f} s")
 
@@ -245,6 +404,12 @@ def run_report(
         human_comparison=comparison,
         time_course=trace,
         files=files,
+        human_tests=tests,
+        human_anova=analysis.anova,
+        human_contrasts=analysis.contrasts,
+        human_excluded=analysis.exclusion.excluded,
+        human_rm_correlations=analysis.rm_correlations,
+        human_factors=analysis.factors,
     )
 
 
@@ -256,6 +421,13 @@ def _load_config(path: Optional[str]) -> Dict[str, Any]:
     if path.endswith(".toml"):
         return dict(load_study(path))
     return dict(json.loads(Path(path).read_text(encoding="utf-8")))
+
+
+def _names(values: Optional[Sequence[str]]) -> Optional[List[str]]:
+    """``--illusion Q1 Q2 Q3`` or ``--illusion Q1,Q2,Q3``."""
+    if values is None:
+        return None
+    return [v for item in values for v in str(item).split(",") if v.strip()]
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -275,7 +447,19 @@ def _parser() -> argparse.ArgumentParser:
     human = r.add_mutually_exclusive_group()
     human.add_argument("--human-dir", default=None, help="folder with localisations.csv and questionnaire.csv")
     human.add_argument(
-        "--synthetic", action="store_true", help="use the SYNTHETIC human data set (the default without --human-dir)"
+        "--synthetic", action="store_true", help="use the SYNTHETIC human data set (the default without human data)"
+    )
+    r.add_argument("--localisations", default=None, help="the localisations CSV (long or wide; instead of --human-dir)")
+    r.add_argument("--questionnaire", default=None, help="the questionnaire CSV (long or wide; instead of --human-dir)")
+    r.add_argument(
+        "--factors", nargs="+", default=None,
+        help="the design's condition columns (default: distance_cm, and synchrony if present)",
+    )
+    r.add_argument("--illusion", nargs="+", default=None, help="illusion statements (default S1 S2 S3)")
+    r.add_argument("--control", nargs="+", default=None, help="control statements (default S4 … S10)")
+    r.add_argument(
+        "--correction", default="bonferroni", choices=sorted(stats.CORRECTIONS),
+        help="multiple-comparison correction of the human tests, over all cells (default: bonferroni)",
     )
     r.add_argument("--synthetic-seed", type=int, default=0, help="seed of the synthetic data set (default 0)")
     r.add_argument("--quiet", action="store_true", help="print nothing")
@@ -285,25 +469,32 @@ def _parser() -> argparse.ArgumentParser:
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """The command line: ``python -m rhi report [options]``."""
     args = _parser().parse_args(argv)
-    config = _load_config(args.config)
-    if args.duration_s is not None:
-        config.setdefault("trial", {})["duration_s"] = args.duration_s
-    if args.distances is not None:
-        config.setdefault("grid", {})["distances_cm"] = list(args.distances)
     from . import RhiError
 
     try:
+        if args.synthetic and (args.localisations or args.questionnaire):
+            raise TypeError("--synthetic excludes --localisations/--questionnaire")
+        config = _load_config(args.config)
+        if args.duration_s is not None:
+            config.setdefault("trial", {})["duration_s"] = args.duration_s
+        if args.distances is not None:
+            config.setdefault("grid", {})["distances_cm"] = list(args.distances)
         run_report(
             args.out,
             seeds=args.seeds,
             config=config,
             preset=args.preset,
             human_dir=args.human_dir,
+            localisations=args.localisations,
+            questionnaire=args.questionnaire,
+            factors=_names(args.factors),
+            illusion=_names(args.illusion),
+            control=_names(args.control),
+            correction=args.correction,
             synthetic_seed=args.synthetic_seed,
             verbose=not args.quiet,
         )
-    except (RhiError, TypeError, stats.HumanDataError) as e:
+    except (RhiError, TypeError, ValueError, KeyError, OSError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     return 0
-

@@ -34,7 +34,12 @@ def test_report_writes_tables_and_figures(tiny):
         "comparison.json",
         "table1.csv",
         "human_ttests.csv",
+        "human_tests.csv",
+        "human_anova.csv",
+        "human_contrasts.csv",
+        "human_excluded.csv",
         "human_partial_correlations.csv",
+        "human_rm_correlations.csv",
         "human_comparison.csv",
         "time_course.csv",
         "config.json",
@@ -58,9 +63,12 @@ def test_comparison_puts_table1_the_data_set_and_the_robot_side_by_side(tiny):
     t1 = rhi.stats.table1()
     np.testing.assert_allclose(c["human_table1_mean_cm"], t1["mean"] / 10.0)
     np.testing.assert_allclose(c["human_table1_p"], t1["p_recomputed"])
+    # Table I's p beside its Bonferroni p (the paper's correction over its six distances).
+    np.testing.assert_allclose(c["human_table1_p_bonferroni"], np.minimum(t1["p_recomputed"] * 6, 1))
     # The robot's mean is the mean over seeds of the synchronous, both-modalities trials.
     trials = tiny.trials
     ref = trials[(trials.modality == "both") & (trials.synchrony == "synchronous")]
+    asy = trials[(trials.modality == "both") & (trials.synchrony == "asynchronous")]
     for d in (15.0, 25.0, 40.0):
         row = c[c.distance_cm == d].iloc[0]
         drifts = ref[ref.distance_cm == d]["drift_cm"]
@@ -68,10 +76,42 @@ def test_comparison_puts_table1_the_data_set_and_the_robot_side_by_side(tiny):
         assert row["robot_mean_cm"] == pytest.approx(drifts.mean(), rel=1e-12)
         assert row["robot_sd_cm"] == pytest.approx(drifts.std(ddof=1), rel=1e-9)
         assert row["robot_relative"] == pytest.approx(drifts.mean() / d, rel=1e-12)
+        assert row["robot_ci95_cm"] == pytest.approx(12.7062047 * drifts.std(ddof=1) / np.sqrt(2), rel=1e-6)
+        a = asy[asy.distance_cm == d]["drift_cm"]
+        assert row["robot_async_mean_cm"] == pytest.approx(a.mean(), rel=1e-12)
+        assert row["robot_async_n"] == 2
     assert c[c.distance_cm == 20.0]["robot_mean_cm"].isna().all()
-    # The data set's t-tests are rhi.stats' on the same synthetic experiment.
-    expected = rhi.stats.analyse_experiment(rhi.stats.synthetic_experiment(0)).ttests["proprioceptive_drift_mm"]
-    np.testing.assert_allclose(c["human_data_mean_cm"], expected["mean"].to_numpy() / 10.0)
+    # The data set's tests are rhi.stats' on the same synthetic experiment, both levels.
+    exp = rhi.stats.synthetic_experiment(0, synchrony=("synchronous", "asynchronous"))
+    tests = rhi.stats.analyse_experiment(exp).tests
+    drift = tests[tests.measure == "proprioceptive_drift_mm"]
+    for prefix, level in (("human_data", "synchronous"), ("human_data_async", "asynchronous")):
+        rows = drift[drift.synchrony == level]
+        np.testing.assert_allclose(c[f"{prefix}_mean_cm"], rows["mean"].to_numpy() / 10.0)
+        np.testing.assert_allclose(c[f"{prefix}_p_corrected"], rows["p_corrected"].to_numpy())
+        np.testing.assert_allclose(c[f"{prefix}_ci95_low_cm"], rows["ci95_low"].to_numpy() / 10.0)
+
+
+def test_report_carries_both_synchrony_levels_and_who_was_excluded(tiny):
+    tests = pd.read_csv(tiny.out / "human_tests.csv")
+    assert set(tests["synchrony"]) == {"synchronous", "asynchronous"}
+    assert len(tests) == 3 * 6 * 2  # measures × distances × synchrony
+    contrasts = pd.read_csv(tiny.out / "human_contrasts.csv")
+    assert set(contrasts["level_a"]) == {"synchronous"} and len(contrasts) == 3 * 6
+    anova = pd.read_csv(tiny.out / "human_anova.csv")
+    assert set(anova["source"]) == {"distance_cm", "synchrony", "distance_cm * synchrony"}
+    excluded = pd.read_csv(tiny.out / "human_excluded.csv")
+    assert list(excluded.columns[:3]) == ["participant", "distance_cm", "synchrony"]
+    # Exactly the values beyond 2 SD of their cell, recomputed here.
+    m = rhi.stats.participant_measures(rhi.stats.synthetic_experiment(0, synchrony=("sync", "async")))
+    expected = 0
+    for _, cell in m.groupby(["distance_cm", "synchrony"]):
+        for col in rhi.stats.MEASURES:
+            v = cell[col]
+            expected += int(((v - v.mean()).abs() > 2 * v.std(ddof=1)).sum())
+    assert len(excluded) == expected > 0
+    rmc = pd.read_csv(tiny.out / "human_rm_correlations.csv")
+    assert len(rmc) == 3 and rmc["method"].str.contains("rm_corr").all()
 
 
 def test_time_course_is_one_recorded_trial(tiny):
@@ -90,6 +130,34 @@ def test_human_csvs_of_a_user_are_read(tmp_path):
         verbose=False,
     )
     assert r.human_ttests["n"].max() <= 8
+    assert r.human_factors == ("distance_cm",)
+
+
+def test_command_line_reads_a_wide_questionnaire_with_its_own_statements(tmp_path, capsys):
+    # A user's study: Q1..Q10, one row per questionnaire, a synchrony factor spelled sync/async.
+    human = rhi.stats.synthetic_experiment(6, n_participants=8, distances_cm=(15, 30), synchrony=("sync", "async"))
+    loc = human.localisations.copy()
+    loc["synchrony"] = loc["synchrony"].map({"synchronous": "sync", "asynchronous": "async"})
+    loc.to_csv(tmp_path / "loc.csv", index=False)
+    q = human.questionnaire.copy()
+    q["statement"] = q["statement"].str.replace("S", "Q")
+    wide = q.pivot_table(index=["participant", "distance_cm", "synchrony"], columns="statement", values="score").reset_index()
+    wide.to_csv(tmp_path / "q.csv", index=False)
+    args = ["report", "--out", str(tmp_path / "out"), "--seeds", "1", "--duration-s", "6", "--distances", "15",
+            "--localisations", str(tmp_path / "loc.csv"), "--questionnaire", str(tmp_path / "q.csv")]
+    # Without the statement names the error says how to give them.
+    assert report.main(args + ["--quiet"]) == 2
+    assert "--illusion/--control" in capsys.readouterr().err
+    assert report.main(args + ["--illusion", "Q1,Q2,Q3", "--control", *[f"Q{i}" for i in range(4, 11)],
+                               "--correction", "holm"]) == 0
+    out = capsys.readouterr().out
+    assert "wide" in out and "holm" in out
+    tests = pd.read_csv(tmp_path / "out" / "human_tests.csv")
+    assert set(tests["synchrony"]) == {"synchronous", "asynchronous"}
+    assert tests["correction"].str.startswith("holm over 4 cells").all()
+    # The same numbers as the long files with the paper's names.
+    ref = rhi.stats.analyse_experiment(human, correction="holm").tests
+    np.testing.assert_allclose(tests["mean"], ref["mean"], rtol=1e-12)
 
 
 def test_command_line(tmp_path):

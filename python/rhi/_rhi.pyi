@@ -28,6 +28,7 @@ __all__ = [
     "compare",
     "experiment_config",
     "intermediate",
+    "profile",
     "load_study",
     "parameters",
     "plan_chunks",

@@ -13,7 +13,10 @@ optional (``pip install rhi[dask]``) and imported only when a client is given.
 Errors: every domain error is an :class:`RhiError`; :class:`ConfigError`,
 :class:`ShapeError` and :class:`NotFiniteError` are also ``ValueError`` s,
 :class:`NumericalError` an ``ArithmeticError``, :class:`LogError` an ``OSError``,
-:class:`BusyError` a ``RuntimeError``. An unknown keyword or configuration key raises ``TypeError``. Arrays of any real dtype
+:class:`BusyError` a ``RuntimeError``, :class:`ResourceError` a ``MemoryError`` (a
+request above one of rhi's limits, refused before anything is allocated: a GP on more
+than 23 170 points, a result of more than 2 GiB; a study of more than a million trials
+is a :class:`ConfigError` naming its key). An unknown keyword or configuration key raises ``TypeError``. Arrays of any real dtype
 (float, int, bool) and any memory layout are accepted and converted to float64.
 
 Threads: long calls release the GIL, so one object may be used by several threads; no
@@ -41,6 +44,7 @@ from ._rhi import (
     LogError,
     NotFiniteError,
     NumericalError,
+    ResourceError,
     RhiError,
     ShapeError,
     SimulationError,
@@ -64,6 +68,7 @@ __all__ = [
     "LogError",
     "NotFiniteError",
     "NumericalError",
+    "ResourceError",
     "RhiError",
     "ShapeError",
     "SimulationError",

@@ -71,6 +71,9 @@ class LogError(RhiError, OSError):
 class BusyError(RhiError, RuntimeError):
     """The object is in use by a call in another thread; wait for it or use another object."""
 
+class ResourceError(RhiError, MemoryError):
+    """A request above a limit of rhi (rhi_core::limits), refused before allocating."""
+
 @final
 class GaussianProcess:
     """Thread-safe: predictions run in parallel; fit/fit_hyperparameters wait for them."""

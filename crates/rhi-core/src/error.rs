@@ -86,6 +86,16 @@ pub enum CoreError {
         /// The known names, comma-separated.
         known: String,
     },
+    /// A request larger than a limit of [`crate::limits`]: refused before allocating.
+    #[error("{what}: {size} is more than rhi's limit of {limit}")]
+    TooLarge {
+        /// What was asked for.
+        what: &'static str,
+        /// Its size, in words (count and bytes).
+        size: String,
+        /// The limit, in words, naming the constant.
+        limit: String,
+    },
     /// Inputs that are each valid but contradict one another.
     #[error("{what}: {reason}")]
     Inconsistent {

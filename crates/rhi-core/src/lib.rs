@@ -3,6 +3,7 @@
 //! - [`gp`]: the Gaussian process that learns the visual forward model g_v (SPEC.md §2).
 //! - [`fe`]: the free-energy body estimator (SPEC.md §1).
 //! - [`bci`]: Bayesian causal inference of body ownership, the competing account.
+//! - [`limits`]: every resource limit (GP size, trials per study, results in memory).
 //! - [`ForwardModel`]: what the estimator needs of a learned forward model.
 //!
 //! Nothing in this crate knows the robot exists: the estimator sees sensation vectors
@@ -13,6 +14,7 @@ pub mod error;
 pub mod fe;
 pub mod forward;
 pub mod gp;
+pub mod limits;
 
 pub use error::CoreError;
 pub use forward::ForwardModel;

@@ -208,7 +208,7 @@ pub fn compare(
     let worlds: Vec<(Synchrony, u64)> = compare
         .synchrony
         .iter()
-        .flat_map(|&s| (0..compare.seeds).map(move |k| (s, compare.first_seed + k)))
+        .flat_map(|&s| (0..compare.seeds).map(move |k| (s, compare.first_seed.wrapping_add(k))))
         .collect();
     let options = TrialOptions {
         record: true,

@@ -275,7 +275,7 @@ impl PyCausalInference {
         rubber_hand_cm: f64,
         strokes: usize,
         touch: Option<&Bound<'py, PyAny>>,
-        seed: u64,
+        #[pyo3(from_py_with = conv::seed)] seed: u64,
     ) -> PyResult<Bound<'py, PyDict>> {
         let kind: Readout = conv::enum_from_name(readout, "readout")?;
         conv::check_finite("real_hand_cm", &[1], &[real_hand_cm])?;
@@ -296,6 +296,14 @@ impl PyCausalInference {
                 Some(cols)
             }
         };
+        // The stimuli and the read-outs are held in memory: refused before allocating.
+        rhi_core::limits::check_result(
+            "CausalInference.simulate_trial(strokes): the strokes",
+            strokes as u64,
+            (std::mem::size_of::<Stimulus>() + std::mem::size_of::<rhi_core::bci::StrokeReadout>())
+                as u64,
+        )
+        .map_err(errors::core)?;
         let stimuli: Vec<Stimulus> = (0..strokes)
             .map(|k| Stimulus {
                 real_hand_cm,

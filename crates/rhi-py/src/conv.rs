@@ -251,6 +251,64 @@ pub fn scalar(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
     Ok(a.data[0])
 }
 
+/// A non-negative integer below 2⁶⁴ named `name` (a seed, a number of seeds). Where pyo3's
+/// own conversion raises a bare `OverflowError` for −1 or 2**64, this raises
+/// `rhi.ConfigError` (a `ValueError`) naming the argument, its value and the range; a
+/// value that is not an integer still raises `TypeError`.
+pub fn unsigned(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<u64> {
+    match obj.extract::<u64>() {
+        Ok(v) => Ok(v),
+        Err(e) if e.is_instance_of::<pyo3::exceptions::PyOverflowError>(obj.py()) => {
+            Err(errors::error(
+                Kind::Config,
+                format!(
+                    "`{name}` = {}: must be an integer in [0, 2**64 - 1] \
+                     (0 … 18446744073709551615)",
+                    obj.repr()
+                        .map_or_else(|_| "?".to_owned(), |r| r.to_string())
+                ),
+            ))
+        }
+        Err(e) => Err(e),
+    }
+}
+
+/// A seed argument (`#[pyo3(from_py_with = conv::seed)] seed: u64`): [`unsigned`] named
+/// `seed`.
+pub fn seed(obj: &Bound<'_, PyAny>) -> PyResult<u64> {
+    unsigned(obj, "seed")
+}
+
+/// An optional seed argument (`None` or a seed).
+pub fn optional_seed(obj: &Bound<'_, PyAny>) -> PyResult<Option<u64>> {
+    if obj.is_none() {
+        Ok(None)
+    } else {
+        unsigned(obj, "seed").map(Some)
+    }
+}
+
+/// An optional number-of-seeds argument (`None` or [`unsigned`] named `seeds`).
+pub fn optional_seeds(obj: &Bound<'_, PyAny>) -> PyResult<Option<u64>> {
+    if obj.is_none() {
+        Ok(None)
+    } else {
+        unsigned(obj, "seeds").map(Some)
+    }
+}
+
+/// A seed in a list (a `seed` column of conditions): [`unsigned`] named `seed`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Seed(pub u64);
+
+impl<'a, 'py> FromPyObject<'a, 'py> for Seed {
+    type Error = PyErr;
+
+    fn extract(obj: Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
+        unsigned(&obj, "seed").map(Seed)
+    }
+}
+
 /// A float64 numpy vector, a copy of `data` in numpy's own memory (no Rust-owned buffer
 /// and no extra Python object to keep it alive: cheaper than handing over a `Vec`).
 pub fn array1<'py>(py: Python<'py>, data: &[f64]) -> Bound<'py, PyArray1<f64>> {

@@ -11,7 +11,8 @@
 //! ├── NumericalError(RhiError, ArithmeticError)  not positive definite, diverged, optimiser
 //! ├── SimulationError(RhiError)              the simulated world failed (physics, a Rust panic)
 //! ├── LogError(RhiError, OSError)            a file (MCAP log, URDF, …) could not be read or written
-//! └── BusyError(RhiError, RuntimeError)      the object is in use by a call in another thread
+//! ├── BusyError(RhiError, RuntimeError)      the object is in use by a call in another thread
+//! └── ResourceError(RhiError, MemoryError)   a request above a limit of rhi_core::limits
 //! ```
 //!
 //! The classes need two bases each (`ConfigError` is both an `RhiError` and a
@@ -21,7 +22,8 @@
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use pyo3::exceptions::{
-    PyArithmeticError, PyException, PyOSError, PyRuntimeError, PyTypeError, PyValueError,
+    PyArithmeticError, PyException, PyMemoryError, PyOSError, PyRuntimeError, PyTypeError,
+    PyValueError,
 };
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
@@ -39,6 +41,7 @@ struct Classes {
     simulation: Py<PyType>,
     log: Py<PyType>,
     busy: Py<PyType>,
+    resource: Py<PyType>,
 }
 
 static CLASSES: PyOnceLock<Classes> = PyOnceLock::new();
@@ -62,6 +65,8 @@ pub enum Kind {
     Log,
     /// `rhi.BusyError`.
     Busy,
+    /// `rhi.ResourceError`.
+    Resource,
 }
 
 fn new_class<'py>(
@@ -136,6 +141,13 @@ fn classes(py: Python<'_>) -> PyResult<&Classes> {
                  that call (a RuntimeError); the message names the class and both methods. \
                  Wait for the other call to return, or give each thread its own object.",
             )?,
+            resource: sub(
+                "ResourceError",
+                py.get_type::<PyMemoryError>(),
+                "A request is larger than a limit of rhi (rhi_core::limits: a GP's training \
+                 set, a result held in memory) and was refused before anything was allocated \
+                 (a MemoryError); the message states the size and the limit.",
+            )?,
             rhi,
         })
     })
@@ -154,6 +166,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
         ("SimulationError", &c.simulation),
         ("LogError", &c.log),
         ("BusyError", &c.busy),
+        ("ResourceError", &c.resource),
     ] {
         m.add(name, class.bind(py))?;
     }
@@ -174,6 +187,7 @@ pub fn error(kind: Kind, message: impl Into<String>) -> PyErr {
                 Kind::Simulation => &c.simulation,
                 Kind::Log => &c.log,
                 Kind::Busy => &c.busy,
+                Kind::Resource => &c.resource,
             };
             PyErr::from_type(class.bind(py).clone(), message)
         }
@@ -199,6 +213,7 @@ fn core_kind(e: &CoreError) -> Kind {
         CoreError::NotPositiveDefinite { .. }
         | CoreError::Optimisation { .. }
         | CoreError::Diverged { .. } => Kind::Numerical,
+        CoreError::TooLarge { .. } => Kind::Resource,
         // CoreError is #[non_exhaustive]: a variant added later is still an RhiError.
         _ => Kind::Rhi,
     }

@@ -210,11 +210,19 @@ impl PyGaussianProcess {
             }
         };
         conv::check_finite("length_scales", &ls.shape, &ls.data)?;
-        Ok(Self::of(GpState {
+        let given = Hyperparameters {
             length_scales: ls.data,
-            broadcast,
             signal_variance: conv::scalar(signal_variance, "signal_variance")?,
             noise_variance: conv::scalar(noise_variance, "noise_variance")?,
+        };
+        // The values now, not at the first `fit` (a negative noise variance, a length
+        // scale whose 1/l² overflows): rhi.ConfigError naming the hyperparameter.
+        given.validate_values().map_err(errors::core)?;
+        Ok(Self::of(GpState {
+            length_scales: given.length_scales,
+            broadcast,
+            signal_variance: given.signal_variance,
+            noise_variance: given.noise_variance,
             mean: conv::enum_from_name(mean, "mean")?,
             fitted: None,
             report: None,

@@ -138,7 +138,11 @@ impl PyWorld {
     /// laid over the defaults of rhi_sim::world::WorldConfig; `seed` overrides its seed.
     #[new]
     #[pyo3(signature = (config = None, *, seed = None))]
-    fn new(py: Python<'_>, config: Option<&Bound<'_, PyAny>>, seed: Option<u64>) -> PyResult<Self> {
+    fn new(
+        py: Python<'_>,
+        config: Option<&Bound<'_, PyAny>>,
+        #[pyo3(from_py_with = conv::optional_seed)] seed: Option<u64>,
+    ) -> PyResult<Self> {
         let mut config = world_config(config)?;
         if let Some(s) = seed {
             config.seed = s;

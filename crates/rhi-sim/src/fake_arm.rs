@@ -65,26 +65,39 @@ pub struct FakeArm {
     world_from_forearm: Isometry3<f64>,
 }
 
-impl FakeArm {
-    /// The fake copy of `real` in configuration `q` (the real arm's held pose), translated
-    /// by `distance_cm` along the side's horizontal direction.
-    pub fn new(real: &Arm, q: &[f64], config: FakeArmConfig) -> Result<Self, SimError> {
-        if !(config.distance_cm.is_finite() && config.distance_cm >= 0.0) {
+impl FakeArmConfig {
+    /// Checks the distance and the medial direction.
+    ///
+    /// # Errors
+    /// [`SimError::Config`] naming the key (`fake_arm.…`).
+    pub fn validate(&self) -> Result<(), SimError> {
+        if !(self.distance_cm.is_finite() && self.distance_cm >= 0.0) {
             return Err(SimError::Config {
                 key: "fake_arm.distance_cm".to_owned(),
-                value: config.distance_cm.to_string(),
+                value: self.distance_cm.to_string(),
                 reason: "must be finite and ≥ 0".to_owned(),
             });
         }
-        let [mx, my, _] = config.medial_direction;
+        let [mx, my, _] = self.medial_direction;
         let norm = mx.hypot(my);
         if !(norm.is_finite() && norm > 1e-9) {
             return Err(SimError::Config {
                 key: "fake_arm.medial_direction".to_owned(),
-                value: format!("{:?}", config.medial_direction),
+                value: format!("{:?}", self.medial_direction),
                 reason: "needs a finite, non-zero horizontal (x, y) part".to_owned(),
             });
         }
+        Ok(())
+    }
+}
+
+impl FakeArm {
+    /// The fake copy of `real` in configuration `q` (the real arm's held pose), translated
+    /// by `distance_cm` along the side's horizontal direction.
+    pub fn new(real: &Arm, q: &[f64], config: FakeArmConfig) -> Result<Self, SimError> {
+        config.validate()?;
+        let [mx, my, _] = config.medial_direction;
+        let norm = mx.hypot(my);
         let sign = match config.side {
             Side::Medial => 1.0,
             Side::Lateral => -1.0,

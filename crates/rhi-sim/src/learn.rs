@@ -62,7 +62,8 @@ impl Default for TrajectoryConfig {
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct LearnConfig {
-    /// Number of training samples N. Default 46 (the paper).
+    /// Number of training samples N. Default 46 (the paper). At most
+    /// [`rhi_core::limits::MAX_GP_TRAINING_POINTS`] (23 170: g_v's N×N matrix ≤ 4 GiB).
     pub samples: usize,
     /// Joint-angle measurement noise σ_q, rad. Default 0.005 (SPEC.md §4).
     pub joint_noise_sd_rad: f64,
@@ -102,6 +103,14 @@ impl LearnConfig {
                 "learn.samples",
                 self.samples,
                 "need at least 2",
+            ));
+        }
+        // g_v is a GP on the samples: past its limit the N×N matrix would not fit.
+        if let Err(e) = rhi_core::limits::check_gp_training_points(self.samples) {
+            return Err(config_error(
+                "learn.samples",
+                self.samples,
+                &format!("g_v's training set is too large: {e}"),
             ));
         }
         for (key, v) in [

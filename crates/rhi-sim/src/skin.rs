@@ -170,14 +170,16 @@ fn check_positive(key: &str, value: f64) -> Result<(), SimError> {
     }
 }
 
-impl Skin {
-    /// Lays the cells on `patch`: ring `i` at axial coordinate
-    /// `end_margin + i·(length − 2·end_margin)/(rings − 1)`, cell `j` at angle
-    /// `−arc/2 + j·arc/(cells − 1)` around the axis from the facing direction.
-    pub fn new(config: SkinConfig, patch: CylinderPatch) -> Result<Self, SimError> {
+impl SkinConfig {
+    /// Checks what the configuration alone determines (the counts, lengths, the arc and
+    /// the threshold); [`Skin::new`] also checks it against the forearm's patch.
+    ///
+    /// # Errors
+    /// [`SimError::Config`] naming the key (`skin.…`).
+    pub fn validate(&self) -> Result<(), SimError> {
         for (key, n) in [
-            ("skin.rings", config.rings),
-            ("skin.cells_per_ring", config.cells_per_ring),
+            ("skin.rings", self.rings),
+            ("skin.cells_per_ring", self.cells_per_ring),
         ] {
             if n < 2 {
                 return Err(SimError::Config {
@@ -187,27 +189,44 @@ impl Skin {
                 });
             }
         }
-        check_positive("skin.range_m", config.range_m)?;
-        check_positive("skin.decay_length_m", config.decay_length_m)?;
-        check_positive("skin.time_constant_s", config.time_constant_s)?;
-        check_positive("skin.radius_m", patch.radius_m)?;
-        if !(config.arc_rad.is_finite()
-            && config.arc_rad > 0.0
-            && config.arc_rad <= std::f64::consts::TAU)
+        check_positive("skin.range_m", self.range_m)?;
+        check_positive("skin.decay_length_m", self.decay_length_m)?;
+        check_positive("skin.time_constant_s", self.time_constant_s)?;
+        if !(self.arc_rad.is_finite()
+            && self.arc_rad > 0.0
+            && self.arc_rad <= std::f64::consts::TAU)
         {
             return Err(SimError::Config {
                 key: "skin.arc_rad".to_owned(),
-                value: config.arc_rad.to_string(),
+                value: self.arc_rad.to_string(),
                 reason: "must be in (0, 2π]".to_owned(),
             });
         }
-        if !(config.threshold > 0.0 && config.threshold < 1.0) {
+        if !(self.threshold > 0.0 && self.threshold < 1.0) {
             return Err(SimError::Config {
                 key: "skin.threshold".to_owned(),
-                value: config.threshold.to_string(),
+                value: self.threshold.to_string(),
                 reason: "must be in (0, 1)".to_owned(),
             });
         }
+        if !(self.end_margin_m.is_finite() && self.end_margin_m >= 0.0) {
+            return Err(SimError::Config {
+                key: "skin.end_margin_m".to_owned(),
+                value: self.end_margin_m.to_string(),
+                reason: "must be finite and ≥ 0".to_owned(),
+            });
+        }
+        Ok(())
+    }
+}
+
+impl Skin {
+    /// Lays the cells on `patch`: ring `i` at axial coordinate
+    /// `end_margin + i·(length − 2·end_margin)/(rings − 1)`, cell `j` at angle
+    /// `−arc/2 + j·arc/(cells − 1)` around the axis from the facing direction.
+    pub fn new(config: SkinConfig, patch: CylinderPatch) -> Result<Self, SimError> {
+        config.validate()?;
+        check_positive("skin.radius_m", patch.radius_m)?;
         let usable = patch.length_m - 2.0 * config.end_margin_m;
         if !(usable.is_finite() && usable > 0.0 && config.end_margin_m >= 0.0) {
             return Err(SimError::Config {

@@ -286,34 +286,47 @@ fn forearm_patch(arm: &Arm, facing_in_link: Vector3<f64>) -> Result<CylinderPatc
     })
 }
 
-impl World {
-    /// Builds the world: loads the arm, places it at its held pose with the motors holding
-    /// it, lays the skin, inserts the brush, places the camera and the fake arm.
-    pub fn new(config: WorldConfig) -> Result<Self, SimError> {
-        let arm = match &config.urdf {
-            None => Arm::ur5(config.arm.clone())?,
-            Some(path) => {
-                let (robot, _report) = urdf::load_file(path, &ChainSpec::default())?;
-                Arm::new(robot, config.arm.clone())?
-            }
-        };
-        let rate = config.sensor_rate_hz;
+impl WorldConfig {
+    /// Checks every value that does not depend on the robot, before anything is built:
+    /// the physics options first (the sensor rate is checked against `physics.dt_s`), the
+    /// sensor rate, the noise, the camera, the skin, the experimenter and the fake arm.
+    /// [`World::new`] calls it; a study file's check calls it too, so that its errors name
+    /// the file and the `world.` key.
+    ///
+    /// # Errors
+    /// [`SimError::Config`] naming the key relative to the world (`physics.dt_s`,
+    /// `camera.width_px`, …).
+    pub fn validate(&self) -> Result<(), SimError> {
+        self.physics.validate()?;
+        let rate = self.sensor_rate_hz;
         let period = 1.0 / rate;
-        let ratio = period / config.physics.dt_s;
+        let ratio = period / self.physics.dt_s;
         let substeps = ratio.round();
+        let most = rhi_core::limits::MAX_PHYSICS_STEPS_PER_TICK;
+        if rate.is_finite() && rate > 0.0 && substeps > most as f64 {
+            return Err(SimError::Config {
+                key: "sensor_rate_hz".to_owned(),
+                value: rate.to_string(),
+                reason: format!(
+                    "one sensor period would take {substeps} physics steps of {} s, more than \
+                     rhi's limit of {most} (rhi_core::limits::MAX_PHYSICS_STEPS_PER_TICK)",
+                    self.physics.dt_s
+                ),
+            });
+        }
         if !(rate.is_finite() && rate > 0.0 && substeps >= 1.0 && (ratio - substeps).abs() < 1e-6) {
             return Err(SimError::Config {
                 key: "sensor_rate_hz".to_owned(),
                 value: rate.to_string(),
                 reason: format!(
                     "the sensor period must be a whole number of physics steps of {} s",
-                    config.physics.dt_s
+                    self.physics.dt_s
                 ),
             });
         }
         for (key, v) in [
-            ("noise.joint_sd_rad", config.noise.joint_sd_rad),
-            ("noise.pixel_sd_px", config.noise.pixel_sd_px),
+            ("noise.joint_sd_rad", self.noise.joint_sd_rad),
+            ("noise.pixel_sd_px", self.noise.pixel_sd_px),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(SimError::Config {
@@ -323,6 +336,35 @@ impl World {
                 });
             }
         }
+        Camera::new(self.camera.clone())?;
+        self.skin.validate()?;
+        let [fx, fy, fz] = self.skin_facing;
+        let norm = (fx * fx + fy * fy + fz * fz).sqrt();
+        if !(norm.is_finite() && norm > 1e-9) {
+            return Err(SimError::Config {
+                key: "skin_facing".to_owned(),
+                value: format!("{:?}", self.skin_facing),
+                reason: "must be a finite non-zero vector".to_owned(),
+            });
+        }
+        self.experimenter.validate()?;
+        self.fake_arm.validate()?;
+        Ok(())
+    }
+}
+
+impl World {
+    /// Builds the world: loads the arm, places it at its held pose with the motors holding
+    /// it, lays the skin, inserts the brush, places the camera and the fake arm.
+    pub fn new(config: WorldConfig) -> Result<Self, SimError> {
+        config.validate()?;
+        let arm = match &config.urdf {
+            None => Arm::ur5(config.arm.clone())?,
+            Some(path) => {
+                let (robot, _report) = urdf::load_file(path, &ChainSpec::default())?;
+                Arm::new(robot, config.arm.clone())?
+            }
+        };
         let home_q = arm.home_q().to_vec();
         // Built at the held pose with the motors holding it.
         let mut physics = RobotPhysics::new(&arm, &config.physics)?;
@@ -350,6 +392,8 @@ impl World {
         let (brush, _) = physics
             .world_mut()
             .insert(brush_body().pose(start), collider);
+        // A whole number in [1, MAX_PHYSICS_STEPS_PER_TICK] (checked by `validate`).
+        let substeps = (1.0 / config.sensor_rate_hz / config.physics.dt_s).round() as usize;
         Ok(Self {
             visual: VisualEventDetector::new(config.experimenter.visual_speed_threshold_m_s),
             rng_joints: stream(config.seed, STREAM_JOINTS),
@@ -363,7 +407,7 @@ impl World {
             fake,
             brush,
             home_q,
-            substeps: substeps as usize,
+            substeps,
             step: 0,
             tick: 0,
             tactile: TactileEventDetector::default(),
@@ -605,7 +649,16 @@ impl World {
     }
 
     /// Runs `n` ticks.
+    ///
+    /// # Errors
+    /// [`rhi_core::CoreError::TooLarge`] (before anything runs) when `n` ticks would take
+    /// more than [`rhi_core::limits::MAX_RESULT_BYTES`]; an error of [`World::tick`].
     pub fn run(&mut self, n: usize) -> Result<Vec<Tick>, SimError> {
+        rhi_core::limits::check_result(
+            "World.run(n): the ticks",
+            n as u64,
+            std::mem::size_of::<Tick>() as u64,
+        )?;
         (0..n).map(|_| self.tick()).collect()
     }
 }

@@ -44,6 +44,8 @@ impl Training {
                 got: format!("({}, {})", y.nrows(), y.ncols()),
             });
         }
+        // Before anything of size N² (or even N·D) is allocated.
+        crate::limits::check_gp_training_points(n)?;
         let o = y.ncols();
         if o == 0 {
             return Err(CoreError::InsufficientData {
@@ -125,7 +127,9 @@ impl GaussianProcess {
     /// [`CoreError::ShapeMismatch`] when `y` has not N rows or the length scales are not D,
     /// [`CoreError::NonFinite`] for a NaN or infinity in `x` or `y`,
     /// [`CoreError::InvalidParameter`] for a non-positive hyperparameter,
-    /// [`CoreError::NotPositiveDefinite`] when K stays indefinite after the jitter retries.
+    /// [`CoreError::NotPositiveDefinite`] when K stays indefinite after the jitter retries,
+    /// [`CoreError::TooLarge`] for more than [`crate::limits::MAX_GP_TRAINING_POINTS`]
+    /// points (refused before K is allocated).
     pub fn fit(
         x: MatRef<'_, f64>,
         y: MatRef<'_, f64>,

@@ -105,7 +105,31 @@ impl Hyperparameters {
         })
     }
 
-    /// Checks dimension and positivity against input dimension `d`.
+    /// Checks the values, whatever the input dimension: every length scale in
+    /// [[`MIN_LENGTH_SCALE`], [`MAX_LENGTH_SCALE`]] (so that 1/l² is a finite, non-zero
+    /// double: below, the kernel's derivatives are 0·∞ = NaN), the variances positive and
+    /// finite. What the Python constructor checks before any data is seen.
+    ///
+    /// # Errors
+    /// [`CoreError::InvalidParameter`] naming the hyperparameter.
+    pub fn validate_values(&self) -> Result<(), CoreError> {
+        for &l in &self.length_scales {
+            check_positive("length_scales", l)?;
+            if !(MIN_LENGTH_SCALE..=MAX_LENGTH_SCALE).contains(&l) {
+                return Err(CoreError::InvalidParameter {
+                    name: "length_scales",
+                    value: l,
+                    reason: "must be in [1e-150, 1e150]: 1/l² must be a finite non-zero \
+                             double, else the Jacobian of the mean is NaN",
+                });
+            }
+        }
+        check_positive("signal_variance", self.signal_variance)?;
+        check_positive("noise_variance", self.noise_variance)?;
+        Ok(())
+    }
+
+    /// Checks dimension and values against input dimension `d`.
     fn validate(&self, d: usize) -> Result<(), CoreError> {
         if self.length_scales.len() != d {
             return Err(CoreError::ShapeMismatch {
@@ -114,14 +138,16 @@ impl Hyperparameters {
                 got: self.length_scales.len().to_string(),
             });
         }
-        for &l in &self.length_scales {
-            check_positive("length_scales", l)?;
-        }
-        check_positive("signal_variance", self.signal_variance)?;
-        check_positive("noise_variance", self.noise_variance)?;
-        Ok(())
+        self.validate_values()
     }
 }
+
+/// The smallest length scale a GP accepts: 1e-150 (1/l² = 1e300 is still finite; at
+/// 1e-155 it overflows to ∞ and the Jacobian of the mean becomes 0·∞ = NaN).
+pub const MIN_LENGTH_SCALE: f64 = 1e-150;
+
+/// The largest length scale a GP accepts: 1e150 (l² = 1e300 is still finite).
+pub const MAX_LENGTH_SCALE: f64 = 1e150;
 
 fn check_positive(name: &'static str, value: f64) -> Result<(), CoreError> {
     if !(value.is_finite() && value > 0.0) {

@@ -115,18 +115,27 @@ impl GaussianProcess {
     }
 
     /// Latent predictive variances at the M rows of `x` (M×D).
+    ///
+    /// The queries are processed in blocks of [`crate::limits::gp_batch_block`] columns (an
+    /// N × block scratch of at most [`crate::limits::GP_BATCH_BLOCK_BYTES`]), so that a
+    /// large M needs no N×M matrix (2 000 training points and 2 000 000 queries would
+    /// need 32 GB at once).
     pub fn predict_var_batch(&self, x: MatRef<'_, f64>) -> Result<Vec<f64>, CoreError> {
         let rows = self.batch_rows(x)?;
         let m = x.nrows();
-        let mut w = Mat::<f64>::zeros(self.n, m);
-        for (r, q) in rows.chunks_exact(self.d).enumerate() {
-            self.cross_kernel_into(q, w.col_as_slice_mut(r));
+        let block = crate::limits::gp_batch_block(self.n).min(m.max(1));
+        let mut w = Mat::<f64>::zeros(self.n, block);
+        let mut out = Vec::with_capacity(m);
+        for queries in rows.chunks(block * self.d) {
+            let cols = queries.len() / self.d;
+            for (r, q) in queries.chunks_exact(self.d).enumerate() {
+                self.cross_kernel_into(q, w.col_as_slice_mut(r));
+            }
+            // One blocked triangular solve per block of queries.
+            self.solve_lower(w.as_mut().subcols_mut(0, cols));
+            out.extend((0..cols).map(|r| self.variance_from_whitened(w.col_as_slice(r))));
         }
-        // One blocked triangular solve for the whole batch.
-        self.solve_lower(w.as_mut());
-        Ok((0..m)
-            .map(|r| self.variance_from_whitened(w.col_as_slice(r)))
-            .collect())
+        Ok(out)
     }
 
     /// Latent predictive variance at `x` (as [`GaussianProcess::predict_var`]) and its

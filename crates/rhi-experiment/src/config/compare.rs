@@ -21,7 +21,8 @@ pub struct CompareConfig {
     pub synchrony: Vec<Synchrony>,
     /// Side of the fake arm. Default medial.
     pub side: Side,
-    /// Trials (seeds) per distance and synchrony. Default 30.
+    /// Trials (seeds) per distance and synchrony. Default 30. At most
+    /// [`rhi_core::limits::MAX_TRIALS`] trials in all.
     pub seeds: u64,
     /// First seed. Default 1.
     pub first_seed: u64,
@@ -92,6 +93,10 @@ impl CompareConfig {
         if self.seeds == 0 {
             return Err(bad("seeds", "0".into(), "needs at least one trial"));
         }
+        let trials = (self.distances_cm.len() as u128)
+            .saturating_mul(self.synchrony.len() as u128)
+            .saturating_mul(u128::from(self.seeds));
+        crate::config::grid::check_trial_count("compare.seeds", self.seeds, trials)?;
         if self.stimulation_s.is_empty() {
             return Err(bad("stimulation_s", "[]".into(), "needs at least one time"));
         }

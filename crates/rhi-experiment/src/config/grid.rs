@@ -35,6 +35,28 @@ pub fn check_distance_cm(key: &str, distance_cm: f64) -> Result<(), SimError> {
     }
 }
 
+/// Checks the trials of a study against [`rhi_core::limits::MAX_TRIALS`] before any
+/// condition is built (`rhi sweep` with `seeds = 1000000000000` used to abort the process
+/// while listing them).
+///
+/// # Errors
+/// [`SimError::Config`] naming `key` (the seeds, the usual culprit) and stating the count
+/// and the limit.
+pub fn check_trial_count(key: &str, seeds: u64, trials: u128) -> Result<(), SimError> {
+    let limit = rhi_core::limits::MAX_TRIALS;
+    if trials <= u128::from(limit) {
+        return Ok(());
+    }
+    Err(SimError::Config {
+        key: key.to_owned(),
+        value: seeds.to_string(),
+        reason: format!(
+            "the study would run {trials} trials, more than rhi's limit of {limit} \
+             (rhi_core::limits::MAX_TRIALS); split it into several studies"
+        ),
+    })
+}
+
 /// One condition of the experiment: one trial is run per condition.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Condition {
@@ -83,7 +105,9 @@ pub struct Grid {
     pub synchrony: Vec<Synchrony>,
     /// Visuo-tactile readings. Default the paper's (`likelihood`).
     pub variants: Vec<VisuoTactile>,
-    /// Seeds per combination. Default 10.
+    /// Seeds per combination. Default 10. The grid's trials in all (every list's length,
+    /// the parameter sets and the seeds multiplied) may be at most
+    /// [`rhi_core::limits::MAX_TRIALS`] (one million).
     pub seeds: u64,
     /// First seed. Default 1.
     pub first_seed: u64,
@@ -156,6 +180,7 @@ impl Grid {
         for &d in &self.distances_cm {
             check_distance_cm("grid.distances_cm", d)?;
         }
+        check_trial_count("grid.seeds", self.seeds, self.trial_count())?;
         let mut seen: Vec<rhi_core::fe::Param> = Vec::new();
         for (key, values) in &self.params {
             let name = parameter_name(key)?;
@@ -184,6 +209,26 @@ impl Grid {
             }
         }
         Ok(())
+    }
+
+    /// The number of trials (conditions) of the grid: the product of its lists' lengths,
+    /// the number of parameter sets and the seeds, computed without overflow (and
+    /// without building the conditions).
+    pub fn trial_count(&self) -> u128 {
+        let param_sets = self
+            .params
+            .values()
+            .fold(1u128, |acc, v| acc.saturating_mul(v.len().max(1) as u128));
+        [
+            self.distances_cm.len(),
+            self.sides.len(),
+            self.modalities.len(),
+            self.synchrony.len(),
+            self.variants.len(),
+        ]
+        .iter()
+        .fold(param_sets, |acc, &len| acc.saturating_mul(len as u128))
+        .saturating_mul(u128::from(self.seeds))
     }
 
     /// Every combination of the swept parameters' values ([`Grid::params`]), in key order

@@ -75,6 +75,16 @@ impl ExperimentConfig {
     /// The first invalid value, naming its key.
     pub fn validate(&self) -> Result<(), SimError> {
         self.check_per_trial_keys()?;
+        // The world's own values first, named with their `world.` key: the estimator's
+        // period below is checked against the world's sensor rate.
+        self.world.validate().map_err(|e| match e {
+            SimError::Config { key, value, reason } => SimError::Config {
+                key: format!("world.{key}"),
+                value,
+                reason,
+            },
+            other => other,
+        })?;
         self.estimator.validate().map_err(|e| SimError::Config {
             key: "estimator".to_owned(),
             value: String::new(),
@@ -94,6 +104,7 @@ impl ExperimentConfig {
         self.trial.validate()?;
         self.grid.validate()?;
         self.compare.validate()?;
+        self.check_trial_ticks()?;
         for (key, values) in &self.grid.params {
             for &value in values {
                 for &variant in &self.grid.variants {
@@ -106,6 +117,44 @@ impl ExperimentConfig {
                             reason: e.to_string(),
                         })?;
                 }
+            }
+        }
+        Ok(())
+    }
+
+    /// The sensor ticks of the longest trial (`rhi sweep`'s and `rhi compare`'s) against
+    /// [`rhi_core::limits::MAX_TRIAL_TICKS`].
+    ///
+    /// # Errors
+    /// [`SimError::Config`] naming `trial.duration_s` or `compare.stimulation_s`, stating
+    /// the ticks and the limit.
+    fn check_trial_ticks(&self) -> Result<(), SimError> {
+        let most = rhi_core::limits::MAX_TRIAL_TICKS;
+        let rate = self.world.sensor_rate_hz;
+        let longest_compare = self.compare.times().last().copied().unwrap_or(0.0);
+        for (key, value, seconds) in [
+            (
+                "trial.duration_s",
+                self.trial.duration_s,
+                self.trial.duration_s,
+            ),
+            (
+                "compare.stimulation_s",
+                longest_compare,
+                self.trial.settle_s + longest_compare,
+            ),
+        ] {
+            let ticks = (seconds * rate).ceil();
+            if ticks > most as f64 {
+                return Err(SimError::Config {
+                    key: key.to_owned(),
+                    value: value.to_string(),
+                    reason: format!(
+                        "a trial of {seconds} s at world.sensor_rate_hz = {rate} would have \
+                         {ticks} ticks, more than rhi's limit of {most} \
+                         (rhi_core::limits::MAX_TRIAL_TICKS)"
+                    ),
+                });
             }
         }
         Ok(())

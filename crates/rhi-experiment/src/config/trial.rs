@@ -7,7 +7,8 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct TrialConfig {
-    /// Whole trial length, s, settle phase included. Default 12 (the paper's figure).
+    /// Whole trial length, s, settle phase included. Default 12 (the paper's figure). At
+    /// most 3600 s and [`rhi_core::limits::MAX_TRIAL_TICKS`] sensor ticks.
     pub duration_s: f64,
     /// Settle phase without touch at the start of the trial, s; the estimator uses
     /// proprioception only, so that every condition starts its stimulation from the same

@@ -151,7 +151,11 @@ impl PyLab {
         let modality = strings(&mut lists, "modality")?;
         let synchrony = strings(&mut lists, "synchrony")?;
         let variant = strings(&mut lists, "variant")?;
-        let seed: Option<Vec<u64>> = lists.remove("seed").map(|v| v.extract()).transpose()?;
+        let seed: Option<Vec<u64>> = lists
+            .remove("seed")
+            .map(|v| v.extract::<Vec<conv::Seed>>())
+            .transpose()?
+            .map(|s| s.into_iter().map(|s| s.0).collect());
         // Every other column is a model parameter (NaN = not overridden).
         let mut params: Vec<(String, Vec<f64>)> = Vec::new();
         let mut names: Vec<Param> = Vec::new();
@@ -237,7 +241,7 @@ impl PyLab {
         modality: &str,
         synchrony: &str,
         variant: Option<&str>,
-        seed: u64,
+        #[pyo3(from_py_with = conv::seed)] seed: u64,
         record: bool,
         mcap: Option<PathBuf>,
     ) -> PyResult<(Bound<'py, PyDict>, Option<Bound<'py, PyDict>>)> {
@@ -324,7 +328,7 @@ impl PyLab {
     fn replicate<'py>(
         &self,
         py: Python<'py>,
-        seeds: Option<u64>,
+        #[pyo3(from_py_with = conv::optional_seeds)] seeds: Option<u64>,
         out: Option<PathBuf>,
     ) -> RhiResult<(Bound<'py, PyDict>, Bound<'py, PyDict>, Bound<'py, PyDict>)> {
         let lab = match seeds {
@@ -406,7 +410,7 @@ impl PyLab {
         modality: &str,
         synchrony: &str,
         variant: Option<&str>,
-        seed: u64,
+        #[pyo3(from_py_with = conv::seed)] seed: u64,
         repeats: usize,
     ) -> PyResult<f64> {
         let c = self.condition(distance_cm, side, modality, synchrony, variant, seed)?;

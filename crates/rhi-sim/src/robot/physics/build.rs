@@ -61,7 +61,7 @@ impl RobotPhysics {
 }
 
 /// Rejects options rapier cannot run with; errors name the key `physics.<field>`.
-fn check_options(options: &PhysicsOptions) -> Result<(), SimError> {
+pub(super) fn check_options(options: &PhysicsOptions) -> Result<(), SimError> {
     let bad = |key: &str, value: f64, reason: &str| SimError::Config {
         key: format!("physics.{key}"),
         value: value.to_string(),

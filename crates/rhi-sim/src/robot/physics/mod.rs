@@ -102,6 +102,16 @@ pub struct PhysicsOptions {
     pub solver_iterations: usize,
 }
 
+impl PhysicsOptions {
+    /// Checks the options rapier cannot run with.
+    ///
+    /// # Errors
+    /// [`SimError::Config`] naming the key `physics.<field>`.
+    pub fn validate(&self) -> Result<(), SimError> {
+        build::check_options(self)
+    }
+}
+
 impl Default for PhysicsOptions {
     fn default() -> Self {
         Self {

@@ -150,7 +150,11 @@ pub(super) fn locate_xml_problem(text: &str) -> Option<(String, String)> {
                 .collect();
             let after = 1 + name.len();
             let (attrs, end) = tag_attributes(&rest[after..]);
-            let tag_body = &rest[after..after + end.saturating_sub(1)];
+            // `end` is one past the tag's `>`, or the end of the text when the tag is
+            // never closed: strip the `>` only if there is one (slicing one byte before
+            // the end could cut a multi-byte character; found by the URDF fuzz test).
+            let tail = &rest[after..after + end];
+            let tag_body = tail.strip_suffix('>').unwrap_or(tail);
             if !tag_body.trim_end().ends_with('/') {
                 open.push((name, attrs.get("name").cloned(), line_of(start)));
             }

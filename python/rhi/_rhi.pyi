@@ -13,6 +13,7 @@ __all__ = [
     "_lab_from_state",
     "BodyEstimator",
     "BusyError",
+    "ResourceError",
     "CausalInference",
     "ConfigError",
     "GaussianProcess",

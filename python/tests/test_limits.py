@@ -116,7 +116,7 @@ def test_a_negative_or_too_large_seed_is_a_config_error_naming_the_seed() -> Non
     calls = {
         "run_trial": lambda s: lab.run_trial(15.0, seed=s),
         "rhi.run_trial": lambda s: rhi.run_trial(15.0, seed=s, lab=lab),
-        "run_conditions": lambda s: lab.run_conditions({"distance_cm": [15.0], "seed": [1, s]}),
+        "run_conditions": lambda s: lab.run_conditions({"distance_cm": [15.0, 15.0], "seed": [1, s]}),
         "World": lambda s: rhi.World(seed=s),
         "simulate_trial": lambda s: rhi.bci.CausalInference().simulate_trial(
             "selection", 0.0, 15.0, 3, seed=s

@@ -140,10 +140,10 @@ def test_errors_of_the_gaussian_process():
         gp.predict(X)
     with pytest.raises(rhi.ConfigError, match="mean"):
         rhi.GaussianProcess(length_scales=ls, signal_variance=1.0, noise_variance=1e-3, mean="constant")
-    # A zero noise variance is not a valid hyperparameter.
-    zero_noise = rhi.GaussianProcess(length_scales=ls, signal_variance=1.0, noise_variance=0.0)
+    # A zero noise variance is not a valid hyperparameter: refused at construction
+    # (issue 13), not at the first fit.
     with pytest.raises(rhi.ConfigError, match="noise_variance"):
-        zero_noise.fit(X, Y)
+        rhi.GaussianProcess(length_scales=ls, signal_variance=1.0, noise_variance=0.0)
     with pytest.raises(rhi.ShapeError, match="length_scales"):
         rhi.GaussianProcess(length_scales=[1.0, 1.0], signal_variance=1.0, noise_variance=1e-3).fit(X, Y)
     # K overflows to infinity: not positive definite at any jitter. A NumericalError (an

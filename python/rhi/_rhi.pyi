@@ -13,6 +13,7 @@ __all__ = [
     "_lab_from_state",
     "BodyEstimator",
     "BusyError",
+    "ResourceError",
     "CausalInference",
     "ConfigError",
     "GaussianProcess",
@@ -71,6 +72,9 @@ class LogError(RhiError, OSError):
 
 class BusyError(RhiError, RuntimeError):
     """The object is in use by a call in another thread; wait for it or use another object."""
+
+class ResourceError(RhiError, MemoryError):
+    """A request above a limit of rhi (rhi_core::limits), refused before allocating."""
 
 @final
 class GaussianProcess:

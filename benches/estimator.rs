@@ -275,6 +275,31 @@ impl ForwardModel for Affine {
     }
 }
 
+/// The GP through its scalar reference path (no runtime dispatch, one pass per sum): the
+/// estimator step as it was before the dispatched prediction, for a side-by-side ratio.
+#[derive(Debug, Clone)]
+struct ReferenceGp(GaussianProcess);
+
+impl ForwardModel for ReferenceGp {
+    fn input_dim(&self) -> usize {
+        self.0.input_dim()
+    }
+    fn output_dim(&self) -> usize {
+        self.0.output_dim()
+    }
+    fn value(&self, x: &[f64], value: &mut [f64]) -> Result<(), CoreError> {
+        self.0.value(x, value)
+    }
+    fn value_and_jacobian(
+        &self,
+        x: &[f64],
+        value: &mut [f64],
+        jacobian: &mut [f64],
+    ) -> Result<(), CoreError> {
+        self.0.predict_jacobian_reference(x, value, jacobian)
+    }
+}
+
 /// The parts of an N = 46 step: the GP's mean and Jacobian alone, and a step over an
 /// affine model (the estimator's own arithmetic, touch likelihood included).
 fn parts(c: &mut Criterion) {
@@ -291,6 +316,20 @@ fn parts(c: &mut Criterion) {
                 .unwrap_or_else(|e| panic!("{e}"));
             black_box((&value, &jacobian));
         })
+    });
+    group.bench_function("gp_value_and_jacobian_reference/46", |b| {
+        b.iter(|| {
+            gp.predict_jacobian_reference(black_box(&Q0), &mut value, &mut jacobian)
+                .unwrap_or_else(|e| panic!("{e}"));
+            black_box((&value, &jacobian));
+        })
+    });
+    // The whole likelihood step at N = 46 with the GP's scalar reference path.
+    let reference = case(46, VisuoTactile::Likelihood);
+    let model = ReferenceGp(reference.estimator.model().clone());
+    let mut estimator = warmed_up(config(VisuoTactile::Likelihood), model, &reference.cycle);
+    group.bench_function("step_reference_gp/likelihood/46", |b| {
+        bench_steps(b, &mut estimator, &reference.cycle)
     });
     let mut hand = [0.0; O];
     Affine

@@ -58,6 +58,14 @@ fn predict(c: &mut Criterion) {
             black_box((&mean, &jac));
         })
     });
+    // The scalar reference path (baseline x86-64, one pass per sum), side by side.
+    group.bench_function(BenchmarkId::new("reference", 46), |b| {
+        b.iter(|| {
+            gp.predict_jacobian_reference(black_box(&query), &mut mean, &mut jac)
+                .unwrap_or_else(|e| panic!("{e}"));
+            black_box((&mean, &jac));
+        })
+    });
     group.finish();
 }
 

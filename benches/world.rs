@@ -35,6 +35,13 @@ fn bench_world(c: &mut Criterion) {
         |b| b.iter(|| black_box(world.tick().unwrap())),
     );
 
+    // The same tick casting every ray (the skin's culling off): the cost before it.
+    let mut every = stroking_world();
+    every.skin_mut().set_ray_culling(false);
+    c.bench_function("world tick, every ray cast (no culling)", |b| {
+        b.iter(|| black_box(every.tick().unwrap()))
+    });
+
     let mut idle = World::new(WorldConfig {
         experimenter: ExperimenterConfig {
             stroking: false,
@@ -76,6 +83,17 @@ fn bench_world(c: &mut Criterion) {
             skin.sample(&world.physics().world().query_pipeline(), &forearm, 0.005)
                 .unwrap();
             black_box(skin.proximity()[0])
+        })
+    });
+
+    let mut every_skin = skin.clone();
+    every_skin.set_ray_culling(false);
+    c.bench_function("skin sample, every ray cast (no culling)", |b| {
+        b.iter(|| {
+            every_skin
+                .sample(&world.physics().world().query_pipeline(), &forearm, 0.005)
+                .unwrap();
+            black_box(every_skin.proximity()[0])
         })
     });
 

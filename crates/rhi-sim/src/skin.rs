@@ -9,7 +9,10 @@
 //!
 //! 1. casts a rapier ray from every cell along its normal against the world's colliders,
 //!    except the arm's own (they carry [`ARM_COLLISION_GROUP`], which the skin's query
-//!    filter excludes), up to [`SkinConfig::range_m`];
+//!    filter excludes), up to [`SkinConfig::range_m`]; a ray whose segment misses the
+//!    (slightly widened) bounding box of every collider it may hit is not cast, since it
+//!    could hit nothing: with the brush away from the forearm no ray is cast at all, and
+//!    the readings are exactly those of casting every ray;
 //! 2. maps the distance `d` to a raw proximity `exp(−d/d0)` ([`proximity_from_distance`]):
 //!    1 at contact, 0.7 at `d0·ln(1/0.7)` ≈ 3.6 mm, 0.05 at 3 cm for the default
 //!    d0 = 1 cm, and 0 beyond the range (nothing in sight);
@@ -136,6 +139,75 @@ pub struct Skin {
     cells: Vec<SkinCell>,
     raw: Vec<f64>,
     filtered: Vec<f64>,
+    /// The boxes of the colliders the rays may hit, rebuilt at every sample (kept to reuse
+    /// the allocation).
+    candidates: Vec<CandidateBox>,
+    /// The box around every cell's ray segment, link frame.
+    reach: CandidateBox,
+    /// Whether rays that can hit nothing are skipped (default on; off casts every ray).
+    culling: bool,
+    /// Rays cast at the last sample.
+    rays_cast: usize,
+}
+
+/// Margin added on every side of a collider's bounding box before the rays are tested
+/// against it, m: far above the rounding of the f32 ray cast (≈ 1e-7 m at 1 m), far below
+/// the skin's range, so that the test never culls a ray that hits the collider.
+pub const CULL_MARGIN_M: f64 = 1e-3;
+
+/// A collider's world-space bounding box widened by [`CULL_MARGIN_M`], in f64.
+///
+/// A ray that hits a shape within its range hits it at a point of the shape, which lies in
+/// the shape's bounding box; a ray whose segment `[0, range]` misses the widened box can
+/// therefore hit nothing, and its cast is skipped. The test is conservative (a segment that
+/// only grazes the margin is still cast), so the skin's readings are exactly those of
+/// casting every ray.
+#[derive(Debug, Clone, Copy)]
+struct CandidateBox {
+    lo: [f64; 3],
+    hi: [f64; 3],
+}
+
+impl CandidateBox {
+    fn new(aabb: &rapier3d::parry::bounding_volume::Aabb) -> Self {
+        let (a, b) = (aabb.mins, aabb.maxs);
+        Self {
+            lo: [a.x, a.y, a.z].map(|v| f64::from(v) - CULL_MARGIN_M),
+            hi: [b.x, b.y, b.z].map(|v| f64::from(v) + CULL_MARGIN_M),
+        }
+    }
+
+    /// Whether the two boxes overlap (anything not finite counts as an overlap).
+    fn overlaps(&self, other: &CandidateBox) -> bool {
+        (0..3).all(|k| !(self.lo[k] > other.hi[k] || other.lo[k] > self.hi[k]))
+    }
+
+    /// Whether the segment `origin + t·dir`, t ∈ [0, t_max], meets the box (slab test).
+    /// Anything not finite counts as a meeting, so the ray is cast.
+    fn meets_segment(&self, origin: Vector, dir: Vector, t_max: f32) -> bool {
+        let o = [origin.x, origin.y, origin.z].map(f64::from);
+        let d = [dir.x, dir.y, dir.z].map(f64::from);
+        let (mut t0, mut t1) = (0.0_f64, f64::from(t_max));
+        for k in 0..3 {
+            if d[k] == 0.0 {
+                if o[k] < self.lo[k] || o[k] > self.hi[k] {
+                    return false;
+                }
+                continue;
+            }
+            let (a, b) = ((self.lo[k] - o[k]) / d[k], (self.hi[k] - o[k]) / d[k]);
+            let (near, far) = if a <= b { (a, b) } else { (b, a) };
+            if !(near.is_finite() && far.is_finite()) {
+                return true;
+            }
+            t0 = t0.max(near);
+            t1 = t1.min(far);
+            if t0 > t1 {
+                return false;
+            }
+        }
+        true
+    }
 }
 
 fn unit(v: [f64; 3], key: &str) -> Result<[f64; 3], SimError> {
@@ -245,12 +317,31 @@ impl Skin {
             }
         }
         let n = cells.len();
+        // The link-frame box around every cell's ray segment (position to position + range
+        // along the normal).
+        let mut reach = CandidateBox {
+            lo: [f64::INFINITY; 3],
+            hi: [f64::NEG_INFINITY; 3],
+        };
+        for cell in &cells {
+            for t in [0.0, config.range_m] {
+                for k in 0..3 {
+                    let v = cell.position_m[k] + t * cell.normal[k];
+                    reach.lo[k] = reach.lo[k].min(v);
+                    reach.hi[k] = reach.hi[k].max(v);
+                }
+            }
+        }
         Ok(Self {
+            reach,
+            culling: true,
+            rays_cast: 0,
             config,
             patch,
             cells,
             raw: vec![0.0; n],
             filtered: vec![0.0; n],
+            candidates: Vec::new(),
         })
     }
 
@@ -267,6 +358,18 @@ impl Skin {
     /// The cells (positions and normals in the forearm link frame), ring by ring.
     pub fn cells(&self) -> &[SkinCell] {
         &self.cells
+    }
+
+    /// Whether [`Skin::sample`] skips the rays that can hit nothing (default true). With
+    /// false it casts every ray: the same readings, more slowly (the reference the culling
+    /// is tested and benchmarked against).
+    pub fn set_ray_culling(&mut self, on: bool) {
+        self.culling = on;
+    }
+
+    /// How many rays the last [`Skin::sample`] cast (the others could hit nothing).
+    pub fn rays_cast(&self) -> usize {
+        self.rays_cast
     }
 
     /// Clears the filter state (all proximities 0).
@@ -288,6 +391,25 @@ impl Skin {
         check_positive("skin sample dt_s", dt_s)?;
         let query = query.with_filter(QueryFilter::default().groups(skin_query_groups()));
         let range = self.config.range_m as f32;
+        // The boxes of every collider the rays may hit, to cast only the rays that can hit one.
+        self.candidates.clear();
+        // The box around every cell's ray segment, in the world: a collider whose box does
+        // not overlap it can be hit by no ray.
+        let reach = self.reach_in_world(world_from_link);
+        for (handle, collider) in query.colliders.iter() {
+            if query.filter.test(query.bodies, handle, collider) {
+                let b = CandidateBox::new(&collider.compute_aabb());
+                if b.overlaps(&reach) {
+                    self.candidates.push(b);
+                }
+            }
+        }
+        self.rays_cast = 0;
+        if self.culling && self.candidates.is_empty() {
+            self.raw.fill(0.0);
+            self.filter(dt_s);
+            return Ok(());
+        }
         for (cell, raw) in self.cells.iter().zip(self.raw.iter_mut()) {
             let p = cell.position_m;
             let n = cell.normal;
@@ -298,11 +420,43 @@ impl Skin {
                 n[1] as f32,
                 n[2] as f32,
             ));
-            let hit = query.cast_ray(&Ray::new(origin, dir), range, true);
+            let seen = !self.culling
+                || self
+                    .candidates
+                    .iter()
+                    .any(|b| b.meets_segment(origin, dir, range));
+            let hit = if seen {
+                self.rays_cast += 1;
+                query.cast_ray(&Ray::new(origin, dir), range, true)
+            } else {
+                None
+            };
             *raw = proximity_from_distance(hit.map(|(_, toi)| f64::from(toi)), &self.config);
         }
         self.filter(dt_s);
         Ok(())
+    }
+
+    /// The box (widened by [`CULL_MARGIN_M`]) of the eight corners of the link-frame box
+    /// around every cell's ray segment, placed at `world_from_link`: it holds every ray
+    /// segment in the world, since the box is convex and the placement affine.
+    fn reach_in_world(&self, world_from_link: &Pose) -> CandidateBox {
+        let (lo, hi) = (self.reach.lo, self.reach.hi);
+        let mut out = CandidateBox {
+            lo: [f64::INFINITY; 3],
+            hi: [f64::NEG_INFINITY; 3],
+        };
+        for corner in 0..8 {
+            let c: [f64; 3] =
+                std::array::from_fn(|k| if corner >> k & 1 == 0 { lo[k] } else { hi[k] });
+            let w =
+                world_from_link.transform_point(Vector::new(c[0] as f32, c[1] as f32, c[2] as f32));
+            for (k, v) in [w.x, w.y, w.z].into_iter().enumerate() {
+                out.lo[k] = out.lo[k].min(f64::from(v) - CULL_MARGIN_M);
+                out.hi[k] = out.hi[k].max(f64::from(v) + CULL_MARGIN_M);
+            }
+        }
+        out
     }
 
     /// Advances the filter by `dt_s` towards the current raw readings, the exact solution of

@@ -404,6 +404,12 @@ impl World {
         &self.skin
     }
 
+    /// The skin, mutable (e.g. [`Skin::set_ray_culling`]). Its filter state is the
+    /// world's: resetting it mid-trial changes the stream.
+    pub fn skin_mut(&mut self) -> &mut Skin {
+        &mut self.skin
+    }
+
     /// The experimenter (schedule and stroke path).
     pub fn experimenter(&self) -> &Experimenter {
         &self.experimenter

@@ -6,12 +6,36 @@
 //! points per input dimension, on the dimension-major copy of X), then the kernel values
 //! (a vectorisable exp), then the sums over points as dot products with four partial sums.
 //! Each stage is a plain loop over contiguous memory, which the compiler vectorises.
+//!
+//! The single-point paths run under [`pulp::Arch::dispatch`]: pulp detects the CPU's vector
+//! extensions once at run time (AVX2 + FMA, or AVX-512 where pulp's `x86-v4` feature is on)
+//! and runs the inlined loops in a function compiled for them, so a portable binary (the
+//! release build targets baseline x86-64, SSE2 only) computes the kernel's exponentials and
+//! the dot products four doubles at a time. The arithmetic is the same operations in the
+//! same order on every path (no fused multiply-adds: Rust never contracts `a * b + c`), so
+//! every path returns the same bits as the baseline scalar reference
+//! ([`GaussianProcess::predict_jacobian_reference`]). The Jacobian's sums are accumulated
+//! in one pass over the training points (all D + 1 sums of an output at once, each with
+//! the four partial sums of [`dot`]) instead of one pass per sum, so that independent
+//! additions overlap instead of waiting on one another.
 
 use super::kernel::exp_nonpositive;
 use super::{GaussianProcess, check_finite, parallelism};
 use crate::CoreError;
 use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
 use faer::{Mat, MatRef};
+use pulp::{Arch, Simd, WithSimd};
+use std::sync::OnceLock;
+
+/// The CPU's vector extensions, detected once.
+fn arch() -> Arch {
+    static ARCH: OnceLock<Arch> = OnceLock::new();
+    *ARCH.get_or_init(Arch::new)
+}
+
+/// Input dimensions up to which the Jacobian's sums are fused into one pass (stack
+/// accumulators); larger inputs take the per-sum path.
+const FUSED_MAX_D: usize = 8;
 
 /// Training points per chunk: stack buffers of this size hold the kernel values.
 const CHUNK: usize = 64;
@@ -228,9 +252,30 @@ impl GaussianProcess {
         &self.alpha_sf2[o * self.n + start..o * self.n + start + m]
     }
 
-    /// m + k(x, X) α for a validated x.
-    #[inline(always)]
+    /// m + k(x, X) α for a validated x, on the CPU's widest vector extension.
     fn mean_into(&self, x: &[f64], mean_out: &mut [f64]) {
+        struct Op<'a> {
+            gp: &'a GaussianProcess,
+            x: &'a [f64],
+            mean_out: &'a mut [f64],
+        }
+        impl WithSimd for Op<'_> {
+            type Output = ();
+            #[inline(always)]
+            fn with_simd<S: Simd>(self, _simd: S) {
+                self.gp.mean_inline(self.x, self.mean_out);
+            }
+        }
+        arch().dispatch(Op {
+            gp: self,
+            x,
+            mean_out,
+        });
+    }
+
+    /// m + k(x, X) α for a validated x (inlined into the dispatched function).
+    #[inline(always)]
+    fn mean_inline(&self, x: &[f64], mean_out: &mut [f64]) {
         mean_out.copy_from_slice(&self.mean);
         let mut buf = [0.0; CHUNK];
         for start in (0..self.n).step_by(CHUNK) {
@@ -242,9 +287,119 @@ impl GaussianProcess {
         }
     }
 
-    /// Mean and Jacobian −Λ⁻¹ Σ_i k_i α_io (x − X_i) for a validated x.
-    #[inline(always)]
+    /// Mean and Jacobian for a validated x, on the CPU's widest vector extension, the sums
+    /// fused into one pass for D ≤ [`FUSED_MAX_D`].
     fn mean_jacobian_into(&self, x: &[f64], mean_out: &mut [f64], jac_out: &mut [f64]) {
+        struct Op<'a> {
+            gp: &'a GaussianProcess,
+            x: &'a [f64],
+            mean_out: &'a mut [f64],
+            jac_out: &'a mut [f64],
+        }
+        impl WithSimd for Op<'_> {
+            type Output = ();
+            #[inline(always)]
+            fn with_simd<S: Simd>(self, _simd: S) {
+                if self.gp.d <= FUSED_MAX_D {
+                    self.gp
+                        .mean_jacobian_fused(self.x, self.mean_out, self.jac_out);
+                } else {
+                    self.gp
+                        .mean_jacobian_per_sum(self.x, self.mean_out, self.jac_out);
+                }
+            }
+        }
+        arch().dispatch(Op {
+            gp: self,
+            x,
+            mean_out,
+            jac_out,
+        });
+    }
+
+    /// The scalar reference of [`GaussianProcess::predict_jacobian`]: the same validation,
+    /// then one pass over the training points per sum, compiled for the baseline target
+    /// (no runtime dispatch). Kept to test and benchmark the dispatched path against; it
+    /// returns the same bits.
+    #[doc(hidden)]
+    pub fn predict_jacobian_reference(
+        &self,
+        x: &[f64],
+        mean_out: &mut [f64],
+        jac_out: &mut [f64],
+    ) -> Result<(), CoreError> {
+        self.check_query(x)?;
+        Self::check_out("mean_out", mean_out.len(), self.o)?;
+        Self::check_out("jac_out (O·D)", jac_out.len(), self.o * self.d)?;
+        self.mean_jacobian_per_sum(x, mean_out, jac_out);
+        Ok(())
+    }
+
+    /// Mean and Jacobian as [`GaussianProcess::mean_jacobian_per_sum`], with the D + 1 sums
+    /// of each output accumulated in one pass over the training points: the same
+    /// operations, in the same order, on the same four partial sums per sum as [`dot`] and
+    /// [`dot_shifted`], so the same bits. Requires D ≤ [`FUSED_MAX_D`].
+    #[inline(always)]
+    fn mean_jacobian_fused(&self, x: &[f64], mean_out: &mut [f64], jac_out: &mut [f64]) {
+        let (n, d) = (self.n, self.d);
+        mean_out.copy_from_slice(&self.mean);
+        jac_out.fill(0.0);
+        let mut buf = [0.0; CHUNK];
+        for start in (0..n).step_by(CHUNK) {
+            let e = &mut buf[..CHUNK.min(n - start)];
+            self.kernel_chunk(x, start, e);
+            let e = &*e;
+            let m = e.len();
+            let blocks = m / 4;
+            let tail = 4 * blocks;
+            for (o, (mo, row)) in mean_out
+                .iter_mut()
+                .zip(jac_out.chunks_exact_mut(d))
+                .enumerate()
+            {
+                let a = self.alpha_chunk(o, start, m);
+                // acc[0]: Σ e a; acc[1 + k]: Σ e a (x_k − X_k).
+                let mut acc = [[0.0_f64; 4]; FUSED_MAX_D + 1];
+                for b in 0..blocks {
+                    let i = 4 * b;
+                    let w: [f64; 4] = std::array::from_fn(|l| e[i + l] * a[i + l]);
+                    for l in 0..4 {
+                        acc[0][l] += w[l];
+                    }
+                    for (k, &q) in x.iter().enumerate() {
+                        let xs = &self.inputs.dims[k * n + start + i..k * n + start + i + 4];
+                        for l in 0..4 {
+                            acc[1 + k][l] += w[l] * (q - xs[l]);
+                        }
+                    }
+                }
+                let reduce =
+                    |acc: &[f64; 4], tail: f64| (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail;
+                let tail_mean: f64 = e[tail..].iter().zip(&a[tail..]).map(|(x, y)| x * y).sum();
+                *mo += reduce(&acc[0], tail_mean);
+                for (k, (j, &q)) in row.iter_mut().zip(x).enumerate() {
+                    let xs = &self.inputs.dims[k * n + start..k * n + start + m];
+                    let tail_k: f64 = e[tail..]
+                        .iter()
+                        .zip(&a[tail..])
+                        .zip(&xs[tail..])
+                        .map(|((x, y), z)| x * y * (q - z))
+                        .sum();
+                    *j += reduce(&acc[1 + k], tail_k);
+                }
+            }
+        }
+        for row in jac_out.chunks_exact_mut(d) {
+            for (j, &il) in row.iter_mut().zip(&self.inv_l2) {
+                *j *= -il;
+            }
+        }
+    }
+
+    /// Mean and Jacobian −Λ⁻¹ Σ_i k_i α_io (x − X_i) for a validated x, one pass over the
+    /// training points per sum.
+    #[inline(always)]
+    fn mean_jacobian_per_sum(&self, x: &[f64], mean_out: &mut [f64], jac_out: &mut [f64]) {
         let (n, d) = (self.n, self.d);
         mean_out.copy_from_slice(&self.mean);
         jac_out.fill(0.0);

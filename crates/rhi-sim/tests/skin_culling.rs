@@ -44,7 +44,7 @@ fn culled_samples_equal_casting_every_ray_around_the_forearm() {
     );
     let (brush, _) = world.insert(
         RigidBodyBuilder::kinematic_position_based(),
-        ColliderBuilder::ball(0.01),
+        ColliderBuilder::ball(0.03),
     );
     let mut culled = Skin::new(SkinConfig::default(), patch).unwrap();
     let mut every = culled.clone();
@@ -53,12 +53,21 @@ fn culled_samples_equal_casting_every_ray_around_the_forearm() {
     let (mut hits, mut skipped, mut none_cast) = (0, 0, 0);
     let pose = Pose::IDENTITY;
     for i in 0..600 {
-        // Around the forearm out to beyond the range (0.06 + 0.10 m), along and past it.
-        let p = [
-            0.4 * (rng.random::<f64>() - 0.5),
-            0.6 * (rng.random::<f64>() - 0.5),
-            0.4 * (rng.random::<f64>() - 0.5),
-        ];
+        // Over the skin's side of the forearm out to beyond the range (0.06 + 0.10 m),
+        // along it and past its ends; one position in four anywhere around it.
+        let p = if i % 4 == 0 {
+            [
+                0.4 * (rng.random::<f64>() - 0.5),
+                0.6 * (rng.random::<f64>() - 0.5),
+                0.4 * (rng.random::<f64>() - 0.5),
+            ]
+        } else {
+            [
+                0.16 * (rng.random::<f64>() - 0.5),
+                0.5 * (rng.random::<f64>() - 0.5),
+                0.05 + 0.15 * rng.random::<f64>(),
+            ]
+        };
         world.bodies[brush].set_position(
             Pose::from_translation(Vector::new(p[0] as f32, p[1] as f32, p[2] as f32)),
             true,
@@ -84,7 +93,7 @@ fn culled_samples_equal_casting_every_ray_around_the_forearm() {
         none_cast += usize::from(culled.rays_cast() == 0);
     }
     assert!(
-        hits > 1000,
+        hits > 300,
         "too few rays hit anything ({hits}): the test would be vacuous"
     );
     assert!(
@@ -106,7 +115,7 @@ fn a_stroking_trial_reads_the_same_with_and_without_culling() {
     let mut culled = World::new(config.clone()).unwrap();
     let mut every = World::new(config).unwrap();
     every.skin_mut().set_ray_culling(false);
-    let (mut touched, mut idle_without_casts) = (0, 0);
+    let (mut touched, mut cast_culled, mut cast_every) = (0, 0, 0);
     for _ in 0..80 {
         let (a, b) = (culled.tick().unwrap(), every.tick().unwrap());
         assert_eq!(
@@ -117,8 +126,13 @@ fn a_stroking_trial_reads_the_same_with_and_without_culling() {
         );
         assert_eq!(a, b);
         touched += usize::from(a.sensations.touch == 1.0);
-        idle_without_casts += usize::from(culled.skin().rays_cast() == 0);
+        cast_culled += culled.skin().rays_cast();
+        cast_every += every.skin().rays_cast();
     }
     assert!(touched > 5, "the brush never touched ({touched} ticks)");
-    assert!(idle_without_casts > 5, "no tick ended without a cast");
+    assert_eq!(cast_every, 117 * 80);
+    assert!(
+        cast_culled < cast_every / 2,
+        "the culling cast {cast_culled} of {cast_every} rays"
+    );
 }

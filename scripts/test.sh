@@ -31,7 +31,9 @@ step "stub check (mypy.stubtest)"
 
 step "pytest"
 set +e
-.venv/bin/python -m pytest -q --durations=12 python/tests
+# -rs lists every skipped test and its reason; under CI=true a skip fails instead
+# (python/tests/conftest.py): a check whose data or package is missing does not pass.
+.venv/bin/python -m pytest -q -rs --durations=12 python/tests
 status=$?
 set -e
 printf '\n==> [%4ds] done (pytest exit %d)\n' "$((SECONDS - START))" "$status"

@@ -6,12 +6,17 @@
 //! (posterior of a common cause near 0.5 on average), so the per-trial drifts there are
 //! bimodal; prediction-error fusion gives a graded drift whose per-trial distribution
 //! stays unimodal. Bimodality is judged by the usual criterion BC > 5/9 (the value of a
-//! uniform distribution; Pfister et al. 2013), not by numbers of an earlier run.
+//! uniform distribution; Pfister et al. 2013), not by numbers of an earlier run, and with a
+//! margin for the sampling noise of a few dozen trials: the one-sided 95 % percentile
+//! bootstrap interval of the BC must lie wholly on its side of 5/9. A change that leaves
+//! the shape of the distributions alone (another skin threshold, another seed range) then
+//! cannot flip the judgement by moving a point estimate across 5/9.
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use rhi::core::bci::Readout;
 use rhi::core::fe::{Modality, VisuoTactile};
+use rhi::experiment::bimodality_coefficient;
 use rhi::experiment::{
     Account, CompareConfig, CompareRow, Condition, ExperimentConfig, Lab, TrialOptions, compare,
     summarise_compare,
@@ -20,6 +25,67 @@ use rhi::sim::experimenter::Synchrony;
 use std::sync::OnceLock;
 
 const BIMODAL: f64 = 5.0 / 9.0;
+/// Bootstrap resamples per judgement.
+const RESAMPLES: usize = 2000;
+
+/// SplitMix64 (Steele, Lea & Flood 2014): a small seeded generator for the bootstrap's
+/// resampling indices, so the judgement is the same on every run.
+struct SplitMix64(u64);
+
+impl SplitMix64 {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    fn below(&mut self, n: usize) -> usize {
+        // Multiply-shift: uniform enough for n ≪ 2^32.
+        (((self.next() >> 32) * n as u64) >> 32) as usize
+    }
+}
+
+/// The 5th and 95th percentiles of the bimodality coefficient over bootstrap resamples (with
+/// replacement, the sample's size) of `values`: a one-sided 95 % interval either way.
+/// Resamples without spread (BC undefined) are left out.
+fn bc_interval(values: &[f64]) -> (f64, f64) {
+    let mut rng = SplitMix64(0x5EED);
+    let mut resample = vec![0.0; values.len()];
+    let mut bcs: Vec<f64> = (0..RESAMPLES)
+        .map(|_| {
+            for v in resample.iter_mut() {
+                *v = values[rng.below(values.len())];
+            }
+            bimodality_coefficient(&resample)
+        })
+        .filter(|bc| bc.is_finite())
+        .collect();
+    assert!(bcs.len() > RESAMPLES / 2, "too few resamples with spread");
+    bcs.sort_by(f64::total_cmp);
+    let at = |q: f64| bcs[((bcs.len() - 1) as f64 * q).round() as usize];
+    (at(0.05), at(0.95))
+}
+
+/// The trial drifts of one account in one condition.
+fn drifts(
+    account: Account,
+    distance_cm: f64,
+    synchrony: Synchrony,
+    stimulation_s: f64,
+) -> Vec<f64> {
+    rows()
+        .iter()
+        .filter(|r| {
+            r.account == account
+                && r.distance_cm == distance_cm
+                && r.synchrony == synchrony
+                && r.stimulation_s == stimulation_s
+        })
+        .map(|r| r.drift_cm)
+        .collect()
+}
 
 fn lab() -> &'static Lab {
     static LAB: OnceLock<Lab> = OnceLock::new();
@@ -44,6 +110,24 @@ fn rows() -> &'static [CompareRow] {
 #[test]
 fn selection_is_bimodal_where_undecided_and_fusion_stays_unimodal() {
     let summaries = summarise_compare(rows());
+    for s in &summaries {
+        let (low, high) = bc_interval(&drifts(
+            s.account,
+            s.distance_cm,
+            s.synchrony,
+            s.stimulation_s,
+        ));
+        eprintln!(
+            "{:?} {} cm {:?} {} s: P {:.2}, BC {:.3} [{low:.3}, {high:.3}], intermediate {:.2}",
+            s.account,
+            s.distance_cm,
+            s.synchrony,
+            s.stimulation_s,
+            s.posterior_mean,
+            s.bimodality,
+            s.intermediate_fraction
+        );
+    }
     let selection = Account::CausalInference(Readout::Selection);
     let undecided: Vec<_> = summaries
         .iter()
@@ -59,9 +143,16 @@ fn selection_is_bimodal_where_undecided_and_fusion_stays_unimodal() {
             .collect::<Vec<_>>()
     );
     for u in &undecided {
+        let (low, _) = bc_interval(&drifts(
+            u.account,
+            u.distance_cm,
+            u.synchrony,
+            u.stimulation_s,
+        ));
         assert!(
-            u.bimodality > BIMODAL,
-            "selection at {} cm, {} s (P = {:.2}): BC {:.3} should exceed 5/9",
+            low > BIMODAL,
+            "selection at {} cm, {} s (P = {:.2}): BC {:.3}, its bootstrap 5th percentile \
+             {low:.3} should exceed 5/9",
             u.distance_cm,
             u.stimulation_s,
             u.posterior_mean,
@@ -83,9 +174,16 @@ fn selection_is_bimodal_where_undecided_and_fusion_stays_unimodal() {
                         && s.stimulation_s == u.stimulation_s
                 })
                 .expect("the same condition for the free-energy estimator");
+            let (_, high) = bc_interval(&drifts(
+                fe.account,
+                fe.distance_cm,
+                fe.synchrony,
+                fe.stimulation_s,
+            ));
             assert!(
-                fe.bimodality < BIMODAL,
-                "{variant:?} at {} cm: BC {:.3} should stay below 5/9",
+                high < BIMODAL,
+                "{variant:?} at {} cm: BC {:.3}, its bootstrap 95th percentile {high:.3} \
+                 should stay below 5/9",
                 fe.distance_cm,
                 fe.bimodality
             );
@@ -99,6 +197,11 @@ fn selection_is_bimodal_where_undecided_and_fusion_stays_unimodal() {
     }
     // Everywhere, not only where the observer is undecided, the fusion drift is unimodal
     // and graded: synchronous drift positive and below the capture of the rubber hand.
+    // Here the point estimate is judged: with 24 trials per condition a near-normal sample's
+    // bootstrap 95th percentile of BC lies around 0.50–0.56 (measured: 0.562 for gated fusion
+    // at 15 cm, 7 s; up to 0.68 for the asynchronous conditions, whose drift is ≈ 0), so
+    // the interval judgement is kept for the undecided conditions above, where the two
+    // accounts' predictions part.
     for s in summaries
         .iter()
         .filter(|s| matches!(s.account, Account::FreeEnergy(_)))

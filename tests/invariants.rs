@@ -6,11 +6,17 @@
 //! earlier run of this code.
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(clippy::needless_range_loop)]
 
-use rhi::core::fe::{Modality, VisuoTactile};
+#[path = "../crates/rhi-core/tests/fe_support/root.rs"]
+mod root;
+
+use rhi::core::fe::{Estimator, EstimatorConfig, Modality, Sensations, VisuoTactile};
+use rhi::core::gp::GaussianProcess;
 use rhi::experiment::{Condition, ExperimentConfig, Lab, TrialOptions, TrialRow, sweep};
 use rhi::sim::experimenter::Synchrony;
 use rhi::sim::fake_arm::Side;
+use rhi::sim::world::World;
 use std::sync::OnceLock;
 
 const SEEDS: u64 = 5;
@@ -63,6 +69,156 @@ fn mean_drift(distance_cm: f64, m: Modality, s: Synchrony, v: VisuoTactile) -> f
     mean(&rows(lab(), distance_cm, m, s, v))
 }
 
+/// o_v of the fake arm of a condition, without pixel noise: its end-effector projected by
+/// the world's camera, normalised image units.
+fn seen_touch(c: &Condition) -> [f64; 2] {
+    let world = World::new(lab().world_config(c)).unwrap();
+    let p = world.camera().project(world.fake_arm().end_effector());
+    assert!(p.visible.is_visible(), "{c:?}: the fake hand is not seen");
+    p.normalised
+}
+
+/// g_v(x̂) and the paper's likelihood g_t = a1·exp(−b1·‖g_v(x̂) − o_v‖²)·a2·exp(−b2·δ²) of a
+/// felt touch (s_t = 1), from SPEC.md §1.
+fn touch_likelihood(
+    config: &EstimatorConfig,
+    gv: &GaussianProcess,
+    x: &[f64],
+    o_v: [f64; 2],
+    delta_s: f64,
+) -> ([f64; 2], f64) {
+    let mut g = [0.0; 2];
+    gv.predict(x, &mut g).unwrap();
+    let d2 = (g[0] - o_v[0]).powi(2) + (g[1] - o_v[1]).powi(2);
+    let g_t =
+        config.a1 * (-config.b1 * d2).exp() * config.a2 * (-config.b2 * delta_s * delta_s).exp();
+    (g, g_t)
+}
+
+/// F of SPEC.md §1 (the negative free energy, without its constant) of a constant
+/// stimulation (proprioception s_p, a touch felt and seen at o_v, synchrony δ) for belief
+/// x̂ and prior μ_x, written here from SPEC.md; for gated fusion the gate w is held at
+/// `gate` (the dynamics do not differentiate it; SPEC.md note 3).
+#[allow(clippy::too_many_arguments)]
+fn negative_free_energy(
+    config: &EstimatorConfig,
+    gv: &GaussianProcess,
+    x: &[f64],
+    prior: &[f64],
+    s_p: &[f64],
+    o_v: [f64; 2],
+    delta_s: f64,
+    gate: Option<f64>,
+) -> f64 {
+    let (g, g_t) = touch_likelihood(config, gv, x, o_v, delta_s);
+    let mut f = 0.0;
+    for d in 0..x.len() {
+        f -= (x[d] - prior[d]).powi(2) / (2.0 * config.sigma_x[d]);
+        f -= (s_p[d] - x[d]).powi(2) / (2.0 * config.sigma_p[d]);
+    }
+    match config.visuo_tactile {
+        VisuoTactile::Likelihood => f -= (1.0 - g_t).powi(2) / (2.0 * config.sigma_vt[0]),
+        VisuoTactile::GatedFusion => {
+            let w = gate.unwrap_or(g_t);
+            for o in 0..2 {
+                f -= w * (o_v[o] - g[o]).powi(2) / (2.0 * config.sigma_vt[o]);
+            }
+        }
+    }
+    f
+}
+
+/// Where a constant stimulation comes to rest by SPEC.md §1: μ_x = x̂ and ∂F/∂x̂ = 0 (for
+/// gated fusion with the gate at its value there), by Newton's method on central
+/// differences of [`negative_free_energy`], from s_p.
+fn rest_point(config: &EstimatorConfig, s_p: &[f64], o_v: [f64; 2], delta_s: f64) -> Vec<f64> {
+    let gv = lab().gp();
+    let gradient = |x: &[f64]| -> Vec<f64> {
+        let w = touch_likelihood(config, gv, x, o_v, delta_s).1;
+        let h = 1e-6;
+        (0..x.len())
+            .map(|d| {
+                let (mut plus, mut minus) = (x.to_vec(), x.to_vec());
+                plus[d] += h;
+                minus[d] -= h;
+                let f =
+                    |y: &[f64]| negative_free_energy(config, gv, y, x, s_p, o_v, delta_s, Some(w));
+                (f(&plus) - f(&minus)) / (2.0 * h)
+            })
+            .collect()
+    };
+    // The GP's finite differences are good to about 1e-9: a residual of 1e-8 places the root
+    // within 1e-8 rad (the Hessian is of order 1/σ_p).
+    root::newton_root(gradient, s_p, 1e-8)
+}
+
+/// The estimator's end state after `seconds` of a constant stimulation, from rest at s_p.
+fn constant_stimulation_end(
+    config: &EstimatorConfig,
+    s_p: &[f64],
+    o_v: [f64; 2],
+    delta_s: f64,
+    seconds: f64,
+) -> Vec<f64> {
+    let s = Sensations {
+        joints_rad: s_p.to_vec(),
+        own_hand: None,
+        touch: 1.0,
+        seen_touch: Some(o_v),
+        synchrony_s: Some(delta_s),
+    };
+    let mut est = Estimator::new(config.clone(), lab().gp().clone(), s_p).unwrap();
+    est.equilibrate_error_units(&s).unwrap();
+    for _ in 0..(seconds / config.dt_s).round() as usize {
+        est.step(&s).unwrap();
+    }
+    est.state().belief().to_vec()
+}
+
+/// The drift at the rest point of a constant synchronous stimulation at distance `d`
+/// (δ = `delta_s`), cm: by the independent root of ∂F/∂x̂, checked against the estimator.
+fn rest_drift(v: VisuoTactile, distance_cm: f64, delta_s: f64) -> f64 {
+    let c = condition(distance_cm, Modality::Both, Synchrony::Synchronous, v, 1);
+    let mut config = lab().config().estimator_with(v, &c.params).unwrap();
+    config.modality = Modality::Both;
+    let world = World::new(lab().world_config(&c)).unwrap();
+    let s_p = world.home_x();
+    let o_v = seen_touch(&c);
+    let want = rest_point(&config, &s_p, o_v, delta_s);
+    let got = constant_stimulation_end(&config, &s_p, o_v, delta_s, 200.0);
+    let (want_cm, got_cm) = (
+        world.drift_cm(&want, &s_p).unwrap(),
+        world.drift_cm(&got, &s_p).unwrap(),
+    );
+    assert!(
+        (got_cm - want_cm).abs() < 1e-4 + 1e-3 * want_cm.abs(),
+        "{v:?} {distance_cm} cm δ {delta_s} s: the estimator rests at {got_cm} cm of drift, \
+         ∂F/∂x̂ = 0 at {want_cm} cm ({got:?} vs {want:?})"
+    );
+    want_cm
+}
+
+/// SPEC.md §1 with the world's g_v and fake arm: a constant synchronous stimulation (fixed
+/// s_p, o_v, touch and δ) brings the estimator to rest where ∂F/∂x̂ = 0, found by a root
+/// finder on the free energy, not by the Euler loop; and that rest point drifts toward the
+/// fake arm, less than the distance.
+#[test]
+fn constant_stimulation_rests_at_the_root_of_the_free_energy_gradient() {
+    for v in VARIANTS {
+        for d in [10.0, 15.0, 20.0] {
+            let drift = rest_drift(v, d, 0.05);
+            eprintln!(
+                "{v:?} {d} cm: rest drift {drift} cm (δ = 0.05 s), {} (δ = 0)",
+                rest_drift(v, d, 0.0)
+            );
+            assert!(
+                drift > 0.0 && drift < d,
+                "{v:?} {d} cm: rest drift {drift} cm"
+            );
+        }
+    }
+}
+
 #[test]
 fn invariant_1_convergence_without_touch() {
     for v in VARIANTS {
@@ -77,14 +233,20 @@ fn invariant_1_convergence_without_touch() {
     }
 }
 
+/// SPEC.md §5.2, with the bound the free energy implies: a trial's touches are brief and
+/// their synchrony δ ≥ 0, so its drift stays below the rest drift of a touch held for good
+/// at δ = 0 (the strongest constant pull, [`rest_drift`]), which is below the distance.
 #[test]
 fn invariant_2_direction_toward_the_fake_arm() {
     for v in VARIANTS {
         for d in [10.0, 15.0, 20.0] {
+            let strongest = rest_drift(v, d, 0.0);
+            assert!(strongest < d, "{v:?} {d} cm: rest drift {strongest} cm");
             for r in rows(lab(), d, Modality::Both, Synchrony::Synchronous, v) {
                 assert!(
-                    r.drift_cm > 0.0 && r.drift_cm < d,
-                    "{v:?} {d} cm seed {}: drift {} cm",
+                    r.drift_cm > 0.0 && r.drift_cm < strongest,
+                    "{v:?} {d} cm seed {}: drift {} cm (rest drift of a constant touch at \
+                     δ = 0: {strongest} cm)",
                     r.seed,
                     r.drift_cm
                 );
@@ -223,6 +385,51 @@ fn invariant_9_determinism_and_replay() {
             )
             .unwrap();
         assert_eq!(single.row, a[0]);
+    }
+}
+
+/// SPEC.md §4's drift of a trial is the world's drift of the trial's final belief from its
+/// final truth, and that is the horizontal displacement of the forward kinematics along the
+/// line from the real to the fake end-effector: computed here from the two end-effectors,
+/// without [`rhi::sim::fake_arm::FakeArm::drift_cm`] or its direction.
+#[test]
+fn trial_drift_is_the_displacement_of_the_hand_toward_the_fake_arm() {
+    for v in VARIANTS {
+        for side in [Side::Medial, Side::Lateral] {
+            let c = Condition {
+                side,
+                ..condition(15.0, Modality::Both, Synchrony::Synchronous, v, 1)
+            };
+            let outcome = lab().run_trial(&c, &TrialOptions::default()).unwrap();
+            let (belief, truth) = (&outcome.belief_rad, &outcome.x_true_rad);
+            let world = World::new(lab().world_config(&c)).unwrap();
+            assert_eq!(
+                outcome.row.drift_cm,
+                world.drift_cm(belief, truth).unwrap(),
+                "{v:?} {side:?}: the trial's drift is the world's"
+            );
+            let arm = world.arm();
+            let real = arm.end_effector_x(&world.home_x()).unwrap();
+            let fake = world.fake_arm().end_effector_m();
+            let toward = [fake[0] - real.x, fake[1] - real.y];
+            let apart_cm = 100.0 * toward[0].hypot(toward[1]);
+            assert!(
+                (apart_cm - 15.0).abs() < 1e-9,
+                "{side:?}: {apart_cm} cm apart"
+            );
+            let moved = arm.end_effector_x(belief).unwrap() - arm.end_effector_x(truth).unwrap();
+            let want =
+                (moved.x * toward[0] + moved.y * toward[1]) / toward[0].hypot(toward[1]) * 100.0;
+            assert!(
+                want > 0.05,
+                "{v:?} {side:?}: the hand moved {want} cm toward the fake arm"
+            );
+            assert!(
+                (outcome.row.drift_cm - want).abs() < 1e-9,
+                "{v:?} {side:?}: drift {} cm, kinematics {want} cm",
+                outcome.row.drift_cm
+            );
+        }
     }
 }
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import subprocess
 from functools import lru_cache
@@ -59,3 +60,37 @@ def rhi_binary() -> Path:
     if not path.is_file():
         pytest.fail(f"the rhi binary {path} was not built")
     return path
+
+
+def _ci() -> bool:
+    return os.environ.get("CI", "").lower() in {"1", "true", "yes"}
+
+
+def _skip_reason(report) -> str:
+    return report.longrepr[2] if isinstance(report.longrepr, tuple) else str(report.longrepr)
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    """Under CI=true a skipped test fails: the data or the package it needs is missing, and
+    a missing check must not pass silently (`scripts/test.sh` lists skips with `-rs`
+    otherwise). Skips decided by a platform condition (`skipif` marks) stay skips."""
+    outcome = yield
+    report = outcome.get_result()
+    if not (_ci() and report.skipped) or hasattr(report, "wasxfail"):
+        return
+    if any(mark.name == "skipif" for mark in item.iter_markers()):
+        return
+    report.outcome = "failed"
+    report.longrepr = f"skipped under CI=true, which fails instead: {_skip_reason(report)}"
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_make_collect_report(collector):
+    """A whole module skipped at import (`pytest.importorskip` of a test requirement) fails
+    under CI=true as well."""
+    outcome = yield
+    report = outcome.get_result()
+    if _ci() and report.skipped:
+        report.outcome = "failed"
+        report.longrepr = f"skipped under CI=true, which fails instead: {_skip_reason(report)}"

@@ -125,6 +125,34 @@ def test_run_equals_a_numpy_euler_integration_of_spec_section_1(models, variant)
     assert g_t.max() > 1e-3  # the touch term was really exercised
 
 
+@pytest.mark.parametrize("variant", ["likelihood", "gated_fusion"])
+def test_reference_with_distinct_variances_and_learning_rate(models, variant):
+    # The presets hold σ_x = σ_p = 1 and λ = 1, where swapping one variance for another (or
+    # dropping λ) changes nothing: here every σ and λ differ, per joint, so each enters the
+    # Euler integration where SPEC.md §1 puts it.
+    gp, ref = models
+    est = rhi.BodyEstimator(
+        model=gp,
+        initial_belief=[0.25, 1.0, -0.6],
+        b1=20.0,
+        a1=0.8,
+        visuo_tactile=variant,
+        sigma_x=[0.7, 1.3, 0.9],
+        sigma_p=[1.6, 0.5, 1.2],
+        sigma_vt=[1.7, 0.6],
+        **{"lambda": 0.4},
+    )
+    cfg = est.config
+    assert cfg["sigma_x"] == [0.7, 1.3, 0.9] and cfg["sigma_p"] == [1.6, 0.5, 1.2]
+    assert cfg["lambda"] == 0.4 and cfg["sigma_vt"] == [1.7, 0.6]
+    sens = stimulation(model=ref)
+    trace = est.run(sens)
+    want, g_t = reference_run(cfg, ref, [0.25, 1.0, -0.6], sens, variant)
+    np.testing.assert_allclose(trace["belief"], want, rtol=0, atol=1e-10)
+    np.testing.assert_allclose(trace["g_t"], g_t, rtol=0, atol=1e-10)
+    assert g_t.max() > 1e-3
+
+
 def test_step_by_step_equals_run(models):
     gp, ref = models
     sens = stimulation(T=40, model=ref)

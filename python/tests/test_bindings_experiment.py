@@ -187,6 +187,35 @@ def test_world_ticks_feed_the_estimator_and_its_learned_gv_sees_the_hand():
         rhi.World({"skin_colour": 1})
 
 
+def test_world_drift_has_the_sign_and_size_of_a_pan_rotation():
+    # SPEC.md §4: drift is the horizontal displacement of the estimated end-effector from
+    # the true one along the direction toward the fake arm, in cm. Turning the shoulder pan
+    # (a vertical axis through the upright base) by φ moves the hand on a circle about that
+    # axis: Δ = R_z(φ)(p − b) − (p − b), whatever the other joints do.
+    world = rhi.World(seed=3)
+    cfg = world.config
+    assert cfg["arm"]["base_rpy_rad"] == [0.0, 0.0, 0.0], "the test needs an upright base"
+    base = np.array(cfg["arm"]["base_xyz_m"])
+    truth = world.tick()["truth"]
+    p = truth["end_effector_m"]
+    toward = truth["fake_end_effector_m"] - p
+    toward[2] = 0.0
+    u = toward / np.linalg.norm(toward)
+    home = world.home_x()
+    for phi in (0.01, -0.02):
+        c, s = np.cos(phi), np.sin(phi)
+        r = p - base
+        moved = np.array([c * r[0] - s * r[1], s * r[0] + c * r[1], r[2]]) - r
+        want = 100.0 * moved @ u
+        got = world.drift_cm(home + np.array([phi, 0.0, 0.0]), home)
+        assert abs(want) > 0.1, want  # a few millimetres: a real displacement
+        # The true hand is the simulated one (within a fraction of a millimetre of the
+        # kinematics); the rotation turns that difference by φ only.
+        assert got == pytest.approx(want, rel=1e-3, abs=1e-4), (phi, got, want)
+        assert world.drift_cm(home, home + np.array([phi, 0.0, 0.0])) == pytest.approx(-got, rel=1e-12)
+    assert world.drift_cm(home, home) == 0.0
+
+
 def test_synchrony_short_names_are_serde_aliases_everywhere():
     # "sync"/"async" are accepted by the type itself, so a grid takes them too.
     lab = rhi.Lab({"trial": {"duration_s": 6.0}})

@@ -115,25 +115,99 @@ fn converges_within_5_s_from_equilibrated_error_units() {
     }
 }
 
-/// SPEC.md §5.1 literally, with the paper's values and every error unit starting at 0: it
-/// fails narrowly (|x̂ − x| = 0.0139 rad at 5 s; below 0.01 rad from 5.20 s on). Kept as
-/// the record of that finding; run with `--ignored`.
+/// One joint of the proprioceptive dynamics with σ_x = σ_p = λ = 1 as the exact linear
+/// recursion z_{k+1} = (I + Δt·A) z_k of z = (x̂, μ, e_x, e_p) − (s, s, 0, 0), written
+/// here without the estimator: the belief error |x̂ − s| after each of `steps` steps.
+fn linear_belief_errors(z0: [f64; 4], dt: f64, steps: usize) -> Vec<f64> {
+    let mut z = z0;
+    (0..steps)
+        .map(|_| {
+            let [x, mu, ex, ep] = z;
+            z = [
+                x + dt * (-ex + ep),
+                mu + dt * ex,
+                ex + dt * (x - mu - ex),
+                ep + dt * (-x - ep),
+            ];
+            z[0].abs()
+        })
+        .collect()
+}
+
+/// SPEC.md §5.1 literally, with the paper's values and every error unit starting at 0,
+/// fails narrowly (SPEC.md note 1): the belief is more than 0.01 rad off at 5 s and below
+/// it from 5.2 s on. This is why trials start the error units at their equilibrium
+/// (`converges_within_5_s_from_equilibrated_error_units`). The estimator follows the
+/// linear recursion, and both show the finding.
 #[test]
-#[ignore = "SPEC §5.1 with the paper's values and zero error units: 0.0139 rad at 5 s"]
-fn converges_within_5_s_from_zero_error_units() {
+fn from_zero_error_units_the_paper_values_need_5_2_s() {
     let start = offset(&Q_TRUE, 0.2);
     let mut est =
         Estimator::new(EstimatorConfig::paper(), PlanarArmCamera::default(), &start).unwrap();
     let trace = est
-        .run(&vec![Sensations::proprioceptive(&Q_TRUE); 100])
+        .run(&vec![Sensations::proprioceptive(&Q_TRUE); 110])
         .unwrap();
-    let belief = trace.belief().last().unwrap();
-    for d in 0..3 {
-        assert!(
-            (belief[d] - Q_TRUE[d]).abs() < 0.01,
-            "joint {d}: {belief:?}"
-        );
+    let linear = linear_belief_errors([0.2, 0.2, 0.0, 0.0], 0.05, 110);
+    for k in 0..110 {
+        let row = trace.belief().row(k).unwrap();
+        for d in 0..3 {
+            assert!(((row[d] - Q_TRUE[d]).abs() - linear[k]).abs() < 1e-13);
+        }
     }
+    // Step 99 ends at 5 s, step 103 at 5.2 s.
+    assert!(linear[99] > 0.01, "at 5 s: {}", linear[99]);
+    assert!(linear[99] < 0.02, "at 5 s: {}", linear[99]);
+    assert!(
+        linear[103..].iter().all(|&e| e < 0.01),
+        "from 5.2 s: {:?}",
+        &linear[103..]
+    );
+}
+
+/// The literal trajectory statement "the free energy decreases" does not hold along a run
+/// with fixed sensations (SPEC.md note 2): with the paper's values the proprioceptive
+/// dynamics are underdamped (the linear recursion's matrix I + Δt·A has complex
+/// eigenvalues), so −F oscillates as it decays. What does hold is tested in
+/// `free_energy_decreases_once_error_units_have_settled`.
+#[test]
+fn free_energy_oscillates_down_along_a_run_with_fixed_sensations() {
+    let arm = PlanarArmCamera::default();
+    let mut est = Estimator::new(EstimatorConfig::paper(), arm, &offset(&Q_TRUE, 0.2)).unwrap();
+    let trace = est
+        .run(&vec![Sensations::proprioceptive(&Q_TRUE); 400])
+        .unwrap();
+    let fe = trace.free_energy();
+    // −F of SPEC.md §1 from the state: Σ (x̂ − μ)²/2 + (s − x̂)²/2 (σ = 1).
+    for k in 0..fe.len() {
+        let (x, mu) = (
+            trace.belief().row(k).unwrap(),
+            trace.prior().row(k).unwrap(),
+        );
+        let want: f64 = (0..3)
+            .map(|d| 0.5 * (x[d] - mu[d]).powi(2) + 0.5 * (Q_TRUE[d] - x[d]).powi(2))
+            .sum();
+        assert!((fe[k] - want).abs() <= 1e-12 * want.max(1e-12), "step {k}");
+    }
+    let rises = (40..fe.len() - 1).filter(|&k| fe[k + 1] > fe[k]).count();
+    assert!(
+        rises > 0,
+        "−F fell monotonically: the dynamics are not underdamped"
+    );
+    // It decays nonetheless: four orders of magnitude over the 20 s.
+    assert!(
+        fe[fe.len() - 1] < 1e-4 * fe[0],
+        "{} -> {}",
+        fe[0],
+        fe[fe.len() - 1]
+    );
+    // Underdamped: the belief overshoots the sensation (its error changes sign) on the way.
+    let signed: Vec<f64> = (0..fe.len())
+        .map(|k| trace.belief().row(k).unwrap()[0] - Q_TRUE[0])
+        .collect();
+    assert!(
+        signed.windows(2).any(|w| w[0] > 0.0 && w[1] < 0.0),
+        "the belief never overshoots"
+    );
 }
 
 /// A scene with every term on and in conflict: proprioception, a seen own hand that is
@@ -297,30 +371,6 @@ fn free_energy_decreases_once_error_units_have_settled() {
                 }
             }
         }
-    }
-}
-
-/// The literal trajectory statement, with the paper's values: −F along a run with fixed
-/// sensations is not monotone. The linear proprioceptive dynamics are underdamped
-/// (eigenvalues −0.5 ± 1.539i and −0.5 ± 0.363i for σ = λ = 1): from 0.2 rad −F falls
-/// from 6.0e-2 to 2.8e-6 over 7 s, then rises again (steps 143–160 to 2.2e-5) as it
-/// oscillates down. Kept as the record of that finding; run with `--ignored`.
-#[test]
-#[ignore = "underdamped error-unit/belief dynamics: −F oscillates while it decays"]
-fn free_energy_is_monotone_along_a_run_with_fixed_sensations() {
-    let arm = PlanarArmCamera::default();
-    let mut est = Estimator::new(EstimatorConfig::paper(), arm, &offset(&Q_TRUE, 0.2)).unwrap();
-    let trace = est
-        .run(&vec![Sensations::proprioceptive(&Q_TRUE); 400])
-        .unwrap();
-    let fe = trace.free_energy();
-    for k in 40..fe.len() - 1 {
-        assert!(
-            fe[k + 1] <= fe[k],
-            "−F rose at step {k}: {} -> {}",
-            fe[k],
-            fe[k + 1]
-        );
     }
 }
 

@@ -216,3 +216,36 @@ fn rejects_bad_config() {
     p.facing = [0.0, 1.0, 0.0]; // parallel to the axis
     assert!(Skin::new(SkinConfig::default(), p).is_err());
 }
+
+#[test]
+fn activation_threshold_is_the_papers_0_7_at_its_distance() {
+    // The paper: a cell is active when its filtered proximity exceeds 0.7. With the
+    // exp(−d/d0) map that is the distance d* = d0·ln(1/0.7); a brush held 5 % nearer than
+    // d* must activate the skin, one held 5 % farther must not.
+    let config = SkinConfig::default();
+    assert_eq!(config.threshold, 0.7, "the paper's activation threshold");
+    let d_star = config.decay_length_m * (1.0f64 / 0.7).ln();
+    let dt = 1.0 / 240.0;
+    for (factor, active) in [(0.95, true), (1.05, false)] {
+        let h = factor * d_star;
+        let mut skin = Skin::new(config.clone(), patch()).unwrap();
+        let m = middle_cell(&skin);
+        let s = scene([0.0, 0.0, RADIUS + h + BRUSH_R]);
+        // 20 τ: the filter has reached the raw reading to within exp(−20).
+        for _ in 0..96 {
+            s.sample(&mut skin, dt);
+        }
+        let expected = (-h / config.decay_length_m).exp();
+        let got = skin.proximity()[m];
+        assert!(
+            (got - expected).abs() < 1e-3,
+            "brush {factor}·d*: proximity {got}, exp(−h/d0) = {expected}"
+        );
+        assert_eq!(
+            skin.is_active(),
+            active,
+            "brush at {factor}·d* ({h} m, proximity {got}): active must be {active}"
+        );
+        assert_eq!(skin.touch(), if active { 1.0 } else { 0.0 });
+    }
+}

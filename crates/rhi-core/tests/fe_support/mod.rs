@@ -6,6 +6,8 @@
 // Index loops over joints and image coordinates read like the equations they check.
 #![allow(clippy::needless_range_loop)]
 
+pub mod root;
+
 use rhi_core::fe::{EstimatorConfig, Sensations, VisuoTactile};
 use rhi_core::{CoreError, ForwardModel};
 

@@ -58,6 +58,9 @@ fn config(visuo_tactile: VisuoTactile) -> EstimatorConfig {
         // 0.05 s at this distance, and the run never comes to rest.
         a1: 0.5,
         b1: 64.0,
+        // a2 ≠ 1 too (the presets hold a2 = 1, where a1·a2 and a1/a2 agree: a mutant that
+        // cargo-mutants found surviving every other test).
+        a2: 0.8,
         ..EstimatorConfig::paper()
     }
 }

@@ -17,18 +17,14 @@ from __future__ import annotations
 import os
 from typing import Any, Optional, Sequence, Tuple, Union
 
-import numpy as np
 import pandas as pd
 
 from . import _rhi
 from ._rhi import Lab
+from .compare import _table
 from .experiment import Config, lab_for
 
 __all__ = ["profile"]
-
-
-def _table(columns: dict) -> pd.DataFrame:
-    return pd.DataFrame({k: np.asarray(v) for k, v in columns.items()})
 
 
 def profile(

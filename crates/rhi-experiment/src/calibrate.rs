@@ -176,22 +176,45 @@ struct Loss<'a> {
 
 impl Loss<'_> {
     fn config_at(&self, log_values: &[f64]) -> EstimatorConfig {
-        let mut c = self.base.clone();
-        for (p, v) in self.options.params.iter().zip(log_values) {
-            p.set(&mut c, v.exp());
-        }
-        c
+        config_at(&self.base, &self.options.params, log_values)
     }
 
     fn chi2_at(&self, c: &EstimatorConfig) -> Result<f64, SimError> {
         self.evaluations.set(self.evaluations.get() + 1);
-        if c.validate().is_err() {
-            return Ok(f64::INFINITY);
-        }
-        let points = evaluate(self.lab, self.worlds, c, self.human)?;
-        let x = chi2(&points);
-        Ok(if x.is_finite() { x } else { f64::INFINITY })
+        loss_of(self.lab, self.worlds, c, self.human)
     }
+}
+
+/// `base` with each of `params` set to the exponential of its `log_values` entry (the
+/// optimisers work in log space).
+pub(crate) fn config_at(
+    base: &EstimatorConfig,
+    params: &[Param],
+    log_values: &[f64],
+) -> EstimatorConfig {
+    let mut c = base.clone();
+    for (p, v) in params.iter().zip(log_values) {
+        p.set(&mut c, v.exp());
+    }
+    c
+}
+
+/// The loss the optimisers minimise: χ² of `c` on `worlds` against `human`, and infinity
+/// for an invalid estimator or a non-finite χ² (so a search steps back from it).
+///
+/// # Errors
+/// Errors of the trials.
+pub(crate) fn loss_of(
+    lab: &Lab,
+    worlds: &CalibrationWorlds,
+    c: &EstimatorConfig,
+    human: &[HumanDrift],
+) -> Result<f64, SimError> {
+    if c.validate().is_err() {
+        return Ok(f64::INFINITY);
+    }
+    let x = chi2(&evaluate(lab, worlds, c, human)?);
+    Ok(if x.is_finite() { x } else { f64::INFINITY })
 }
 
 impl CostFunction for Loss<'_> {

@@ -21,7 +21,7 @@
 //! induced interval of those predictions.
 
 use crate::calibrate::{
-    Calibration, CalibrationOptions, CalibrationWorlds, calibrate, chi2, evaluate,
+    Calibration, CalibrationOptions, CalibrationWorlds, calibrate, config_at, evaluate, loss_of,
 };
 use crate::human::HumanDrift;
 use crate::runner::Lab;
@@ -143,20 +143,12 @@ struct Inner<'a> {
 
 impl Inner<'_> {
     fn config_at(&self, log_values: &[f64]) -> EstimatorConfig {
-        let mut c = self.base.clone();
-        for (p, v) in self.free.iter().zip(log_values) {
-            p.set(&mut c, v.exp());
-        }
-        c
+        config_at(&self.base, &self.free, log_values)
     }
 
     fn chi2_of(&self, c: &EstimatorConfig) -> Result<f64, SimError> {
         self.cancel.check()?;
-        if c.validate().is_err() {
-            return Ok(f64::INFINITY);
-        }
-        let x = chi2(&evaluate(self.lab, self.worlds, c, self.human)?);
-        Ok(if x.is_finite() { x } else { f64::INFINITY })
+        loss_of(self.lab, self.worlds, c, self.human)
     }
 }
 

@@ -2,7 +2,7 @@
 
 use super::common::{CliError, ConfigArgs, result_dir, spinner, trials_bar};
 use rhi::core::fe::Param;
-use rhi::experiment::calibrate::{CalibrationOptions, calibrate};
+use rhi::experiment::calibrate::{CalibrationOptions, calibrate_with};
 use rhi::experiment::profile::{ProfileOptions, profile};
 use rhi::experiment::{ExperimentConfig, HumanDrift, human, table1};
 use std::path::PathBuf;
@@ -81,7 +81,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
     let bar = spinner("learning g_v in the simulated world");
     let lab = super::common::new_lab(config)?;
     bar.set_message("calibrating (each step is a sweep over distances × seeds)");
-    let result = calibrate(&lab, &human, &options)?;
+    let result = calibrate_with(&lab, &human, &options, super::common::cancel())?;
     bar.finish_and_clear();
     if args.json {
         println!(

@@ -22,6 +22,7 @@ use argmin::solver::neldermead::NelderMead;
 use rayon::prelude::*;
 use rhi_core::fe::{EstimatorConfig, Modality, Param};
 use rhi_sim::SimError;
+use rhi_sim::cancel::Cancel;
 use rhi_sim::experimenter::Synchrony;
 use rhi_sim::stream::WorldStream;
 use serde::{Deserialize, Serialize};
@@ -172,6 +173,7 @@ struct Loss<'a> {
     human: &'a [HumanDrift],
     options: &'a CalibrationOptions,
     evaluations: &'a Cell<usize>,
+    cancel: &'a Cancel,
 }
 
 impl Loss<'_> {
@@ -180,6 +182,7 @@ impl Loss<'_> {
     }
 
     fn chi2_at(&self, c: &EstimatorConfig) -> Result<f64, SimError> {
+        self.cancel.check()?;
         self.evaluations.set(self.evaluations.get() + 1);
         loss_of(self.lab, self.worlds, c, self.human)
     }
@@ -236,6 +239,19 @@ pub fn calibrate(
     human: &[HumanDrift],
     options: &CalibrationOptions,
 ) -> Result<Calibration, SimError> {
+    calibrate_with(lab, human, options, &Cancel::never())
+}
+
+/// [`calibrate`] that stops once `cancel` is set (polled before every loss evaluation).
+///
+/// # Errors
+/// [`SimError::Cancelled`]; otherwise as [`calibrate`].
+pub fn calibrate_with(
+    lab: &Lab,
+    human: &[HumanDrift],
+    options: &CalibrationOptions,
+    cancel: &Cancel,
+) -> Result<Calibration, SimError> {
     let bad = |key: &str, reason: &str| SimError::Config {
         key: format!("calibration.{key}"),
         value: String::new(),
@@ -260,6 +276,7 @@ pub fn calibrate(
         human,
         options,
         evaluations: &evaluations,
+        cancel,
     };
     // 1. Scan b1 (if fitted): where the window is closed the loss is flat, which would stall
     //    a local search started there.
@@ -297,8 +314,10 @@ pub fn calibrate(
     };
     let result = Executor::new(loss, solver)
         .configure(|s| s.max_iters(options.max_iterations))
-        .run()
-        .map_err(|e| bad("optimiser", &e.to_string()))?;
+        .run();
+    // A cancelled loss ends the optimiser with an error: report the cancellation.
+    cancel.check()?;
+    let result = result.map_err(|e| bad("optimiser", &e.to_string()))?;
     let best = result.state().get_best_param().cloned().unwrap_or(start);
     let fitted = fitted_loss.config_at(&best);
     let points = evaluate(lab, &worlds, &fitted, human)?;

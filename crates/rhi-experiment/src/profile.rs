@@ -21,7 +21,8 @@
 //! induced interval of those predictions.
 
 use crate::calibrate::{
-    Calibration, CalibrationOptions, CalibrationWorlds, calibrate, config_at, evaluate, loss_of,
+    Calibration, CalibrationOptions, CalibrationWorlds, calibrate_with, config_at, evaluate,
+    loss_of,
 };
 use crate::human::HumanDrift;
 use crate::runner::Lab;
@@ -216,7 +217,7 @@ pub fn profile(
     cancel: &Cancel,
 ) -> Result<Profiles, SimError> {
     options.validate()?;
-    let fit = calibrate(lab, human, &options.calibration)?;
+    let fit = calibrate_with(lab, human, &options.calibration, cancel)?;
     cancel.check()?;
     let mut best = lab.config().estimator.clone();
     for (name, value) in &fit.params {

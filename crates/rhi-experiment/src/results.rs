@@ -159,7 +159,9 @@ impl ResultDir {
                 Some(_) => {}
             }
         } else if let Some(m) = &old {
-            for name in &m.files {
+            // Only plain names inside the folder: a hand-edited manifest naming `../x` or
+            // an absolute path never makes rhi remove a file elsewhere.
+            for name in m.files.iter().filter(|n| is_plain_name(n)) {
                 remove_if_present(&dir.join(name))?;
             }
             remove_if_present(&dir.join(JOURNAL_FILE))?;
@@ -333,6 +335,12 @@ impl ResultDir {
         self.write_manifest()?;
         Ok(self.manifest.clone())
     }
+}
+
+/// Whether `name` is one normal path component (no folder, no `..`, not absolute).
+fn is_plain_name(name: &str) -> bool {
+    let mut parts = Path::new(name).components();
+    matches!(parts.next(), Some(std::path::Component::Normal(_))) && parts.next().is_none()
 }
 
 fn short(hash: &str) -> &str {

@@ -93,7 +93,27 @@ fn a_new_run_removes_the_listed_files_of_the_old_one_only() {
     let out = ResultDir::open(&dir, "test", "two", 0, false).unwrap();
     assert!(!dir.join("old.json").exists());
     assert!(dir.join("user.txt").exists());
-    drop(out);
+    out.finish().unwrap();
+    // A hand-edited manifest naming a file outside the folder removes nothing there.
+    let outside = folder("replace-outside");
+    std::fs::create_dir_all(&outside).unwrap();
+    let victim = outside.join("keep.txt");
+    std::fs::write(&victim, "kept").unwrap();
+    let manifest = dir.join(MANIFEST_FILE);
+    let text = std::fs::read_to_string(&manifest).unwrap().replace(
+        "\"files\": []",
+        &format!(
+            "\"files\": [\"../results_dir-replace-outside/keep.txt\", {:?}]",
+            victim.display().to_string()
+        ),
+    );
+    assert!(
+        text.contains("keep.txt"),
+        "the manifest was not edited: {text}"
+    );
+    std::fs::write(&manifest, text).unwrap();
+    drop(ResultDir::open(&dir, "test", "three", 0, false).unwrap());
+    assert!(victim.exists(), "a file outside the folder was removed");
 }
 
 #[test]

@@ -188,6 +188,18 @@ impl Loss<'_> {
     }
 }
 
+/// The starting simplex of the Nelder–Mead searches in log space: `start` and, per
+/// parameter, `start` with that parameter 0.5 higher (a factor 1.65).
+pub(crate) fn log_simplex(start: &[f64]) -> Vec<Vec<f64>> {
+    let mut simplex = vec![start.to_vec()];
+    for i in 0..start.len() {
+        let mut v = start.to_vec();
+        v[i] += 0.5;
+        simplex.push(v);
+    }
+    simplex
+}
+
 /// `base` with each of `params` set to the exponential of its `log_values` entry (the
 /// optimisers work in log space).
 pub(crate) fn config_at(
@@ -298,13 +310,7 @@ pub fn calibrate_with(
         .map(|p| p.get(&base).max(1e-12).ln())
         .collect();
     // 2. Nelder–Mead in log space from a simplex of ±0.5 (a factor 1.65) per parameter.
-    let mut simplex = vec![start.clone()];
-    for i in 0..start.len() {
-        let mut v = start.clone();
-        v[i] += 0.5;
-        simplex.push(v);
-    }
-    let solver = NelderMead::new(simplex)
+    let solver = NelderMead::new(log_simplex(&start))
         .with_sd_tolerance(options.tolerance)
         .map_err(|e| bad("tolerance", &e.to_string()))?;
     let loss = Loss { base, ..loss };

@@ -22,7 +22,7 @@
 
 use crate::calibrate::{
     Calibration, CalibrationOptions, CalibrationWorlds, calibrate_with, config_at, evaluate,
-    loss_of,
+    log_simplex, loss_of,
 };
 use crate::human::HumanDrift;
 use crate::runner::Lab;
@@ -355,13 +355,7 @@ fn minimise(
         *evaluations += 1;
         return Ok((inner.chi2_of(&inner.config_at(&start))?, start));
     }
-    let mut simplex = vec![start.clone()];
-    for i in 0..start.len() {
-        let mut v = start.clone();
-        v[i] += 0.5;
-        simplex.push(v);
-    }
-    let solver = NelderMead::new(simplex)
+    let solver = NelderMead::new(log_simplex(&start))
         .with_sd_tolerance(1e-3)
         .map_err(|e| bad("optimiser", String::new(), &e.to_string()))?;
     let wrapped = Counted {

@@ -7,6 +7,7 @@
 //! - [`experimenter`]: the brushes stroking the real and the fake arm.
 //! - [`perception`]: the touch-onset detectors, the synchrony δ and a stream's touch log.
 //! - [`fake_arm`]: the visual-only fake arm, translated on the table.
+//! - [`render`]: a software rasteriser of the head camera's view of a scene.
 //! - [`scene`]: everything visible at one time (arms, brushes, board, skin), world frame.
 //! - [`world`]: the world that steps physics and samples sensations at 20 Hz.
 //! - [`stream`]: a world simulated once over a trial and viewed through any fake arm.
@@ -24,6 +25,7 @@ pub mod files;
 pub mod learn;
 pub mod log;
 pub mod perception;
+pub mod render;
 pub mod robot;
 pub mod scene;
 pub mod skin;

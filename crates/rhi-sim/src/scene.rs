@@ -28,8 +28,8 @@ use rhi_core::fe::{EstimatorConfig, Modality};
 
 /// Default centre of the board, world frame, m: over the real forearm and hand of the
 /// default world (forearm axis at y ≈ 0.11, z ≈ 0.11, elbow x ≈ 0.4, hand x ≈ 0.79), at
-/// 30 cm above the table, high enough for the brush and its handle to pass under it.
-pub const DEFAULT_BOARD_CENTRE_M: [f64; 3] = [0.45, 0.06, 0.30];
+/// 35 cm above the table, high enough for the brush and its handle to pass under it.
+pub const DEFAULT_BOARD_CENTRE_M: [f64; 3] = [0.45, 0.06, 0.35];
 /// Default full size of the board along world x, y, z, m: 60 × 26 × 1 cm, a horizontal
 /// board spanning x ∈ [0.15, 0.75], y ∈ [−0.07, 0.19]. Seen from the default head camera
 /// (−0.25, 0.15, 1.0) it covers the real forearm, wrist and hand; its medial edge at
@@ -155,7 +155,7 @@ pub struct Scene {
 /// Radius of a brush's handle, m.
 pub const BRUSH_HANDLE_RADIUS_M: f64 = 0.006;
 /// Length of a brush's handle, m, from the bristles' centre along the skin's facing.
-pub const BRUSH_HANDLE_LENGTH_M: f64 = 0.10;
+pub const BRUSH_HANDLE_LENGTH_M: f64 = 0.06;
 
 /// The explicit inputs of [`Scene::new`].
 #[derive(Debug, Clone, Copy)]

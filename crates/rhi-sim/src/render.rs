@@ -1,0 +1,714 @@
+//! A software rasteriser of the head camera's view of a [`Scene`] (SPEC.md §3, "Rendered
+//! head camera").
+//!
+//! Every primitive is triangulated (cylinders, capsules, boxes, spheres), its triangles are
+//! moved to the camera frame, **clipped against the near plane** z = [`NEAR_M`] (a triangle
+//! wholly behind it is dropped, one crossing it is cut to the part in front), projected
+//! with the pinhole of [`Camera::project`] (`u = fx·x/z + cx`, `v = fy·y/z + cy`, the image
+//! scaled by [`RenderOptions::scale`]) and rasterised at the pixel centres
+//! (`(i + ½, j + ½)`, [`crate::camera`]'s convention) with a z-buffer on 1/z, which is
+//! affine in screen space, so depth is perspective-correct. Shading is flat Lambert with
+//! a fixed light in the camera frame (two-sided: a cut-open cylinder shows its inside).
+//!
+//! The opaque scene (table, board, real and fake arms, brushes, skin cells) is drawn
+//! first; the arm at the estimated belief is then drawn into a layer of its own (with its
+//! own z-buffer) and alpha-blended over the whole picture, so it stays visible as an
+//! overlay even where the board hides the real arm.
+//!
+//! Written here rather than taken from a crate: the released software renderers (euc
+//! 0.5) take clip-space `f32` positions from a projection matrix and leave near-plane
+//! clipping and the pixel-centre convention to the caller, which is most of what this
+//! module does; the rest is the ~100 lines of edge-function rasterisation below.
+
+use nalgebra::{Isometry3, Point3, Vector3};
+
+use crate::SimError;
+use crate::camera::Camera;
+use crate::robot::Shape;
+use crate::scene::{Part, Primitive, Scene};
+
+/// The near clipping plane, m in front of the optical centre: nothing nearer is drawn.
+pub const NEAR_M: f64 = 0.01;
+/// Largest image side the renderer accepts, px.
+pub const MAX_SIDE_PX: u32 = 8192;
+
+/// What a pixel shows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Label {
+    /// An object of the scene.
+    Part(Part),
+    /// The table top (z = 0).
+    Table,
+    /// A skin cell.
+    Skin,
+    /// A triangle drawn directly with [`Renderer::draw_triangle`].
+    Triangle,
+}
+
+impl Label {
+    fn code(self) -> u8 {
+        match self {
+            Label::Part(Part::Board) => 1,
+            Label::Part(Part::RealArm) => 2,
+            Label::Part(Part::FakeArm) => 3,
+            Label::Part(Part::EstimatedArm) => 4,
+            Label::Part(Part::RealBrush) => 5,
+            Label::Part(Part::SeenBrush) => 6,
+            Label::Table => 7,
+            Label::Skin => 8,
+            Label::Triangle => 9,
+        }
+    }
+
+    fn from_code(code: u8) -> Option<Self> {
+        Some(match code {
+            1 => Label::Part(Part::Board),
+            2 => Label::Part(Part::RealArm),
+            3 => Label::Part(Part::FakeArm),
+            4 => Label::Part(Part::EstimatedArm),
+            5 => Label::Part(Part::RealBrush),
+            6 => Label::Part(Part::SeenBrush),
+            7 => Label::Table,
+            8 => Label::Skin,
+            9 => Label::Triangle,
+            _ => return None,
+        })
+    }
+}
+
+/// The colours of the picture, RGB8.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Palette {
+    /// Behind everything. Default light grey-blue.
+    pub background: [u8; 3],
+    /// The table top. Default pale wood.
+    pub table: [u8; 3],
+    /// The board hiding the real arm. Default dark wood.
+    pub board: [u8; 3],
+    /// The real arm. Default steel blue.
+    pub real_arm: [u8; 3],
+    /// The fake arm. Default orange.
+    pub fake_arm: [u8; 3],
+    /// The arm at the estimated belief (blended with [`RenderOptions::estimate_alpha`]).
+    /// Default green.
+    pub estimated_arm: [u8; 3],
+    /// The brushes' handles. Default brown.
+    pub brush_handle: [u8; 3],
+    /// The brushes' bristles. Default off-white.
+    pub brush_bristles: [u8; 3],
+    /// A skin cell at proximity 0. Default dark blue.
+    pub skin_idle: [u8; 3],
+    /// A skin cell at proximity 1 (linear in between). Default red.
+    pub skin_active: [u8; 3],
+}
+
+impl Default for Palette {
+    fn default() -> Self {
+        Self {
+            background: [232, 238, 244],
+            table: [214, 200, 176],
+            board: [112, 84, 58],
+            real_arm: [84, 120, 180],
+            fake_arm: [238, 150, 64],
+            estimated_arm: [40, 200, 90],
+            brush_handle: [140, 90, 40],
+            brush_bristles: [245, 240, 225],
+            skin_idle: [40, 60, 140],
+            skin_active: [230, 40, 40],
+        }
+    }
+}
+
+/// How to render. Every field says its default.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RenderOptions {
+    /// Image size relative to the camera's (intrinsics scaled alike). Default 1.
+    pub scale: f64,
+    /// Draw the table top, the plane z = 0 (a 3 × 3 m square around the arm). Default true.
+    pub table: bool,
+    /// Draw the skin cells as small spheres coloured by proximity. Default true.
+    pub skin: bool,
+    /// Opacity of the estimated arm over the picture, ∈ [0, 1]. Default 0.5.
+    pub estimate_alpha: f64,
+    /// Flat Lambert shading; `false` paints every pixel its object's exact palette colour
+    /// (colour-coded pictures). Default true.
+    pub shading: bool,
+    /// Segments around a cylinder, capsule or sphere (≥ 3). Default 20.
+    pub segments: usize,
+    /// The colours. Default [`Palette::default`].
+    pub palette: Palette,
+}
+
+impl Default for RenderOptions {
+    fn default() -> Self {
+        Self {
+            scale: 1.0,
+            table: true,
+            skin: true,
+            estimate_alpha: 0.5,
+            shading: true,
+            segments: 20,
+            palette: Palette::default(),
+        }
+    }
+}
+
+/// A rendered picture: RGB8 rows top to bottom, and what every pixel shows.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Frame {
+    /// Width, px.
+    pub width: u32,
+    /// Height, px.
+    pub height: u32,
+    /// `width · height · 3` bytes, row-major from the top-left pixel, R G B.
+    pub rgb: Vec<u8>,
+    /// The opaque object at each pixel (0 = background), see [`Frame::label_at`].
+    labels: Vec<u8>,
+    /// Whether the estimated arm's overlay covers each pixel.
+    overlay: Vec<bool>,
+}
+
+impl Frame {
+    /// The colour of pixel (x, y), `None` outside the image.
+    pub fn pixel(&self, x: u32, y: u32) -> Option<[u8; 3]> {
+        self.index(x, y).map(|i| {
+            let k = 3 * i;
+            [self.rgb[k], self.rgb[k + 1], self.rgb[k + 2]]
+        })
+    }
+
+    /// The opaque object seen at pixel (x, y) (under any overlay), `None` for the
+    /// background or outside the image.
+    pub fn label_at(&self, x: u32, y: u32) -> Option<Label> {
+        self.index(x, y)
+            .and_then(|i| Label::from_code(self.labels[i]))
+    }
+
+    /// Whether the estimated arm's overlay covers pixel (x, y).
+    pub fn overlay_at(&self, x: u32, y: u32) -> bool {
+        self.index(x, y).is_some_and(|i| self.overlay[i])
+    }
+
+    /// The pixels (x, y) whose opaque object is `label`.
+    pub fn pixels_of(&self, label: Label) -> impl Iterator<Item = (u32, u32)> + '_ {
+        let code = label.code();
+        let w = self.width as usize;
+        self.labels
+            .iter()
+            .enumerate()
+            .filter(move |&(_, &c)| c == code)
+            .map(move |(i, _)| ((i % w) as u32, (i / w) as u32))
+    }
+
+    fn index(&self, x: u32, y: u32) -> Option<usize> {
+        (x < self.width && y < self.height).then(|| y as usize * self.width as usize + x as usize)
+    }
+}
+
+/// One colour, depth and label buffer.
+#[derive(Debug, Clone)]
+struct Layer {
+    rgb: Vec<[u8; 3]>,
+    /// 1/z of the nearest surface so far (0 = nothing).
+    inv_depth: Vec<f32>,
+    labels: Vec<u8>,
+}
+
+impl Layer {
+    fn new(n: usize) -> Self {
+        Self {
+            rgb: vec![[0; 3]; n],
+            inv_depth: vec![0.0; n],
+            labels: vec![0; n],
+        }
+    }
+
+    fn clear(&mut self, rgb: [u8; 3]) {
+        self.rgb.fill(rgb);
+        self.inv_depth.fill(0.0);
+        self.labels.fill(0);
+    }
+}
+
+/// Unit meshes (triangles, local coordinates) reused for every primitive.
+#[derive(Debug, Clone, Default)]
+struct Meshes {
+    /// Cylinder of radius 1, z ∈ [−½, ½], with caps.
+    cylinder: Vec<[Point3<f64>; 3]>,
+    /// Sphere of radius 1.
+    sphere: Vec<[Point3<f64>; 3]>,
+    /// Cube of side 1 centred on the origin.
+    cube: Vec<[Point3<f64>; 3]>,
+    /// A coarse sphere of radius 1 (the skin cells' dots).
+    dot: Vec<[Point3<f64>; 3]>,
+}
+
+impl Meshes {
+    fn new(segments: usize) -> Self {
+        let mut meshes = Self::sized(segments);
+        meshes.dot = Self::sized(6).sphere;
+        meshes
+    }
+
+    fn sized(segments: usize) -> Self {
+        let n = segments.max(3);
+        let ring = |k: usize| {
+            let a = std::f64::consts::TAU * k as f64 / n as f64;
+            (a.cos(), a.sin())
+        };
+        let mut cylinder = Vec::with_capacity(4 * n);
+        for k in 0..n {
+            let (c0, s0) = ring(k);
+            let (c1, s1) = ring(k + 1);
+            let b0 = Point3::new(c0, s0, -0.5);
+            let b1 = Point3::new(c1, s1, -0.5);
+            let t0 = Point3::new(c0, s0, 0.5);
+            let t1 = Point3::new(c1, s1, 0.5);
+            cylinder.push([b0, b1, t1]);
+            cylinder.push([b0, t1, t0]);
+            cylinder.push([Point3::new(0.0, 0.0, 0.5), t0, t1]);
+            cylinder.push([Point3::new(0.0, 0.0, -0.5), b1, b0]);
+        }
+        let stacks = n.div_ceil(2).max(2);
+        let point = |i: usize, k: usize| {
+            let polar = std::f64::consts::PI * i as f64 / stacks as f64;
+            let (c, s) = ring(k);
+            Point3::new(polar.sin() * c, polar.sin() * s, polar.cos())
+        };
+        let mut sphere = Vec::with_capacity(2 * n * stacks);
+        for i in 0..stacks {
+            for k in 0..n {
+                let (a, b, c, d) = (
+                    point(i, k),
+                    point(i, k + 1),
+                    point(i + 1, k + 1),
+                    point(i + 1, k),
+                );
+                if i > 0 {
+                    sphere.push([a, b, c]);
+                }
+                if i + 1 < stacks {
+                    sphere.push([a, c, d]);
+                }
+            }
+        }
+        let corner = |x: u8, y: u8, z: u8| {
+            Point3::new(f64::from(x) - 0.5, f64::from(y) - 0.5, f64::from(z) - 0.5)
+        };
+        let quads = [
+            [(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)],
+            [(0, 0, 1), (0, 1, 1), (1, 1, 1), (1, 0, 1)],
+            [(0, 0, 0), (0, 0, 1), (1, 0, 1), (1, 0, 0)],
+            [(0, 1, 0), (1, 1, 0), (1, 1, 1), (0, 1, 1)],
+            [(0, 0, 0), (0, 1, 0), (0, 1, 1), (0, 0, 1)],
+            [(1, 0, 0), (1, 0, 1), (1, 1, 1), (1, 1, 0)],
+        ];
+        let mut cube = Vec::with_capacity(12);
+        for q in quads {
+            let p = q.map(|(x, y, z)| corner(x, y, z));
+            cube.push([p[0], p[1], p[2]]);
+            cube.push([p[0], p[2], p[3]]);
+        }
+        Self {
+            cylinder,
+            sphere,
+            cube,
+            dot: Vec::new(),
+        }
+    }
+}
+
+/// Renders scenes through one camera into reused buffers.
+#[derive(Debug, Clone)]
+pub struct Renderer {
+    options: RenderOptions,
+    width: u32,
+    height: u32,
+    fx: f64,
+    fy: f64,
+    cx: f64,
+    cy: f64,
+    camera_from_world: Isometry3<f64>,
+    light: Vector3<f64>,
+    opaque: Layer,
+    overlay: Layer,
+    meshes: Meshes,
+}
+
+impl Renderer {
+    /// A renderer of `camera`'s view (its intrinsics, pose and image size, all scaled by
+    /// `options.scale`).
+    ///
+    /// # Errors
+    /// [`SimError::Config`] naming `render.scale` (not finite and > 0, or an image side
+    /// of 0 or above [`MAX_SIDE_PX`]), `render.estimate_alpha` (outside [0, 1]) or
+    /// `render.segments` (< 3).
+    pub fn new(camera: &Camera, options: RenderOptions) -> Result<Self, SimError> {
+        let bad = |key: &str, value: String, reason: &str| SimError::Config {
+            key: key.to_owned(),
+            value,
+            reason: reason.to_owned(),
+        };
+        let s = options.scale;
+        let side = |n: u32| (f64::from(n) * s).round();
+        let (w, h) = (
+            side(camera.image_width_px()),
+            side(camera.image_height_px()),
+        );
+        let max = f64::from(MAX_SIDE_PX);
+        if !(s.is_finite() && s > 0.0 && (1.0..=max).contains(&w) && (1.0..=max).contains(&h)) {
+            return Err(bad(
+                "render.scale",
+                s.to_string(),
+                &format!("must be finite and > 0, giving an image of 1 to {MAX_SIDE_PX} px a side"),
+            ));
+        }
+        if !(0.0..=1.0).contains(&options.estimate_alpha) {
+            return Err(bad(
+                "render.estimate_alpha",
+                options.estimate_alpha.to_string(),
+                "must be in [0, 1]",
+            ));
+        }
+        if options.segments < 3 {
+            return Err(bad(
+                "render.segments",
+                options.segments.to_string(),
+                "must be ≥ 3",
+            ));
+        }
+        let (width, height) = (w as u32, h as u32);
+        // The pixel scale of the image: both axes by the same factor as its size.
+        let (sx, sy) = (
+            f64::from(width) / f64::from(camera.image_width_px()),
+            f64::from(height) / f64::from(camera.image_height_px()),
+        );
+        let [fx, fy] = camera.focal_px();
+        let [cx, cy] = camera.principal_point_px();
+        let n = width as usize * height as usize;
+        Ok(Self {
+            meshes: Meshes::new(options.segments),
+            options,
+            width,
+            height,
+            fx: fx * sx,
+            fy: fy * sy,
+            cx: cx * sx,
+            cy: cy * sy,
+            camera_from_world: *camera.camera_from_world(),
+            // From above the camera's left shoulder, in the camera frame (y down).
+            light: Vector3::new(-0.4, -0.7, -0.6).normalize(),
+            opaque: Layer::new(n),
+            overlay: Layer::new(n),
+        })
+    }
+
+    /// Image width, px.
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    /// Image height, px.
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// The options.
+    pub fn options(&self) -> &RenderOptions {
+        &self.options
+    }
+
+    /// The scaled pinhole projection of a world point, px (the renderer's image).
+    pub fn project(&self, p_world: &Point3<f64>) -> [f64; 2] {
+        let p = self.camera_from_world * p_world;
+        [self.fx * p.x / p.z + self.cx, self.fy * p.y / p.z + self.cy]
+    }
+
+    /// Clears both layers to the background.
+    pub fn clear(&mut self) {
+        let bg = self.options.palette.background;
+        self.opaque.clear(bg);
+        self.overlay.clear([0; 3]);
+    }
+
+    /// Renders `scene`: the table, the opaque objects, the skin, then the estimated arm
+    /// as an overlay.
+    pub fn render(&mut self, scene: &Scene) -> Frame {
+        self.clear();
+        let palette = self.options.palette.clone();
+        if self.options.table {
+            let table = Primitive {
+                name: "table".to_owned(),
+                pose: Isometry3::translation(0.5, 0.0, -0.005),
+                shape: Shape::Box {
+                    size_m: [3.0, 3.0, 0.01],
+                },
+            };
+            self.draw_primitive(&table, palette.table, Label::Table, false);
+        }
+        for (part, primitive) in scene.primitives() {
+            let colour = match (part, primitive.name.as_str()) {
+                (Part::Board, _) => palette.board,
+                (Part::RealArm, _) => palette.real_arm,
+                (Part::FakeArm, _) => palette.fake_arm,
+                (Part::EstimatedArm, _) => palette.estimated_arm,
+                (_, "brush_handle") => palette.brush_handle,
+                _ => palette.brush_bristles,
+            };
+            let overlay = part == Part::EstimatedArm;
+            self.draw_primitive(primitive, colour, Label::Part(part), overlay);
+        }
+        if self.options.skin {
+            for cell in &scene.skin {
+                let p = cell.proximity.clamp(0.0, 1.0);
+                let mix = |a: u8, b: u8| (f64::from(a) + p * (f64::from(b) - f64::from(a))) as u8;
+                let colour =
+                    std::array::from_fn(|i| mix(palette.skin_idle[i], palette.skin_active[i]));
+                let dot = Primitive {
+                    name: "skin_cell".to_owned(),
+                    pose: Isometry3::translation(
+                        cell.position_m[0],
+                        cell.position_m[1],
+                        cell.position_m[2],
+                    ),
+                    shape: Shape::Sphere { radius_m: 0.006 },
+                };
+                self.draw_primitive(&dot, colour, Label::Skin, false);
+            }
+        }
+        self.finish()
+    }
+
+    /// Composes the picture drawn since [`Renderer::clear`]: the overlay blended over the
+    /// opaque layer.
+    pub fn finish(&self) -> Frame {
+        let alpha = self.options.estimate_alpha;
+        let n = self.opaque.rgb.len();
+        let mut rgb = Vec::with_capacity(3 * n);
+        let mut overlay = Vec::with_capacity(n);
+        for i in 0..n {
+            let base = self.opaque.rgb[i];
+            let covered = self.overlay.labels[i] != 0;
+            overlay.push(covered);
+            if covered {
+                let top = self.overlay.rgb[i];
+                for c in 0..3 {
+                    let v = (1.0 - alpha) * f64::from(base[c]) + alpha * f64::from(top[c]);
+                    rgb.push(v.round().clamp(0.0, 255.0) as u8);
+                }
+            } else {
+                rgb.extend_from_slice(&base);
+            }
+        }
+        Frame {
+            width: self.width,
+            height: self.height,
+            rgb,
+            labels: self.opaque.labels.clone(),
+            overlay,
+        }
+    }
+
+    /// Draws one primitive (opaque, or into the overlay layer).
+    pub fn draw_primitive(
+        &mut self,
+        primitive: &Primitive,
+        rgb: [u8; 3],
+        label: Label,
+        overlay: bool,
+    ) {
+        let pose = self.camera_from_world * primitive.pose;
+        // Local mesh points scaled per axis, then placed in the camera frame. The meshes
+        // are moved out while the triangles are drawn (no copy of them per primitive).
+        let meshes = std::mem::take(&mut self.meshes);
+        let emit = |this: &mut Self, mesh: MeshKind, scale: Vector3<f64>, offset: Vector3<f64>| {
+            let triangles = match mesh {
+                MeshKind::Cylinder => &meshes.cylinder,
+                MeshKind::Sphere => &meshes.sphere,
+                MeshKind::Cube => &meshes.cube,
+                MeshKind::Dot => &meshes.dot,
+            };
+            for t in triangles {
+                let placed =
+                    t.map(|p| pose * Point3::from(p.coords.component_mul(&scale) + offset));
+                this.draw_camera_triangle(&placed, rgb, label, overlay);
+            }
+        };
+        match primitive.shape {
+            Shape::Box { size_m } => {
+                emit(
+                    self,
+                    MeshKind::Cube,
+                    Vector3::from(size_m),
+                    Vector3::zeros(),
+                );
+            }
+            Shape::Cylinder { radius_m, length_m } => {
+                let scale = Vector3::new(radius_m, radius_m, length_m);
+                emit(self, MeshKind::Cylinder, scale, Vector3::zeros());
+            }
+            Shape::Capsule { radius_m, length_m } => {
+                let scale = Vector3::new(radius_m, radius_m, length_m);
+                emit(self, MeshKind::Cylinder, scale, Vector3::zeros());
+                let ball = Vector3::repeat(radius_m);
+                for end in [-0.5, 0.5] {
+                    emit(
+                        self,
+                        MeshKind::Sphere,
+                        ball,
+                        Vector3::new(0.0, 0.0, end * length_m),
+                    );
+                }
+            }
+            Shape::Sphere { radius_m } => {
+                let mesh = if label == Label::Skin {
+                    MeshKind::Dot
+                } else {
+                    MeshKind::Sphere
+                };
+                emit(self, mesh, Vector3::repeat(radius_m), Vector3::zeros());
+            }
+        }
+        self.meshes = meshes;
+    }
+
+    /// Draws one opaque triangle given in the world frame, labelled [`Label::Triangle`].
+    pub fn draw_triangle(&mut self, world: &[Point3<f64>; 3], rgb: [u8; 3]) {
+        let t = world.map(|p| self.camera_from_world * p);
+        self.draw_camera_triangle(&t, rgb, Label::Triangle, false);
+    }
+
+    /// Clips a camera-frame triangle at the near plane and rasterises what is in front.
+    fn draw_camera_triangle(
+        &mut self,
+        t: &[Point3<f64>; 3],
+        rgb: [u8; 3],
+        label: Label,
+        overlay: bool,
+    ) {
+        let normal = (t[1] - t[0]).cross(&(t[2] - t[0]));
+        let norm = normal.norm();
+        if !(norm.is_finite() && norm > 0.0) {
+            return;
+        }
+        let colour = if self.options.shading {
+            let lambert = (normal / norm).dot(&self.light).abs();
+            let k = 0.35 + 0.65 * lambert;
+            rgb.map(|c| (f64::from(c) * k).round().clamp(0.0, 255.0) as u8)
+        } else {
+            rgb
+        };
+        // Sutherland–Hodgman against z ≥ NEAR_M: at most 4 vertices.
+        let mut poly = [Point3::origin(); 4];
+        let mut n = 0;
+        for i in 0..3 {
+            let a = t[i];
+            let b = t[(i + 1) % 3];
+            let (a_in, b_in) = (a.z >= NEAR_M, b.z >= NEAR_M);
+            if a_in {
+                poly[n] = a;
+                n += 1;
+            }
+            if a_in != b_in {
+                let s = (NEAR_M - a.z) / (b.z - a.z);
+                poly[n] = a + (b - a) * s;
+                poly[n].z = NEAR_M;
+                n += 1;
+            }
+        }
+        if n < 3 {
+            return;
+        }
+        let screen = |p: &Point3<f64>| {
+            let w = 1.0 / p.z;
+            [self.fx * p.x * w + self.cx, self.fy * p.y * w + self.cy, w]
+        };
+        let s = poly.map(|p| screen(&p));
+        for k in 1..n - 1 {
+            self.raster(s[0], s[k], s[k + 1], colour, label, overlay);
+        }
+    }
+
+    /// Rasterises a screen-space triangle (u, v, 1/z) at the pixel centres.
+    fn raster(
+        &mut self,
+        a: [f64; 3],
+        b: [f64; 3],
+        c: [f64; 3],
+        rgb: [u8; 3],
+        label: Label,
+        overlay: bool,
+    ) {
+        let area = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
+        if !(area.is_finite() && area != 0.0) {
+            return;
+        }
+        let (w, h) = (f64::from(self.width), f64::from(self.height));
+        let lo = |x: f64, y: f64, z: f64| x.min(y).min(z);
+        let hi = |x: f64, y: f64, z: f64| x.max(y).max(z);
+        // Pixel i covers [i, i+1); its centre i + ½ is inside [min, max] for
+        // i ∈ [ceil(min − ½), floor(max − ½)].
+        let x0 = (lo(a[0], b[0], c[0]) - 0.5).ceil().max(0.0);
+        let x1 = (hi(a[0], b[0], c[0]) - 0.5).floor().min(w - 1.0);
+        let y0 = (lo(a[1], b[1], c[1]) - 0.5).ceil().max(0.0);
+        let y1 = (hi(a[1], b[1], c[1]) - 0.5).floor().min(h - 1.0);
+        if x0 > x1 || y0 > y1 {
+            return;
+        }
+        let inv_area = 1.0 / area;
+        // Barycentric weights as affine functions of the pixel centre (u, v).
+        let edge = |p: [f64; 3], q: [f64; 3]| {
+            // Weight of the vertex opposite edge p→q: ((q−p) × (x−p)) / area.
+            let du = -(q[1] - p[1]) * inv_area;
+            let dv = (q[0] - p[0]) * inv_area;
+            let c0 = ((q[0] - p[0]) * (-p[1]) - (q[1] - p[1]) * (-p[0])) * inv_area;
+            (du, dv, c0)
+        };
+        let (au, av, a0) = edge(b, c); // weight of a
+        let (bu, bv, b0) = edge(c, a); // weight of b
+        let (cu, cv, c0) = edge(a, b); // weight of c
+        let code = label.code();
+        let layer = if overlay {
+            &mut self.overlay
+        } else {
+            &mut self.opaque
+        };
+        let stride = self.width as usize;
+        for y in (y0 as usize)..=(y1 as usize) {
+            let v = y as f64 + 0.5;
+            let row = y * stride;
+            for x in (x0 as usize)..=(x1 as usize) {
+                let u = x as f64 + 0.5;
+                let la = a0 + au * u + av * v;
+                let lb = b0 + bu * u + bv * v;
+                let lc = c0 + cu * u + cv * v;
+                if la < 0.0 || lb < 0.0 || lc < 0.0 {
+                    continue;
+                }
+                let inv_z = (la * a[2] + lb * b[2] + lc * c[2]) as f32;
+                let i = row + x;
+                if inv_z > layer.inv_depth[i] {
+                    layer.inv_depth[i] = inv_z;
+                    layer.rgb[i] = rgb;
+                    layer.labels[i] = code;
+                }
+            }
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy)]
+enum MeshKind {
+    Cylinder,
+    Sphere,
+    Cube,
+    Dot,
+}
+
+/// Renders `scene` through `camera` with `options` (a [`Renderer`] used once).
+///
+/// # Errors
+/// As [`Renderer::new`].
+pub fn render(camera: &Camera, scene: &Scene, options: RenderOptions) -> Result<Frame, SimError> {
+    Ok(Renderer::new(camera, options)?.render(scene))
+}

@@ -4,6 +4,8 @@
 //! projection of the own and the fake hand with pixel noise). Also the parts on their own:
 //! one physics step, one skin sample (117 ray casts).
 //!
+//! And the head camera's rendered view of a scene (`cargo bench --bench world -- render`).
+//!
 //! `cargo bench --bench world`; results in benches/README.md ("World tick").
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
@@ -11,7 +13,9 @@ use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use rhi_sim::experimenter::ExperimenterConfig;
+use rhi_sim::render::{RenderOptions, Renderer};
 use rhi_sim::robot::{FOREARM_LINK, PhysicsOptions};
+use rhi_sim::scene::{BoardConfig, Scene};
 use rhi_sim::world::{World, WorldConfig, to_pose};
 
 /// A world that is stroking from t = 0, warmed up by one second.
@@ -122,10 +126,48 @@ fn bench_world(c: &mut Criterion) {
     c.bench_function("physics step (5 ms), held", |b| b.iter(|| physics.step()));
 }
 
+/// The head camera's rendered view (rhi_sim::render) of the default scene with the board,
+/// the estimate overlay, the table and the skin: at the camera's 640×480 and at half size
+/// (the video's frames), next to one world tick for scale.
+fn bench_render(c: &mut Criterion) {
+    let mut world = stroking_world();
+    let tick = world.tick().unwrap();
+    let mut x = world.home_x();
+    x[0] += 0.05;
+    let scene = Scene::of_tick(&world, &tick, Some(&x), true, &BoardConfig::default()).unwrap();
+    let mut full = Renderer::new(world.camera(), RenderOptions::default()).unwrap();
+    let mut half = Renderer::new(
+        world.camera(),
+        RenderOptions {
+            scale: 0.5,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let mut group = c.benchmark_group("render");
+    group.bench_function("scene 640x480", |b| {
+        b.iter(|| black_box(full.render(&scene)))
+    });
+    group.bench_function("scene 320x240", |b| {
+        b.iter(|| black_box(half.render(&scene)))
+    });
+    group.bench_function("scene build (Scene::of_tick)", |b| {
+        b.iter(|| {
+            black_box(
+                Scene::of_tick(&world, &tick, Some(&x), true, &BoardConfig::default()).unwrap(),
+            )
+        })
+    });
+    group.bench_function("world tick", |b| {
+        b.iter(|| black_box(world.tick().unwrap()))
+    });
+    group.finish();
+}
+
 criterion_group! {
     name = benches;
     // No plots: criterion's plotters backend needs system fonts the CI machine lacks.
     config = Criterion::default().without_plots();
-    targets = bench_world
+    targets = bench_world, bench_render
 }
 criterion_main!(benches);

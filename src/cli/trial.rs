@@ -40,6 +40,20 @@ pub struct Args {
     /// With `--action`: the arm is clamped and the force toward the fake arm is measured.
     #[arg(long)]
     clamped: bool,
+    /// Also write a video of the trial to FILE.gif: the head camera's rendered view with
+    /// the estimated arm overlaid, beside the time course of the belief, the errors and
+    /// the drift. Only .gif is supported.
+    #[arg(long, value_name = "FILE.gif")]
+    video: Option<PathBuf>,
+    /// Frames of the video per second of trial time (it plays in real time), in (0, 50].
+    #[arg(long, default_value_t = 10.0, requires = "video")]
+    video_fps: f64,
+    /// Size of the video's camera view relative to the camera's image.
+    #[arg(long, default_value_t = 0.5, requires = "video")]
+    video_scale: f64,
+    /// Also write the video's last frame to FILE.png.
+    #[arg(long, value_name = "FILE.png", requires = "video")]
+    video_still: Option<PathBuf>,
 }
 
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
@@ -77,6 +91,15 @@ pub fn run(args: Args) -> Result<(), CliError> {
             return Err(CliError::config("--clamped needs --action".to_owned()));
         }
         config.action.clamped = true;
+    }
+    if let Some(video) = &args.video {
+        if config.action.enabled {
+            return Err(CliError::config(
+                "--video needs a replayed trial: it cannot be combined with --action".to_owned(),
+            ));
+        }
+        // Before the trial runs: a wrong extension fails at once.
+        rhi::report::video::check_video_path(video)?;
     }
     out_dir(&args.out)?;
     let condition = Condition {
@@ -140,7 +163,8 @@ pub fn run(args: Args) -> Result<(), CliError> {
         return Ok(());
     }
     let options = TrialOptions {
-        record: false,
+        // The video draws every step.
+        record: args.video.is_some(),
         mcap: Some(args.out.join("trial.mcap")),
         cancel: super::common::cancel().clone(),
     };
@@ -165,6 +189,10 @@ pub fn run(args: Args) -> Result<(), CliError> {
         other => other?,
     };
     bar.finish_and_clear();
+    let video = match &args.video {
+        Some(path) => Some(write_video(&args, path, &lab, &condition, &outcome)?),
+        None => None,
+    };
     if args.json {
         println!(
             "{}",
@@ -186,6 +214,52 @@ pub fn run(args: Args) -> Result<(), CliError> {
         if let Some(path) = &outcome.log {
             println!("log: {}", path.display());
         }
+        if let Some(v) = &video {
+            println!(
+                "video: {} ({} frames, {} × {} px)",
+                v.path.display(),
+                v.frames,
+                v.width,
+                v.height
+            );
+        }
     }
     Ok(())
+}
+
+/// Encodes the video of a recorded trial, with a progress bar over its frames.
+fn write_video(
+    args: &Args,
+    path: &std::path::Path,
+    lab: &rhi::experiment::Lab,
+    condition: &Condition,
+    outcome: &rhi::experiment::TrialOutcome,
+) -> Result<rhi::report::video::VideoSummary, CliError> {
+    let options = rhi::report::video::VideoOptions {
+        fps: args.video_fps,
+        scale: args.video_scale,
+        still: args.video_still.clone(),
+    };
+    let bar = indicatif::ProgressBar::new(0);
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "{msg} [{bar:40}] {pos}/{len} frames ({per_sec}, eta {eta})",
+    ) {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar.set_message(format!("video {}", path.display()));
+    let mut progress = |done: usize, total: usize| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+    };
+    let summary = rhi::report::video::trial_video(
+        path,
+        lab,
+        condition,
+        outcome,
+        &options,
+        super::common::cancel(),
+        &mut progress,
+    );
+    bar.finish_and_clear();
+    Ok(summary?)
 }

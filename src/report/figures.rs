@@ -13,9 +13,9 @@ use std::sync::Once;
 
 /// The font every figure uses, shipped with the project so that no system font is needed.
 const FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
-const FAMILY: &str = "sans-serif";
+pub(crate) const FAMILY: &str = "sans-serif";
 
-fn register_font() -> Result<(), ReportError> {
+pub(crate) fn register_font() -> Result<(), ReportError> {
     static ONCE: Once = Once::new();
     let mut result = Ok(());
     ONCE.call_once(|| {
@@ -29,7 +29,7 @@ fn register_font() -> Result<(), ReportError> {
     result
 }
 
-fn fig_err(path: &Path, e: impl std::fmt::Display) -> ReportError {
+pub(crate) fn fig_err(path: &Path, e: impl std::fmt::Display) -> ReportError {
     ReportError::Figure {
         path: path.to_path_buf(),
         reason: e.to_string(),
@@ -55,7 +55,7 @@ const ROBOT_VISUAL: RGBColor = RGBColor(40, 160, 90);
 /// A series of a drift panel: points, colour, legend, horizontal offset (cm).
 type DriftSeries<'a> = (&'a [DriftPoint], RGBColor, &'a str, f64);
 
-fn range_of(values: impl Iterator<Item = f64>, pad: f64) -> (f64, f64) {
+pub(crate) fn range_of(values: impl Iterator<Item = f64>, pad: f64) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for v in values.filter(|v| v.is_finite()) {
         lo = lo.min(v);
@@ -226,12 +226,17 @@ where
 {
     register_font()?;
     let svg = stem.with_extension("svg");
+    let mut text = String::new();
     {
-        let root = SVGBackend::new(&svg, size).into_drawing_area();
+        let root = SVGBackend::with_string(&mut text, size).into_drawing_area();
         root.fill(&WHITE).map_err(|e| fig_err(&svg, e))?;
         draw(Backend::Svg(&root)).map_err(|e| fig_err(&svg, e))?;
         root.present().map_err(|e| fig_err(&svg, e))?;
     }
+    // plotters-svg writes embedded bitmaps as `data:png;base64,…`, which is not a media
+    // type; browsers and viewers expect `data:image/png`.
+    let text = text.replace("\"data:png;base64,", "\"data:image/png;base64,");
+    rhi_sim::files::write_atomic(&svg, text.as_bytes())?;
     let png = stem.with_extension("png");
     {
         let root = BitMapBackend::new(&png, size).into_drawing_area();
@@ -264,7 +269,7 @@ pub struct Panel {
     pub series: Vec<Series>,
 }
 
-const PALETTE: [RGBColor; 8] = [
+pub(crate) const PALETTE: [RGBColor; 8] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
     RGBColor(44, 160, 44),
@@ -333,15 +338,53 @@ pub fn time_course_figure(
     })
 }
 
-/// One arm drawn in the camera view: its joint chain in pixel coordinates.
+/// An RGB8 picture (rows top to bottom, 3 bytes a pixel).
 #[derive(Debug, Clone, PartialEq)]
-pub struct ArmDrawing {
-    /// Legend text.
-    pub name: String,
-    /// The chain's points (base … end-effector), pixels (u right, v down).
-    pub chain_px: Vec<[f64; 2]>,
-    /// Drawn as a thin outline (e.g. the estimated arm).
-    pub outline: bool,
+pub struct RgbImage {
+    /// Width, px.
+    pub width: u32,
+    /// Height, px.
+    pub height: u32,
+    /// `width · height · 3` bytes.
+    pub rgb: Vec<u8>,
+}
+
+impl RgbImage {
+    /// The picture resampled to `width × height` by averaging the source pixels under
+    /// each target pixel (box filter; nearest pixel when enlarging).
+    pub fn resized(&self, width: u32, height: u32) -> RgbImage {
+        let (sw, sh) = (self.width as usize, self.height as usize);
+        let (tw, th) = (width as usize, height as usize);
+        let mut rgb = Vec::with_capacity(3 * tw * th);
+        if sw == 0 || sh == 0 || self.rgb.len() < 3 * sw * sh {
+            rgb.resize(3 * tw * th, 255);
+            return RgbImage { width, height, rgb };
+        }
+        let span = |t: usize, tn: usize, sn: usize| {
+            let a = t * sn / tn;
+            let b = ((t + 1) * sn).div_ceil(tn).max(a + 1).min(sn);
+            a..b
+        };
+        for ty in 0..th {
+            let ys = span(ty, th, sh);
+            for tx in 0..tw {
+                let xs = span(tx, tw, sw);
+                let mut sum = [0u32; 3];
+                let mut n = 0u32;
+                for y in ys.clone() {
+                    for x in xs.clone() {
+                        let k = 3 * (y * sw + x);
+                        for (c, total) in sum.iter_mut().enumerate() {
+                            *total += u32::from(self.rgb[k + c]);
+                        }
+                        n += 1;
+                    }
+                }
+                rgb.extend(sum.map(|v| ((v + n / 2) / n.max(1)) as u8));
+            }
+        }
+        RgbImage { width, height, rgb }
+    }
 }
 
 /// One panel of the camera-view picture.
@@ -349,14 +392,17 @@ pub struct ArmDrawing {
 pub struct CameraPanel {
     /// Panel title, e.g. the modality.
     pub title: String,
-    /// Arms to draw.
-    pub arms: Vec<ArmDrawing>,
-    /// Marked points: (legend, pixel).
+    /// The head camera's rendered view (rhi_sim::render), the background of the panel;
+    /// its pixels span the whole camera image.
+    pub image: RgbImage,
+    /// Legend of the picture's colours: (text, colour).
+    pub legend: Vec<(String, [u8; 3])>,
+    /// Marked points: (legend, pixel of the camera image).
     pub markers: Vec<(String, [f64; 2])>,
 }
 
 /// The paper's Fig. "resultsrh (a)": the scene from the head camera, one panel per
-/// modality, with the real, fake and estimated end-effector marked.
+/// modality: the rendered view with the real, fake and estimated end-effector marked.
 pub fn camera_view_figure(
     stem: &Path,
     image_size_px: (u32, u32),
@@ -383,25 +429,24 @@ pub fn camera_view_figure(
                 .label_style((FAMILY, 11))
                 .draw()
                 .map_err(|e| e.to_string())?;
-            for (i, arm) in panel.arms.iter().enumerate() {
-                let colour = PALETTE[i % PALETTE.len()];
-                let pts: Vec<(f64, f64)> = arm.chain_px.iter().map(|p| (p[0], p[1])).collect();
-                let width = if arm.outline { 2 } else { 6 };
+            // The picture fills the plotting area: pixel (0, 0) of the camera at its
+            // top-left corner, (w, h) at its bottom-right.
+            let (pw, ph) = chart.plotting_area().dim_in_pixel();
+            let picture = panel.image.resized(pw, ph);
+            let element = BitMapElement::with_owned_buffer((0.0, 0.0), (pw, ph), picture.rgb)
+                .ok_or_else(|| "the rendered camera view has the wrong size".to_owned())?;
+            chart
+                .draw_series(std::iter::once(element))
+                .map_err(|e| e.to_string())?;
+            for (name, [r, g, b]) in &panel.legend {
+                let colour = RGBColor(*r, *g, *b);
                 chart
-                    .draw_series(LineSeries::new(
-                        pts.clone(),
-                        colour
-                            .mix(if arm.outline { 0.9 } else { 0.6 })
-                            .stroke_width(width),
-                    ))
+                    .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
                     .map_err(|e| e.to_string())?
-                    .label(arm.name.clone())
+                    .label(name.clone())
                     .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(3))
+                        Rectangle::new([(x, y - 5), (x + 18, y + 5)], colour.filled())
                     });
-                chart
-                    .draw_series(pts.iter().map(|&p| Circle::new(p, 3, colour.filled())))
-                    .map_err(|e| e.to_string())?;
             }
             for (i, (name, p)) in panel.markers.iter().enumerate() {
                 let colour = PALETTE[(i + 3) % PALETTE.len()];
@@ -542,14 +587,14 @@ fn lines_panel<DB: DrawingBackend>(
     draw_legend(&mut chart)
 }
 
-type Chart2d<'a, DB> = ChartContext<
+pub(crate) type Chart2d<'a, DB> = ChartContext<
     'a,
     DB,
     Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
 >;
 
 /// One line, solid (2 px) or dashed (1 px), with a legend entry when `label` is given.
-fn draw_line<'a, DB: DrawingBackend + 'a>(
+pub(crate) fn draw_line<'a, DB: DrawingBackend + 'a>(
     chart: &mut Chart2d<'a, DB>,
     points: Vec<(f64, f64)>,
     colour: RGBColor,

@@ -5,6 +5,7 @@
 pub mod figures;
 pub mod scene;
 pub mod tables;
+pub mod video;
 
 use std::path::PathBuf;
 
@@ -15,6 +16,14 @@ pub enum ReportError {
     /// A figure could not be drawn or written.
     #[error("figure {path}: {reason}")]
     Figure {
+        /// The file being written.
+        path: PathBuf,
+        /// What failed.
+        reason: String,
+    },
+    /// A video could not be made or written.
+    #[error("video {path}: {reason}")]
+    Video {
         /// The file being written.
         path: PathBuf,
         /// What failed.

@@ -1,9 +1,10 @@
 //! What the figures draw of a trial: its time course and the scene seen by the head camera.
 
 use super::ReportError;
-use super::figures::{ArmDrawing, CameraPanel, Panel, Series};
+use super::figures::{CameraPanel, Panel, RgbImage, Series};
 use rhi_experiment::{Condition, Lab, TrialOutcome};
-use rhi_sim::robot::Arm;
+use rhi_sim::render::{Frame, Palette, RenderOptions, render};
+use rhi_sim::scene::{BoardConfig, Scene, SceneInput, real_arm_hidden};
 use rhi_sim::world::World;
 
 /// The panels of the time-course figure (the paper's Fig. "resultsrh (b)") of a recorded
@@ -114,58 +115,94 @@ pub fn time_course_panels(outcome: &TrialOutcome) -> (Vec<f64>, Vec<Panel>) {
     (t, panels)
 }
 
-fn chain_px(arm: &Arm, q: &[f64], world: &World) -> Result<Vec<[f64; 2]>, ReportError> {
-    let camera = world.camera();
-    Ok(arm
-        .link_poses(q)?
-        .iter()
-        .map(|pose| {
-            let p = nalgebra::Point3::from(pose.translation.vector);
-            camera.project(&p).pixel_uv
-        })
-        .collect())
+/// The legend of a rendered camera view's colours (the renderer's default palette).
+pub fn view_legend(hidden: bool) -> Vec<(String, [u8; 3])> {
+    let palette = Palette::default();
+    let mut legend = vec![
+        (
+            if hidden {
+                "real arm (hidden)".to_owned()
+            } else {
+                "real arm".to_owned()
+            },
+            palette.real_arm,
+        ),
+        ("fake arm".to_owned(), palette.fake_arm),
+        ("estimated arm (overlay)".to_owned(), palette.estimated_arm),
+    ];
+    if hidden {
+        legend.push(("board".to_owned(), palette.board));
+    }
+    legend
 }
 
-/// One panel of the camera-view picture (the paper's Fig. "resultsrh (a)"): the real arm,
-/// the fake arm and the arm at the final belief of `outcome`, seen by the head camera, with
-/// the three end-effectors marked.
+/// A rendered frame as an image for the figures.
+pub fn frame_image(frame: Frame) -> RgbImage {
+    RgbImage {
+        width: frame.width,
+        height: frame.height,
+        rgb: frame.rgb,
+    }
+}
+
+/// The pixels of the real, fake and estimated end-effector (camera image, px) and their
+/// legend texts.
+pub fn end_effector_markers(
+    world: &World,
+    q_true: &[f64],
+    belief_rad: &[f64],
+) -> Result<Vec<(String, [f64; 2])>, ReportError> {
+    let arm = world.arm();
+    let camera = world.camera();
+    let px = |p: nalgebra::Point3<f64>| camera.project(&p).pixel_uv;
+    Ok(vec![
+        (
+            "real end-effector".to_owned(),
+            px(arm.end_effector(q_true)?),
+        ),
+        (
+            "fake end-effector".to_owned(),
+            px(*world.fake_arm().end_effector()),
+        ),
+        (
+            "estimated end-effector".to_owned(),
+            px(arm.end_effector_x(belief_rad)?),
+        ),
+    ])
+}
+
+/// One panel of the camera-view picture (the paper's Fig. "resultsrh (a)"): the head
+/// camera's rendered view (rhi_sim::render) of the real arm (behind the board when the
+/// condition hides it), the fake arm, the brushes at rest and the arm at the final belief
+/// of `outcome` as a translucent overlay, with the three end-effectors marked.
 pub fn camera_panel(
     lab: &Lab,
     condition: &Condition,
     outcome: &TrialOutcome,
     title: &str,
 ) -> Result<CameraPanel, ReportError> {
-    let world = World::new(lab.world_config(condition))?;
-    let arm = world.arm();
-    let real = chain_px(arm, world.home_q(), &world)?;
-    let fake_arm = world.fake_arm();
-    let fake = chain_px(fake_arm.arm(), fake_arm.q(), &world)?;
-    let q_hat = arm.q_from_x(&outcome.belief_rad)?;
-    let estimated = chain_px(arm, &q_hat, &world)?;
-    let last = |c: &[[f64; 2]]| c.last().copied().unwrap_or([f64::NAN; 2]);
+    let mut world = World::new(lab.world_config(condition))?;
+    let tick = world.tick()?;
+    let hidden = real_arm_hidden(&lab.config().estimator, condition.modality);
+    let home = world.home_q().to_vec();
+    let scene = Scene::new(
+        &world,
+        &SceneInput {
+            time_s: 0.0,
+            q_true: &home,
+            x_hat: Some(&outcome.belief_rad),
+            proximity: &tick.truth.proximity,
+            real_brush_m: tick.truth.real_brush_m,
+            seen_brush_m: tick.truth.seen_brush_m,
+            hide_real_arm: hidden,
+        },
+        &BoardConfig::default(),
+    )?;
+    let frame = render(world.camera(), &scene, RenderOptions::default())?;
     Ok(CameraPanel {
         title: title.to_owned(),
-        markers: vec![
-            ("real end-effector".to_owned(), last(&real)),
-            ("fake end-effector".to_owned(), last(&fake)),
-            ("estimated end-effector".to_owned(), last(&estimated)),
-        ],
-        arms: vec![
-            ArmDrawing {
-                name: "real arm (hidden)".to_owned(),
-                chain_px: real,
-                outline: false,
-            },
-            ArmDrawing {
-                name: "fake arm".to_owned(),
-                chain_px: fake,
-                outline: false,
-            },
-            ArmDrawing {
-                name: "estimated arm".to_owned(),
-                chain_px: estimated,
-                outline: true,
-            },
-        ],
+        image: frame_image(frame),
+        legend: view_legend(hidden),
+        markers: end_effector_markers(&world, &home, &outcome.belief_rad)?,
     })
 }

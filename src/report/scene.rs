@@ -121,7 +121,7 @@ pub fn view_legend(hidden: bool) -> Vec<(String, [u8; 3])> {
     let mut legend = vec![
         (
             if hidden {
-                "real arm (hidden)".to_owned()
+                "real arm (hand hidden)".to_owned()
             } else {
                 "real arm".to_owned()
             },

@@ -309,10 +309,22 @@ impl Meshes {
             cube.push([p[0], p[1], p[2]]);
             cube.push([p[0], p[2], p[3]]);
         }
+        // Every unit mesh is convex around the origin: wind each triangle so that its
+        // normal points away from it (outward), which back-face culling relies on.
+        let outward = |mut v: Vec<[Point3<f64>; 3]>| {
+            for t in &mut v {
+                let n = (t[1] - t[0]).cross(&(t[2] - t[0]));
+                let centroid = (t[0].coords + t[1].coords + t[2].coords) / 3.0;
+                if n.dot(&centroid) < 0.0 {
+                    t.swap(1, 2);
+                }
+            }
+            v
+        };
         Self {
-            cylinder,
-            sphere,
-            cube,
+            cylinder: outward(cylinder),
+            sphere: outward(sphere),
+            cube: outward(cube),
             dot: Vec::new(),
         }
     }
@@ -531,7 +543,7 @@ impl Renderer {
             for t in triangles {
                 let placed =
                     t.map(|p| pose * Point3::from(p.coords.component_mul(&scale) + offset));
-                this.draw_camera_triangle(&placed, rgb, label, overlay);
+                this.draw_camera_triangle(&placed, rgb, label, overlay, true);
             }
         };
         match primitive.shape {
@@ -575,20 +587,26 @@ impl Renderer {
     /// Draws one opaque triangle given in the world frame, labelled [`Label::Triangle`].
     pub fn draw_triangle(&mut self, world: &[Point3<f64>; 3], rgb: [u8; 3]) {
         let t = world.map(|p| self.camera_from_world * p);
-        self.draw_camera_triangle(&t, rgb, Label::Triangle, false);
+        self.draw_camera_triangle(&t, rgb, Label::Triangle, false, false);
     }
 
-    /// Clips a camera-frame triangle at the near plane and rasterises what is in front.
+    /// Clips a camera-frame triangle at the near plane and rasterises what is in front;
+    /// with `cull`, a triangle facing away from the camera (an outward-wound triangle of a
+    /// closed mesh seen from behind) is skipped, as the front faces hide it.
     fn draw_camera_triangle(
         &mut self,
         t: &[Point3<f64>; 3],
         rgb: [u8; 3],
         label: Label,
         overlay: bool,
+        cull: bool,
     ) {
         let normal = (t[1] - t[0]).cross(&(t[2] - t[0]));
         let norm = normal.norm();
         if !(norm.is_finite() && norm > 0.0) {
+            return;
+        }
+        if cull && normal.dot(&t[0].coords) >= 0.0 {
             return;
         }
         let colour = if self.options.shading {
@@ -674,10 +692,29 @@ impl Renderer {
             &mut self.opaque
         };
         let stride = self.width as usize;
+        let weights = [(au, av, a0), (bu, bv, b0), (cu, cv, c0)];
         for y in (y0 as usize)..=(y1 as usize) {
             let v = y as f64 + 0.5;
+            // The span of u where all three weights are ≥ 0 on this row (one pixel of
+            // margin for rounding; the exact test below decides).
+            let (mut u_lo, mut u_hi) = (x0, x1 + 1.0);
+            for &(du, dv, d0) in &weights {
+                let c = d0 + dv * v;
+                if du > 0.0 {
+                    u_lo = u_lo.max(-c / du);
+                } else if du < 0.0 {
+                    u_hi = u_hi.min(-c / du);
+                } else if c < 0.0 {
+                    u_hi = f64::NEG_INFINITY;
+                }
+            }
+            let xa = (u_lo - 1.5).ceil().max(x0);
+            let xb = (u_hi + 0.5).floor().min(x1);
+            if xa.is_nan() || xb.is_nan() || xa > xb {
+                continue;
+            }
             let row = y * stride;
-            for x in (x0 as usize)..=(x1 as usize) {
+            for x in (xa as usize)..=(xb as usize) {
                 let u = x as f64 + 0.5;
                 let la = a0 + au * u + av * v;
                 let lb = b0 + bu * u + bv * v;

@@ -196,7 +196,7 @@ pub fn camera_panel(
             seen_brush_m: tick.truth.seen_brush_m,
             hide_real_arm: hidden,
         },
-        &BoardConfig::default(),
+        &BoardConfig::for_side(condition.side),
     )?;
     let frame = render(world.camera(), &scene, RenderOptions::default())?;
     Ok(CameraPanel {

@@ -144,7 +144,7 @@ pub fn trial_video(
     let ticks = stream.ticks();
     let arm = world.arm();
     let hidden = real_arm_hidden(&lab.config().estimator, condition.modality);
-    let board = BoardConfig::default();
+    let board = BoardConfig::for_side(condition.side);
     let legend = super::scene::view_legend(hidden);
     let mut renderer = Renderer::new(
         world.camera(),

@@ -27,15 +27,17 @@ use crate::world::{Tick, World};
 use rhi_core::fe::{EstimatorConfig, Modality};
 
 /// Default centre of the board, world frame, m: over the real forearm and hand of the
-/// default world (forearm axis at y ≈ 0.11, z ≈ 0.11, elbow x ≈ 0.4, hand x ≈ 0.79), at
-/// 35 cm above the table, high enough for the brush and its handle to pass under it.
-pub const DEFAULT_BOARD_CENTRE_M: [f64; 3] = [0.45, 0.06, 0.35];
-/// Default full size of the board along world x, y, z, m: 60 × 26 × 1 cm, a horizontal
-/// board spanning x ∈ [0.15, 0.75], y ∈ [−0.07, 0.19]. Seen from the default head camera
+/// default world (forearm axis at y ≈ 0.016, z ≈ 0.11 from x ≈ 0.30 to 0.69; wrist and
+/// hand at y ≈ 0.11, x ≈ 0.69–0.79), 35 cm above the table, high enough for the brush
+/// and its handle to pass under it.
+pub const DEFAULT_BOARD_CENTRE_M: [f64; 3] = [0.45, 0.04, 0.35];
+/// Default full size of the board along world x, y, z, m: 60 × 20 × 1 cm, a horizontal
+/// board spanning x ∈ [0.15, 0.75], y ∈ [−0.06, 0.14]. Seen from the default head camera
 /// (−0.25, 0.15, 1.0) it covers the real forearm, wrist and hand; its medial edge at
-/// y = 0.19 leaves the fake arm of the default 15 cm medial distance visible (the rays to
-/// the fake forearm's inner surface cross the board's height at y ≈ 0.19 and beyond).
-pub const DEFAULT_BOARD_SIZE_M: [f64; 3] = [0.60, 0.26, 0.01];
+/// y = 0.14 lies between the rays to the real hand's medial side and those to the fake
+/// forearm of the default 15 cm medial distance, which stays in sight (found by
+/// rendering: `crates/rhi-sim/tests/render_camera.rs` checks both at 15 and 25 cm).
+pub const DEFAULT_BOARD_SIZE_M: [f64; 3] = [0.60, 0.20, 0.01];
 
 /// The board that hides the real arm from the head camera: a box, axis-aligned with the
 /// world frame unless `rpy_rad` turns it. Every field says its default; the defaults fit the
@@ -63,7 +65,30 @@ impl Default for BoardConfig {
     }
 }
 
+/// Centre of the board for a fake arm on the lateral side (−y), world frame, m.
+pub const LATERAL_BOARD_CENTRE_M: [f64; 3] = [0.45, 0.12, 0.35];
+/// Size of the board for a fake arm on the lateral side, m: 60 × 18 × 1 cm, spanning
+/// y ∈ [0.03, 0.21]: seen from the default head camera (at y = 0.15, medial of the real
+/// arm) it covers the real arm and its lateral edge leaves the lateral fake forearm in
+/// sight. (From that camera the real arm itself hides the lateral fake hand, board or
+/// not.)
+pub const LATERAL_BOARD_SIZE_M: [f64; 3] = [0.60, 0.18, 0.01];
+
 impl BoardConfig {
+    /// The default board for a fake arm on `side`: [`BoardConfig::default`] (medial) or
+    /// the one of [`LATERAL_BOARD_CENTRE_M`] and [`LATERAL_BOARD_SIZE_M`] (lateral), each
+    /// covering the real arm and leaving the fake arm of the default world in sight.
+    pub fn for_side(side: crate::fake_arm::Side) -> Self {
+        match side {
+            crate::fake_arm::Side::Medial => Self::default(),
+            crate::fake_arm::Side::Lateral => Self {
+                centre_m: LATERAL_BOARD_CENTRE_M,
+                size_m: LATERAL_BOARD_SIZE_M,
+                rpy_rad: [0.0; 3],
+            },
+        }
+    }
+
     /// The board as a primitive named `"board"`.
     ///
     /// # Errors

@@ -6,6 +6,7 @@
 
 use nalgebra::{Isometry3, Point3, Translation3, Vector3};
 use rhi_sim::camera::Camera;
+use rhi_sim::fake_arm::{FakeArmConfig, Side};
 use rhi_sim::render::{Label, RenderOptions, Renderer};
 use rhi_sim::robot::Shape;
 use rhi_sim::scene::{BoardConfig, Part, Primitive, Scene};
@@ -139,6 +140,80 @@ fn the_board_hides_the_real_hand_and_only_when_up() {
                     Some(Label::Part(Part::Board))
                 );
             }
+        }
+    }
+}
+
+/// Points of an arm the board must deal with: the skin's middle line on the forearm
+/// (nine points), the end-effector and the three wrist links' origins.
+fn arm_points(world: &World, arm: &rhi_sim::robot::Arm, q: &[f64]) -> Vec<Point3<f64>> {
+    let forearm = arm.link_pose(rhi_sim::robot::FOREARM_LINK, q).unwrap();
+    let patch = world.skin().patch();
+    let mut points: Vec<Point3<f64>> = (1..10)
+        .map(|k| {
+            let u = patch.length_m * f64::from(k) / 10.0;
+            forearm * Point3::from(patch.point_above(u, 0.0))
+        })
+        .collect();
+    points.push(arm.end_effector(q).unwrap());
+    for link in ["wrist_1_link", "wrist_2_link", "wrist_3_link"] {
+        points.push(Point3::from(
+            arm.link_pose(link, q).unwrap().translation.vector,
+        ));
+    }
+    points
+}
+
+#[test]
+fn each_side_s_board_hides_the_real_arm_and_nothing_of_the_fake_one() {
+    for side in [Side::Medial, Side::Lateral] {
+        for distance_cm in [15.0, 25.0] {
+            let mut world = World::new(WorldConfig {
+                fake_arm: FakeArmConfig {
+                    side,
+                    distance_cm,
+                    ..Default::default()
+                },
+                ..Default::default()
+            })
+            .unwrap();
+            let tick = world.tick().unwrap();
+            let board = BoardConfig::for_side(side);
+            let render = |hide: bool| {
+                let scene = Scene::of_tick(&world, &tick, None, hide, &board).unwrap();
+                Renderer::new(world.camera(), flat())
+                    .unwrap()
+                    .render(&scene)
+            };
+            let (with, without) = (render(true), render(false));
+            let at = |frame: &rhi_sim::render::Frame, p: &Point3<f64>| {
+                let q = world.camera().project(p).pixel_uv;
+                frame.label_at(q[0] as u32, q[1] as u32)
+            };
+            let what = format!("{side:?} at {distance_cm} cm");
+            for p in arm_points(&world, world.arm(), world.home_q()) {
+                assert_eq!(
+                    at(&with, &p),
+                    Some(Label::Part(Part::Board)),
+                    "{what}: {p:?}"
+                );
+                // Without it, the real arm is seen there (or the brush hovering over it).
+                let bare = at(&without, &p);
+                assert!(
+                    matches!(bare, Some(Label::Part(Part::RealArm | Part::RealBrush))),
+                    "{what}: {p:?} shows {bare:?}"
+                );
+            }
+            let fake = world.fake_arm();
+            let mut seen = 0;
+            for p in arm_points(&world, fake.arm(), fake.q()) {
+                // The board changes nothing of what is seen of the fake arm.
+                assert_eq!(at(&with, &p), at(&without, &p), "{what}: {p:?}");
+                seen += usize::from(at(&with, &p) == Some(Label::Part(Part::FakeArm)));
+            }
+            // Most of it is the fake arm itself (the rest: its brush, or, on the lateral
+            // side, the real arm in front of the fake hand).
+            assert!(seen >= 9, "{what}: {seen} of 13 points show the fake arm");
         }
     }
 }

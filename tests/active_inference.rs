@@ -114,11 +114,15 @@ fn synchronous_stroking_moves_and_pushes_the_true_arm_toward_the_fake_one() {
     let sync40 = measure(40.0, Synchrony::Synchronous, Modality::Both);
     let async15 = measure(15.0, Synchrony::Asynchronous, Modality::Both);
     let alone = measure(15.0, Synchrony::Synchronous, Modality::Proprioception);
+    let vt_sync15 = measure(15.0, Synchrony::Synchronous, Modality::VisuoTactile);
+    let vt_async15 = measure(15.0, Synchrony::Asynchronous, Modality::VisuoTactile);
     for (label, m) in [
         ("sync 15", &sync15),
         ("sync 40", &sync40),
         ("async 15", &async15),
         ("proprioception only", &alone),
+        ("visuo-tactile only, sync 15", &vt_sync15),
+        ("visuo-tactile only, async 15", &vt_async15),
     ] {
         eprintln!(
             "{label}: displacement {:.4} cm (min {:.4}, max |.| {:.4}, peak |.| {:.4}); \
@@ -148,8 +152,15 @@ fn synchronous_stroking_moves_and_pushes_the_true_arm_toward_the_fake_one() {
             "seed {seed}"
         );
         assert!(sync40.displacement_cm[seed] > 0.0, "seed {seed}");
-        // Asynchronous: within the motion of proprioception alone, at every moment.
+        // Asynchronous: within the motion of proprioception alone, at every moment (the
+        // bound: the largest |displacement| of the proprioception-only trials over the
+        // seeds, with 10 % slack), with both modalities and with the visuo-tactile one
+        // alone.
         assert!(async15.peak_cm[seed].abs() <= noise_cm * 1.1, "seed {seed}");
+        assert!(
+            vt_async15.peak_cm[seed].abs() <= noise_cm * 1.1,
+            "seed {seed}"
+        );
         // Clamped: toward the fake arm under synchronous stroking ...
         assert!(sync15.force_n[seed] > 0.0 && sync40.force_n[seed] > 0.0);
         assert!(sync40.force_n[seed] < sync15.force_n[seed]);
@@ -225,4 +236,180 @@ fn the_action_table_of_a_study_file() {
     // `action` key.
     let json = serde_json::to_string(&ExperimentConfig::default()).unwrap();
     assert!(!json.contains("\"action\""), "{json}");
+}
+
+/// Reaching (issue 17's invariant, SPEC.md "Reaching"): a goal 10 cm from the true
+/// end-effector in the world (horizontal, toward the default fake arm's side), projected
+/// into the head camera's image, is the attractor of the belief in image space; the own
+/// hand is visible; the belief starts 0.2 rad off on every estimated joint; the default
+/// action gain (2) and goal gain (1/s). "Reached": the true end-effector (the simulated
+/// arm's forward kinematics) within 1 cm of the goal's world point at some tick before
+/// 5 s.
+///
+/// A negative result, measured when written (seeds 0–2, `cargo test --test
+/// active_inference -- --ignored reaching`): not reached. The distance goes 10 → 8.4 cm
+/// (its minimum, near 2 s) → 14.5 cm at 5 s; the final image error is 49 px, the belief's
+/// error 0.077 rad. The action, ȧ ∝ −e_p, accelerates the arm toward the belief: with the
+/// belief 0.2 rad off it first drives the arm the wrong way, and the loop (a second-order
+/// system without damping of its own) rings with a period of tens of seconds; over 60 s
+/// the distance never falls below 4.4 cm (examples/reaching.rs). Left as the issue states
+/// it, not tuned to pass.
+#[test]
+#[ignore = "negative result (documented above and in the README): the goal is not reached"]
+fn reaching_a_visual_goal_from_a_wrong_belief() {
+    use rhi::experiment::action::ReachOptions;
+    let action = ActionTrialConfig::default();
+    for seed in 0..3 {
+        let options = ReachOptions {
+            seed,
+            ..ReachOptions::default()
+        };
+        let o = lab()
+            .run_reaching(&options, &action, &Cancel::never())
+            .unwrap();
+        eprintln!(
+            "seed {seed}: start {:.2} cm, final {:.2} cm, min {:.2} cm, reached at {:?} s, \
+             final pixel error {:.2} px, final belief error {:.4} rad, max |a| {:.4} rad/s",
+            o.start_distance_cm,
+            o.final_distance_cm,
+            o.min_distance_cm,
+            o.reached_at_s,
+            o.final_pixel_error_px,
+            o.final_belief_error_rad,
+            o.max_command_rad_s
+        );
+        assert!((o.start_distance_cm - 10.0).abs() < 1e-9);
+        assert!(
+            o.reached_at_s.is_some_and(|t| t < 5.0),
+            "seed {seed}: {o:?}"
+        );
+    }
+}
+
+/// The reaching trial's record: the goal's world point is 10 cm from the start, the goal's
+/// pixel is the camera's projection of it, the record's first true end-effector is the
+/// start, the commands stay within the URDF's velocity limits, and the belief's end-effector
+/// is the forward kinematics of the recorded belief.
+#[test]
+fn the_reaching_record_is_consistent_with_the_kinematics_and_the_camera() {
+    use rhi::experiment::action::ReachOptions;
+    let options = ReachOptions {
+        duration_s: 1.0,
+        record: true,
+        ..ReachOptions::default()
+    };
+    let o = lab()
+        .run_reaching(&options, &ActionTrialConfig::default(), &Cancel::never())
+        .unwrap();
+    let record = o.record.as_ref().unwrap();
+    assert_eq!(record.len(), 20);
+    let world = lab()
+        .world(lab().stream_config(0, Synchrony::Synchronous))
+        .unwrap();
+    let arm = world.arm();
+    let p = nalgebra::Point3::from(o.goal_m);
+    let px = world.camera().project(&p).pixel_uv;
+    assert!((px[0] - o.goal_px[0]).abs() < 1e-9 && (px[1] - o.goal_px[1]).abs() < 1e-9);
+    let home = arm.end_effector_x(&world.home_x()).unwrap();
+    let start: f64 = (0..3)
+        .map(|i| (o.goal_m[i] - home[i]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    assert!((start - 0.10).abs() < 1e-12, "{start}");
+    for step in record {
+        let b = arm.end_effector_x(&step.belief_rad).unwrap();
+        for i in 0..3 {
+            assert!((b[i] - step.believed_end_effector_m[i]).abs() < 1e-12);
+        }
+        // The true end-effector also reflects the unestimated joints (held by a zero
+        // velocity command, they move a little; measured when written: ≤ 2.5 µm over the
+        // first second): within 10 µm of the estimated joints' forward kinematics.
+        let t = arm.end_effector_x(&step.joints_rad).unwrap();
+        let gap: f64 = (0..3)
+            .map(|i| (t[i] - step.end_effector_m[i]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        assert!(gap < 1e-5, "{gap}");
+        assert!(
+            step.command_rad_s
+                .iter()
+                .all(|a| a.abs() <= std::f64::consts::PI)
+        );
+    }
+}
+
+/// The goal's keys of `[action]`: typed errors naming the key.
+#[test]
+fn the_goal_keys_of_the_action_table() {
+    let key_of = |toml: &str| match ExperimentConfig::from_toml_str(toml, "calibrated", "test")
+        .and_then(|c| c.validate().map(|()| c))
+    {
+        Err(rhi::sim::SimError::Config { key, .. }) => key,
+        other => panic!("{toml}: {other:?}"),
+    };
+    assert_eq!(
+        key_of("[action]\ngoal_gain = -1.0\n"),
+        "test: action.goal_gain"
+    );
+    assert_eq!(
+        key_of("[action]\ngoal_gain = 20.0\n"),
+        "test: action.goal_gain"
+    );
+    assert_eq!(
+        key_of("[action]\ngoal_joint_rad = [0.1, 0.2]\n"),
+        "test: action.goal_joint_rad"
+    );
+    assert_eq!(
+        key_of("[action]\ngoal_px = [300.0, 200.0]\ngoal_joint_rad = [0.1, 0.2, 0.3]\n"),
+        "test: action.goal_px"
+    );
+    let ok = ExperimentConfig::from_toml_str(
+        "[action]\ngoal_px = [300.0, 200.0]\ngoal_gain = 2.0\n",
+        "calibrated",
+        "test",
+    )
+    .unwrap();
+    ok.validate().unwrap();
+    assert_eq!(ok.action.goal_px, Some([300.0, 200.0]));
+    // A goal is for reaching: the rubber-hand closed loop refuses it, naming the key.
+    let c = condition(15.0, Synchrony::Synchronous, Modality::Both, 0);
+    match lab().run_closed_loop(&c, &ok.action, &Cancel::never()) {
+        Err(rhi::sim::SimError::Config { key, .. }) => assert_eq!(key, "action.goal_px"),
+        other => panic!("{other:?}"),
+    }
+}
+
+/// The closed-loop trial's per-step action record: the row is the same with and without
+/// it, and under the clamp the recorded torques give the row's force (their mean over the
+/// stimulation through the Jacobian).
+#[test]
+fn the_closed_loop_record_changes_nothing_and_holds_the_torques() {
+    let c = condition(15.0, Synchrony::Synchronous, Modality::Both, 1);
+    for clamped in [false, true] {
+        let action = ActionTrialConfig::on(clamped);
+        let plain = lab()
+            .run_closed_loop(&c, &action, &Cancel::never())
+            .unwrap();
+        let recorded = lab()
+            .run_closed_loop_with(&c, &action, true, &Cancel::never())
+            .unwrap();
+        assert_eq!(format!("{plain:?}"), format!("{:?}", recorded.row));
+        let record = recorded.record.unwrap();
+        assert_eq!(record.len(), lab().n_ticks());
+        let acting: Vec<_> = record
+            .iter()
+            .filter(|s| s.command_rad_s.iter().any(|a| *a != 0.0))
+            .collect();
+        assert!(!acting.is_empty());
+        if clamped {
+            assert!(
+                acting
+                    .iter()
+                    .any(|s| s.torques_nm.iter().any(|t| *t != 0.0))
+            );
+            // Clamped, the true end-effector stays where it was.
+            let first = record[0].end_effector_m;
+            assert!(record.iter().all(|s| s.end_effector_m == first));
+        }
+    }
 }

@@ -7,7 +7,7 @@
 //! (`tests/active_inference.rs` compares them over the replication's conditions).
 
 use nalgebra::{DMatrix, DVector};
-use rhi_core::fe::{Action, ActionConfig, Estimator, Modality};
+use rhi_core::fe::{Action, ActionConfig, Estimator, Goal, GoalTarget, Modality};
 use rhi_sim::SimError;
 use rhi_sim::cancel::Cancel;
 use rhi_sim::perception::TouchLog;
@@ -31,7 +31,18 @@ pub struct ActionTrialConfig {
     /// [`ActionConfig::max_velocity_rad_s`]; empty (the default): the URDF's velocity
     /// limits of the estimated joints.
     pub max_velocity_rad_s: Vec<f64>,
+    /// Reaching ([`Lab::run_reaching`]): a goal in the camera image, pixels `[u, v]`.
+    /// `None` (the default): no image goal. At most one of `goal_px`, `goal_joint_rad`.
+    pub goal_px: Option<[f64; 2]>,
+    /// Reaching: a goal in joint space, one angle per estimated joint, rad. `None` (the
+    /// default): no joint goal.
+    pub goal_joint_rad: Option<Vec<f64>>,
+    /// Reaching: the goal's gain ρ, 1/s ([`Goal`]; ρ·Δt < 1). Default 1.
+    pub goal_gain: f64,
 }
+
+/// The goal's default gain ρ (1/s).
+pub const DEFAULT_GOAL_GAIN: f64 = 1.0;
 
 impl Default for ActionTrialConfig {
     fn default() -> Self {
@@ -40,6 +51,9 @@ impl Default for ActionTrialConfig {
             clamped: false,
             gain: ActionConfig::default().gain,
             max_velocity_rad_s: Vec::new(),
+            goal_px: None,
+            goal_joint_rad: None,
+            goal_gain: DEFAULT_GOAL_GAIN,
         }
     }
 }
@@ -63,6 +77,7 @@ impl ActionTrialConfig {
         } else {
             self.max_velocity_rad_s.clone()
         };
+        self.validate_goal(estimator)?;
         let config = ActionConfig {
             gain: self.gain,
             max_velocity_rad_s,
@@ -83,6 +98,57 @@ impl ActionTrialConfig {
                 reason: e.to_string(),
             }
         })
+    }
+
+    /// The goal's keys: at most one goal, ρ finite, non-negative and ρ·Δt < 1, the
+    /// joint goal one finite angle per estimated joint, the image goal finite.
+    fn validate_goal(&self, estimator: &rhi_core::fe::EstimatorConfig) -> Result<(), SimError> {
+        if self.goal_px.is_some() && self.goal_joint_rad.is_some() {
+            return Err(SimError::Config {
+                key: "action.goal_px".into(),
+                value: format!("{:?}", self.goal_px),
+                reason: "give at most one of action.goal_px and action.goal_joint_rad".into(),
+            });
+        }
+        let (key, target, value) = match (&self.goal_px, &self.goal_joint_rad) {
+            (Some(px), _) => ("action.goal_px", GoalTarget::Image(*px), format!("{px:?}")),
+            (_, Some(x)) => (
+                "action.goal_joint_rad",
+                GoalTarget::Joints(x.clone()),
+                format!("{x:?}"),
+            ),
+            (None, None) => (
+                "action.goal_gain",
+                GoalTarget::Image([0.0; 2]),
+                String::new(),
+            ),
+        };
+        Goal::new(target, self.goal_gain, estimator)
+            .map(|_| ())
+            .map_err(|e| {
+                let gain = matches!(
+                    e,
+                    rhi_core::CoreError::InvalidParameter {
+                        name: "goal.gain",
+                        ..
+                    }
+                );
+                SimError::Config {
+                    key: if gain { "action.goal_gain" } else { key }.into(),
+                    value: if gain {
+                        self.goal_gain.to_string()
+                    } else {
+                        value
+                    },
+                    reason: e.to_string(),
+                }
+            })
+    }
+
+    /// Whether a goal is configured (`goal_px` or `goal_joint_rad`).
+    #[must_use]
+    pub fn has_goal(&self) -> bool {
+        self.goal_px.is_some() || self.goal_joint_rad.is_some()
     }
 
     /// The action enabled with the default gain, free or clamped.
@@ -164,6 +230,124 @@ fn least_squares_force(j: &DMatrix<f64>, tau: &[f64]) -> [f64; 3] {
         .map_or([f64::NAN; 3], |f| [f[0], f[1], f[2]])
 }
 
+/// One step of a closed-loop trial's action record (for the log, the figures).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ActionStep {
+    /// World time after the tick, s.
+    pub time_s: f64,
+    /// The command a after this step, rad/s, one per estimated joint (0 before the action
+    /// starts).
+    pub command_rad_s: Vec<f64>,
+    /// The joint torques the controller asks for after this step, N·m, one per estimated
+    /// joint ([`rhi_sim::robot::RobotPhysics::requested_torques`]; 0 under position
+    /// control).
+    pub torques_nm: Vec<f64>,
+    /// The true end-effector, world frame, m.
+    pub end_effector_m: [f64; 3],
+    /// The end-effector at the belief x̂ after this step (forward kinematics), m.
+    pub believed_end_effector_m: [f64; 3],
+    /// The belief x̂ after this step, rad.
+    pub belief_rad: Vec<f64>,
+    /// The true estimated joints, rad.
+    pub joints_rad: Vec<f64>,
+}
+
+/// A closed-loop trial's outcome: its row and, if asked for, the per-step action record.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ClosedLoopOutcome {
+    /// The row.
+    pub row: ActionRow,
+    /// One [`ActionStep`] per tick, with `record`.
+    pub record: Option<Vec<ActionStep>>,
+}
+
+/// The goal of a reaching trial.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ReachGoal {
+    /// A point of the camera image, pixels `[u, v]`: the attractor acts in image space.
+    Pixel([f64; 2]),
+    /// Joint angles of the estimated joints, rad: the attractor acts in joint space.
+    Joints(Vec<f64>),
+    /// A world point, the initial true end-effector plus this offset (m), projected into
+    /// the image with the head camera: the attractor acts in image space, the distance is
+    /// measured to the world point.
+    WorldOffset([f64; 3]),
+}
+
+/// A reaching trial ([`Lab::run_reaching`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ReachOptions {
+    /// The world's seed (noise). Default 0.
+    pub seed: u64,
+    /// The goal. `None` (the default): the study's `[action]` goal if it has one, else
+    /// [`ReachOptions::DEFAULT_OFFSET_M`] (10 cm toward the default fake arm's side).
+    pub goal: Option<ReachGoal>,
+    /// The trial's length, s. Default 5.
+    pub duration_s: f64,
+    /// "Reached": the true end-effector within this distance of the goal's world point,
+    /// cm. Default 1.
+    pub tolerance_cm: f64,
+    /// The initial belief's error on every estimated joint, rad. Default: the study's
+    /// `trial.initial_error_rad` (0.2).
+    pub initial_error_rad: Option<f64>,
+    /// Keep the per-step record. Default false.
+    pub record: bool,
+}
+
+impl Default for ReachOptions {
+    fn default() -> Self {
+        Self {
+            seed: 0,
+            goal: None,
+            duration_s: 5.0,
+            tolerance_cm: 1.0,
+            initial_error_rad: None,
+            record: false,
+        }
+    }
+}
+
+impl ReachOptions {
+    /// Length of the default goal offset, m: the issue's 10 cm.
+    pub const DEFAULT_OFFSET_M: f64 = 0.10;
+}
+
+/// What a reaching trial did.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ReachOutcome {
+    /// The goal's world point, m (for a joint goal: its forward kinematics; for a pixel
+    /// goal: NaN, there is no world point).
+    pub goal_m: [f64; 3],
+    /// The goal in the image, pixels (for a joint goal: the projection of `goal_m`).
+    pub goal_px: [f64; 2],
+    /// The true end-effector's distance to `goal_m` at the start, cm.
+    pub start_distance_cm: f64,
+    /// ... at the end, cm.
+    pub final_distance_cm: f64,
+    /// ... its smallest value, cm.
+    pub min_distance_cm: f64,
+    /// The first time the distance was within the tolerance, s (`None`: never).
+    pub reached_at_s: Option<f64>,
+    /// The true end-effector's image distance to `goal_px` at the end, px.
+    pub final_pixel_error_px: f64,
+    /// The largest |belief − true joints| at the end, rad.
+    pub final_belief_error_rad: f64,
+    /// Largest |a| the action commanded, rad/s.
+    pub max_command_rad_s: f64,
+    /// One [`ActionStep`] per tick, with `record`.
+    pub record: Option<Vec<ActionStep>>,
+}
+
+fn norm_cm(p: [f64; 3], q: [f64; 3]) -> f64 {
+    100.0 * ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt()
+}
+
+fn point(p: &nalgebra::Point3<f64>) -> [f64; 3] {
+    [p.x, p.y, p.z]
+}
+
 impl Lab {
     /// Runs the trial of `condition` in a live world with the action `action` (SPEC.md
     /// "Action (active inference)"): the settle phase is the paper's (perception only, the
@@ -181,7 +365,45 @@ impl Lab {
         action: &ActionTrialConfig,
         cancel: &Cancel,
     ) -> Result<ActionRow, SimError> {
+        Ok(self.run_closed_loop_with(c, action, false, cancel)?.row)
+    }
+
+    /// [`Lab::run_closed_loop`], with the per-step action record if `record` (the
+    /// command, the requested torques, the true and the believed end-effector of every
+    /// tick: what an MCAP log of the action would write). The row is the same either way.
+    ///
+    /// # Errors
+    /// Those of [`Lab::run_closed_loop`]; [`SimError::Config`] naming `action.goal_px` or
+    /// `action.goal_joint_rad` if the action has a goal (goals are for
+    /// [`Lab::run_reaching`]).
+    pub fn run_closed_loop_with(
+        &self,
+        c: &Condition,
+        action: &ActionTrialConfig,
+        record: bool,
+        cancel: &Cancel,
+    ) -> Result<ClosedLoopOutcome, SimError> {
         c.validate()?;
+        if action.has_goal() {
+            return Err(SimError::Config {
+                key: if action.goal_px.is_some() {
+                    "action.goal_px"
+                } else {
+                    "action.goal_joint_rad"
+                }
+                .into(),
+                value: format!(
+                    "{:?}",
+                    action
+                        .goal_px
+                        .map(Vec::from)
+                        .or(action.goal_joint_rad.clone())
+                ),
+                reason: "a goal is for reaching trials (`rhi trial --reach`, Lab::run_reaching); \
+                         the rubber-hand trial's closed loop has none"
+                    .into(),
+            });
+        }
         let config = self.config();
         let trial = &config.trial;
         let mut world = self.world(self.world_config(c))?;
@@ -214,6 +436,7 @@ impl Lab {
         let horizontal = |p: [f64; 3], q: [f64; 3]| {
             100.0 * ((p[0] - q[0]) * direction[0] + (p[1] - q[1]) * direction[1])
         };
+        let mut steps_record: Option<Vec<ActionStep>> = record.then(|| Vec::with_capacity(n_ticks));
         for k in 0..n_ticks {
             cancel.check()?;
             if action.enabled && k == stimulation_ticks && action.clamped {
@@ -235,7 +458,21 @@ impl Lab {
                 false,
                 &at,
             )?;
-            if !action.enabled || k + 1 < stimulation_ticks {
+            // From the tick before the stimulation's (its end is the reference) on.
+            let acting = action.enabled && k + 1 >= stimulation_ticks;
+            if let Some(rec) = steps_record.as_mut() {
+                // The command and the torques of this step are filled in below once known.
+                rec.push(ActionStep {
+                    time_s: tick.time_s,
+                    command_rad_s: vec![0.0; estimated.len()],
+                    torques_nm: vec![0.0; estimated.len()],
+                    end_effector_m: tick.truth.end_effector_m,
+                    believed_end_effector_m: point(&arm.end_effector_x(state.belief())?),
+                    belief_rad: state.belief().to_vec(),
+                    joints_rad: tick.truth.estimated_joints_rad.clone(),
+                });
+            }
+            if !acting {
                 continue;
             }
             // From the tick before the stimulation's: its end is the reference.
@@ -255,9 +492,18 @@ impl Lab {
             }
             let physics = world.physics_mut();
             physics.set_velocity_command(&full_command)?;
-            if action.clamped {
+            let wants_torques = action.clamped || steps_record.is_some();
+            let tau: Vec<f64> = if wants_torques {
                 let tau_full = physics.requested_torques()?;
-                let tau: Vec<f64> = estimated.iter().map(|&i| tau_full[i]).collect();
+                estimated.iter().map(|&i| tau_full[i]).collect()
+            } else {
+                Vec::new()
+            };
+            if let Some(last) = steps_record.as_mut().and_then(|r| r.last_mut()) {
+                last.command_rad_s.copy_from_slice(command);
+                last.torques_nm.copy_from_slice(&tau);
+            }
+            if action.clamped {
                 // ∂p/∂x of the estimated joints, analytic (rhi-sim's kinematics).
                 let (_, jac) = arm.end_effector_jacobian(&steps.x_true)?;
                 let jac = DMatrix::from_iterator(3, jac.ncols(), jac.iter().copied());
@@ -272,7 +518,7 @@ impl Lab {
             world.experimenter().schedule().visual_starts_s(),
             world.config().experimenter.stroke.period_s,
         );
-        Ok(ActionRow {
+        let row = ActionRow {
             row: totals.row(c, &touch, trial),
             action: action.enabled,
             clamped: action.enabled && action.clamped,
@@ -284,6 +530,202 @@ impl Lab {
                 f64::NAN
             },
             max_command_rad_s: max_command,
+        };
+        Ok(ClosedLoopOutcome {
+            row,
+            record: steps_record,
+        })
+    }
+}
+
+impl Lab {
+    /// A reaching trial (SPEC.md "Reaching"): a live world without the fake arm and
+    /// without stroking, the own hand visible (own-arm vision on, the study's σ_v), the
+    /// belief started `initial_error_rad` off the true joints on every estimated joint; from
+    /// the first tick the goal's attractor drives the belief ([`Goal`],
+    /// [`Estimator::step_driven`]) and the action (`action`'s gain and limits, the URDF's
+    /// by default; `enabled` and `clamped` are not read) commands the joint velocities.
+    /// "Reached": the true end-effector within `tolerance_cm` of the goal's world point.
+    ///
+    /// The goal: `options.goal`, else `action`'s `goal_px` / `goal_joint_rad`, else
+    /// [`ReachGoal::WorldOffset`] of [`ReachOptions::DEFAULT_OFFSET_M`] along the default
+    /// fake arm's direction (horizontal, toward the body's midline).
+    ///
+    /// # Errors
+    /// [`SimError::Config`] naming `reach.duration_s`, `reach.tolerance_cm`,
+    /// `reach.initial_error_rad` or `reach.goal` (behind the camera, non-finite), or the
+    /// `action.*` key of a bad gain, limit or goal; the errors of the world and the
+    /// estimator; [`SimError::Cancelled`].
+    pub fn run_reaching(
+        &self,
+        options: &ReachOptions,
+        action: &ActionTrialConfig,
+        cancel: &Cancel,
+    ) -> Result<ReachOutcome, SimError> {
+        let bad = |key: &str, value: String, reason: &str| SimError::Config {
+            key: key.into(),
+            value,
+            reason: reason.into(),
+        };
+        if !(options.duration_s.is_finite() && options.duration_s > 0.0) {
+            return Err(bad(
+                "reach.duration_s",
+                options.duration_s.to_string(),
+                "must be finite and positive",
+            ));
+        }
+        if !(options.tolerance_cm.is_finite() && options.tolerance_cm > 0.0) {
+            return Err(bad(
+                "reach.tolerance_cm",
+                options.tolerance_cm.to_string(),
+                "must be finite and positive",
+            ));
+        }
+        let config = self.config();
+        let initial_error = options
+            .initial_error_rad
+            .unwrap_or(config.trial.initial_error_rad);
+        if !initial_error.is_finite() {
+            return Err(bad(
+                "reach.initial_error_rad",
+                initial_error.to_string(),
+                "must be finite",
+            ));
+        }
+        let mut est_config = config.estimator_with(
+            rhi_core::fe::VisuoTactile::Likelihood,
+            &crate::params::EstimatorParams::default(),
+        )?;
+        est_config.own_arm_vision = true;
+        est_config.modality = Modality::Both;
+        action.validate(&est_config)?;
+
+        let mut w = self.stream_config(options.seed, rhi_sim::experimenter::Synchrony::Synchronous);
+        w.experimenter.stroking = false;
+        // The default goal's direction is the default fake arm's; then it is taken away.
+        let direction = {
+            let world = self.world(w.clone())?;
+            world.fake_arm().direction()
+        };
+        w.fake_arm.present = false;
+        let mut world = self.world(w)?;
+        let arm = world.arm().clone();
+        let camera = world.camera().clone();
+        let x_true0 = world.home_x();
+        let ee0 = point(&arm.end_effector_x(&x_true0)?);
+
+        let goal = options.goal.clone().or_else(|| {
+            action
+                .goal_px
+                .map(ReachGoal::Pixel)
+                .or_else(|| action.goal_joint_rad.clone().map(ReachGoal::Joints))
+        });
+        let goal = goal.unwrap_or_else(|| {
+            ReachGoal::WorldOffset(direction.map(|d| d * ReachOptions::DEFAULT_OFFSET_M))
+        });
+        let project = |p: [f64; 3]| camera.project(&nalgebra::Point3::new(p[0], p[1], p[2]));
+        let (target, goal_m, goal_px) = match &goal {
+            ReachGoal::Pixel(px) => (
+                GoalTarget::Image(camera.pixel_to_normalised(*px)),
+                [f64::NAN; 3],
+                *px,
+            ),
+            ReachGoal::Joints(x) => {
+                let p = point(&arm.end_effector_x(x).map_err(|_| {
+                    bad(
+                        "reach.goal",
+                        format!("{x:?}"),
+                        "needs one angle per estimated joint",
+                    )
+                })?);
+                (GoalTarget::Joints(x.clone()), p, project(p).pixel_uv)
+            }
+            ReachGoal::WorldOffset(offset) => {
+                let p = [ee0[0] + offset[0], ee0[1] + offset[1], ee0[2] + offset[2]];
+                let projection = project(p);
+                if !projection.visible.is_visible() {
+                    return Err(bad(
+                        "reach.goal",
+                        format!("{offset:?}"),
+                        "the goal's world point is not in the camera image",
+                    ));
+                }
+                (
+                    GoalTarget::Image(projection.normalised),
+                    p,
+                    projection.pixel_uv,
+                )
+            }
+        };
+        let goal_attractor = Goal::new(target, action.goal_gain, &est_config)
+            .map_err(|e| bad("reach.goal", format!("{goal:?}"), &e.to_string()))?;
+
+        let mut act = Action::new(action.action_config(&arm), &est_config)?;
+        let x0: Vec<f64> = x_true0.iter().map(|x| x + initial_error).collect();
+        let mut estimator = Estimator::new(est_config, self.gp().clone(), &x0)?;
+        let estimated = arm.estimated_indices().to_vec();
+        let mut full_command = vec![0.0; arm.robot().dof()];
+        let mut drive = vec![0.0; estimated.len()];
+        let dt = config.estimator.dt_s;
+        let n_ticks = (options.duration_s / dt).round().max(1.0) as usize;
+        let mut record: Option<Vec<ActionStep>> =
+            options.record.then(|| Vec::with_capacity(n_ticks));
+        let start_distance_cm = norm_cm(ee0, goal_m);
+        let (mut min_distance, mut reached_at_s) = (start_distance_cm, None);
+        let (mut last_distance, mut last_ee, mut max_command) = (start_distance_cm, ee0, 0.0_f64);
+        let mut last_x_true = x_true0;
+        for k in 0..n_ticks {
+            cancel.check()?;
+            let tick = world.tick()?;
+            if k == 0 {
+                estimator.equilibrate_error_units(&tick.sensations)?;
+            }
+            goal_attractor.drive(estimator.state(), &mut drive)?;
+            let state = estimator.step_driven(&tick.sensations, &drive)?;
+            let command = act.step(state)?;
+            for (d, &i) in estimated.iter().enumerate() {
+                full_command[i] = command[d];
+                max_command = max_command.max(command[d].abs());
+            }
+            let physics = world.physics_mut();
+            physics.set_velocity_command(&full_command)?;
+            let ee = tick.truth.end_effector_m;
+            let distance = norm_cm(ee, goal_m);
+            min_distance = min_distance.min(distance);
+            if reached_at_s.is_none() && distance <= options.tolerance_cm {
+                reached_at_s = Some(tick.time_s);
+            }
+            if let Some(rec) = record.as_mut() {
+                let tau_full = physics.requested_torques()?;
+                rec.push(ActionStep {
+                    time_s: tick.time_s,
+                    command_rad_s: command.to_vec(),
+                    torques_nm: estimated.iter().map(|&i| tau_full[i]).collect(),
+                    end_effector_m: ee,
+                    believed_end_effector_m: point(&arm.end_effector_x(state.belief())?),
+                    belief_rad: state.belief().to_vec(),
+                    joints_rad: tick.truth.estimated_joints_rad.clone(),
+                });
+            }
+            last_distance = distance;
+            last_ee = ee;
+            last_x_true = tick.truth.estimated_joints_rad;
+        }
+        let seen = project(last_ee).pixel_uv;
+        Ok(ReachOutcome {
+            goal_m,
+            goal_px,
+            start_distance_cm,
+            final_distance_cm: last_distance,
+            min_distance_cm: min_distance,
+            reached_at_s,
+            final_pixel_error_px: (seen[0] - goal_px[0]).hypot(seen[1] - goal_px[1]),
+            final_belief_error_rad: crate::runner::max_abs_diff(
+                estimator.state().belief(),
+                &last_x_true,
+            ),
+            max_command_rad_s: max_command,
+            record,
         })
     }
 }

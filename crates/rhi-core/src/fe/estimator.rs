@@ -426,6 +426,37 @@ impl<M: ForwardModel> Estimator<M> {
     /// and the first term that became non-finite; the forward model's error. On error the
     /// state is unchanged.
     pub fn step(&mut self, s: &Sensations) -> Result<&State, CoreError> {
+        self.step_with(s, None)
+    }
+
+    /// [`Estimator::step`] with an external drive f added to the belief's rate,
+    /// ẋ̂ = … + f: the goal's attractor of reaching ([`crate::fe::Goal::drive`], SPEC.md
+    /// "Reaching"), computed by the caller at the current state. `step(s)` is
+    /// `step_with(s, None)`, the same arithmetic.
+    ///
+    /// # Errors
+    /// Those of [`Estimator::step`]; [`CoreError::ShapeMismatch`] naming `drive` if it does
+    /// not have n values, [`CoreError::NonFinite`] naming it if a value is not finite.
+    pub fn step_driven(&mut self, s: &Sensations, drive: &[f64]) -> Result<&State, CoreError> {
+        let n = self.config.n_joints;
+        if drive.len() != n {
+            return Err(CoreError::ShapeMismatch {
+                what: "drive",
+                expected: n.to_string(),
+                got: drive.len().to_string(),
+            });
+        }
+        if let Some((index, &value)) = drive.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(CoreError::NonFinite {
+                what: "drive",
+                index,
+                value,
+            });
+        }
+        self.step_with(s, Some(drive))
+    }
+
+    fn step_with(&mut self, s: &Sensations, drive: Option<&[f64]>) -> Result<&State, CoreError> {
         let n = self.config.n_joints;
         s.validate(n)?;
         let rubber = self.current_rubber_hand(s);
@@ -467,6 +498,9 @@ impl<M: ForwardModel> Estimator<M> {
                         .map(|o| jac[o * n + d] * cur.e_vt[o])
                         .sum::<f64>(),
                 };
+            }
+            if let Some(f) = drive {
+                rate += f[d];
             }
             next.belief[d] = cur.belief[d] + dt * rate;
             // SPEC.md §1 corrects the paper's μ̇_x = μ_x + λ·e_x, which diverges: the

@@ -13,13 +13,16 @@
 //! - [`Estimator`]: [`Estimator::step`] and [`Estimator::run`], over any [`ForwardModel`];
 //! - [`State`], [`Trace`]: the state after a step, the record of a run;
 //! - [`Action`], [`ActionConfig`]: active inference, a joint-velocity command that ascends
-//!   the same free energy (SPEC.md "Action (active inference)").
+//!   the same free energy (SPEC.md "Action (active inference)");
+//! - [`Goal`], [`GoalTarget`]: reaching, an attractor of the belief in image or joint
+//!   space (SPEC.md "Reaching").
 //!
 //! [`ForwardModel`]: crate::ForwardModel
 
 mod action;
 mod config;
 mod estimator;
+mod goal;
 mod params;
 mod sensations;
 mod trace;
@@ -33,6 +36,7 @@ pub use config::{
     SLOW_GATED_FUSION_A1, SLOW_GATED_FUSION_B1, SlowLevel, VisuoTactile,
 };
 pub use estimator::{Estimator, RubberHandState, State};
+pub use goal::{Goal, GoalTarget};
 pub use params::Param;
 pub use sensations::Sensations;
 pub use trace::{Trace, TraceSeries};

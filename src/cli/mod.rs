@@ -3,6 +3,7 @@
 mod calibrate;
 mod common;
 mod compare;
+mod reach;
 mod replicate;
 mod sweep;
 mod timecourse;

@@ -40,6 +40,29 @@ pub struct Args {
     /// With `--action`: the arm is clamped and the force toward the fake arm is measured.
     #[arg(long)]
     clamped: bool,
+    /// Reaching (SPEC.md "Reaching"): no fake arm, no stroking, the own hand visible, the
+    /// belief `trial.initial_error_rad` off; a goal attracts the belief and the action
+    /// follows it. The goal: `--goal-px`, `--goal-offset-cm`, the `[action]` table's
+    /// `goal_px` / `goal_joint_rad`, else 10 cm toward the default fake arm's side. Writes
+    /// `<out>/reach.json` (the outcome and its per-step record).
+    #[arg(long, conflicts_with_all = ["action", "clamped"])]
+    reach: bool,
+    /// With `--reach`: the goal in the camera image, pixels `u,v`.
+    #[arg(long, value_delimiter = ',', num_args = 2, requires = "reach")]
+    goal_px: Option<Vec<f64>>,
+    /// With `--reach`: the goal as an offset from the initial end-effector in the world,
+    /// cm `x,y,z` (projected into the image).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        num_args = 3,
+        requires = "reach",
+        conflicts_with = "goal_px"
+    )]
+    goal_offset_cm: Option<Vec<f64>>,
+    /// With `--reach`: the trial's length, s.
+    #[arg(long, default_value_t = 5.0, requires = "reach")]
+    reach_duration_s: f64,
 }
 
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
@@ -79,6 +102,18 @@ pub fn run(args: Args) -> Result<(), CliError> {
         config.action.clamped = true;
     }
     out_dir(&args.out)?;
+    if args.reach {
+        return super::reach::run(
+            config,
+            &super::reach::Goal {
+                px: args.goal_px.as_deref(),
+                offset_cm: args.goal_offset_cm.as_deref(),
+                duration_s: args.reach_duration_s,
+            },
+            &args.out,
+            args.json,
+        );
+    }
     let condition = Condition {
         distance_cm: args.distance_cm,
         side: match args.side {

@@ -13,7 +13,7 @@ use std::sync::Once;
 
 /// The font every figure uses, shipped with the project so that no system font is needed.
 const FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
-const FAMILY: &str = "sans-serif";
+pub(crate) const FAMILY: &str = "sans-serif";
 
 fn register_font() -> Result<(), ReportError> {
     static ONCE: Once = Once::new();
@@ -216,7 +216,7 @@ pub enum Backend<'a, 'b> {
     Png(&'a DrawingArea<BitMapBackend<'b>, Shift>),
 }
 
-fn svg_and_png_generic<F>(
+pub(crate) fn svg_and_png_generic<F>(
     stem: &Path,
     size: (u32, u32),
     draw: F,
@@ -264,7 +264,7 @@ pub struct Panel {
     pub series: Vec<Series>,
 }
 
-const PALETTE: [RGBColor; 8] = [
+pub(crate) const PALETTE: [RGBColor; 8] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
     RGBColor(44, 160, 44),

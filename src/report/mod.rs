@@ -2,6 +2,7 @@
 //!
 //! Nothing here computes the model: it formats what rhi-sim's experiments return.
 
+pub mod action;
 pub mod figures;
 pub mod scene;
 pub mod tables;

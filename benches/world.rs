@@ -4,7 +4,10 @@
 //! projection of the own and the fake hand with pixel noise). Also the parts on their own:
 //! one physics step, one skin sample (117 ray casts).
 //!
-//! `cargo bench --bench world`; results in benches/README.md ("World tick").
+//! Active inference: the tick with the action off, on and clamped (`bench_action`).
+//!
+//! `cargo bench --bench world`; results in benches/README.md ("World tick", "Active
+//! inference").
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use std::hint::black_box;
@@ -122,10 +125,61 @@ fn bench_world(c: &mut Criterion) {
     c.bench_function("physics step (5 ms), held", |b| b.iter(|| physics.step()));
 }
 
+/// Active inference in the world (issue 17): the same stroking tick with the action off
+/// (the arm held under position control: rapier's integration skipped), on (a velocity
+/// command on the estimated joints, the arm moving: the holding cannot skip), and on and
+/// clamped (the motors hold the arm, the requested torques read after every tick). The
+/// command is the size the action reaches in a rubber-hand trial (≈ 0.005 rad/s), its sign
+/// alternating every second so the arm stays near home. In one run, side by side.
+fn bench_action(c: &mut Criterion) {
+    let mut group = c.benchmark_group("world tick with the action");
+    let mut off = stroking_world();
+    group.bench_function("action off (held)", |b| {
+        b.iter(|| black_box(off.tick().unwrap()))
+    });
+    let command = |world: &World, k: usize| {
+        let arm = world.arm();
+        let mut v = vec![0.0; arm.robot().dof()];
+        let sign = if (k / 20).is_multiple_of(2) {
+            1.0
+        } else {
+            -1.0
+        };
+        for &i in arm.estimated_indices() {
+            v[i] = sign * 0.005;
+        }
+        v
+    };
+    let mut on = stroking_world();
+    let mut k = 0;
+    group.bench_function("action on (velocity command, arm moving)", |b| {
+        b.iter(|| {
+            let v = command(&on, k);
+            on.physics_mut().set_velocity_command(&v).unwrap();
+            k += 1;
+            black_box(on.tick().unwrap())
+        })
+    });
+    let mut clamped = stroking_world();
+    clamped.physics_mut().set_clamped(true);
+    let mut k = 0;
+    group.bench_function("action on, clamped (torques read)", |b| {
+        b.iter(|| {
+            let v = command(&clamped, k);
+            let physics = clamped.physics_mut();
+            physics.set_velocity_command(&v).unwrap();
+            black_box(physics.requested_torques().unwrap());
+            k += 1;
+            black_box(clamped.tick().unwrap())
+        })
+    });
+    group.finish();
+}
+
 criterion_group! {
     name = benches;
     // No plots: criterion's plotters backend needs system fonts the CI machine lacks.
     config = Criterion::default().without_plots();
-    targets = bench_world
+    targets = bench_world, bench_action
 }
 criterion_main!(benches);

@@ -413,3 +413,45 @@ fn the_closed_loop_record_changes_nothing_and_holds_the_torques() {
         }
     }
 }
+
+/// The closed-loop sweep (what `rhi sweep` runs with `[action] enabled = true`): its rows
+/// are the single trials', in the conditions' order, and its table is the trial table's
+/// columns, value for value, followed by the action's.
+#[test]
+fn the_closed_loop_sweep_extends_the_trial_table() {
+    use rhi::experiment::action::sweep_closed_loop;
+    use rhi::experiment::output::csv_bytes;
+    let conditions = [
+        condition(15.0, Synchrony::Synchronous, Modality::Both, 0),
+        condition(40.0, Synchrony::Asynchronous, Modality::Both, 1),
+    ];
+    let action = ActionTrialConfig::on(false);
+    let rows =
+        sweep_closed_loop(lab(), &conditions, &action, &|_, _| {}, &Cancel::never()).unwrap();
+    for (c, row) in conditions.iter().zip(&rows) {
+        assert_eq!(format!("{row:?}"), format!("{:?}", closed(c, &action)));
+    }
+    let path = std::path::Path::new("trials.csv");
+    let table = String::from_utf8(csv_bytes(&rows, path).unwrap()).unwrap();
+    let trial_rows: Vec<_> = rows.iter().map(|r| r.row.clone()).collect();
+    let trials = String::from_utf8(csv_bytes(&trial_rows, path).unwrap()).unwrap();
+    let action_columns = [
+        "action",
+        "clamped",
+        "true_displacement_cm",
+        "peak_true_displacement_cm",
+        "force_toward_fake_n",
+        "max_command_rad_s",
+    ];
+    for (line, trial_line) in table.lines().zip(trials.lines()) {
+        let cells: Vec<&str> = line.split(',').collect();
+        let trial_cells: Vec<&str> = trial_line.split(',').collect();
+        assert_eq!(cells.len(), trial_cells.len() + action_columns.len());
+        assert_eq!(&cells[..trial_cells.len()], trial_cells.as_slice());
+    }
+    let header: Vec<&str> = table.lines().next().unwrap().split(',').collect();
+    assert_eq!(
+        &header[header.len() - action_columns.len()..],
+        action_columns
+    );
+}

@@ -54,6 +54,8 @@ from ._rhi import (
     load_study,
     preset_config,
     presets,
+    run_closed_loop,
+    run_reaching,
 )
 from .compare import bimodality_coefficient, compare, compare_region, intermediate_fraction
 from .profile import bootstrap, profile
@@ -89,6 +91,8 @@ __all__ = [
     "preset_config",
     "presets",
     "replicate",
+    "run_closed_loop",
+    "run_reaching",
     "run_trial",
     "stats",
     "sweep",

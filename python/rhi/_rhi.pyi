@@ -292,3 +292,28 @@ def region(
 def timecourse(
     lab: Lab, options: Optional[dict[str, Any]] = None
 ) -> tuple[dict[str, Any], dict[str, Any]]: ...
+def run_closed_loop(
+    lab: Lab,
+    distance_cm: float = 15.0,
+    *,
+    side: str = "medial",
+    modality: _Modality = "both",
+    synchrony: str = "synchronous",
+    variant: Optional[str] = None,
+    seed: int = 1,
+    action: _Config = None,
+    record: bool = False,
+) -> tuple[dict[str, Any], Optional[dict[str, _Array]]]: ...
+def run_reaching(
+    lab: Lab,
+    *,
+    action: _Config = None,
+    seed: int = 0,
+    goal_px: Optional[ArrayLike] = None,
+    goal_joint_rad: Optional[ArrayLike] = None,
+    goal_offset_m: Optional[ArrayLike] = None,
+    duration_s: float = 5.0,
+    tolerance_cm: float = 1.0,
+    initial_error_rad: Optional[float] = None,
+    record: bool = False,
+) -> tuple[dict[str, Any], Optional[dict[str, _Array]]]: ...

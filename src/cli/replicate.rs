@@ -44,6 +44,16 @@ pub fn run(args: Args) -> Result<(), CliError> {
         config.grid.seeds = seeds;
     }
     config.validate()?;
+    if config.action.enabled {
+        // Not built (issue 17): the replication's comparison with Table I and its figures
+        // of the closed loop. Said, rather than silently running the perceptual trials.
+        return Err(CliError::config(
+            "`[action] enabled = true`: `rhi replicate` runs the paper's perceptual trials \
+             only; run the closed-loop trials with `rhi sweep` (trials.csv gains the action's \
+             columns) or `rhi trial --action`"
+                .to_owned(),
+        ));
+    }
     let n = config.grid.conditions().len();
     let mut dir = result_dir(&args.out, "rhi replicate", &config, n, args.resume)?;
     let started = Instant::now();

@@ -44,10 +44,33 @@ pub fn run(args: Args) -> Result<(), CliError> {
     let lab = super::common::new_lab(config)?;
     bar.finish_and_clear();
     let bar = trials_bar(conditions.len(), "sweep");
-    let rows = run_journaled(&lab, &mut dir, &conditions, &bar)?;
+    let (rows, action_rows) = if lab.config().action.enabled {
+        // The closed loop (SPEC.md "Action (active inference)"): live worlds, no journal.
+        if args.resume {
+            return Err(CliError::config(
+                "--resume: the closed-loop sweep (`[action] enabled = true`) keeps no journal; \
+                 run it again without --resume"
+                    .to_owned(),
+            ));
+        }
+        let action = lab.config().action.clone();
+        let rows = rhi::experiment::action::sweep_closed_loop(
+            &lab,
+            &conditions,
+            &action,
+            &|_, _| bar.inc(1),
+            super::common::cancel(),
+        )?;
+        (rows.iter().map(|r| r.row.clone()).collect(), Some(rows))
+    } else {
+        (run_journaled(&lab, &mut dir, &conditions, &bar)?, None)
+    };
     bar.finish_and_clear();
     let summaries = summarise(&rows);
-    dir.write_table("trials", &rows)?;
+    match &action_rows {
+        Some(action_rows) => dir.write_table("trials", action_rows)?,
+        None => dir.write_table("trials", &rows)?,
+    }
     dir.write_table("summary", &summaries)?;
     dir.finish()?;
     if args.json {

@@ -191,12 +191,12 @@ fn key_is_gain(e: &rhi_core::CoreError) -> bool {
     )
 }
 
-/// A closed-loop trial's row: the perceptual row and what the action did.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+/// A closed-loop trial's row: the perceptual row and what the action did. Serialised as
+/// the trial table's columns followed by the action's (one flat row, for CSV).
+#[derive(Debug, Clone, PartialEq)]
 pub struct ActionRow {
     /// The trial's row, as [`Lab::run_trial`] computes it (its drift is the estimate's,
     /// against the true joints of each step).
-    #[serde(flatten)]
     pub row: TrialRow,
     /// Whether the action was on.
     pub action: bool,
@@ -213,6 +213,66 @@ pub struct ActionRow {
     pub force_toward_fake_n: f64,
     /// Largest |a| the action commanded, rad/s.
     pub max_command_rad_s: f64,
+}
+
+impl Serialize for ActionRow {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeStruct;
+        // Exhaustive on purpose: a new field fails to compile here.
+        let ActionRow {
+            row,
+            action,
+            clamped,
+            true_displacement_cm,
+            peak_true_displacement_cm,
+            force_toward_fake_n,
+            max_command_rad_s,
+        } = self;
+        let mut s = serializer.serialize_struct("ActionRow", 26)?;
+        row.serialize_fields(&mut s)?;
+        s.serialize_field("action", action)?;
+        s.serialize_field("clamped", clamped)?;
+        s.serialize_field("true_displacement_cm", true_displacement_cm)?;
+        s.serialize_field("peak_true_displacement_cm", peak_true_displacement_cm)?;
+        s.serialize_field("force_toward_fake_n", force_toward_fake_n)?;
+        s.serialize_field("max_command_rad_s", max_command_rad_s)?;
+        s.end()
+    }
+}
+
+/// Runs the closed-loop trial of every condition ([`Lab::run_closed_loop`]) in parallel
+/// (rayon), rows in the conditions' order; `on_row(i, row)` after each. Each trial ticks
+/// its own live world (the action changes it), so no stream is shared.
+///
+/// # Errors
+/// The first failing trial's error, as [`SimError::Trial`] naming its condition;
+/// [`SimError::Cancelled`].
+pub fn sweep_closed_loop(
+    lab: &Lab,
+    conditions: &[Condition],
+    action: &ActionTrialConfig,
+    on_row: &(dyn Fn(usize, &ActionRow) + Sync),
+    cancel: &Cancel,
+) -> Result<Vec<ActionRow>, SimError> {
+    use rayon::prelude::*;
+    conditions
+        .par_iter()
+        .enumerate()
+        .map(|(i, c)| {
+            cancel.check()?;
+            let row = lab
+                .run_closed_loop(c, action, cancel)
+                .map_err(|e| match e {
+                    SimError::Cancelled => e,
+                    e => SimError::Trial {
+                        condition: crate::describe(c),
+                        source: Box::new(e),
+                    },
+                })?;
+            on_row(i, &row);
+            Ok(row)
+        })
+        .collect()
 }
 
 /// The least-squares end-effector force F (3 values, N) with Jᵀ F = τ, for a 3 × n

@@ -138,6 +138,19 @@ pub(crate) fn nan_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64,
 impl Serialize for TrialRow {
     fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
         use serde::ser::SerializeStruct;
+        let mut s = serializer.serialize_struct("TrialRow", 20)?;
+        self.serialize_fields(&mut s)?;
+        s.end()
+    }
+}
+
+impl TrialRow {
+    /// The row's columns into a struct serializer, in order (for a table that extends the
+    /// trial table, e.g. the closed-loop trial's `ActionRow`).
+    pub(crate) fn serialize_fields<S: serde::ser::SerializeStruct>(
+        &self,
+        s: &mut S,
+    ) -> Result<(), S::Error> {
         // Exhaustive on purpose: a new field fails to compile here.
         let TrialRow {
             distance_cm,
@@ -157,14 +170,13 @@ impl Serialize for TrialRow {
             illusion_index,
             visual_drift_cm,
         } = self;
-        let mut s = serializer.serialize_struct("TrialRow", 20)?;
         s.serialize_field("distance_cm", distance_cm)?;
         s.serialize_field("side", side)?;
         s.serialize_field("modality", modality)?;
         s.serialize_field("synchrony", synchrony)?;
         s.serialize_field("variant", variant)?;
         s.serialize_field("seed", seed)?;
-        params.serialize_fields(&mut s)?;
+        params.serialize_fields(s)?;
         s.serialize_field("drift_cm", drift_cm)?;
         s.serialize_field("relative_drift", relative_drift)?;
         s.serialize_field("settle_error_rad", settle_error_rad)?;
@@ -174,7 +186,7 @@ impl Serialize for TrialRow {
         s.serialize_field("readout", readout)?;
         s.serialize_field("illusion_index", illusion_index)?;
         s.serialize_field("visual_drift_cm", visual_drift_cm)?;
-        s.end()
+        Ok(())
     }
 }
 

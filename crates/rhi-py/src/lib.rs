@@ -3,12 +3,13 @@
 //!
 //! Bindings only (STYLE.md): every numpy, shape and dtype check is in [`conv`], every
 //! mapping of a Rust error to a Python exception in [`errors`], and one file wraps each
-//! area: [`gp`], [`estimator`], [`world`], [`experiment`], [`bci`], [`compare`], [`profile`], [`studies`], and
+//! area: [`action`], [`gp`], [`estimator`], [`world`], [`experiment`], [`bci`], [`compare`], [`profile`], [`studies`], and
 //! [`tables`] (Rust's tables for Python). Long
 //! calls release the GIL (`py.detach`); every wrapped value that a method can change is
 //! shared between threads through [`sync`] (no pyo3 borrow flag, so no `PanicException`
 //! when a thread calls a method while another thread's call runs without the GIL).
 
+mod action;
 mod bci;
 mod compare;
 mod conv;
@@ -50,5 +51,7 @@ fn _rhi(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(studies::bootstrap, m)?)?;
     m.add_function(wrap_pyfunction!(studies::region, m)?)?;
     m.add_function(wrap_pyfunction!(studies::timecourse, m)?)?;
+    m.add_function(wrap_pyfunction!(action::run_closed_loop, m)?)?;
+    m.add_function(wrap_pyfunction!(action::run_reaching, m)?)?;
     Ok(())
 }

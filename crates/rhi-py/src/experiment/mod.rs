@@ -42,7 +42,7 @@ impl PyLab {
     }
 
     #[allow(clippy::too_many_arguments)]
-    fn condition(
+    pub(crate) fn condition(
         &self,
         distance_cm: f64,
         side: &str,

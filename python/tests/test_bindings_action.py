@@ -1,0 +1,81 @@
+"""Active inference through the bindings: rhi.run_closed_loop and rhi.run_reaching.
+
+The clamped force's direction is an invariant of SPEC.md ("Action (active inference)"):
+under synchronous stroking the belief drifts toward the fake arm, the action asks the
+motors to follow it, and the clamp resists, so the horizontal end-effector force (the
+requested torques through the Jacobian) points toward the fake arm. With the action off
+the row is `Lab.run_trial`'s; bad action values raise `rhi.ConfigError` naming the key.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import rhi
+
+
+@pytest.fixture(scope="module")
+def lab():
+    # 7 s: 5 s settle + 2 s of synchronous stroking.
+    return rhi.Lab({"trial": {"duration_s": 7.0}})
+
+
+def test_the_clamped_force_points_toward_the_fake_arm_under_synchronous_stroking(lab):
+    forces = []
+    for seed in (1, 2, 3):
+        row, steps = rhi.run_closed_loop(
+            lab, 15.0, seed=seed, action={"enabled": True, "clamped": True}, record=True
+        )
+        assert row["action"] is True and row["clamped"] is True
+        # Clamped, the arm does not move.
+        assert row["true_displacement_cm"] == 0.0
+        ee = steps["end_effector_m"]
+        assert np.all(ee == ee[0])
+        # The controller asked for torques once the action was on.
+        assert np.abs(steps["torques_nm"]).max() > 0.0
+        forces.append(row["force_toward_fake_n"])
+    assert all(f > 0.0 for f in forces), forces
+
+
+def test_action_off_is_the_perceptual_trial(lab):
+    row, steps = rhi.run_closed_loop(lab, 15.0, seed=1)
+    assert steps is None
+    plain, _ = lab.run_trial(15.0, seed=1, record=False)
+    for key, value in plain.items():
+        if isinstance(value, float) and np.isnan(value):
+            assert np.isnan(row[key]), key
+        else:
+            assert row[key] == value, key
+    assert row["action"] is False
+
+
+@pytest.mark.parametrize(
+    "action, key",
+    [
+        ({"enabled": True, "gain": -1.0}, "action.gain"),
+        ({"enabled": True, "gain": 1e6}, "action.gain"),
+        ({"enabled": True, "max_velocity_rad_s": [1.0, 1.0]}, "action.max_velocity_rad_s"),
+        ({"enabled": True, "goal_gain": 100.0}, "action.goal_gain"),
+    ],
+)
+def test_bad_action_values_raise_the_config_error(lab, action, key):
+    with pytest.raises(rhi.ConfigError, match=key.replace(".", r"\.")):
+        rhi.run_closed_loop(lab, 15.0, action=action)
+
+
+def test_an_unknown_action_key_is_a_type_error(lab):
+    with pytest.raises(TypeError, match="speed"):
+        rhi.run_closed_loop(lab, 15.0, action={"speed": 1.0})
+
+
+def test_reaching_returns_its_outcome_and_record(lab):
+    outcome, steps = rhi.run_reaching(lab, duration_s=1.0, record=True)
+    assert outcome["start_distance_cm"] == pytest.approx(10.0, abs=1e-9)
+    assert steps["time_s"].shape == (20,)
+    assert steps["command_rad_s"].shape == (20, 3)
+    assert np.abs(steps["command_rad_s"]).max() <= np.pi
+    with pytest.raises(rhi.ConfigError, match="goal"):
+        rhi.run_reaching(lab, goal_px=[1.0, 2.0], goal_offset_m=[0.1, 0.0, 0.0])
+    with pytest.raises(rhi.ConfigError, match="action.goal_gain"):
+        rhi.run_reaching(lab, action={"goal_gain": -1.0})

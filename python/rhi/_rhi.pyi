@@ -39,6 +39,8 @@ __all__ = [
     "preset_config",
     "presets",
     "readouts",
+    "run_closed_loop",
+    "run_reaching",
     "summarise",
     "table1_csv",
 ]

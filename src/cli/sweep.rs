@@ -67,8 +67,15 @@ pub fn run(args: Args) -> Result<(), CliError> {
     };
     bar.finish_and_clear();
     let summaries = summarise(&rows);
+    let mut figures = Vec::new();
     match &action_rows {
-        Some(action_rows) => dir.write_table("trials", action_rows)?,
+        Some(action_rows) => {
+            dir.write_table("trials", action_rows)?;
+            let staging = dir.staging()?;
+            let points = rhi::report::action::action_points(action_rows);
+            rhi::report::action::action_distance_figure(&staging.join("action_distance"), &points)?;
+            figures = dir.commit_staged()?;
+        }
         None => dir.write_table("trials", &rows)?,
     }
     dir.write_table("summary", &summaries)?;
@@ -86,6 +93,9 @@ pub fn run(args: Args) -> Result<(), CliError> {
             rows.len(),
             args.out.display()
         );
+        for f in &figures {
+            println!("figure: {}", f.display());
+        }
     }
     Ok(())
 }

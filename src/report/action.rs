@@ -109,3 +109,160 @@ fn draw_reach<DB: DrawingBackend>(
         .draw()
         .map_err(|e| e.to_string())
 }
+
+/// One point of [`action_distance_figure`]: means over seeds at one distance and
+/// synchrony (NaN where the quantity was not measured, e.g. the force of a free arm).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ActionPoint {
+    /// Distance between the real and the fake end-effector, cm.
+    pub distance_cm: f64,
+    /// Synchronous (true) or asynchronous stroking.
+    pub synchronous: bool,
+    /// The belief's drift toward the fake arm (the perceptual drift), cm.
+    pub drift_cm: f64,
+    /// The true end-effector's displacement toward the fake arm (the active drift), cm.
+    pub true_displacement_cm: f64,
+    /// Clamped: the end-effector force toward the fake arm, N.
+    pub force_n: f64,
+}
+
+/// The means of closed-loop rows per distance and synchrony (over seeds and any other
+/// factor), ascending in distance. NaN values are left out of a mean (all NaN: NaN).
+#[must_use]
+pub fn action_points(rows: &[rhi_experiment::action::ActionRow]) -> Vec<ActionPoint> {
+    use rhi_sim::experimenter::Synchrony;
+    let mean = |v: Vec<f64>| {
+        let v: Vec<f64> = v.into_iter().filter(|x| !x.is_nan()).collect();
+        if v.is_empty() {
+            f64::NAN
+        } else {
+            v.iter().sum::<f64>() / v.len() as f64
+        }
+    };
+    let mut keys: Vec<(f64, bool)> = rows
+        .iter()
+        .map(|r| (r.row.distance_cm, r.row.synchrony == Synchrony::Synchronous))
+        .collect();
+    keys.sort_by(|a, b| a.0.total_cmp(&b.0).then(b.1.cmp(&a.1)));
+    keys.dedup();
+    keys.into_iter()
+        .map(|(d, sync)| {
+            let group: Vec<_> = rows
+                .iter()
+                .filter(|r| {
+                    r.row.distance_cm == d && (r.row.synchrony == Synchrony::Synchronous) == sync
+                })
+                .collect();
+            let clamped: Vec<_> = group.iter().filter(|r| r.clamped).collect();
+            let free: Vec<_> = group.iter().filter(|r| !r.clamped).collect();
+            ActionPoint {
+                distance_cm: d,
+                synchronous: sync,
+                drift_cm: mean(free.iter().map(|r| r.row.drift_cm).collect()),
+                true_displacement_cm: mean(free.iter().map(|r| r.true_displacement_cm).collect()),
+                force_n: mean(clamped.iter().map(|r| r.force_toward_fake_n).collect()),
+            }
+        })
+        .collect()
+}
+
+/// Active drift and force against distance beside the perceptual drift: three panels,
+/// (a) the belief's drift, (b) the true end-effector's displacement, (c) the clamped
+/// force, each against distance, synchronous solid and asynchronous dashed.
+///
+/// # Errors
+/// [`ReportError::Figure`] if a file cannot be written.
+pub fn action_distance_figure(
+    stem: &Path,
+    points: &[ActionPoint],
+) -> Result<Vec<PathBuf>, ReportError> {
+    let draw = |root: Backend<'_, '_>| match root {
+        Backend::Svg(a) => draw_action_distance(a, points),
+        Backend::Png(a) => draw_action_distance(a, points),
+    };
+    svg_and_png_generic(stem, (1200, 400), draw)
+}
+
+/// What a panel reads of a point.
+type Read = fn(&ActionPoint) -> f64;
+
+fn draw_action_distance<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    points: &[ActionPoint],
+) -> Result<(), String> {
+    let panels: [(&str, &str, Read); 3] = [
+        ("(a) perceptual drift (belief)", "cm", |p| p.drift_cm),
+        ("(b) active drift (true end-effector)", "cm", |p| {
+            p.true_displacement_cm
+        }),
+        ("(c) force toward the fake arm (clamped sweeps)", "N", |p| {
+            p.force_n
+        }),
+    ];
+    let areas = root.split_evenly((1, 3));
+    let (x0, x1) = points
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+            (lo.min(p.distance_cm), hi.max(p.distance_cm))
+        });
+    let (x0, x1) = if x0.is_finite() && x1 > x0 {
+        (x0 - 2.0, x1 + 2.0)
+    } else {
+        (0.0, 50.0)
+    };
+    for (area, (title, unit, value)) in areas.iter().zip(panels) {
+        let values: Vec<f64> = points.iter().map(value).filter(|v| v.is_finite()).collect();
+        let lo = values.iter().copied().fold(0.0_f64, f64::min);
+        let hi = values.iter().copied().fold(0.0_f64, f64::max);
+        let pad = ((hi - lo) * 0.1).max(1e-3);
+        let mut chart = ChartBuilder::on(area)
+            .caption(title, (FAMILY, 16))
+            .margin(8)
+            .x_label_area_size(32)
+            .y_label_area_size(52)
+            .build_cartesian_2d(x0..x1, (lo - pad)..(hi + pad))
+            .map_err(|e| e.to_string())?;
+        chart
+            .configure_mesh()
+            .x_desc("distance (cm)")
+            .y_desc(unit)
+            .label_style((FAMILY, 12))
+            .draw()
+            .map_err(|e| e.to_string())?;
+        for (i, sync) in [true, false].into_iter().enumerate() {
+            let pts: Vec<(f64, f64)> = points
+                .iter()
+                .filter(|p| p.synchronous == sync && value(p).is_finite())
+                .map(|p| (p.distance_cm, value(p)))
+                .collect();
+            if pts.is_empty() {
+                continue;
+            }
+            let colour = PALETTE[i];
+            let style = if sync {
+                colour.stroke_width(2)
+            } else {
+                colour.mix(0.8).stroke_width(1)
+            };
+            chart
+                .draw_series(LineSeries::new(pts.clone(), style))
+                .map_err(|e| e.to_string())?
+                .label(if sync { "synchronous" } else { "asynchronous" })
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(3))
+                });
+            chart
+                .draw_series(pts.iter().map(|&p| Circle::new(p, 3, colour.filled())))
+                .map_err(|e| e.to_string())?;
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .label_font((FAMILY, 11))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK.mix(0.3))
+            .draw()
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}

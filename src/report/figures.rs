@@ -216,7 +216,7 @@ pub enum Backend<'a, 'b> {
     Png(&'a DrawingArea<BitMapBackend<'b>, Shift>),
 }
 
-fn svg_and_png_generic<F>(
+pub(crate) fn svg_and_png_generic<F>(
     stem: &Path,
     size: (u32, u32),
     draw: F,

@@ -247,15 +247,19 @@ fn the_action_table_of_a_study_file() {
 /// 5 s.
 ///
 /// A negative result, measured when written (seeds 0–2, `cargo test --test
-/// active_inference -- --ignored reaching`): not reached. The distance goes 10 → 8.4 cm
+/// active_inference -- --nocapture reaching`): not reached. The distance goes 10 → 8.4 cm
 /// (its minimum, near 2 s) → 14.5 cm at 5 s; the final image error is 49 px, the belief's
 /// error 0.077 rad. The action, ȧ ∝ −e_p, accelerates the arm toward the belief: with the
 /// belief 0.2 rad off it first drives the arm the wrong way, and the loop (a second-order
 /// system without damping of its own) rings with a period of tens of seconds; over 60 s
 /// the distance never falls below 4.4 cm (examples/reaching.rs). Left as the issue states
 /// it, not tuned to pass.
+///
+/// Kept running as a strict expected failure (pytest's `xfail(strict=True)`): the test
+/// passes while the invariant fails in the way documented, and fails (does not panic) the
+/// day the goal is reached, so that this mark is then removed.
 #[test]
-#[ignore = "negative result (documented above and in the README): the goal is not reached"]
+#[should_panic(expected = "reaching invariant not met")]
 fn reaching_a_visual_goal_from_a_wrong_belief() {
     use rhi::experiment::action::ReachOptions;
     let action = ActionTrialConfig::default();
@@ -281,7 +285,7 @@ fn reaching_a_visual_goal_from_a_wrong_belief() {
         assert!((o.start_distance_cm - 10.0).abs() < 1e-9);
         assert!(
             o.reached_at_s.is_some_and(|t| t < 5.0),
-            "seed {seed}: {o:?}"
+            "reaching invariant not met, seed {seed}: {o:?}"
         );
     }
 }

@@ -201,6 +201,9 @@ class Lab:
         seed: int = 1,
         record: bool = True,
         mcap: Optional[Union[str, os.PathLike[str]]] = None,
+        live: bool = False,
+        port: int = 8765,
+        speed: float = 1.0,
     ) -> tuple[dict[str, Any], Optional[dict[str, _Array]]]: ...
     def sweep(self, grid: _Config = None) -> dict[str, Any]: ...
     def conditions(self, grid: _Config = None) -> dict[str, Any]: ...

@@ -74,6 +74,9 @@ def run_trial(
     preset: str = "calibrated",
     mcap: Optional[PathLike] = None,
     lab: Optional[Lab] = None,
+    live: bool = False,
+    port: int = 8765,
+    speed: float = 1.0,
 ) -> Tuple[Dict[str, Any], pd.DataFrame]:
     """One trial of SPEC.md §4: the belief starts off, settles with proprioception only,
     then the stimulation of the condition runs until the end of the trial.
@@ -82,7 +85,9 @@ def run_trial(
     "async" (or "synchronous"/"asynchronous"); ``variant``: "likelihood" or
     "gated_fusion" (default: the configuration's); ``side``: "medial" or "lateral".
     ``mcap``: also write the trial's MCAP log to this path (its path is then in the
-    row's "log").
+    row's "log"). ``live``: serve that log live as it is written (the Foxglove WebSocket
+    protocol on 127.0.0.1:``port``, paced at ``speed`` trial seconds per wall-clock
+    second; needs ``mcap``); Ctrl-C (KeyboardInterrupt) stops it and closes the log.
 
     Returns (row, trace): the trial's row of the trial table as a dict, and its steps as
     a DataFrame (see :func:`steps_table`).
@@ -97,6 +102,9 @@ def run_trial(
         seed=int(seed),
         record=True,
         mcap=None if mcap is None else os.fspath(mcap),
+        live=bool(live),
+        port=int(port),
+        speed=float(speed),
     )
     assert steps is not None
     return row, steps_table(steps)

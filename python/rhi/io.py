@@ -155,7 +155,7 @@ def _scan(source: str, *, messages: bool = True) -> _Scan:
     readable, complete = _whole_records(data)
     scan = _Scan(source=source, file_bytes=len(data), truncated=not complete)
     scan.readable_bytes = len(data) if complete else readable
-    channels: Dict[int, str] = {}
+    channels: Dict[int, Tuple[str, str]] = {}
     in_summary = False
     reader = StreamReader(io.BytesIO(data if complete else data[:readable]), validate_crcs=True)
     records = iter(reader.records)
@@ -174,11 +174,15 @@ def _scan(source: str, *, messages: bool = True) -> _Scan:
         if isinstance(record, DataEnd):
             in_summary = True
         elif isinstance(record, Channel):
-            channels[record.id] = record.topic
+            channels[record.id] = (record.topic, record.message_encoding)
         elif isinstance(record, Message) and messages and not in_summary:
-            topic = channels.get(record.channel_id)
-            if topic is None:
+            known = channels.get(record.channel_id)
+            if known is None:
                 raise LogError(f"{source}: a message on unknown channel {record.channel_id}")
+            topic, encoding = known
+            if encoding != "json":
+                # Foxglove's schemas (protobuf: /tf, /scene, /camera/*): not tabular.
+                continue
             try:
                 decoded = json.loads(record.data)
             except ValueError as e:
@@ -206,9 +210,11 @@ def _read(path: PathLike, recover: bool, *, messages: bool = True) -> _Scan:
 
 
 def read_trial_log(path: PathLike, *, recover: bool = False) -> Dict[str, pd.DataFrame]:
-    """Every topic of an MCAP trial log as a DataFrame: one row per message in log-time
-    order, a ``log_time_s`` column and one column per field of the JSON message (vector
-    fields hold lists).
+    """Every JSON topic of an MCAP trial log as a DataFrame: one row per message in
+    log-time order, a ``log_time_s`` column and one column per field of the JSON message
+    (vector fields hold lists). The topics in Foxglove's protobuf schemas (``/tf``,
+    ``/scene``, ``/camera/image``, ``/camera/calibration``) are left out: decode them with
+    the ``foxglove-schemas-protobuf`` package.
 
     Parameters
     ----------

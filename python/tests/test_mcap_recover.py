@@ -88,16 +88,20 @@ def framing(data: bytes) -> List[Tuple[int, int, int]]:
 
 
 def official_chunks(path: Path) -> Tuple[List[Row], List[Tuple[int, List[Row]]]]:
-    """The complete file by the official reader: all messages in file order, and each
-    chunk's end offset with its messages (read through the summary's chunk indexes)."""
+    """The complete file by the official reader: all JSON messages in file order, and each
+    chunk's end offset with its JSON messages (read through the summary's chunk indexes)."""
     with path.open("rb") as f:
         reader = mcap_reader.make_reader(f)
         summary = reader.get_summary()
         assert summary is not None
-        topics = {c.id: c.topic for c in summary.channels.values()}
+        # rhi.io tabulates the JSON topics (Foxglove's protobuf ones, /tf and /camera/*,
+        # are left to foxglove-schemas-protobuf: test_foxglove_log.py).
+        topics = {c.id: c.topic for c in summary.channels.values() if c.message_encoding == "json"}
+        assert len(topics) < len(summary.channels), "the log has protobuf topics too"
         everything = [
             (channel.topic, message.log_time, canonical(message.data))
             for _, channel, message in reader.iter_messages(log_time_order=False)
+            if channel.id in topics
         ]
         chunks = []
         for index in sorted(summary.chunk_indexes, key=lambda i: i.chunk_start_offset):
@@ -106,7 +110,7 @@ def official_chunks(path: Path) -> Tuple[List[Row], List[Tuple[int, List[Row]]]]
             rows = [
                 (topics[r.channel_id], r.log_time, canonical(r.data))
                 for r in breakup_chunk(chunk)
-                if isinstance(r, Message)
+                if isinstance(r, Message) and r.channel_id in topics
             ]
             chunks.append((index.chunk_start_offset + index.chunk_length, rows))
     return everything, chunks
@@ -266,6 +270,8 @@ def test_rhi_trial_killed_with_sigkill_leaves_a_recoverable_temporary(tmp_path: 
     with reference.open("rb") as f:
         official: Dict[str, List[Tuple[int, str]]] = {}
         for _, channel, message in mcap_reader.make_reader(f).iter_messages(log_time_order=False):
+            if channel.message_encoding != "json":
+                continue  # /tf, /camera/*: not tabulated by rhi.io
             official.setdefault(channel.topic, []).append((message.log_time, canonical(message.data)))
     compared = 0
     for topic, frame in frames.items():
@@ -273,7 +279,9 @@ def test_rhi_trial_killed_with_sigkill_leaves_a_recoverable_temporary(tmp_path: 
             (round(r.pop("log_time_s") * 1e9), canonical(r)) for r in frame.to_dict("records")
         ]
         n = min(len(ours), len(official[topic]), 100)  # the 5 s settle phase at 20 Hz
-        if topic != "/touch/events":
+        if topic == "/robot_description":
+            assert n == 1, "written once, at time 0"
+        elif topic != "/touch/events":
             assert n == 100, topic
         assert ours[:n] == official[topic][:n], topic
         compared += n

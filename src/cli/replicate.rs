@@ -185,6 +185,7 @@ fn write_figures(
         record: true,
         mcap: None,
         cancel: super::common::cancel().clone(),
+        live: None,
     };
     let both = condition(Modality::Both);
     let outcome = lab.run_trial(&both, &record)?;

@@ -4,6 +4,7 @@ use super::common::{CliError, ConfigArgs, out_dir, readout_line, spinner};
 use rhi::experiment::{Condition, TrialOptions, describe};
 use rhi::sim::experimenter::Synchrony;
 use rhi::sim::fake_arm::Side;
+use rhi::sim::log::LiveOptions;
 use rhi_core::fe::{Modality, VisuoTactile};
 use std::path::PathBuf;
 
@@ -40,6 +41,17 @@ pub struct Args {
     /// With `--action`: the arm is clamped and the force toward the fake arm is measured.
     #[arg(long)]
     clamped: bool,
+    /// Serve the trial live to Foxglove as it runs (the Foxglove WebSocket protocol on
+    /// 127.0.0.1, the same channels as the log, paced at trial time; Ctrl-C stops it).
+    /// Open it in Foxglove with "Open connection", ws://127.0.0.1:PORT.
+    #[arg(long)]
+    live: bool,
+    /// With `--live`: the TCP port on 127.0.0.1.
+    #[arg(long, default_value_t = 8765, requires = "live")]
+    port: u16,
+    /// With `--live`: trial seconds per wall-clock second (1 = real time).
+    #[arg(long, default_value_t = 1.0, requires = "live")]
+    speed: f64,
 }
 
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
@@ -71,6 +83,17 @@ pub fn run(args: Args) -> Result<(), CliError> {
     let mut config = args.config.load()?;
     if args.action {
         config.action.enabled = true;
+    }
+    if args.live && config.action.enabled {
+        return Err(CliError::config(
+            "--live serves the trial's log, and a trial with --action has none".to_owned(),
+        ));
+    }
+    if args.live && !(args.speed.is_finite() && args.speed > 0.0) {
+        return Err(CliError::config(format!(
+            "--speed {}: must be finite and > 0",
+            args.speed
+        )));
     }
     if args.clamped {
         if !config.action.enabled {
@@ -143,7 +166,17 @@ pub fn run(args: Args) -> Result<(), CliError> {
         record: false,
         mcap: Some(args.out.join("trial.mcap")),
         cancel: super::common::cancel().clone(),
+        live: args.live.then_some(LiveOptions {
+            port: args.port,
+            speed: args.speed,
+        }),
     };
+    if args.live {
+        bar.println(format!(
+            "live view (after the world is simulated): ws://127.0.0.1:{} at {}× real time; Ctrl-C stops",
+            args.port, args.speed
+        ));
+    }
     let outcome = match lab.run_trial(&condition, &options) {
         Err(rhi::sim::SimError::Cancelled) => {
             bar.finish_and_clear();

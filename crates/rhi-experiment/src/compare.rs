@@ -240,6 +240,7 @@ pub fn compare_with(
         record: true,
         mcap: None,
         cancel: cancel.clone(),
+        live: None,
     };
     let done: Vec<Vec<CompareRow>> = worlds
         .par_iter()

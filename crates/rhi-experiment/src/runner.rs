@@ -204,6 +204,9 @@ pub struct TrialOptions {
     /// Polled before every world tick and estimator step: once set, the trial ends with
     /// [`SimError::Cancelled`] (its log, if any, is finished and readable).
     pub cancel: Cancel,
+    /// With [`TrialOptions::mcap`]: serve the log live as well (the Foxglove WebSocket
+    /// protocol on 127.0.0.1, paced at trial time; [`rhi_sim::log::LiveOptions`]).
+    pub live: Option<rhi_sim::log::LiveOptions>,
 }
 
 /// An experiment with its learned visual forward model: runs trials of any condition.
@@ -519,7 +522,13 @@ impl Lab {
             });
         }
         let mut log = match &options.mcap {
-            Some(path) => Some(trial_log::open(path, condition, &self.config)?),
+            Some(path) => Some(trial_log::open(
+                path,
+                condition,
+                &self.config,
+                stream.world(),
+                options.live.as_ref(),
+            )?),
             None => None,
         };
         let result = self.run_in(stream, condition, options, log.as_mut());

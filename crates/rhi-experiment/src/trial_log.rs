@@ -6,7 +6,7 @@ use crate::serde_name;
 use rhi_core::fe::Sensations;
 use rhi_sim::SimError;
 use rhi_sim::fake_arm::FakeArm;
-use rhi_sim::log::{TrialLog, messages as m, topics as t};
+use rhi_sim::log::{LiveOptions, LogOptions, TrialLog, messages as m, topics as t, views};
 use rhi_sim::perception::{Edge, Sense};
 use rhi_sim::world::{Tick, World};
 use std::collections::BTreeMap;
@@ -22,8 +22,16 @@ pub(crate) fn open(
     path: &Path,
     c: &Condition,
     config: &ExperimentConfig,
+    world: &World,
+    live: Option<&LiveOptions>,
 ) -> Result<TrialLog, SimError> {
-    let mut log = TrialLog::create(path)?;
+    let mut log = TrialLog::create_with(
+        path,
+        LogOptions {
+            live: live.cloned(),
+            ..LogOptions::default()
+        },
+    )?;
     let mut entries = BTreeMap::new();
     entries.insert("distance_cm".to_owned(), c.distance_cm.to_string());
     entries.insert("side".to_owned(), serde_name(&c.side));
@@ -41,6 +49,26 @@ pub(crate) fn open(
         serde_json::to_string(config).unwrap_or_default(),
     );
     log.write_metadata("rhi.trial", entries)?;
+    // What Foxglove draws the scene with: once, at time 0.
+    let urdf = match &config.world.urdf {
+        Some(path) => std::fs::read_to_string(path).map_err(|e| SimError::Io {
+            path: path.clone(),
+            source: e,
+        })?,
+        None => rhi_sim::robot::UR5_URDF.to_owned(),
+    };
+    log.write(
+        t::ROBOT_DESCRIPTION,
+        0.0,
+        &views::RobotDescription {
+            data: views::urdf_with_visuals(&urdf),
+        },
+    )?;
+    log.write_foxglove(
+        t::CAMERA_CALIBRATION,
+        0.0,
+        &views::camera_calibration(world.camera(), 0.0),
+    )?;
     Ok(log)
 }
 
@@ -121,6 +149,35 @@ pub(crate) fn step(
         )?;
     }
     let belief = row(trace.belief());
+    log.write(
+        t::JOINTS_CHAIN,
+        time,
+        &m::Joints {
+            angles_rad: truth.joints_rad.clone(),
+        },
+    )?;
+    if let Some(w) = record.world().last() {
+        log.write(
+            t::TRIAL_DRIFT,
+            time,
+            &m::Drift {
+                drift_cm: w.drift_cm,
+                visual_drift_cm: (!w.visual_drift_cm.is_nan()).then_some(w.visual_drift_cm),
+            },
+        )?;
+    }
+    let arm = world.arm();
+    log.write_foxglove(
+        t::TF,
+        time,
+        &views::frame_transforms(
+            arm,
+            camera,
+            &truth.joints_rad,
+            &arm.q_from_x(&belief)?,
+            time,
+        )?,
+    )?;
     let ee = world
         .arm()
         .end_effector_x(&belief)

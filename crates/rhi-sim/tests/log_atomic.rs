@@ -40,7 +40,8 @@ fn assert_steps_prefix(messages: &[log::LoggedMessage]) {
     for (i, m) in messages.iter().enumerate() {
         let k = (i / 2) as u32;
         assert_eq!(m.log_time_ns, u64::from(k) * 50_000_000, "message {i}");
-        assert_eq!(m.sequence, k, "message {i}");
+        // The Foxglove SDK's writer numbers each channel's messages from 1.
+        assert_eq!(m.sequence, k + 1, "message {i}");
         if i % 2 == 0 {
             assert_eq!(m.topic, "/joints/true");
             assert_eq!(m.data["angles_rad"][2], f64::from(k), "message {i}");

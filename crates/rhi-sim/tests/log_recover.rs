@@ -30,6 +30,7 @@ fn write_log(path: &std::path::Path, compression: LogCompression) -> Vec<u8> {
             compression,
             chunk_size_bytes: 4 * 1024,
             flush_interval_s: 1.0,
+            live: None,
         },
     )
     .unwrap();

@@ -6,8 +6,9 @@ use std::path::PathBuf;
 
 use nalgebra::Point3;
 use rhi_sim::camera::{Camera, CameraConfig};
+use rhi_sim::log::views::RobotDescription;
 use rhi_sim::log::{
-    Belief, ErrorUnits, FreeEnergy, HandPixel, Joints, LogCompression, LogOptions, Prior,
+    Belief, Drift, ErrorUnits, FreeEnergy, HandPixel, Joints, LogCompression, LogOptions, Prior,
     SkinProximity, TouchEvent, TouchKind, TouchLikelihood, TrialLog, VisualPrediction, topics,
 };
 
@@ -112,6 +113,21 @@ fn write_trial(log: &mut TrialLog, camera: &Camera, steps: usize) {
         log.write(topics::ESTIMATOR_G_T, t, &g_t).unwrap();
         log.write(topics::ESTIMATOR_FREE_ENERGY, t, &FreeEnergy { f: -t * t })
             .unwrap();
+        let mut chain = angles(k);
+        chain.extend([0.0, 0.5, -0.5]);
+        log.write(topics::JOINTS_CHAIN, t, &Joints { angles_rad: chain })
+            .unwrap();
+        let drift = Drift {
+            drift_cm: t,
+            visual_drift_cm: (k % 2 == 0).then_some(-t),
+        };
+        log.write(topics::TRIAL_DRIFT, t, &drift).unwrap();
+        if k == 0 {
+            let urdf = RobotDescription {
+                data: "<robot name=\"r\"/>".to_owned(),
+            };
+            log.write(topics::ROBOT_DESCRIPTION, t, &urdf).unwrap();
+        }
     }
 }
 
@@ -143,7 +159,7 @@ fn a_written_log_reads_back_with_topics_schemas_counts_order_and_values() {
         meta.insert("seed".to_owned(), "17".to_owned());
         log.write_metadata("trial", meta).unwrap();
         write_trial(&mut log, &camera, steps);
-        assert_eq!(log.messages_written(), 11 * 40 + 4);
+        assert_eq!(log.messages_written(), 13 * 40 + 4 + 1);
         assert_eq!(log.finish().unwrap(), path);
 
         let bytes = std::fs::read(&path).unwrap();
@@ -151,11 +167,11 @@ fn a_written_log_reads_back_with_topics_schemas_counts_order_and_values() {
             .unwrap()
             .expect("a finished file has a summary");
         let stats = summary.stats.as_ref().unwrap();
-        assert_eq!(stats.message_count, 11 * 40 + 4);
-        assert_eq!(stats.channel_count, 12);
+        assert_eq!(stats.message_count, 13 * 40 + 4 + 1);
+        assert_eq!(stats.channel_count, 15);
         assert_eq!(
-            stats.schema_count, 10,
-            "Joints and HandPixel are shared by two topics each"
+            stats.schema_count, 12,
+            "Joints is shared by three topics, HandPixel by two"
         );
         assert_eq!(stats.message_start_time, 0);
         assert_eq!(stats.message_end_time, 1_950_000_000);
@@ -198,12 +214,17 @@ fn a_written_log_reads_back_with_topics_schemas_counts_order_and_values() {
         assert_eq!(names, expected);
 
         for (topic, messages) in &per_topic {
-            let n = if topic == "/touch/events" { 4 } else { steps };
+            let n = match topic.as_str() {
+                "/touch/events" => 4,
+                "/robot_description" => 1,
+                _ => steps,
+            };
             assert_eq!(messages.len(), n, "{topic}");
             for (i, (log_time, sequence, _)) in messages.iter().enumerate() {
                 assert_eq!(
-                    *sequence as usize, i,
-                    "{topic}: sequence numbers count from 0"
+                    *sequence as usize,
+                    i + 1,
+                    "{topic}: sequence numbers count from 1 (the Foxglove SDK's writer)"
                 );
                 if topic != "/touch/events" {
                     // Written at k·0.05 s: log time k·50 ms exactly, in order.

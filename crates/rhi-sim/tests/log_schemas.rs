@@ -7,8 +7,9 @@ use std::collections::BTreeSet;
 use serde_json::Value;
 
 use rhi_sim::camera::Visibility;
+use rhi_sim::log::views::RobotDescription;
 use rhi_sim::log::{
-    Belief, ErrorUnits, FreeEnergy, HandPixel, Joints, LogMessage, Prior, SkinProximity,
+    Belief, Drift, ErrorUnits, FreeEnergy, HandPixel, Joints, LogMessage, Prior, SkinProximity,
     TouchEvent, TouchKind, TouchLikelihood, VisualPrediction, topics,
 };
 
@@ -104,6 +105,19 @@ fn all_samples() -> Vec<(&'static str, &'static str, Vec<Value>)> {
             },
         ]),
         samples(&[FreeEnergy { f: -1.5 }]),
+        samples(&[
+            Drift {
+                drift_cm: 1.5,
+                visual_drift_cm: Some(-0.5),
+            },
+            Drift {
+                drift_cm: 0.0,
+                visual_drift_cm: None,
+            },
+        ]),
+        samples(&[RobotDescription {
+            data: "<robot name=\"ur5\"/>".to_owned(),
+        }]),
     ]
 }
 
@@ -180,7 +194,7 @@ fn check(schema: &Value, value: &Value, at: &str) {
 #[test]
 fn every_schema_matches_the_keys_and_types_serde_writes() {
     let samples = all_samples();
-    assert_eq!(samples.len(), 10);
+    assert_eq!(samples.len(), 12, "one sample set per JSON schema");
     for (name, schema_text, values) in &samples {
         let schema: Value =
             serde_json::from_str(schema_text).unwrap_or_else(|e| panic!("{name}: {e}"));
@@ -214,7 +228,7 @@ fn the_checker_rejects_a_message_that_breaks_its_schema() {
 #[test]
 fn every_topic_is_listed_once_with_its_schema() {
     let names: BTreeSet<&str> = topics::ALL.iter().map(|t| t.name).collect();
-    assert_eq!(names.len(), 12);
+    assert_eq!(names.len(), 15);
     let expected = [
         "/joints/true",
         "/joints/measured",
@@ -228,6 +242,9 @@ fn every_topic_is_listed_once_with_its_schema() {
         "/estimator/g_v",
         "/estimator/g_t",
         "/estimator/free_energy",
+        "/joints/chain",
+        "/robot_description",
+        "/trial/drift",
     ];
     assert_eq!(names, expected.into_iter().collect());
     let schemas: BTreeSet<&str> = all_samples().iter().map(|s| s.0).collect();

@@ -230,8 +230,11 @@ impl PyLab {
     /// (a dict of the trial table's columns) and, when `record`, its steps as columns
     /// (see `rhi.run_trial`), else None. `mcap`: write every time series to this MCAP
     /// file. `synchrony`: "synchronous"/"sync" or "asynchronous"/"async"; `variant`:
-    /// the visuo-tactile reading (default: the configuration's).
-    #[pyo3(signature = (distance_cm = 15.0, *, side = "medial", modality = "both", synchrony = "synchronous", variant = None, seed = 1, record = true, mcap = None))]
+    /// the visuo-tactile reading (default: the configuration's). `live`: serve the log
+    /// being written to `mcap` live as well (the Foxglove WebSocket protocol on
+    /// 127.0.0.1:`port`, paced at `speed` trial seconds per second); a
+    /// KeyboardInterrupt stops it (the log is closed).
+    #[pyo3(signature = (distance_cm = 15.0, *, side = "medial", modality = "both", synchrony = "synchronous", variant = None, seed = 1, record = true, mcap = None, live = false, port = 8765, speed = 1.0))]
     #[allow(clippy::too_many_arguments)]
     fn run_trial<'py>(
         &self,
@@ -244,14 +247,25 @@ impl PyLab {
         #[pyo3(from_py_with = conv::seed)] seed: u64,
         record: bool,
         mcap: Option<PathBuf>,
+        live: bool,
+        port: u16,
+        speed: f64,
     ) -> PyResult<(Bound<'py, PyDict>, Option<Bound<'py, PyDict>>)> {
         let c = self.condition(distance_cm, side, modality, synchrony, variant, seed)?;
+        if live && mcap.is_none() {
+            return Err(errors::error(
+                errors::Kind::Config,
+                "Lab.run_trial: live=True serves the log being written: give mcap=PATH".to_owned(),
+            ));
+        }
+        let live = live.then_some(rhi_sim::log::LiveOptions { port, speed });
         let lab = &self.inner;
         let outcome = errors::interruptible(py, "Lab.run_trial", |cancel| {
             let options = TrialOptions {
                 record,
                 mcap,
                 cancel: cancel.clone(),
+                live,
             };
             lab.run_trial(&c, &options)
         })?;

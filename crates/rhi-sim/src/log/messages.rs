@@ -330,3 +330,30 @@ impl LogMessage for FreeEnergy {
   "additionalProperties": false
 }"#;
 }
+
+/// The drift of the trial at a step. Topic `/trial/drift`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Drift {
+    /// Proprioceptive drift of the belief toward the fake arm, cm
+    /// (`FakeArm::drift_cm`, SPEC.md §4).
+    pub drift_cm: f64,
+    /// Visual drift of the rubber hand's estimate toward the real arm, cm; `null` without
+    /// the latent rubber hand.
+    pub visual_drift_cm: Option<f64>,
+}
+
+impl LogMessage for Drift {
+    const SCHEMA_NAME: &'static str = "rhi.Drift";
+    const SCHEMA: &'static str = r#"{
+  "$schema": "http://json-schema.org/draft-07/schema#",
+  "title": "rhi.Drift",
+  "description": "The drift of the trial at a step.",
+  "type": "object",
+  "properties": {
+    "drift_cm": {"type": "number", "description": "proprioceptive drift toward the fake arm, cm"},
+    "visual_drift_cm": {"type": ["number", "null"], "description": "visual drift of the rubber hand's estimate toward the real arm, cm"}
+  },
+  "required": ["drift_cm", "visual_drift_cm"],
+  "additionalProperties": false
+}"#;
+}

@@ -31,12 +31,15 @@
 pub mod messages;
 mod reader;
 pub mod topics;
+pub mod views;
 mod writer;
 
 pub use messages::{
-    Belief, ErrorUnits, FreeEnergy, HandPixel, Joints, LogMessage, Prior, SkinProximity,
+    Belief, Drift, ErrorUnits, FreeEnergy, HandPixel, Joints, LogMessage, Prior, SkinProximity,
     TouchEvent, TouchKind, TouchLikelihood, VisualPrediction,
 };
 pub use reader::{LogContents, LogEnd, LoggedMessage, LoggedMetadata, read};
 pub use topics::{Topic, TopicInfo};
-pub use writer::{LogCompression, LogOptions, MESSAGE_ENCODING, SCHEMA_ENCODING, TrialLog};
+pub use writer::{
+    LiveOptions, LogCompression, LogOptions, MESSAGE_ENCODING, SCHEMA_ENCODING, TrialLog,
+};

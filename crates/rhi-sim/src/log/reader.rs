@@ -8,7 +8,8 @@
 //! [`LogEnd::Truncated`] says how many bytes at the end could not be read. A chunk cut
 //! in the middle is dropped whole, as the streaming readers of the official libraries do.
 //! Anything else that is wrong (not an MCAP file, a bad CRC, a message that is not
-//! JSON) is an error naming the file and the byte offset.
+//! JSON on a `json` channel) is an error naming the file and the byte offset. Messages of
+//! other encodings (Foxglove's protobuf schemas) are returned as bytes.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -34,8 +35,13 @@ pub struct LoggedMessage {
     pub log_time_ns: u64,
     /// Publish time, ns of trial time.
     pub publish_time_ns: u64,
-    /// The decoded JSON message.
+    /// The message encoding of its channel: `json` for the rhi topics, `protobuf` for
+    /// those in Foxglove's schemas (`/tf`, `/scene`, `/camera/*`).
+    pub message_encoding: String,
+    /// The decoded JSON message (`null` for a message that is not JSON).
     pub data: serde_json::Value,
+    /// The message's bytes when it is not JSON (empty for JSON messages).
+    pub encoded: Vec<u8>,
 }
 
 /// One metadata record of a log (e.g. `rhi.trial` with the condition and seed).
@@ -92,7 +98,7 @@ impl LogContents {
 /// does (read that temporary to recover it); [`SimError::Io`] when the file cannot be
 /// read; [`SimError::Log`] naming the byte offset when it is not an MCAP file or is
 /// corrupt other than by truncation (bad magic, bad CRC, a record that does not parse,
-/// a message that is not JSON or names an unknown channel).
+/// a message on a `json` channel that is not JSON, or one naming an unknown channel).
 pub fn read(path: impl AsRef<Path>) -> Result<LogContents, SimError> {
     let path = path.as_ref();
     let bytes = match std::fs::read(path) {
@@ -253,12 +259,17 @@ impl<'p> Scan<'p> {
                         format!("a message on unknown channel {}", header.channel_id),
                     )
                 })?;
-                let value = serde_json::from_slice(&data).map_err(|e| {
-                    self.error(
-                        offset,
-                        format!("{}: not a JSON message: {e}", channel.topic),
-                    )
-                })?;
+                let (value, encoded) = if channel.message_encoding == "json" {
+                    let value = serde_json::from_slice(&data).map_err(|e| {
+                        self.error(
+                            offset,
+                            format!("{}: not a JSON message: {e}", channel.topic),
+                        )
+                    })?;
+                    (value, Vec::new())
+                } else {
+                    (serde_json::Value::Null, data.into_owned())
+                };
                 self.messages.push(LoggedMessage {
                     topic: channel.topic.clone(),
                     schema_name: channel
@@ -269,7 +280,9 @@ impl<'p> Scan<'p> {
                     sequence: header.sequence,
                     log_time_ns: header.log_time,
                     publish_time_ns: header.publish_time,
+                    message_encoding: channel.message_encoding.clone(),
                     data: value,
+                    encoded,
                 });
             }
             Record::Metadata(metadata) if !self.in_summary => {

@@ -3,10 +3,13 @@
 use std::fmt;
 use std::marker::PhantomData;
 
+use foxglove::schemas::{CameraCalibration, FrameTransforms, RawImage, SceneUpdate};
+
 use super::messages::{
-    Belief, ErrorUnits, FreeEnergy, HandPixel, Joints, LogMessage, Prior, SkinProximity,
+    Belief, Drift, ErrorUnits, FreeEnergy, HandPixel, Joints, LogMessage, Prior, SkinProximity,
     TouchEvent, TouchLikelihood, VisualPrediction,
 };
+use super::views::RobotDescription;
 
 /// A topic name bound to the type of its messages, so a message cannot go to the wrong
 /// topic. The constants of this module are all the topics of a trial.
@@ -90,8 +93,16 @@ pub const ESTIMATOR_G_T: Topic<TouchLikelihood> = Topic::new("/estimator/g_t");
 /// The negative free energy F ([`FreeEnergy`]).
 pub const ESTIMATOR_FREE_ENERGY: Topic<FreeEnergy> = Topic::new("/estimator/free_energy");
 
-/// Every topic of a trial, in the order above.
-pub const ALL: [TopicInfo; 12] = [
+/// True angles of every chain joint (the estimated ones and the fixed rest), rad
+/// ([`Joints`]): what `/tf`'s true arm is drawn from.
+pub const JOINTS_CHAIN: Topic<Joints> = Topic::new("/joints/chain");
+/// The URDF with visuals, once at time 0 ([`RobotDescription`]).
+pub const ROBOT_DESCRIPTION: Topic<RobotDescription> = Topic::new("/robot_description");
+/// The drift toward the fake arm at every step ([`Drift`]).
+pub const TRIAL_DRIFT: Topic<Drift> = Topic::new("/trial/drift");
+
+/// Every JSON topic of a trial, in the order above.
+pub const ALL: [TopicInfo; 15] = [
     JOINTS_TRUE.info(),
     JOINTS_MEASURED.info(),
     HAND_OWN_PX.info(),
@@ -104,4 +115,17 @@ pub const ALL: [TopicInfo; 12] = [
     ESTIMATOR_G_V.info(),
     ESTIMATOR_G_T.info(),
     ESTIMATOR_FREE_ENERGY.info(),
+    JOINTS_CHAIN.info(),
+    ROBOT_DESCRIPTION.info(),
+    TRIAL_DRIFT.info(),
 ];
+
+/// The true and the estimated arm's frames and the camera's ([`FrameTransforms`],
+/// protobuf; [`super::views::frame_transforms`]).
+pub const TF: Topic<FrameTransforms> = Topic::new("/tf");
+/// The head camera's intrinsics, once at time 0 ([`CameraCalibration`], protobuf).
+pub const CAMERA_CALIBRATION: Topic<CameraCalibration> = Topic::new("/camera/calibration");
+/// The head camera's rendered view, rgb8 ([`RawImage`], protobuf).
+pub const CAMERA_IMAGE: Topic<RawImage> = Topic::new("/camera/image");
+/// The fake arm, brushes, board, skin cells and seen touch ([`SceneUpdate`], protobuf).
+pub const SCENE: Topic<SceneUpdate> = Topic::new("/scene");

@@ -2,12 +2,14 @@
 
 use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
 
-use mcap::records::{MessageHeader, Metadata};
+use foxglove::{Context, McapWriterHandle, PartialMetadata, RawChannel, Schema};
 use serde::{Deserialize, Serialize};
 
 use super::messages::LogMessage;
-use super::topics::{Topic, TopicInfo};
+use super::topics::Topic;
 use crate::SimError;
 use crate::files::{AtomicFile, PathLock};
 
@@ -46,6 +48,9 @@ pub struct LogOptions {
     /// every complete message of it).
     /// Default 1.0 s; 0 flushes after every message; `inf` never (only chunk size).
     pub flush_interval_s: f64,
+    /// Serve the log live as well ([`LiveOptions`]): a Foxglove WebSocket server on the
+    /// log's [`Context`], and the writes paced at trial time. Default `None`.
+    pub live: Option<LiveOptions>,
 }
 
 impl Default for LogOptions {
@@ -54,6 +59,29 @@ impl Default for LogOptions {
             compression: LogCompression::Zstd,
             chunk_size_bytes: 64 * 1024,
             flush_interval_s: 1.0,
+            live: None,
+        }
+    }
+}
+
+/// The live view of a log: the Foxglove SDK's WebSocket server (protocol
+/// `foxglove.sdk.v1`) on 127.0.0.1, serving every channel of the log, with the writes
+/// paced so that trial time runs `speed` times as fast as the wall clock.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LiveOptions {
+    /// TCP port on 127.0.0.1; 0 picks a free one ([`TrialLog::live_port`] tells which).
+    /// Default 8765 (Foxglove's default).
+    pub port: u16,
+    /// Trial seconds per wall-clock second (1 = real time). Default 1.
+    pub speed: f64,
+}
+
+impl Default for LiveOptions {
+    fn default() -> Self {
+        Self {
+            port: 8765,
+            speed: 1.0,
         }
     }
 }
@@ -87,11 +115,15 @@ impl Default for LogOptions {
 pub struct TrialLog {
     path: PathBuf,
     temporary: PathBuf,
-    writer: Option<mcap::Writer<AtomicFile>>,
-    /// Topic name → (channel id, next sequence number).
-    channels: HashMap<&'static str, (u16, u32)>,
-    /// Schema name → schema id.
-    schemas: HashMap<&'static str, u16>,
+    /// The log's own Foxglove context: its channels go to this file's writer and to the
+    /// live server only (never to the SDK's global context).
+    context: Arc<Context>,
+    writer: Option<McapWriterHandle<AtomicFile>>,
+    live: Option<Live>,
+    /// Topic name → its channel on [`TrialLog::context`].
+    channels: HashMap<&'static str, Arc<RawChannel>>,
+    /// Encoding buffer, reused.
+    buffer: Vec<u8>,
     flush_interval_s: f64,
     last_flush_s: f64,
     messages_written: u64,
@@ -108,8 +140,18 @@ impl std::fmt::Debug for TrialLog {
             .field("finished", &self.writer.is_none())
             .field("topics", &self.channels.len())
             .field("messages_written", &self.messages_written)
+            .field("live_port", &self.live_port())
             .finish_non_exhaustive()
     }
+}
+
+/// The live server of a log and its pacing.
+struct Live {
+    server: Option<foxglove::WebSocketServerHandle>,
+    port: u16,
+    speed: f64,
+    /// Wall-clock instant of trial time 0, set by the first write.
+    start: Option<Instant>,
 }
 
 impl TrialLog {
@@ -145,6 +187,15 @@ impl TrialLog {
                 reason: "must be ≥ 0 (inf = never)".into(),
             });
         }
+        if let Some(live) = &options.live
+            && !(live.speed.is_finite() && live.speed > 0.0)
+        {
+            return Err(SimError::Config {
+                key: "log.live.speed".into(),
+                value: live.speed.to_string(),
+                reason: "must be finite and > 0".into(),
+            });
+        }
         let lock = PathLock::acquire(&path)?;
         let file = AtomicFile::create(&path)?;
         let temporary = file.temporary_path().to_path_buf();
@@ -153,7 +204,7 @@ impl TrialLog {
             LogCompression::Zstd => Some(mcap::Compression::Zstd),
             LogCompression::Lz4 => Some(mcap::Compression::Lz4),
         };
-        let writer = mcap::WriteOptions::new()
+        let write_options = mcap::WriteOptions::new()
             .compression(compression)
             // One compression thread per trial: sweeps run trials in parallel already.
             .compression_threads(0)
@@ -161,21 +212,52 @@ impl TrialLog {
             // Build each chunk in memory and write it whole: a process killed mid-chunk
             // then leaves a file that ends at a record boundary instead of a chunk with a
             // placeholder header, and a linear reader recovers everything flushed.
-            .disable_seeking(true)
-            .library(concat!("rhi-sim ", env!("CARGO_PKG_VERSION")))
+            .disable_seeking(true);
+        let context = Context::new();
+        let writer = context
+            .mcap_writer_with_options(write_options)
             .create(file)
             .map_err(|e| log_error(&path, format!("cannot start the file: {e}")))?;
+        let live = match &options.live {
+            None => None,
+            Some(live) => {
+                let server = context
+                    .websocket_server()
+                    .name(concat!("rhi ", env!("CARGO_PKG_VERSION")))
+                    .bind("127.0.0.1", live.port)
+                    .start_blocking()
+                    .map_err(|e| {
+                        log_error(
+                            &path,
+                            format!("cannot serve the live view on 127.0.0.1:{}: {e}", live.port),
+                        )
+                    })?;
+                Some(Live {
+                    port: server.port(),
+                    server: Some(server),
+                    speed: live.speed,
+                    start: None,
+                })
+            }
+        };
         Ok(Self {
             path,
             temporary,
+            context,
             writer: Some(writer),
+            live,
             channels: HashMap::new(),
-            schemas: HashMap::new(),
+            buffer: Vec::new(),
             flush_interval_s: options.flush_interval_s,
             last_flush_s: 0.0,
             messages_written: 0,
             _lock: lock,
         })
+    }
+
+    /// The port of the live view on 127.0.0.1, if the log serves one.
+    pub fn live_port(&self) -> Option<u16> {
+        self.live.as_ref().map(|l| l.port)
     }
 
     /// The final path of the log (it appears there when the log is finished).
@@ -194,8 +276,8 @@ impl TrialLog {
     }
 
     /// Writes `message` on `topic` at trial time `time_s` (log and publish time
-    /// round(time_s·10⁹) ns). The topic's schema and channel are registered on its first
-    /// message.
+    /// round(time_s·10⁹) ns), as JSON with the topic's JSON Schema. The topic's schema and
+    /// channel are registered on its first message.
     ///
     /// # Errors
     /// [`SimError::Log`] when `time_s` is negative or not finite, the message cannot be
@@ -207,23 +289,85 @@ impl TrialLog {
         message: &M,
     ) -> Result<(), SimError> {
         let info = topic.info();
+        let mut buffer = std::mem::take(&mut self.buffer);
+        buffer.clear();
+        let encoded = serde_json::to_writer(&mut buffer, message)
+            .map_err(|e| log_error(&self.path, format!("{}: cannot serialise: {e}", info.name)));
+        let result = encoded.and_then(|()| {
+            self.log_bytes(info.name, time_s, &buffer, || {
+                (
+                    Some(Schema::new(
+                        info.schema_name,
+                        SCHEMA_ENCODING,
+                        info.schema.as_bytes(),
+                    )),
+                    MESSAGE_ENCODING.to_owned(),
+                )
+            })
+        });
+        self.buffer = buffer;
+        result
+    }
+
+    /// Writes a message of one of Foxglove's schemas ([`foxglove::schemas`], protobuf
+    /// encoded, e.g. `FrameTransforms` on `/tf`) on `topic` at trial time `time_s`, as
+    /// [`TrialLog::write`] does.
+    ///
+    /// # Errors
+    /// As [`TrialLog::write`].
+    pub fn write_foxglove<T: foxglove::Encode>(
+        &mut self,
+        topic: Topic<T>,
+        time_s: f64,
+        message: &T,
+    ) -> Result<(), SimError> {
+        let topic = topic.name();
+        let mut buffer = std::mem::take(&mut self.buffer);
+        buffer.clear();
+        let encoded = message
+            .encode(&mut buffer)
+            .map_err(|e| log_error(&self.path, format!("{topic}: cannot encode: {e}")));
+        let result = encoded.and_then(|()| {
+            self.log_bytes(topic, time_s, &buffer, || {
+                (T::get_schema(), T::get_message_encoding())
+            })
+        });
+        self.buffer = buffer;
+        result
+    }
+
+    /// Logs encoded `data` on `topic` (its channel built on first use from `describe`'s
+    /// schema and message encoding), then paces and flushes.
+    fn log_bytes(
+        &mut self,
+        topic: &'static str,
+        time_s: f64,
+        data: &[u8],
+        describe: impl FnOnce() -> (Option<Schema>, String),
+    ) -> Result<(), SimError> {
         let log_time = time_to_ns(time_s)
-            .ok_or_else(|| log_error(&self.path, format!("{}: bad time {time_s} s", info.name)))?;
-        let data = serde_json::to_vec(message)
-            .map_err(|e| log_error(&self.path, format!("{}: cannot serialise: {e}", info.name)))?;
-        let (channel_id, sequence) = self.channel(&info)?;
-        let writer = self.writer_mut()?;
-        writer
-            .write_to_known_channel(
-                &MessageHeader {
-                    channel_id,
-                    sequence,
-                    log_time,
-                    publish_time: log_time,
-                },
-                &data,
-            )
-            .map_err(|e| log_error(&self.path, format!("{}: cannot write: {e}", info.name)))?;
+            .ok_or_else(|| log_error(&self.path, format!("{topic}: bad time {time_s} s")))?;
+        if self.writer.is_none() {
+            return Err(log_error(&self.path, "the log is already finished"));
+        }
+        let channel = match self.channels.get(topic) {
+            Some(channel) => channel,
+            None => {
+                let (schema, encoding) = describe();
+                let channel = self
+                    .context
+                    .channel_builder(topic)
+                    .schema(schema)
+                    .message_encoding(encoding)
+                    .build_raw()
+                    .map_err(|e| log_error(&self.path, format!("channel {topic}: {e}")))?;
+                self.channels.entry(topic).or_insert(channel)
+            }
+        };
+        if let Some(live) = self.live.as_mut() {
+            live.pace(time_s);
+        }
+        channel.log_with_meta(data, PartialMetadata::with_log_time(log_time));
         self.messages_written += 1;
         if time_s - self.last_flush_s >= self.flush_interval_s || time_s < self.last_flush_s {
             self.flush()?;
@@ -242,12 +386,8 @@ impl TrialLog {
         name: &str,
         entries: BTreeMap<String, String>,
     ) -> Result<(), SimError> {
-        let metadata = Metadata {
-            name: name.to_owned(),
-            metadata: entries,
-        };
-        self.writer_mut()?
-            .write_metadata(&metadata)
+        self.writer_ref()?
+            .write_metadata(name, entries)
             .map_err(|e| log_error(&self.path, format!("metadata {name}: {e}")))
     }
 
@@ -256,7 +396,7 @@ impl TrialLog {
     /// # Errors
     /// [`SimError::Log`] when the file cannot be written.
     pub fn flush(&mut self) -> Result<(), SimError> {
-        self.writer_mut()?
+        self.writer_ref()?
             .flush()
             .map_err(|e| log_error(&self.path, format!("cannot flush: {e}")))
     }
@@ -274,48 +414,36 @@ impl TrialLog {
     }
 
     fn close(&mut self) -> Result<(), SimError> {
-        let Some(mut writer) = self.writer.take() else {
+        if let Some(server) = self.live.as_mut().and_then(|l| l.server.take()) {
+            // Graceful: every client is told the server stops, then its tasks end.
+            server.stop().wait_blocking();
+        }
+        let Some(writer) = self.writer.take() else {
             return Ok(());
         };
-        writer
-            .finish()
+        let file = writer
+            .close()
             .map_err(|e| log_error(&self.path, format!("cannot finish: {e}")))?;
-        writer.into_inner().commit()?;
+        file.commit()?;
         Ok(())
     }
 
-    fn writer_mut(&mut self) -> Result<&mut mcap::Writer<AtomicFile>, SimError> {
-        match self.writer.as_mut() {
+    fn writer_ref(&self) -> Result<&McapWriterHandle<AtomicFile>, SimError> {
+        match self.writer.as_ref() {
             Some(writer) => Ok(writer),
             None => Err(log_error(&self.path, "the log is already finished")),
         }
     }
+}
 
-    /// The channel id and next sequence number of a topic, registering it if new.
-    fn channel(&mut self, info: &TopicInfo) -> Result<(u16, u32), SimError> {
-        if let Some((id, sequence)) = self.channels.get_mut(info.name) {
-            let current = *sequence;
-            *sequence = sequence.wrapping_add(1);
-            return Ok((*id, current));
+impl Live {
+    /// Sleeps until the wall clock reaches trial time `time_s` (at `speed`).
+    fn pace(&mut self, time_s: f64) {
+        let start = *self.start.get_or_insert_with(Instant::now);
+        let due = Duration::try_from_secs_f64(time_s / self.speed).unwrap_or(Duration::ZERO);
+        if let Some(wait) = due.checked_sub(start.elapsed()) {
+            std::thread::sleep(wait);
         }
-        let path = self.path.clone();
-        let schema_id = match self.schemas.get(info.schema_name) {
-            Some(&id) => id,
-            None => {
-                let id = self
-                    .writer_mut()?
-                    .add_schema(info.schema_name, SCHEMA_ENCODING, info.schema.as_bytes())
-                    .map_err(|e| log_error(&path, format!("schema {}: {e}", info.schema_name)))?;
-                self.schemas.insert(info.schema_name, id);
-                id
-            }
-        };
-        let channel_id = self
-            .writer_mut()?
-            .add_channel(schema_id, info.name, MESSAGE_ENCODING, &BTreeMap::new())
-            .map_err(|e| log_error(&path, format!("channel {}: {e}", info.name)))?;
-        self.channels.insert(info.name, (channel_id, 1));
-        Ok((channel_id, 0))
     }
 }
 

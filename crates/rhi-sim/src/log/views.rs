@@ -1,0 +1,245 @@
+//! What Foxglove draws: the arm's frames (`/tf`), its URDF (`/robot_description`) and the
+//! head camera's calibration (`/camera/calibration`), in Foxglove's published schemas
+//! ([`foxglove::schemas`]).
+//!
+//! Frames. `world` is the world (robot base) frame of [`crate::world`]. The true arm's
+//! links are frames named as in the URDF (`base_link`, `shoulder_link`, …), the
+//! estimated arm's the same names under [`ESTIMATE_PREFIX`] (`estimate/base_link`, …):
+//! `world → base_link` is the arm's base pose, and every URDF joint gives
+//! `parent link → child link` at the joint's angle, as Foxglove's URDF layer composes
+//! them (a URDF layer with frame prefix `estimate/` draws the estimate). The camera is
+//! the frame `camera` (`world → camera`, optical convention: z forward, x right, y down).
+
+use foxglove::schemas::{
+    CameraCalibration, FrameTransform, FrameTransforms, Quaternion, Timestamp, Vector3,
+};
+use nalgebra::Isometry3;
+use serde::{Deserialize, Serialize};
+
+use super::messages::LogMessage;
+use crate::SimError;
+use crate::camera::Camera;
+use crate::robot::Arm;
+
+/// The world frame's id.
+pub const WORLD_FRAME: &str = "world";
+/// The head camera's frame id.
+pub const CAMERA_FRAME: &str = "camera";
+/// The prefix of the estimated arm's frames.
+pub const ESTIMATE_PREFIX: &str = "estimate/";
+
+/// The URDF text, as a message with one string field `data` (schema `std_msgs/String`
+/// in JSON, the shape Foxglove's URDF layer reads from a topic). Topic
+/// `/robot_description`, written once at time 0.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RobotDescription {
+    /// The URDF XML.
+    pub data: String,
+}
+
+impl LogMessage for RobotDescription {
+    const SCHEMA_NAME: &'static str = "std_msgs/String";
+    const SCHEMA: &'static str = r#"{
+  "$schema": "http://json-schema.org/draft-07/schema#",
+  "title": "std_msgs/String",
+  "description": "The robot's URDF (with a <visual> for every <collision>).",
+  "type": "object",
+  "properties": {
+    "data": {"type": "string", "description": "URDF XML"}
+  },
+  "required": ["data"],
+  "additionalProperties": false
+}"#;
+}
+
+/// Trial time in s as a Foxglove timestamp (0 for a negative or non-finite time).
+pub fn timestamp(time_s: f64) -> Timestamp {
+    Timestamp::try_from_epoch_secs_f64(time_s).unwrap_or_default()
+}
+
+fn transform(time_s: f64, parent: String, child: String, pose: &Isometry3<f64>) -> FrameTransform {
+    let t = pose.translation.vector;
+    let r = pose.rotation.quaternion();
+    FrameTransform {
+        timestamp: Some(timestamp(time_s)),
+        parent_frame_id: parent,
+        child_frame_id: child,
+        translation: Some(Vector3 {
+            x: t.x,
+            y: t.y,
+            z: t.z,
+        }),
+        rotation: Some(Quaternion {
+            x: r.i,
+            y: r.j,
+            z: r.k,
+            w: r.w,
+        }),
+    }
+}
+
+/// The frames of `arm` at the full joint vector `q`, named with `prefix` (`""` for the
+/// true arm, [`ESTIMATE_PREFIX`] for the estimate): `world → <prefix><root>` and one
+/// `<prefix><parent> → <prefix><child>` per URDF joint, appended to `out`.
+///
+/// # Errors
+/// [`SimError::JointCount`] when `q` has the wrong length.
+pub fn arm_transforms(
+    arm: &Arm,
+    q: &[f64],
+    prefix: &str,
+    time_s: f64,
+    out: &mut Vec<FrameTransform>,
+) -> Result<(), SimError> {
+    let poses = arm.link_poses(q)?;
+    let robot = arm.robot();
+    let links = robot.links();
+    let name = |i: usize| format!("{prefix}{}", links[i].name);
+    out.push(transform(
+        time_s,
+        WORLD_FRAME.to_owned(),
+        name(0),
+        &poses[0],
+    ));
+    for joint in robot.joints() {
+        let parent_from_child = poses[joint.parent].inverse() * poses[joint.child];
+        out.push(transform(
+            time_s,
+            name(joint.parent),
+            name(joint.child),
+            &parent_from_child,
+        ));
+    }
+    Ok(())
+}
+
+/// The `/tf` message of one step: the true arm at `q_true`, the estimated arm at
+/// `q_estimate` (under [`ESTIMATE_PREFIX`]) and the camera.
+///
+/// # Errors
+/// [`SimError::JointCount`] when a joint vector has the wrong length.
+pub fn frame_transforms(
+    arm: &Arm,
+    camera: &Camera,
+    q_true: &[f64],
+    q_estimate: &[f64],
+    time_s: f64,
+) -> Result<FrameTransforms, SimError> {
+    let mut transforms = Vec::with_capacity(2 * (arm.robot().joints().len() + 1) + 1);
+    arm_transforms(arm, q_true, "", time_s, &mut transforms)?;
+    arm_transforms(arm, q_estimate, ESTIMATE_PREFIX, time_s, &mut transforms)?;
+    transforms.push(transform(
+        time_s,
+        WORLD_FRAME.to_owned(),
+        CAMERA_FRAME.to_owned(),
+        camera.world_from_camera(),
+    ));
+    Ok(FrameTransforms { transforms })
+}
+
+/// The head camera's calibration in the ROS/Foxglove convention (frame [`CAMERA_FRAME`]):
+/// no distortion (`plumb_bob`, d = 0), K = [fx 0 cx′; 0 fy cy′; 0 0 1], R = I,
+/// P = [K | 0]. The principal point is shifted by −½ px: [`crate::camera`] puts (0, 0)
+/// at the top-left pixel's corner, ROS at its centre.
+pub fn camera_calibration(camera: &Camera, time_s: f64) -> CameraCalibration {
+    let [fx, fy] = camera.focal_px();
+    let [cx, cy] = camera.principal_point_px();
+    let (cx, cy) = (cx - 0.5, cy - 0.5);
+    CameraCalibration {
+        timestamp: Some(timestamp(time_s)),
+        frame_id: CAMERA_FRAME.to_owned(),
+        width: camera.image_width_px(),
+        height: camera.image_height_px(),
+        distortion_model: "plumb_bob".to_owned(),
+        d: vec![0.0; 5],
+        k: vec![fx, 0.0, cx, 0.0, fy, cy, 0.0, 0.0, 1.0],
+        r: vec![1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+        p: vec![fx, 0.0, cx, 0.0, 0.0, fy, cy, 0.0, 0.0, 0.0, 1.0, 0.0],
+    }
+}
+
+/// The URDF `text` with a `<visual>` copy of every `<collision>` element (same origin and
+/// geometry, a grey material), since Foxglove draws visuals and the project's URDF has
+/// collision primitives only. Text outside the collision elements is kept as is.
+pub fn urdf_with_visuals(text: &str) -> String {
+    const OPEN: &str = "<collision";
+    const CLOSE: &str = "</collision>";
+    let mut out = String::with_capacity(text.len() * 2);
+    let mut rest = text;
+    while let Some(start) = rest.find(OPEN) {
+        let Some(len) = rest[start..].find(CLOSE) else {
+            break;
+        };
+        let end = start + len + CLOSE.len();
+        let element = &rest[start..end];
+        out.push_str(&rest[..end]);
+        let body_start = element.find('>').map_or(element.len(), |i| i + 1);
+        let attributes = &element[OPEN.len()..body_start.saturating_sub(1)];
+        let body = &element[body_start..element.len() - CLOSE.len()];
+        out.push_str("\n    <visual");
+        out.push_str(attributes);
+        out.push('>');
+        out.push_str(body);
+        out.push_str(
+            "  <material name=\"ur_grey\"><color rgba=\"0.7 0.7 0.72 1\"/></material>\n    </visual>",
+        );
+        rest = &rest[end..];
+    }
+    out.push_str(rest);
+    out
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+mod tests {
+    use super::urdf_with_visuals;
+
+    /// The project's UR5 with visuals, read by urdf-rs (the URDF parser the loader uses):
+    /// every link's visuals are its collisions, same origin and geometry.
+    #[test]
+    fn the_ur5_with_visuals_parses_and_matches_its_collisions() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/ur5.urdf");
+        let text = std::fs::read_to_string(path).unwrap();
+        let robot = urdf_rs::read_from_string(&urdf_with_visuals(&text)).unwrap();
+        let original = urdf_rs::read_from_string(&text).unwrap();
+        assert_eq!(robot.links.len(), original.links.len());
+        let mut visuals = 0;
+        for link in &robot.links {
+            assert_eq!(link.visual.len(), link.collision.len(), "{}", link.name);
+            for (v, c) in link.visual.iter().zip(&link.collision) {
+                assert_eq!(
+                    format!("{:?}", v.geometry),
+                    format!("{:?}", c.geometry),
+                    "{}",
+                    link.name
+                );
+                assert_eq!(v.origin.xyz.0, c.origin.xyz.0, "{}", link.name);
+                assert_eq!(v.origin.rpy.0, c.origin.rpy.0, "{}", link.name);
+                assert!(v.material.is_some());
+            }
+            visuals += link.visual.len();
+        }
+        assert_eq!(visuals, 7, "the UR5 asset has 7 collision cylinders");
+    }
+
+    #[test]
+    fn every_collision_gets_a_visual_with_its_geometry() {
+        let urdf = r#"<robot name="r"><link name="a">
+    <collision name="c">
+      <origin xyz="0 0 1" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.1" length="0.2"/></geometry>
+    </collision>
+  </link><link name="b"/></robot>"#;
+        let out = urdf_with_visuals(urdf);
+        assert_eq!(out.matches("<visual name=\"c\">").count(), 1);
+        assert_eq!(
+            out.matches("<cylinder radius=\"0.1\" length=\"0.2\"/>")
+                .count(),
+            2
+        );
+        assert_eq!(out.matches("<origin xyz=\"0 0 1\"").count(), 2);
+        assert!(out.ends_with("<link name=\"b\"/></robot>"));
+        let visual = out.find("<visual").unwrap_or(0);
+        assert!(out.find("</collision>").unwrap_or(usize::MAX) < visual);
+    }
+}

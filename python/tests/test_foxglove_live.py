@@ -1,0 +1,191 @@
+"""The live view: `rhi trial --live` and `rhi.run_trial(..., live=True)` serve the Foxglove
+WebSocket protocol (subprotocol ``foxglove.sdk.v1``), spoken here by the ``websockets``
+client from the protocol's published description: the server advertises its channels
+(JSON text messages), the client subscribes, and each message arrives as a binary frame
+(opcode 1, subscription id u32 LE, log time u64 LE, payload), decoded with Foxglove's
+published protobuf schemas. Ctrl-C (SIGINT) then stops the trial cleanly: the command
+exits with 130 and the log it wrote is a finished MCAP file.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import socket
+import struct
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pytest
+from conftest import rhi_binary
+
+pytestmark = pytest.mark.skipif(os.name != "posix", reason="SIGINT delivery is POSIX-only")
+
+ws_client = pytest.importorskip("websockets.sync.client")
+mcap_reader = pytest.importorskip("mcap.reader")
+FrameTransforms = pytest.importorskip("foxglove_schemas_protobuf.FrameTransforms_pb2").FrameTransforms
+RawImage = pytest.importorskip("foxglove_schemas_protobuf.RawImage_pb2").RawImage
+
+REPO = Path(__file__).resolve().parents[2]
+SUBPROTOCOL = "foxglove.sdk.v1"
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def connect(port: int, child: subprocess.Popen, timeout_s: float = 600.0):
+    """Connects once the server is up (after the world is simulated), failing early if
+    the child exits first."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        if child.poll() is not None:
+            pytest.fail(f"the child exited with {child.returncode} before serving: {child.stderr.read()}")
+        try:
+            return ws_client.connect(
+                f"ws://127.0.0.1:{port}", subprotocols=[SUBPROTOCOL], open_timeout=5, max_size=None
+            )
+        except (OSError, TimeoutError):
+            if time.monotonic() > deadline:
+                raise
+            time.sleep(0.2)
+
+
+def receive_live(port: int, child: subprocess.Popen, topics: list[str], count: int):
+    """Subscribes to `topics` and returns {topic: [(log_time_ns, wall_s, decoded)]} with
+    at least `count` messages of the first topic."""
+    decoders = {"foxglove.FrameTransforms": FrameTransforms, "foxglove.RawImage": RawImage}
+    with connect(port, child) as ws:
+        assert ws.subprotocol == SUBPROTOCOL
+        channels: dict[str, dict] = {}
+        deadline = time.monotonic() + 60
+        while not all(t in channels for t in topics):
+            assert time.monotonic() < deadline, f"advertised {sorted(channels)}"
+            frame = ws.recv(timeout=60)
+            if isinstance(frame, str):
+                op = json.loads(frame)
+                if op["op"] == "advertise":
+                    for c in op["channels"]:
+                        channels[c["topic"]] = c
+        for topic in topics:
+            assert channels[topic]["encoding"] == "protobuf", topic
+        subscriptions = {k + 1: topic for k, topic in enumerate(topics)}
+        ws.send(
+            json.dumps(
+                {
+                    "op": "subscribe",
+                    "subscriptions": [
+                        {"id": sid, "channelId": channels[topic]["id"]} for sid, topic in subscriptions.items()
+                    ],
+                }
+            )
+        )
+        received: dict[str, list] = {topic: [] for topic in topics}
+        while len(received[topics[0]]) < count:
+            frame = ws.recv(timeout=60)
+            if isinstance(frame, str):
+                continue
+            opcode, sid, log_time = struct.unpack_from("<BIQ", frame)
+            if opcode != 1:
+                continue
+            topic = subscriptions[sid]
+            decoded = decoders[channels[topic]["schemaName"]]()
+            decoded.ParseFromString(frame[13:])
+            received[topic].append((log_time, time.monotonic(), decoded))
+        return received
+
+
+def check_tf_stream(tf: list, speed: float) -> None:
+    times = [t for t, _, _ in tf]
+    assert times == sorted(times) and len(set(times)) == len(times)
+    for _, _, message in tf:
+        frames = {t.child_frame_id for t in message.transforms}
+        assert {"base_link", "tool0", "estimate/base_link", "estimate/tool0", "camera"} <= frames
+    # Paced: the messages cannot arrive faster than trial time at `speed` (a lower bound;
+    # a loaded machine only makes them later).
+    trial_s = (times[-1] - times[0]) * 1e-9
+    wall_s = tf[-1][1] - tf[0][1]
+    assert wall_s > 0.8 * trial_s / speed, (wall_s, trial_s)
+
+
+def test_rhi_trial_live_serves_and_stops_cleanly_on_ctrl_c(tmp_path: Path) -> None:
+    port = free_port()
+    out = tmp_path / "live"
+    child = subprocess.Popen(
+        [str(rhi_binary()), "trial", "--live", "--port", str(port), "--speed", "2", "--out", str(out)],
+        cwd=REPO,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        # A runner started with & has SIGINT ignored, and a child inherits that.
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
+    try:
+        received = receive_live(port, child, ["/tf"], count=30)
+        check_tf_stream(received["/tf"], speed=2.0)
+        child.send_signal(signal.SIGINT)
+        _, err = child.communicate(timeout=60)
+    finally:
+        if child.poll() is None:
+            child.kill()
+            child.wait()
+    assert child.returncode == 130, err
+    assert "interrupted; the log" in err, err
+    assert "panicked" not in err, err
+    with (out / "trial.mcap").open("rb") as f:
+        reader = mcap_reader.make_reader(f)
+        summary = reader.get_summary()
+        assert summary is not None, "the interrupted log is finished"
+        topics = {c.topic for c in summary.channels.values()}
+    assert "/tf" in topics
+    # Nothing listens on the port any more (SO_REUSEADDR: the closed connections' TIME_WAIT
+    # does not count, a listening socket would).
+    with socket.socket() as s:
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        s.bind(("127.0.0.1", port))
+
+
+def test_run_trial_live_from_python_stops_on_keyboard_interrupt(tmp_path: Path) -> None:
+    port = free_port()
+    log = tmp_path / "py-live.mcap"
+    code = textwrap.dedent(
+        f"""
+        import rhi
+        lab = rhi.Lab()
+        print("started", flush=True)
+        try:
+            rhi.run_trial(15.0, lab=lab, mcap={str(log)!r}, live=True, port={port}, speed=1.0)
+            print("finished", flush=True)
+        except KeyboardInterrupt:
+            print("interrupted", flush=True)
+        """
+    )
+    child = subprocess.Popen(
+        [sys.executable, "-c", code],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
+    try:
+        assert child.stdout is not None
+        assert child.stdout.readline().strip() == "started"
+        received = receive_live(port, child, ["/tf"], count=20)
+        check_tf_stream(received["/tf"], speed=1.0)
+        child.send_signal(signal.SIGINT)
+        out, err = child.communicate(timeout=60)
+    finally:
+        if child.poll() is None:
+            child.kill()
+            child.wait()
+    assert "interrupted" in out.split(), (out, err)
+    assert child.returncode == 0, err
+    assert "PanicException" not in err
+    with log.open("rb") as f:
+        assert mcap_reader.make_reader(f).get_summary() is not None

@@ -114,6 +114,14 @@ def check_tf_stream(tf: list, speed: float) -> None:
     assert wall_s > 0.8 * trial_s / speed, (wall_s, trial_s)
 
 
+def check_images(images: list) -> None:
+    assert len(images) >= 5, "10 Hz images beside 20 Hz frames"
+    for _, _, image in images:
+        assert (image.encoding, image.width, image.height, image.step) == ("rgb8", 640, 480, 1920)
+        assert len(image.data) == 640 * 480 * 3
+        assert len(set(image.data[::997])) > 3, "a picture, not a blank"
+
+
 def test_rhi_trial_live_serves_and_stops_cleanly_on_ctrl_c(tmp_path: Path) -> None:
     port = free_port()
     out = tmp_path / "live"
@@ -127,8 +135,9 @@ def test_rhi_trial_live_serves_and_stops_cleanly_on_ctrl_c(tmp_path: Path) -> No
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     try:
-        received = receive_live(port, child, ["/tf"], count=30)
+        received = receive_live(port, child, ["/tf", "/camera/image"], count=30)
         check_tf_stream(received["/tf"], speed=2.0)
+        check_images(received["/camera/image"])
         child.send_signal(signal.SIGINT)
         _, err = child.communicate(timeout=60)
     finally:
@@ -176,8 +185,9 @@ def test_run_trial_live_from_python_stops_on_keyboard_interrupt(tmp_path: Path) 
     try:
         assert child.stdout is not None
         assert child.stdout.readline().strip() == "started"
-        received = receive_live(port, child, ["/tf"], count=20)
+        received = receive_live(port, child, ["/tf", "/camera/image"], count=20)
         check_tf_stream(received["/tf"], speed=1.0)
+        check_images(received["/camera/image"])
         child.send_signal(signal.SIGINT)
         out, err = child.communicate(timeout=60)
     finally:

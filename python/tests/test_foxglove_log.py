@@ -296,3 +296,64 @@ def test_the_robot_description_draws_every_collision_as_a_visual(trial_log) -> N
             assert v.find("material/color") is not None
         visuals += len(visuals_here)
     assert visuals == 7
+
+
+def test_images_and_scenes_come_at_the_image_rate(trial_log) -> None:
+    by_topic, _ = trial_log
+    images = by_topic["/camera/image"]
+    scenes = by_topic["/scene"]
+    # 10 Hz of a 12 s trial sampled at 20 Hz: every other step from the first.
+    tf_times = [t for t, _, _ in by_topic["/tf"]]
+    assert [t for t, _, _ in images] == tf_times[::2]
+    assert [t for t, _, _ in scenes] == tf_times[::2]
+    for _, _, image in images[:3]:
+        assert (image.encoding, image.width, image.height) == ("rgb8", 640, 480)
+        assert image.step == 3 * 640 and len(image.data) == 3 * 640 * 480
+        assert image.frame_id == "camera"
+
+
+def orange(image) -> np.ndarray:
+    """Pixels of the fake arm's colour (orange, render.rs's palette, any shading)."""
+    a = np.frombuffer(image.data, np.uint8).reshape(image.height, image.width, 3).astype(int)
+    r, g, b = a[..., 0], a[..., 1], a[..., 2]
+    return (r > 1.3 * g) & (g > 1.5 * b) & (r > 40)
+
+
+def test_the_fake_hand_is_drawn_where_the_camera_projects_it(trial_log) -> None:
+    by_topic, _ = trial_log
+    fake = {t: d for t, _, d in by_topic["/hand/fake_px"]}
+    own = {t: d for t, _, d in by_topic["/hand/own_px"]}
+    checked = 0
+    for time, _, image in by_topic["/camera/image"][::10]:
+        hand = fake[time]
+        assert hand["true_pixel_uv"] is not None, "the default camera sees the fake hand"
+        ys, xs = np.nonzero(orange(image))
+        # Pixel centres at half-integers (rhi's camera convention).
+        d = np.hypot(xs + 0.5 - hand["true_pixel_uv"][0], ys + 0.5 - hand["true_pixel_uv"][1])
+        assert d.min() <= 2.0, f"t = {time * 1e-9} s: nearest fake-arm pixel {d.min():.2f} px away"
+        # And the own hand, 15 cm away, is not drawn in the fake arm's colour.
+        u, v = own[time]["true_pixel_uv"]
+        assert np.hypot(xs + 0.5 - u, ys + 0.5 - v).min() > 5.0
+        checked += 1
+    assert checked >= 10
+
+
+def test_the_scene_has_the_fake_arm_brushes_skin_and_seen_touch(trial_log) -> None:
+    by_topic, _ = trial_log
+    fake = {t: d for t, _, d in by_topic["/hand/fake_px"]}
+    seen_any = 0
+    for time, _, update in by_topic["/scene"]:
+        entities = {e.id: e for e in update.entities}
+        assert {"fake_arm", "real_brush", "seen_brush", "skin", "seen_touch"} <= set(entities)
+        assert all(e.frame_id == "world" for e in update.entities)
+        assert len(entities["skin"].spheres) == 117
+        assert len(entities["fake_arm"].cylinders) >= 7
+        touch = entities["seen_touch"].spheres
+        if fake[time]["pixel_uv"] is not None:
+            (sphere,) = touch
+            p = sphere.pose.position
+            assert [p.x, p.y, p.z] == pytest.approx(fake[time]["position_m"], abs=1e-12)
+            seen_any += 1
+        else:
+            assert not touch
+    assert seen_any > 0

@@ -186,6 +186,7 @@ fn write_figures(
         mcap: None,
         cancel: super::common::cancel().clone(),
         live: None,
+        image_rate_hz: None,
     };
     let both = condition(Modality::Both);
     let outcome = lab.run_trial(&both, &record)?;

@@ -52,6 +52,10 @@ pub struct Args {
     /// With `--live`: trial seconds per wall-clock second (1 = real time).
     #[arg(long, default_value_t = 1.0, requires = "live")]
     speed: f64,
+    /// Rate of the rendered head camera (`/camera/image`) and of `/scene` in the log, Hz
+    /// of trial time; 0 for none.
+    #[arg(long, default_value_t = rhi::experiment::trial_log::DEFAULT_IMAGE_RATE_HZ)]
+    image_rate_hz: f64,
 }
 
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
@@ -170,6 +174,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
             port: args.port,
             speed: args.speed,
         }),
+        image_rate_hz: Some(args.image_rate_hz),
     };
     if args.live {
         bar.println(format!(

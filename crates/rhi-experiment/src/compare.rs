@@ -241,6 +241,7 @@ pub fn compare_with(
         mcap: None,
         cancel: cancel.clone(),
         live: None,
+        image_rate_hz: None,
     };
     let done: Vec<Vec<CompareRow>> = worlds
         .par_iter()

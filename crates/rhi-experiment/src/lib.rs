@@ -26,7 +26,7 @@ pub mod runner;
 pub mod sweep;
 pub mod tables;
 pub mod timecourse;
-mod trial_log;
+pub mod trial_log;
 
 pub use cache::{DEFAULT_STREAM_CACHE_BYTES, StreamCache, StreamCacheStats};
 pub use compare::{

@@ -13,7 +13,6 @@ use rhi_sim::cancel::Cancel;
 use rhi_sim::experimenter::Synchrony;
 use rhi_sim::fake_arm::{FakeArm, FakeArmConfig};
 use rhi_sim::learn::LearnedGv;
-use rhi_sim::log::TrialLog;
 use rhi_sim::perception::Sense;
 use rhi_sim::robot::Arm;
 use rhi_sim::stream::WorldStream;
@@ -207,6 +206,10 @@ pub struct TrialOptions {
     /// With [`TrialOptions::mcap`]: serve the log live as well (the Foxglove WebSocket
     /// protocol on 127.0.0.1, paced at trial time; [`rhi_sim::log::LiveOptions`]).
     pub live: Option<rhi_sim::log::LiveOptions>,
+    /// With [`TrialOptions::mcap`]: the rate of the rendered head camera (`/camera/image`)
+    /// and of `/scene`, Hz of trial time; `None` for the default
+    /// ([`crate::trial_log::DEFAULT_IMAGE_RATE_HZ`], 10 Hz), 0 for none.
+    pub image_rate_hz: Option<f64>,
 }
 
 /// An experiment with its learned visual forward model: runs trials of any condition.
@@ -528,6 +531,7 @@ impl Lab {
                 &self.config,
                 stream.world(),
                 options.live.as_ref(),
+                options.image_rate_hz,
             )?),
             None => None,
         };
@@ -551,7 +555,7 @@ impl Lab {
         stream: &WorldStream,
         c: &Condition,
         options: &TrialOptions,
-        mut log: Option<&mut TrialLog>,
+        mut log: Option<&mut trial_log::Logger>,
     ) -> Result<TrialOutcome, SimError> {
         let trial = &self.config.trial;
         let arm = stream.arm();

@@ -8,23 +8,61 @@ use rhi_sim::SimError;
 use rhi_sim::fake_arm::FakeArm;
 use rhi_sim::log::{LiveOptions, LogOptions, TrialLog, messages as m, topics as t, views};
 use rhi_sim::perception::{Edge, Sense};
+use rhi_sim::render::{RenderOptions, Renderer};
+use rhi_sim::scene::{BoardConfig, Scene, arm_primitives, real_arm_hidden};
 use rhi_sim::world::{Tick, World};
 use std::collections::BTreeMap;
 use std::path::Path;
 
+/// Default rate of `/camera/image` and `/scene`, Hz of trial time.
+pub const DEFAULT_IMAGE_RATE_HZ: f64 = 10.0;
+
+/// The log of a trial being written, with the head camera's renderer.
+pub(crate) struct Logger {
+    log: TrialLog,
+    renderer: Option<Renderer>,
+    hide_real_arm: bool,
+    board: BoardConfig,
+    image_period_s: f64,
+    next_image_s: f64,
+}
+
+impl Logger {
+    /// Finishes the log ([`TrialLog::finish`]).
+    pub(crate) fn finish(self) -> Result<std::path::PathBuf, SimError> {
+        self.log.finish()
+    }
+}
+
 /// Creates the log of a trial of condition `c` and writes its metadata record `rhi.trial`
 /// (the condition, the overridden parameters, the read-out and the whole configuration as
-/// JSON).
+/// JSON), the URDF and the camera calibration. `image_rate_hz` (default
+/// [`DEFAULT_IMAGE_RATE_HZ`], 0 for none) is the rate of `/camera/image` and `/scene`.
 ///
 /// # Errors
-/// Errors of the log.
+/// Errors of the log; [`SimError::Config`] for a negative or non-finite image rate.
 pub(crate) fn open(
     path: &Path,
     c: &Condition,
     config: &ExperimentConfig,
     world: &World,
     live: Option<&LiveOptions>,
-) -> Result<TrialLog, SimError> {
+    image_rate_hz: Option<f64>,
+) -> Result<Logger, SimError> {
+    let rate = image_rate_hz.unwrap_or(DEFAULT_IMAGE_RATE_HZ);
+    if !(rate.is_finite() && rate >= 0.0) {
+        return Err(SimError::Config {
+            key: "log.image_rate_hz".to_owned(),
+            value: rate.to_string(),
+            reason: "must be finite and ≥ 0 (0: no images)".to_owned(),
+        });
+    }
+    let estimator = config.estimator_with(c.variant, &c.params)?;
+    let renderer = if rate > 0.0 {
+        Some(Renderer::new(world.camera(), RenderOptions::default())?)
+    } else {
+        None
+    };
     let mut log = TrialLog::create_with(
         path,
         LogOptions {
@@ -69,7 +107,18 @@ pub(crate) fn open(
         0.0,
         &views::camera_calibration(world.camera(), 0.0),
     )?;
-    Ok(log)
+    Ok(Logger {
+        log,
+        renderer,
+        hide_real_arm: real_arm_hidden(&estimator, c.modality),
+        board: BoardConfig::default(),
+        image_period_s: if rate > 0.0 {
+            1.0 / rate
+        } else {
+            f64::INFINITY
+        },
+        next_image_s: 0.0,
+    })
 }
 
 /// Writes the messages of the last step of `record` (which used `tick` of the stream and
@@ -78,13 +127,14 @@ pub(crate) fn open(
 /// # Errors
 /// Errors of the log.
 pub(crate) fn step(
-    log: &mut TrialLog,
+    logger: &mut Logger,
     world: &World,
     tick: &Tick,
     sensations: &Sensations,
     fake: &FakeArm,
     record: &TrialRecord,
 ) -> Result<(), SimError> {
+    let log = &mut logger.log;
     let k = record.len().saturating_sub(1);
     let trace = record.trace();
     let row = |s: rhi_core::fe::TraceSeries<'_>| s.row(k).unwrap_or_default().to_vec();
@@ -178,6 +228,44 @@ pub(crate) fn step(
             time,
         )?,
     )?;
+    if let Some(renderer) = logger.renderer.as_mut()
+        && time + 1e-9 >= logger.next_image_s
+    {
+        // The first step, then one image period after the last image (to within 1 ns).
+        logger.next_image_s = time + logger.image_period_s;
+        let mut scene = Scene::of_tick(
+            world,
+            tick,
+            Some(&belief),
+            logger.hide_real_arm,
+            &logger.board,
+        )?;
+        // The stream's world stands its own fake arm; the trial's is the condition's
+        // (the real forearm translated: the same rotation, so the seen brush is moved by
+        // the difference of the two forearms' origins).
+        let present = fake.config().present;
+        scene.fake_arm = if present {
+            Some(arm_primitives(fake.arm(), fake.q())?)
+        } else {
+            None
+        };
+        let shift = fake.world_from_forearm().translation.vector
+            - world.fake_arm().world_from_forearm().translation.vector;
+        scene.seen_brush = scene
+            .seen_brush
+            .take()
+            .filter(|_| present)
+            .map(|mut parts| {
+                for p in &mut parts {
+                    p.pose = nalgebra::Translation3::from(shift) * p.pose;
+                }
+                parts
+            });
+        let seen = sensations.seen_touch.map(|_| *fake.end_effector());
+        log.write_foxglove(t::SCENE, time, &views::scene_update(&scene, seen.as_ref()))?;
+        let frame = renderer.render(&scene);
+        log.write_foxglove(t::CAMERA_IMAGE, time, &views::raw_image(frame, time))?;
+    }
     let ee = world
         .arm()
         .end_effector_x(&belief)

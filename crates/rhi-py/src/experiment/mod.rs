@@ -266,6 +266,7 @@ impl PyLab {
                 mcap,
                 cancel: cancel.clone(),
                 live,
+                image_rate_hz: None,
             };
             lab.run_trial(&c, &options)
         })?;

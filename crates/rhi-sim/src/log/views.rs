@@ -11,15 +11,18 @@
 //! the frame `camera` (`world → camera`, optical convention: z forward, x right, y down).
 
 use foxglove::schemas::{
-    CameraCalibration, FrameTransform, FrameTransforms, Quaternion, Timestamp, Vector3,
+    CameraCalibration, Color, CubePrimitive, CylinderPrimitive, FrameTransform, FrameTransforms,
+    Pose, Quaternion, RawImage, SceneEntity, SceneUpdate, SpherePrimitive, Timestamp, Vector3,
 };
-use nalgebra::Isometry3;
+use nalgebra::{Isometry3, Point3, Translation3};
 use serde::{Deserialize, Serialize};
 
 use super::messages::LogMessage;
 use crate::SimError;
 use crate::camera::Camera;
-use crate::robot::Arm;
+use crate::render::Frame;
+use crate::robot::{Arm, Shape};
+use crate::scene::{Primitive, Scene};
 
 /// The world frame's id.
 pub const WORLD_FRAME: &str = "world";
@@ -57,24 +60,207 @@ pub fn timestamp(time_s: f64) -> Timestamp {
     Timestamp::try_from_epoch_secs_f64(time_s).unwrap_or_default()
 }
 
-fn transform(time_s: f64, parent: String, child: String, pose: &Isometry3<f64>) -> FrameTransform {
-    let t = pose.translation.vector;
+fn vector(v: &nalgebra::Vector3<f64>) -> Vector3 {
+    Vector3 {
+        x: v.x,
+        y: v.y,
+        z: v.z,
+    }
+}
+
+fn quaternion(pose: &Isometry3<f64>) -> Quaternion {
     let r = pose.rotation.quaternion();
+    Quaternion {
+        x: r.i,
+        y: r.j,
+        z: r.k,
+        w: r.w,
+    }
+}
+
+fn transform(time_s: f64, parent: String, child: String, pose: &Isometry3<f64>) -> FrameTransform {
     FrameTransform {
         timestamp: Some(timestamp(time_s)),
         parent_frame_id: parent,
         child_frame_id: child,
-        translation: Some(Vector3 {
-            x: t.x,
-            y: t.y,
-            z: t.z,
+        translation: Some(vector(&pose.translation.vector)),
+        rotation: Some(quaternion(pose)),
+    }
+}
+
+fn pose(pose: &Isometry3<f64>) -> Pose {
+    Pose {
+        position: Some(vector(&pose.translation.vector)),
+        orientation: Some(quaternion(pose)),
+    }
+}
+
+fn color([r, g, b]: [u8; 3], a: f64) -> Color {
+    Color {
+        r: f64::from(r) / 255.0,
+        g: f64::from(g) / 255.0,
+        b: f64::from(b) / 255.0,
+        a,
+    }
+}
+
+/// Colours of the `/scene` entities (RGB8, as [`crate::render::Palette`]'s defaults).
+const FAKE_ARM_RGB: [u8; 3] = [238, 150, 64];
+const BOARD_RGB: [u8; 3] = [112, 84, 58];
+const HANDLE_RGB: [u8; 3] = [140, 90, 40];
+const BRISTLES_RGB: [u8; 3] = [245, 240, 225];
+const SKIN_IDLE_RGB: [u8; 3] = [40, 60, 140];
+const SKIN_ACTIVE_RGB: [u8; 3] = [230, 40, 40];
+const SEEN_TOUCH_RGB: [u8; 3] = [255, 0, 200];
+/// Radius of a skin cell's sphere and of the seen touch's, m.
+const SKIN_CELL_RADIUS_M: f64 = 0.006;
+const SEEN_TOUCH_RADIUS_M: f64 = 0.015;
+
+/// Adds `primitive` to `entity` as Foxglove primitives: a box as a cube, a cylinder as a
+/// cylinder (Foxglove's are along z too), a capsule as its cylinder and two end spheres,
+/// a sphere as a sphere.
+fn add_primitive(entity: &mut SceneEntity, primitive: &Primitive, rgb: [u8; 3]) {
+    let c = Some(color(rgb, 1.0));
+    match primitive.shape {
+        Shape::Box { size_m: [x, y, z] } => entity.cubes.push(CubePrimitive {
+            pose: Some(pose(&primitive.pose)),
+            size: Some(Vector3 { x, y, z }),
+            color: c,
         }),
-        rotation: Some(Quaternion {
-            x: r.i,
-            y: r.j,
-            z: r.k,
-            w: r.w,
+        Shape::Cylinder { radius_m, length_m } | Shape::Capsule { radius_m, length_m } => {
+            entity.cylinders.push(CylinderPrimitive {
+                pose: Some(pose(&primitive.pose)),
+                size: Some(Vector3 {
+                    x: 2.0 * radius_m,
+                    y: 2.0 * radius_m,
+                    z: length_m,
+                }),
+                bottom_scale: 1.0,
+                top_scale: 1.0,
+                color: c,
+            });
+            if matches!(primitive.shape, Shape::Capsule { .. }) {
+                for end in [-0.5, 0.5] {
+                    let at = primitive.pose * Translation3::new(0.0, 0.0, end * length_m);
+                    entity.spheres.push(SpherePrimitive {
+                        pose: Some(pose(&at)),
+                        size: Some(Vector3 {
+                            x: 2.0 * radius_m,
+                            y: 2.0 * radius_m,
+                            z: 2.0 * radius_m,
+                        }),
+                        color: c,
+                    });
+                }
+            }
+        }
+        Shape::Sphere { radius_m } => entity.spheres.push(SpherePrimitive {
+            pose: Some(pose(&primitive.pose)),
+            size: Some(Vector3 {
+                x: 2.0 * radius_m,
+                y: 2.0 * radius_m,
+                z: 2.0 * radius_m,
+            }),
+            color: c,
         }),
+    }
+}
+
+fn entity(id: &str, time_s: f64) -> SceneEntity {
+    SceneEntity {
+        timestamp: Some(timestamp(time_s)),
+        frame_id: WORLD_FRAME.to_owned(),
+        id: id.to_owned(),
+        ..SceneEntity::default()
+    }
+}
+
+fn sphere(at: &Point3<f64>, radius_m: f64, rgb: [u8; 3]) -> SpherePrimitive {
+    SpherePrimitive {
+        pose: Some(pose(&Isometry3::translation(at.x, at.y, at.z))),
+        size: Some(Vector3 {
+            x: 2.0 * radius_m,
+            y: 2.0 * radius_m,
+            z: 2.0 * radius_m,
+        }),
+        color: Some(color(rgb, 1.0)),
+    }
+}
+
+/// The `/scene` message of `scene` (frame [`WORLD_FRAME`]): entities `fake_arm`,
+/// `real_brush`, `seen_brush`, `board` (each present when the scene has it), `skin` (one
+/// sphere per cell, blue at proximity 0 to red at 1) and `seen_touch` (a sphere at the
+/// fake arm's touch point when the camera sees it, `seen_touch_m`). The real and the
+/// estimated arms are drawn by the URDF layers from `/tf`.
+pub fn scene_update(scene: &Scene, seen_touch_m: Option<&Point3<f64>>) -> SceneUpdate {
+    let time = scene.time_s;
+    let mut entities = Vec::with_capacity(6);
+    if let Some(fake) = &scene.fake_arm {
+        let mut e = entity("fake_arm", time);
+        for p in fake {
+            add_primitive(&mut e, p, FAKE_ARM_RGB);
+        }
+        entities.push(e);
+    }
+    let brush = |id: &str, parts: &[Primitive]| {
+        let mut e = entity(id, time);
+        for p in parts {
+            let rgb = if p.name.contains("bristles") {
+                BRISTLES_RGB
+            } else {
+                HANDLE_RGB
+            };
+            add_primitive(&mut e, p, rgb);
+        }
+        e
+    };
+    entities.push(brush("real_brush", &scene.real_brush));
+    if let Some(seen) = &scene.seen_brush {
+        entities.push(brush("seen_brush", seen));
+    }
+    if let Some(board) = &scene.board {
+        let mut e = entity("board", time);
+        add_primitive(&mut e, board, BOARD_RGB);
+        entities.push(e);
+    }
+    let mut skin = entity("skin", time);
+    for cell in &scene.skin {
+        let w = cell.proximity.clamp(0.0, 1.0);
+        let mix = |k: usize| {
+            let (a, b) = (f64::from(SKIN_IDLE_RGB[k]), f64::from(SKIN_ACTIVE_RGB[k]));
+            // In [0, 255] by construction.
+            (a + w * (b - a)).round() as u8
+        };
+        skin.spheres.push(sphere(
+            &Point3::from(cell.position_m),
+            SKIN_CELL_RADIUS_M,
+            [mix(0), mix(1), mix(2)],
+        ));
+    }
+    entities.push(skin);
+    let mut touch = entity("seen_touch", time);
+    if let Some(at) = seen_touch_m {
+        touch
+            .spheres
+            .push(sphere(at, SEEN_TOUCH_RADIUS_M, SEEN_TOUCH_RGB));
+    }
+    entities.push(touch);
+    SceneUpdate {
+        deletions: Vec::new(),
+        entities,
+    }
+}
+
+/// The `/camera/image` message of a rendered frame: `rgb8`, frame [`CAMERA_FRAME`].
+pub fn raw_image(frame: Frame, time_s: f64) -> RawImage {
+    RawImage {
+        timestamp: Some(timestamp(time_s)),
+        frame_id: CAMERA_FRAME.to_owned(),
+        width: frame.width,
+        height: frame.height,
+        encoding: "rgb8".to_owned(),
+        step: 3 * frame.width,
+        data: frame.rgb.into(),
     }
 }
 

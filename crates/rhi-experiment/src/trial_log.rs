@@ -17,6 +17,9 @@ use std::path::Path;
 /// Default rate of `/camera/image` and `/scene`, Hz of trial time.
 pub const DEFAULT_IMAGE_RATE_HZ: f64 = 10.0;
 
+/// Segments around a cylinder or sphere in the logged images.
+const IMAGE_SEGMENTS: usize = 8;
+
 /// The log of a trial being written, with the head camera's renderer.
 pub(crate) struct Logger {
     log: TrialLog,
@@ -59,7 +62,15 @@ pub(crate) fn open(
     }
     let estimator = config.estimator_with(c.variant, &c.params)?;
     let renderer = if rate > 0.0 {
-        Some(Renderer::new(world.camera(), RenderOptions::default())?)
+        // 8 segments around a cylinder or sphere instead of 20: the 117 skin cells'
+        // spheres are most of the triangles, and at 640×480 the picture looks the same.
+        Some(Renderer::new(
+            world.camera(),
+            RenderOptions {
+                segments: IMAGE_SEGMENTS,
+                ..RenderOptions::default()
+            },
+        )?)
     } else {
         None
     };

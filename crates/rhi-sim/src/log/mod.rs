@@ -1,22 +1,39 @@
-//! MCAP logging of trials (SPEC.md §3, issue 4): every time series of a trial as JSON
-//! messages with JSON Schemas, one topic each, openable by Foxglove and by the official
-//! `mcap` Python reader.
+//! MCAP logging of trials (SPEC.md §3, issues 4 and 18), written with the official
+//! Foxglove SDK (`foxglove` crate): the time series of a trial as JSON messages with JSON
+//! Schemas, one topic each, plus what Foxglove draws (the arm's frames, its URDF, the scene
+//! and the rendered head camera) in Foxglove's published protobuf schemas. Openable by
+//! Foxglove (layout `assets/foxglove-layout.json`) and by the official `mcap` readers.
 //!
-//! - [`TrialLog`] writes one file: [`TrialLog::create`], [`TrialLog::write`] per message,
-//!   [`TrialLog::finish`]. Dropping it unfinished (an error, a panic) still finishes the
-//!   file with every message written before. It writes a temporary
-//!   `.NAME.tmp-<pid>-<n>` beside the final path and renames it into place when finished,
-//!   and locks the path (`.NAME.lock`) while it writes: the final path is never a
-//!   half-written file, and two logs cannot write one path.
+//! - [`TrialLog`] writes one file: [`TrialLog::create`], [`TrialLog::write`] (JSON) and
+//!   [`TrialLog::write_foxglove`] (a [`foxglove::schemas`] message) per message,
+//!   [`TrialLog::finish`]. Each log has its own [`foxglove::Context`] (never the SDK's
+//!   global one), whose MCAP writer writes a temporary `.NAME.tmp-<pid>-<n>` beside the
+//!   final path; it is renamed into place when the log is finished, and the path is locked
+//!   (`.NAME.lock`) while it is written: the final path is never a half-written file, and
+//!   two logs cannot write one path. Dropping it unfinished (an error, a panic) still
+//!   finishes the file. Every [`LogOptions::flush_interval_s`] of trial time the SDK's
+//!   writer closes its chunk and flushes the temporary ([`foxglove::McapWriterHandle::flush`]),
+//!   so a killed writer's temporary holds every message written up to the last flush.
+//! - The live view ([`LogOptions::live`], [`LiveOptions`]): the SDK's WebSocket server
+//!   (Foxglove WebSocket protocol, subprotocol `foxglove.sdk.v1`) on 127.0.0.1 on the
+//!   same context, so it serves exactly the log's channels; writes are paced so that trial
+//!   time runs at `speed` × the wall clock. Finishing the log stops the server.
 //! - [`read()`] reads every complete message back, also from a file cut short (the
-//!   temporary of a killed writer), and says whether it was complete ([`LogEnd`]).
-//! - [`topics`] names every topic of a trial, bound to its message type.
-//! - [`messages`] holds the message structs and their JSON Schemas.
+//!   temporary of a killed writer), and says whether it was complete ([`LogEnd`]); JSON
+//!   messages are decoded, the protobuf ones returned as bytes.
+//! - [`topics`] names every topic of a trial, bound to its message type; [`messages`]
+//!   holds the JSON message structs and their JSON Schemas; [`views`] builds the
+//!   Foxglove messages (frames, calibration, scene, image) from the simulation.
+//!
+//! Write errors: the SDK logs a message to its sinks without returning an error (a sink's
+//! failure is reported through `tracing`), so a failed write surfaces at the next flush
+//! or at [`TrialLog::finish`], which return [`crate::SimError::Log`].
 //!
 //! | topic | message | content |
 //! |---|---|---|
-//! | `/joints/true` | [`Joints`] | true joint angles, rad |
+//! | `/joints/true` | [`Joints`] | true joint angles of the estimated joints, rad |
 //! | `/joints/measured` | [`Joints`] | s_p, rad |
+//! | `/joints/chain` | [`Joints`] | true angles of every chain joint, rad |
 //! | `/hand/own_px` | [`HandPixel`] | own end-effector in the image (s_v), px |
 //! | `/hand/fake_px` | [`HandPixel`] | fake arm's touch point (o_v), px |
 //! | `/skin/proximity` | [`SkinProximity`] | 117 proximity values, s_t |
@@ -27,6 +44,12 @@
 //! | `/estimator/g_v` | [`VisualPrediction`] | g_v(x̂), normalised and px |
 //! | `/estimator/g_t` | [`TouchLikelihood`] | g_t(x̂), s_t, δ |
 //! | `/estimator/free_energy` | [`FreeEnergy`] | F |
+//! | `/trial/drift` | [`Drift`] | drift toward the fake arm, cm |
+//! | `/robot_description` | [`views::RobotDescription`] (`std_msgs/String`) | the URDF with visuals, once |
+//! | `/tf` | `foxglove.FrameTransforms` | true arm, estimated arm (`estimate/…`), camera |
+//! | `/scene` | `foxglove.SceneUpdate` | fake arm, brushes, board, skin cells, seen touch |
+//! | `/camera/image` | `foxglove.RawImage` | rendered head camera, rgb8 |
+//! | `/camera/calibration` | `foxglove.CameraCalibration` | the pinhole's intrinsics, once |
 
 pub mod messages;
 mod reader;

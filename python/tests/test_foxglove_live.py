@@ -199,3 +199,13 @@ def test_run_trial_live_from_python_stops_on_keyboard_interrupt(tmp_path: Path) 
     assert "PanicException" not in err
     with log.open("rb") as f:
         assert mcap_reader.make_reader(f).get_summary() is not None
+
+
+def test_live_needs_a_log_and_a_sane_speed(tmp_path: Path) -> None:
+    rhi = pytest.importorskip("rhi")
+    lab = rhi.Lab({"trial": {"duration_s": 6.0}})
+    with pytest.raises(rhi.ConfigError, match="mcap=PATH"):
+        lab.run_trial(15.0, live=True)
+    with pytest.raises(rhi.ConfigError, match="log.live.speed"):
+        lab.run_trial(15.0, mcap=tmp_path / "t.mcap", live=True, speed=0.0)
+    assert not (tmp_path / "t.mcap").exists()

@@ -122,7 +122,7 @@ pub(crate) fn open(
         log,
         renderer,
         hide_real_arm: real_arm_hidden(&estimator, c.modality),
-        board: BoardConfig::default(),
+        board: BoardConfig::for_side(c.side),
         image_period_s: if rate > 0.0 {
             1.0 / rate
         } else {

@@ -234,13 +234,14 @@ def test_rhi_trial_killed_with_sigkill_leaves_a_recoverable_temporary(tmp_path: 
     final = out / "trial.mcap"
     try:
         # Learning g_v comes first; then the log's temporary grows, flushed every 1 s of
-        # trial time. Wait for a few flushed chunks (~ 60 kB each).
+        # trial time. Wait for more than the 5 s settle phase to be flushed: with the
+        # rendered images at 10 Hz the log grows by about 125 kB per second of trial.
         deadline = time.monotonic() + 900
         temporary = None
         while time.monotonic() < deadline:
             assert process.poll() is None, process.stderr.read().decode() if process.stderr else ""
             found = rhi.io.writer_temporaries(final)
-            if found and found[0].stat().st_size > 250_000:
+            if found and found[0].stat().st_size > 1_000_000:
                 temporary = found[0]
                 break
             time.sleep(0.2)

@@ -195,6 +195,8 @@ fn write_figures(
         record: true,
         mcap: None,
         cancel: super::common::cancel().clone(),
+        live: None,
+        image_rate_hz: None,
     };
     let both = condition(Modality::Both);
     let outcome = lab.run_trial(&both, &record)?;

@@ -240,6 +240,8 @@ pub fn compare_with(
         record: true,
         mcap: None,
         cancel: cancel.clone(),
+        live: None,
+        image_rate_hz: None,
     };
     let done: Vec<Vec<CompareRow>> = worlds
         .par_iter()

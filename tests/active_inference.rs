@@ -459,3 +459,102 @@ fn the_closed_loop_sweep_extends_the_trial_table() {
         action_columns
     );
 }
+
+/// The closed-loop trial's MCAP log (issue 17: commands, torques, the true end-effector's
+/// path): logging changes no number of the row; every step's true end-effector is the
+/// forward kinematics of the logged true joints; the logged displacement is the horizontal
+/// projection of the logged path on the fake arm's direction since the stimulation's start;
+/// every command is within the URDF's velocity limit; clamped, the logged path stands still
+/// and the mean of the logged forces is the row's force.
+#[test]
+fn the_closed_loop_log_holds_the_action_path_and_force() {
+    use rhi::sim::log::{read, topics};
+    let dir = std::env::temp_dir().join(format!("rhi-action-log-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let c = condition(15.0, Synchrony::Synchronous, Modality::Both, 1);
+    let world = rhi::sim::world::World::new(lab().world_config(&c)).unwrap();
+    let arm = world.arm().clone();
+    let direction = world.fake_arm().direction();
+    let limits: Vec<f64> = arm.robot().chain_joints().map(|j| j.velocity).collect();
+    for clamped in [false, true] {
+        let action = ActionTrialConfig::on(clamped);
+        let path = dir.join(format!("clamped-{clamped}.mcap"));
+        let (outcome, written) = lab()
+            .run_closed_loop_logged(&c, &action, false, &path, Some(0.0), &Cancel::never())
+            .unwrap();
+        assert_eq!(written, path);
+        // Debug text: NaN (the free arm's force, the latent's drift) equals itself there.
+        assert_eq!(
+            format!("{:?}", outcome.row),
+            format!("{:?}", closed(&c, &action)),
+            "clamped {clamped}"
+        );
+        let log = read(&path).unwrap();
+        let of = |topic: &str| -> Vec<&serde_json::Value> {
+            log.messages
+                .iter()
+                .filter(|m| m.topic == topic)
+                .map(|m| &m.data)
+                .collect()
+        };
+        for info in topics::ALL.iter().chain(&topics::ACTION) {
+            assert!(!of(info.name).is_empty(), "{} missing", info.name);
+        }
+        let chain = of("/joints/chain");
+        let ee = of("/action/end_effector");
+        assert_eq!(chain.len(), ee.len());
+        let vec3 = |v: &serde_json::Value| -> [f64; 3] {
+            let a: Vec<f64> = serde_json::from_value(v.clone()).unwrap();
+            [a[0], a[1], a[2]]
+        };
+        let mut start: Option<[f64; 3]> = None;
+        let (mut forces, mut first) = (Vec::new(), None::<[f64; 3]>);
+        for (q, e) in chain.iter().zip(&ee) {
+            let q: Vec<f64> = serde_json::from_value(q["angles_rad"].clone()).unwrap();
+            let p = vec3(&e["position_m"]);
+            let fk = arm.end_effector(&q).unwrap();
+            for (a, b) in p.iter().zip([fk.x, fk.y, fk.z]) {
+                assert!((a - b).abs() < 1e-6, "{p:?} against FK {fk:?}");
+            }
+            if let Some(d) = e["displacement_toward_fake_cm"].as_f64() {
+                let s = *start.get_or_insert(p);
+                let expected =
+                    100.0 * ((p[0] - s[0]) * direction[0] + (p[1] - s[1]) * direction[1]);
+                assert!((d - expected).abs() < 1e-9, "{d} against {expected}");
+                let first = *first.get_or_insert(p);
+                if clamped {
+                    for (a, b) in p.iter().zip(first) {
+                        assert!((a - b).abs() < 1e-4, "the clamped arm moved: {p:?}");
+                    }
+                }
+            }
+            if let Some(f) = e["force_toward_fake_n"].as_f64() {
+                forces.push(f);
+            }
+        }
+        assert!(start.is_some(), "no displacement was logged");
+        for m in of("/action/command") {
+            let a: Vec<f64> = serde_json::from_value(m["command_rad_s"].clone()).unwrap();
+            for (d, &i) in arm.estimated_indices().iter().enumerate() {
+                assert!(a[d].abs() <= limits[i], "{a:?}");
+            }
+        }
+        assert_eq!(
+            of("/action/command").len(),
+            of("/action/torques").len(),
+            "one torque message per command"
+        );
+        if clamped {
+            let mean = forces.iter().sum::<f64>() / forces.len() as f64;
+            assert!(
+                (mean - outcome.row.force_toward_fake_n).abs() < 1e-9,
+                "{mean} against {}",
+                outcome.row.force_toward_fake_n
+            );
+            assert!(mean > 0.0, "the force points toward the fake arm");
+        } else {
+            assert!(forces.is_empty(), "a free arm logs no force");
+        }
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -308,6 +308,7 @@ def run_closed_loop(
     seed: int = 1,
     action: _Config = None,
     record: bool = False,
+    mcap: Optional[Union[str, os.PathLike[str]]] = None,
 ) -> tuple[dict[str, Any], Optional[dict[str, _Array]]]: ...
 def run_reaching(
     lab: Lab,

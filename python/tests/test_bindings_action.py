@@ -79,3 +79,40 @@ def test_reaching_returns_its_outcome_and_record(lab):
         rhi.run_reaching(lab, goal_px=[1.0, 2.0], goal_offset_m=[0.1, 0.0, 0.0])
     with pytest.raises(rhi.ConfigError, match="action.goal_gain"):
         rhi.run_reaching(lab, action={"goal_gain": -1.0})
+
+
+def test_the_closed_loop_log_read_by_the_official_mcap_reader(lab, tmp_path):
+    """The action's topics in the log (issue 17), read with the official `mcap` reader and
+    validated with `jsonschema` against the schemas the log carries; the logged clamped
+    forces average to the row's force, and the logged commands stay within the UR5's
+    velocity limit (π rad/s)."""
+    import json
+
+    import jsonschema
+    from mcap.reader import make_reader
+
+    path = tmp_path / "closed.mcap"
+    row, _ = rhi.run_closed_loop(
+        lab, 15.0, seed=1, action={"enabled": True, "clamped": True}, mcap=path
+    )
+    messages: dict[str, list[dict]] = {}
+    with open(path, "rb") as f:
+        for schema, channel, message in make_reader(f).iter_messages():
+            if not channel.topic.startswith("/action/"):
+                continue
+            assert channel.message_encoding == "json"
+            validator = jsonschema.Draft7Validator(json.loads(schema.data))
+            data = json.loads(message.data)
+            validator.validate(data)
+            messages.setdefault(channel.topic, []).append(data)
+    assert set(messages) == {"/action/command", "/action/torques", "/action/end_effector"}
+    assert len(messages["/action/command"]) == len(messages["/action/torques"]) > 0
+    for m in messages["/action/command"]:
+        assert max(abs(a) for a in m["command_rad_s"]) <= np.pi
+    forces = [
+        m["force_toward_fake_n"]
+        for m in messages["/action/end_effector"]
+        if m["force_toward_fake_n"] is not None
+    ]
+    assert forces and np.mean(forces) == pytest.approx(row["force_toward_fake_n"], rel=1e-12)
+    assert np.mean(forces) > 0.0

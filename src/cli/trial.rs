@@ -35,7 +35,8 @@ pub struct Args {
     json: bool,
     /// Active inference: the arm acts on its prediction errors from the stimulation's
     /// start (the `[action]` table's `enabled`; SPEC.md §1 "Action (active inference)").
-    /// The trial runs in a live world, without an MCAP log.
+    /// The trial runs in a live world; its log `<out>/trial.mcap` also holds the action's
+    /// topics (`/action/command`, `/action/torques`, `/action/end_effector`).
     #[arg(long)]
     action: bool,
     /// With `--action`: the arm is clamped and the force toward the fake arm is measured.
@@ -127,7 +128,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
     }
     if args.live && config.action.enabled {
         return Err(CliError::config(
-            "--live serves the trial's log, and a trial with --action has none".to_owned(),
+            "--live serves replayed trials only; a trial with --action is not served live (its log <out>/trial.mcap is written)".to_owned(),
         ));
     }
     if args.live && !(args.speed.is_finite() && args.speed > 0.0) {
@@ -196,7 +197,28 @@ pub fn run(args: Args) -> Result<(), CliError> {
     bar.set_message(format!("trial: {}", describe(&condition)));
     if lab.config().action.enabled {
         let action = lab.config().action.clone();
-        let row = lab.run_closed_loop(&condition, &action, super::common::cancel())?;
+        let log = args.out.join("trial.mcap");
+        let (outcome, log) = match lab.run_closed_loop_logged(
+            &condition,
+            &action,
+            false,
+            &log,
+            Some(args.image_rate_hz),
+            super::common::cancel(),
+        ) {
+            Err(rhi::sim::SimError::Cancelled) => {
+                bar.finish_and_clear();
+                return Err(CliError {
+                    message: format!(
+                        "interrupted; the log {} is closed and holds the steps up to the interrupt",
+                        log.display()
+                    ),
+                    code: super::EXIT_INTERRUPTED,
+                });
+            }
+            other => other?,
+        };
+        let row = outcome.row;
         bar.finish_and_clear();
         if args.json {
             println!("{}", serde_json::to_string_pretty(&row).unwrap_or_default());
@@ -221,6 +243,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
                     row.force_toward_fake_n
                 );
             }
+            println!("log: {}", log.display());
         }
         return Ok(());
     }

@@ -15,7 +15,11 @@ use rhi_sim::robot::Arm;
 use serde::{Deserialize, Serialize};
 
 use crate::config::Condition;
+use crate::record::{StepWorld, TrialRecord};
 use crate::runner::{Lab, TrialFake, TrialRow, TrialSteps};
+use crate::trial_log;
+use rhi_sim::log::messages::{ActionCommand, EndEffectorPath, JointTorques};
+use rhi_sim::log::topics::{ACTION_COMMAND, ACTION_END_EFFECTOR, ACTION_TORQUES};
 
 /// The `[action]` table of a study file: the [`ActionConfig`] keys, `enabled`, `clamped`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -430,7 +434,8 @@ impl Lab {
 
     /// [`Lab::run_closed_loop`], with the per-step action record if `record` (the
     /// command, the requested torques, the true and the believed end-effector of every
-    /// tick: what an MCAP log of the action would write). The row is the same either way.
+    /// tick; [`Lab::run_closed_loop_logged`] writes them to the MCAP log). The row is the
+    /// same either way.
     ///
     /// # Errors
     /// Those of [`Lab::run_closed_loop`]; [`SimError::Config`] naming `action.goal_px` or
@@ -441,6 +446,51 @@ impl Lab {
         c: &Condition,
         action: &ActionTrialConfig,
         record: bool,
+        cancel: &Cancel,
+    ) -> Result<ClosedLoopOutcome, SimError> {
+        self.closed_loop(c, action, record, None, cancel)
+    }
+
+    /// [`Lab::run_closed_loop_with`], writing the trial's MCAP log to `mcap` as it runs:
+    /// every topic of a replayed trial's log ([`rhi_sim::log::topics::ALL`], `/tf`,
+    /// `/scene`, `/camera/*` at `image_rate_hz`, default 10 Hz, 0 for none) and the
+    /// action's ([`rhi_sim::log::topics::ACTION`]: the command and the requested torques
+    /// while the action acts, the true end-effector's path every step). On an error or a
+    /// cancel the log is finished (readable, every step so far) before the error returns.
+    /// Returns the outcome and the log's path.
+    ///
+    /// # Errors
+    /// Those of [`Lab::run_closed_loop_with`] and of the log.
+    pub fn run_closed_loop_logged(
+        &self,
+        c: &Condition,
+        action: &ActionTrialConfig,
+        record: bool,
+        mcap: &std::path::Path,
+        image_rate_hz: Option<f64>,
+        cancel: &Cancel,
+    ) -> Result<(ClosedLoopOutcome, std::path::PathBuf), SimError> {
+        c.validate()?;
+        // The log's scene needs the world as the trial sees it: the condition's.
+        let world = self.world(self.world_config(c))?;
+        let mut log = trial_log::open(mcap, c, self.config(), &world, None, image_rate_hz)?;
+        drop(world);
+        match self.closed_loop(c, action, record, Some(&mut log), cancel) {
+            Ok(outcome) => Ok((outcome, log.finish()?)),
+            Err(e) => {
+                // Keep the trial's error; the log is closed (and readable) either way.
+                let _ = log.finish();
+                Err(e)
+            }
+        }
+    }
+
+    fn closed_loop(
+        &self,
+        c: &Condition,
+        action: &ActionTrialConfig,
+        record: bool,
+        mut log: Option<&mut trial_log::Logger>,
         cancel: &Cancel,
     ) -> Result<ClosedLoopOutcome, SimError> {
         c.validate()?;
@@ -497,6 +547,10 @@ impl Lab {
             100.0 * ((p[0] - q[0]) * direction[0] + (p[1] - q[1]) * direction[1])
         };
         let mut steps_record: Option<Vec<ActionStep>> = record.then(|| Vec::with_capacity(n_ticks));
+        // The log writes the last row of the estimator's record at every step.
+        let mut log_record = log
+            .is_some()
+            .then(|| TrialRecord::with_capacity(estimator.empty_trace(n_ticks), n_ticks));
         for k in 0..n_ticks {
             cancel.check()?;
             if action.enabled && k == stimulation_ticks && action.clamped {
@@ -515,9 +569,24 @@ impl Lab {
                 tick.time_s,
                 &tick.truth.estimated_joints_rad,
                 &tick.sensations,
-                false,
+                log_record.is_some(),
                 &at,
             )?;
+            if let (Some(rec), Some(log)) = (log_record.as_mut(), log.as_deref_mut()) {
+                rec.push(
+                    state,
+                    StepWorld {
+                        time_s: tick.time_s,
+                        x_true_rad: steps.x_true.clone(),
+                        touch: tick.sensations.touch,
+                        seen_touch: tick.sensations.seen_touch,
+                        synchrony_s: tick.sensations.synchrony_s,
+                        drift_cm: steps.drift_cm,
+                        visual_drift_cm: steps.visual_drift_cm,
+                    },
+                );
+                trial_log::step(log, &world, &tick, &tick.sensations, &fake, rec)?;
+            }
             // From the tick before the stimulation's (its end is the reference) on.
             let acting = action.enabled && k + 1 >= stimulation_ticks;
             if let Some(rec) = steps_record.as_mut() {
@@ -532,13 +601,24 @@ impl Lab {
                     joints_rad: tick.truth.estimated_joints_rad.clone(),
                 });
             }
+            let ee = tick.truth.end_effector_m;
+            let path = |displacement: Option<f64>, force: Option<f64>| EndEffectorPath {
+                position_m: ee,
+                displacement_toward_fake_cm: displacement,
+                force_toward_fake_n: force,
+            };
             if !acting {
+                if let Some(log) = log.as_deref_mut() {
+                    log.write(ACTION_END_EFFECTOR, tick.time_s, &path(None, None))?;
+                }
                 continue;
             }
             // From the tick before the stimulation's: its end is the reference.
-            let ee = tick.truth.end_effector_m;
             let start = *ee_start.get_or_insert(ee);
             if k + 1 == stimulation_ticks {
+                if let Some(log) = log.as_deref_mut() {
+                    log.write(ACTION_END_EFFECTOR, tick.time_s, &path(Some(0.0), None))?;
+                }
                 continue;
             }
             last_displacement = horizontal(ee, start);
@@ -552,7 +632,7 @@ impl Lab {
             }
             let physics = world.physics_mut();
             physics.set_velocity_command(&full_command)?;
-            let wants_torques = action.clamped || steps_record.is_some();
+            let wants_torques = action.clamped || steps_record.is_some() || log.is_some();
             let tau: Vec<f64> = if wants_torques {
                 let tau_full = physics.requested_torques()?;
                 estimated.iter().map(|&i| tau_full[i]).collect()
@@ -563,6 +643,7 @@ impl Lab {
                 last.command_rad_s.copy_from_slice(command);
                 last.torques_nm.copy_from_slice(&tau);
             }
+            let mut step_force = None;
             if action.clamped {
                 // ∂p/∂x of the estimated joints, analytic (rhi-sim's kinematics).
                 let (_, jac) = arm.end_effector_jacobian(&steps.x_true)?;
@@ -570,6 +651,23 @@ impl Lab {
                 let f = least_squares_force(&jac, &tau);
                 force_sum += f[0] * direction[0] + f[1] * direction[1];
                 force_n += 1;
+                step_force = Some(f[0] * direction[0] + f[1] * direction[1]);
+            }
+            if let Some(log) = log.as_deref_mut() {
+                let time = tick.time_s;
+                log.write(
+                    ACTION_COMMAND,
+                    time,
+                    &ActionCommand {
+                        command_rad_s: command.to_vec(),
+                    },
+                )?;
+                log.write(ACTION_TORQUES, time, &JointTorques { torques_nm: tau })?;
+                log.write(
+                    ACTION_END_EFFECTOR,
+                    time,
+                    &path(Some(last_displacement), step_force),
+                )?;
             }
         }
         let totals = steps.finish(&estimator);

@@ -31,6 +31,19 @@ pub(crate) struct Logger {
 }
 
 impl Logger {
+    /// Writes one JSON message ([`TrialLog::write`]).
+    ///
+    /// # Errors
+    /// Errors of the log.
+    pub(crate) fn write<M: rhi_sim::log::LogMessage>(
+        &mut self,
+        topic: rhi_sim::log::Topic<M>,
+        time_s: f64,
+        message: &M,
+    ) -> Result<(), SimError> {
+        self.log.write(topic, time_s, message)
+    }
+
     /// Finishes the log ([`TrialLog::finish`]).
     pub(crate) fn finish(self) -> Result<std::path::PathBuf, SimError> {
         self.log.finish()

@@ -61,9 +61,11 @@ fn action_of(lab: &PyLab, action: Option<&Bound<'_, PyAny>>) -> PyResult<ActionT
 /// `rhi.ConfigError` naming `action.<key>`. Returns (row, steps): the row as a dict (the
 /// trial table's columns and "action", "clamped", "true_displacement_cm",
 /// "peak_true_displacement_cm", "force_toward_fake_n", "max_command_rad_s"), and with
-/// `record` the per-step action record as columns, else None.
+/// `record` the per-step action record as columns, else None. `mcap`: also write the
+/// trial's MCAP log there (every topic of a replayed trial's log and the action's
+/// `/action/command`, `/action/torques`, `/action/end_effector`; images at 10 Hz).
 #[pyfunction]
-#[pyo3(signature = (lab, distance_cm = 15.0, *, side = "medial", modality = "both", synchrony = "synchronous", variant = None, seed = 1, action = None, record = false))]
+#[pyo3(signature = (lab, distance_cm = 15.0, *, side = "medial", modality = "both", synchrony = "synchronous", variant = None, seed = 1, action = None, record = false, mcap = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn run_closed_loop<'py>(
     py: Python<'py>,
@@ -76,6 +78,7 @@ pub fn run_closed_loop<'py>(
     #[pyo3(from_py_with = conv::seed)] seed: u64,
     action: Option<&Bound<'py, PyAny>>,
     record: bool,
+    mcap: Option<std::path::PathBuf>,
 ) -> PyResult<(Bound<'py, PyDict>, Option<Bound<'py, PyDict>>)> {
     let c = lab.condition(distance_cm, side, modality, synchrony, variant, seed)?;
     let action = action_of(lab, action)?;
@@ -85,8 +88,11 @@ pub fn run_closed_loop<'py>(
         .estimator_with(c.variant, &c.params)
         .map_err(errors::sim)?;
     action.validate(&est).map_err(errors::sim)?;
-    let outcome = errors::interruptible(py, "run_closed_loop", |cancel| {
-        inner.run_closed_loop_with(&c, &action, record, cancel)
+    let outcome = errors::interruptible(py, "run_closed_loop", |cancel| match &mcap {
+        Some(path) => inner
+            .run_closed_loop_logged(&c, &action, record, path, None, cancel)
+            .map(|(outcome, _)| outcome),
+        None => inner.run_closed_loop_with(&c, &action, record, cancel),
     })?;
     let row = flat_row(py, &outcome.row)?;
     let steps = match &outcome.record {

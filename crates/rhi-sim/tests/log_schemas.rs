@@ -9,8 +9,9 @@ use serde_json::Value;
 use rhi_sim::camera::Visibility;
 use rhi_sim::log::views::RobotDescription;
 use rhi_sim::log::{
-    Belief, Drift, ErrorUnits, FreeEnergy, HandPixel, Joints, LogMessage, Prior, SkinProximity,
-    TouchEvent, TouchKind, TouchLikelihood, VisualPrediction, topics,
+    ActionCommand, Belief, Drift, EndEffectorPath, ErrorUnits, FreeEnergy, HandPixel, JointTorques,
+    Joints, LogMessage, Prior, SkinProximity, TouchEvent, TouchKind, TouchLikelihood,
+    VisualPrediction, topics,
 };
 
 /// Sample messages of a type: every optional field once filled and once null.
@@ -27,6 +28,24 @@ fn all_samples() -> Vec<(&'static str, &'static str, Vec<Value>)> {
         samples(&[Joints {
             angles_rad: vec![0.1, -1.2, 1.5],
         }]),
+        samples(&[ActionCommand {
+            command_rad_s: vec![0.001, -0.002, 0.0],
+        }]),
+        samples(&[JointTorques {
+            torques_nm: vec![1.5, -20.0, 3.25],
+        }]),
+        samples(&[
+            EndEffectorPath {
+                position_m: [0.8, 0.1, 0.12],
+                displacement_toward_fake_cm: Some(0.9),
+                force_toward_fake_n: Some(1.3),
+            },
+            EndEffectorPath {
+                position_m: [0.8, 0.1, 0.12],
+                displacement_toward_fake_cm: None,
+                force_toward_fake_n: None,
+            },
+        ]),
         samples(&[
             HandPixel {
                 visible: true,
@@ -248,7 +267,15 @@ fn every_topic_is_listed_once_with_its_schema() {
     ];
     assert_eq!(names, expected.into_iter().collect());
     let schemas: BTreeSet<&str> = all_samples().iter().map(|s| s.0).collect();
-    for topic in &topics::ALL {
+    for topic in topics::ALL.iter().chain(&topics::ACTION) {
         assert!(schemas.contains(topic.schema_name), "{}", topic.name);
     }
+    let action: BTreeSet<&str> = topics::ACTION.iter().map(|t| t.name).collect();
+    assert_eq!(
+        action,
+        ["/action/command", "/action/torques", "/action/end_effector"]
+            .into_iter()
+            .collect()
+    );
+    assert!(action.is_disjoint(&names));
 }

@@ -357,3 +357,82 @@ impl LogMessage for Drift {
   "additionalProperties": false
 }"#;
 }
+
+/// The action's joint-velocity command a of the estimated joints (active inference, SPEC.md
+/// "Action (active inference)"), written while the action acts. Topic `/action/command`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct ActionCommand {
+    /// a, rad/s, one per estimated joint (the motors' velocity targets for the next tick).
+    pub command_rad_s: Vec<f64>,
+}
+
+impl LogMessage for ActionCommand {
+    const SCHEMA_NAME: &'static str = "rhi.ActionCommand";
+    const SCHEMA: &'static str = r#"{
+  "$schema": "http://json-schema.org/draft-07/schema#",
+  "title": "rhi.ActionCommand",
+  "description": "The action's joint-velocity command of the estimated joints.",
+  "type": "object",
+  "properties": {
+    "command_rad_s": {"type": "array", "items": {"type": "number"}, "description": "a, rad/s"}
+  },
+  "required": ["command_rad_s"],
+  "additionalProperties": false
+}"#;
+}
+
+/// The joint torques the velocity controller asks for to follow the action's command
+/// (SPEC.md §3 "Velocity control and the clamped arm"), of the estimated joints, written
+/// while the action acts. Topic `/action/torques`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct JointTorques {
+    /// τ, N·m, one per estimated joint (capped at the URDF's effort limits).
+    pub torques_nm: Vec<f64>,
+}
+
+impl LogMessage for JointTorques {
+    const SCHEMA_NAME: &'static str = "rhi.JointTorques";
+    const SCHEMA: &'static str = r#"{
+  "$schema": "http://json-schema.org/draft-07/schema#",
+  "title": "rhi.JointTorques",
+  "description": "Joint torques the velocity controller requests, estimated joints.",
+  "type": "object",
+  "properties": {
+    "torques_nm": {"type": "array", "items": {"type": "number"}, "description": "tau, N m"}
+  },
+  "required": ["torques_nm"],
+  "additionalProperties": false
+}"#;
+}
+
+/// The true end-effector's path in a closed-loop trial, every step. Topic
+/// `/action/end_effector`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EndEffectorPath {
+    /// The true end-effector in the world (robot base) frame, m.
+    pub position_m: [f64; 3],
+    /// Its horizontal displacement toward the fake arm since the stimulation's start, cm;
+    /// `null` before the action acts.
+    pub displacement_toward_fake_cm: Option<f64>,
+    /// Clamped: the horizontal end-effector force toward the fake arm, N (least squares
+    /// from the requested torques through the Jacobian); `null` when not clamped or before
+    /// the action acts.
+    pub force_toward_fake_n: Option<f64>,
+}
+
+impl LogMessage for EndEffectorPath {
+    const SCHEMA_NAME: &'static str = "rhi.EndEffectorPath";
+    const SCHEMA: &'static str = r#"{
+  "$schema": "http://json-schema.org/draft-07/schema#",
+  "title": "rhi.EndEffectorPath",
+  "description": "The true end-effector of a closed-loop trial.",
+  "type": "object",
+  "properties": {
+    "position_m": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3, "description": "world frame, m"},
+    "displacement_toward_fake_cm": {"type": ["number", "null"], "description": "horizontal displacement toward the fake arm since the stimulation's start, cm"},
+    "force_toward_fake_n": {"type": ["number", "null"], "description": "clamped: horizontal force toward the fake arm, N"}
+  },
+  "required": ["position_m", "displacement_toward_fake_cm", "force_toward_fake_n"],
+  "additionalProperties": false
+}"#;
+}

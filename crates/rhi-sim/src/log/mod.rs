@@ -45,6 +45,9 @@
 //! | `/estimator/g_t` | [`TouchLikelihood`] | g_t(x̂), s_t, δ |
 //! | `/estimator/free_energy` | [`FreeEnergy`] | F |
 //! | `/trial/drift` | [`Drift`] | drift toward the fake arm, cm |
+//! | `/action/command` | [`ActionCommand`] | closed loop: the action's a, rad/s, while it acts |
+//! | `/action/torques` | [`JointTorques`] | closed loop: requested torques, N·m, while it acts |
+//! | `/action/end_effector` | [`EndEffectorPath`] | closed loop: true end-effector, displacement and force toward the fake arm |
 //! | `/robot_description` | [`views::RobotDescription`] (`std_msgs/String`) | the URDF with visuals, once |
 //! | `/tf` | `foxglove.FrameTransforms` | true arm, estimated arm (`estimate/…`), camera |
 //! | `/scene` | `foxglove.SceneUpdate` | fake arm, brushes, board, skin cells, seen touch |
@@ -58,8 +61,9 @@ pub mod views;
 mod writer;
 
 pub use messages::{
-    Belief, Drift, ErrorUnits, FreeEnergy, HandPixel, Joints, LogMessage, Prior, SkinProximity,
-    TouchEvent, TouchKind, TouchLikelihood, VisualPrediction,
+    ActionCommand, Belief, Drift, EndEffectorPath, ErrorUnits, FreeEnergy, HandPixel, JointTorques,
+    Joints, LogMessage, Prior, SkinProximity, TouchEvent, TouchKind, TouchLikelihood,
+    VisualPrediction,
 };
 pub use reader::{LogContents, LogEnd, LoggedMessage, LoggedMetadata, read};
 pub use topics::{Topic, TopicInfo};

@@ -6,8 +6,8 @@ use std::marker::PhantomData;
 use foxglove::schemas::{CameraCalibration, FrameTransforms, RawImage, SceneUpdate};
 
 use super::messages::{
-    Belief, Drift, ErrorUnits, FreeEnergy, HandPixel, Joints, LogMessage, Prior, SkinProximity,
-    TouchEvent, TouchLikelihood, VisualPrediction,
+    ActionCommand, Belief, Drift, EndEffectorPath, ErrorUnits, FreeEnergy, HandPixel, JointTorques,
+    Joints, LogMessage, Prior, SkinProximity, TouchEvent, TouchLikelihood, VisualPrediction,
 };
 use super::views::RobotDescription;
 
@@ -100,6 +100,21 @@ pub const JOINTS_CHAIN: Topic<Joints> = Topic::new("/joints/chain");
 pub const ROBOT_DESCRIPTION: Topic<RobotDescription> = Topic::new("/robot_description");
 /// The drift toward the fake arm at every step ([`Drift`]).
 pub const TRIAL_DRIFT: Topic<Drift> = Topic::new("/trial/drift");
+
+/// The action's joint-velocity command, while it acts ([`ActionCommand`]).
+pub const ACTION_COMMAND: Topic<ActionCommand> = Topic::new("/action/command");
+/// The torques the velocity controller requests, while the action acts ([`JointTorques`]).
+pub const ACTION_TORQUES: Topic<JointTorques> = Topic::new("/action/torques");
+/// The true end-effector's path, its displacement and (clamped) force toward the fake arm
+/// ([`EndEffectorPath`]).
+pub const ACTION_END_EFFECTOR: Topic<EndEffectorPath> = Topic::new("/action/end_effector");
+
+/// The JSON topics a closed-loop trial (the action on) writes besides [`ALL`].
+pub const ACTION: [TopicInfo; 3] = [
+    ACTION_COMMAND.info(),
+    ACTION_TORQUES.info(),
+    ACTION_END_EFFECTOR.info(),
+];
 
 /// Every JSON topic of a trial, in the order above.
 pub const ALL: [TopicInfo; 15] = [

@@ -213,7 +213,15 @@ fn check(schema: &Value, value: &Value, at: &str) {
 #[test]
 fn every_schema_matches_the_keys_and_types_serde_writes() {
     let samples = all_samples();
-    assert_eq!(samples.len(), 12, "one sample set per JSON schema");
+    // One sample set per JSON schema of the topics, no more, no fewer.
+    let sampled: BTreeSet<&str> = samples.iter().map(|s| s.0).collect();
+    assert_eq!(sampled.len(), samples.len(), "one sample set per JSON schema");
+    let logged: BTreeSet<&str> = topics::ALL
+        .iter()
+        .chain(&topics::ACTION)
+        .map(|t| t.schema_name)
+        .collect();
+    assert_eq!(sampled, logged);
     for (name, schema_text, values) in &samples {
         let schema: Value =
             serde_json::from_str(schema_text).unwrap_or_else(|e| panic!("{name}: {e}"));

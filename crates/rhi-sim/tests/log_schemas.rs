@@ -215,7 +215,11 @@ fn every_schema_matches_the_keys_and_types_serde_writes() {
     let samples = all_samples();
     // One sample set per JSON schema of the topics, no more, no fewer.
     let sampled: BTreeSet<&str> = samples.iter().map(|s| s.0).collect();
-    assert_eq!(sampled.len(), samples.len(), "one sample set per JSON schema");
+    assert_eq!(
+        sampled.len(),
+        samples.len(),
+        "one sample set per JSON schema"
+    );
     let logged: BTreeSet<&str> = topics::ALL
         .iter()
         .chain(&topics::ACTION)

@@ -8,22 +8,11 @@ use rhi_experiment::action::{ActionStep, ActionTrialConfig, ReachGoal, ReachOpti
 use crate::conv;
 use crate::errors;
 use crate::experiment::PyLab;
-use crate::experiment::columns::columns;
+use crate::experiment::columns::{columns, single_row};
 
 /// One row as a dict of plain values (the columns' single entries).
 fn flat_row<'py, T: serde::Serialize>(py: Python<'py>, row: &T) -> PyResult<Bound<'py, PyDict>> {
-    let cols = columns(py, std::slice::from_ref(row))?;
-    let flat = PyDict::new(py);
-    for (k, v) in cols.iter() {
-        let item = v.get_item(0)?;
-        let item = if item.hasattr("item")? {
-            item.call_method0("item")?
-        } else {
-            item
-        };
-        flat.set_item(k, item)?;
-    }
-    Ok(flat)
+    single_row(py, &columns(py, std::slice::from_ref(row))?)
 }
 
 /// The per-step action record as columns: "time_s" (T), "command_rad_s", "torques_nm",

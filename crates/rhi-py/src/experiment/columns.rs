@@ -212,3 +212,22 @@ pub(crate) fn steps_dict<'py>(
     }
     Ok(d)
 }
+
+/// One row's columns (each of one entry) as a dict of plain values: numpy scalars become
+/// Python ints and floats.
+pub(crate) fn single_row<'py>(
+    py: Python<'py>,
+    columns: &Bound<'py, PyDict>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let flat = PyDict::new(py);
+    for (k, v) in columns.iter() {
+        let item = v.get_item(0)?;
+        let item = if item.hasattr("item")? {
+            item.call_method0("item")?
+        } else {
+            item
+        };
+        flat.set_item(k, item)?;
+    }
+    Ok(flat)
+}

@@ -270,19 +270,8 @@ impl PyLab {
             };
             lab.run_trial(&c, &options)
         })?;
-        let row = rows_dict(py, std::slice::from_ref(&outcome.row))?;
         // One row: the columns' single values.
-        let flat = PyDict::new(py);
-        for (k, v) in row.iter() {
-            let item = v.get_item(0)?;
-            // numpy scalars → Python int/float.
-            let item = if item.hasattr("item")? {
-                item.call_method0("item")?
-            } else {
-                item
-            };
-            flat.set_item(k, item)?;
-        }
+        let flat = columns::single_row(py, &rows_dict(py, std::slice::from_ref(&outcome.row))?)?;
         if let Some(path) = &outcome.log {
             flat.set_item("log", path.clone())?;
         }

@@ -77,6 +77,7 @@ def run_trial(
     live: bool = False,
     port: int = 8765,
     speed: float = 1.0,
+    image_rate_hz: Optional[float] = None,
 ) -> Tuple[Dict[str, Any], pd.DataFrame]:
     """One trial of SPEC.md §4: the belief starts off, settles with proprioception only,
     then the stimulation of the condition runs until the end of the trial.
@@ -88,6 +89,8 @@ def run_trial(
     row's "log"). ``live``: serve that log live as it is written (the Foxglove WebSocket
     protocol on 127.0.0.1:``port``, paced at ``speed`` trial seconds per wall-clock
     second; needs ``mcap``); Ctrl-C (KeyboardInterrupt) stops it and closes the log.
+    ``image_rate_hz``: the rate of the log's rendered head camera and scene, Hz of trial
+    time (default 10; 0: none; a negative or non-finite rate is a ``ConfigError``).
 
     Returns (row, trace): the trial's row of the trial table as a dict, and its steps as
     a DataFrame (see :func:`steps_table`).
@@ -105,6 +108,7 @@ def run_trial(
         live=bool(live),
         port=int(port),
         speed=float(speed),
+        image_rate_hz=None if image_rate_hz is None else float(image_rate_hz),
     )
     assert steps is not None
     return row, steps_table(steps)

@@ -209,3 +209,60 @@ def test_live_needs_a_log_and_a_sane_speed(tmp_path: Path) -> None:
     with pytest.raises(rhi.ConfigError, match="log.live.speed"):
         lab.run_trial(15.0, mcap=tmp_path / "t.mcap", live=True, speed=0.0)
     assert not (tmp_path / "t.mcap").exists()
+
+
+def test_a_client_subscribing_after_the_start_gets_the_urdf_and_the_calibration(tmp_path: Path) -> None:
+    """`/robot_description` and `/camera/calibration` are written once, at trial time 0,
+    before any client can subscribe: the server sends the last of each to every client
+    that subscribes later (latched), to that client only, so Foxglove draws the arm and
+    the image. The URDF arrives as the JSON `{"data": <URDF>}` and names the UR5's links;
+    the calibration decodes with Foxglove's schema and is 640 × 480."""
+    CameraCalibration = pytest.importorskip(
+        "foxglove_schemas_protobuf.CameraCalibration_pb2"
+    ).CameraCalibration
+    port = free_port()
+    child = subprocess.Popen(
+        [str(rhi_binary()), "trial", "--live", "--port", str(port), "--image-rate-hz", "0",
+         "--out", str(tmp_path / "late")],
+        cwd=REPO,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
+    try:
+        with connect(port, child) as ws:
+            wanted = ["/robot_description", "/camera/calibration"]
+            channels: dict[str, dict] = {}
+            while not all(t in channels for t in wanted):
+                frame = ws.recv(timeout=60)
+                if isinstance(frame, str):
+                    op = json.loads(frame)
+                    if op["op"] == "advertise":
+                        for c in op["channels"]:
+                            channels[c["topic"]] = c
+            # Later than trial time 0 for certain: the trial is paced at real time.
+            time.sleep(1.0)
+            ws.send(json.dumps({"op": "subscribe", "subscriptions": [
+                {"id": k + 1, "channelId": channels[t]["id"]} for k, t in enumerate(wanted)]}))
+            got: dict[str, bytes] = {}
+            deadline = time.monotonic() + 30
+            while len(got) < 2:
+                assert time.monotonic() < deadline, f"received only {sorted(got)}"
+                frame = ws.recv(timeout=30)
+                if isinstance(frame, str):
+                    continue
+                opcode, sid, _ = struct.unpack_from("<BIQ", frame)
+                if opcode == 1:
+                    got[wanted[sid - 1]] = frame[13:]
+        urdf = json.loads(got["/robot_description"])["data"]
+        assert "<robot" in urdf and "forearm_link" in urdf and "<visual" in urdf
+        calibration = CameraCalibration()
+        calibration.ParseFromString(got["/camera/calibration"])
+        assert (calibration.width, calibration.height) == (640, 480)
+        child.send_signal(signal.SIGINT)
+        child.communicate(timeout=60)
+    finally:
+        if child.poll() is None:
+            child.kill()
+            child.wait()

@@ -357,3 +357,24 @@ def test_the_scene_has_the_fake_arm_brushes_skin_and_seen_touch(trial_log) -> No
         else:
             assert not touch
     assert seen_any > 0
+
+
+@pytest.mark.parametrize("rate_hz, every", [(5.0, 4), (0.0, None)])
+def test_the_image_rate_is_set_from_python(tmp_path, rate_hz, every) -> None:
+    # 5 Hz of a 20 Hz trial: every fourth step from the first; 0: no images, no scene.
+    path = tmp_path / "rate.mcap"
+    rhi.run_trial(15.0, mcap=path, image_rate_hz=rate_hz)
+    times: dict[str, list[int]] = defaultdict(list)
+    with open(path, "rb") as f:
+        for _, channel, message in mcap_reader.make_reader(f).iter_messages():
+            times[channel.topic].append(message.log_time)
+    if every is None:
+        assert "/camera/image" not in times and "/scene" not in times
+    else:
+        assert times["/camera/image"] == times["/tf"][::every]
+        assert times["/scene"] == times["/tf"][::every]
+
+
+def test_a_negative_image_rate_is_a_config_error(tmp_path) -> None:
+    with pytest.raises(rhi.ConfigError, match="image_rate_hz"):
+        rhi.run_trial(15.0, mcap=tmp_path / "bad.mcap", image_rate_hz=-1.0)

@@ -233,8 +233,9 @@ impl PyLab {
     /// the visuo-tactile reading (default: the configuration's). `live`: serve the log
     /// being written to `mcap` live as well (the Foxglove WebSocket protocol on
     /// 127.0.0.1:`port`, paced at `speed` trial seconds per second); a
-    /// KeyboardInterrupt stops it (the log is closed).
-    #[pyo3(signature = (distance_cm = 15.0, *, side = "medial", modality = "both", synchrony = "synchronous", variant = None, seed = 1, record = true, mcap = None, live = false, port = 8765, speed = 1.0))]
+    /// KeyboardInterrupt stops it (the log is closed). `image_rate_hz`: the rate of the
+    /// log's rendered head camera and scene, Hz of trial time (default 10; 0: none).
+    #[pyo3(signature = (distance_cm = 15.0, *, side = "medial", modality = "both", synchrony = "synchronous", variant = None, seed = 1, record = true, mcap = None, live = false, port = 8765, speed = 1.0, image_rate_hz = None))]
     #[allow(clippy::too_many_arguments)]
     fn run_trial<'py>(
         &self,
@@ -250,6 +251,7 @@ impl PyLab {
         live: bool,
         port: u16,
         speed: f64,
+        image_rate_hz: Option<f64>,
     ) -> PyResult<(Bound<'py, PyDict>, Option<Bound<'py, PyDict>>)> {
         let c = self.condition(distance_cm, side, modality, synchrony, variant, seed)?;
         if live && mcap.is_none() {
@@ -266,7 +268,7 @@ impl PyLab {
                 mcap,
                 cancel: cancel.clone(),
                 live,
-                image_rate_hz: None,
+                image_rate_hz,
             };
             lab.run_trial(&c, &options)
         })?;

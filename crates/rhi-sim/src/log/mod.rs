@@ -68,5 +68,6 @@ pub use messages::{
 pub use reader::{LogContents, LogEnd, LoggedMessage, LoggedMetadata, read};
 pub use topics::{Topic, TopicInfo};
 pub use writer::{
-    LiveOptions, LogCompression, LogOptions, MESSAGE_ENCODING, SCHEMA_ENCODING, TrialLog,
+    LATCHED_TOPICS, LiveOptions, LogCompression, LogOptions, MESSAGE_ENCODING, SCHEMA_ENCODING,
+    TrialLog,
 };

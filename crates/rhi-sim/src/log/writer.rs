@@ -145,9 +145,45 @@ impl std::fmt::Debug for TrialLog {
     }
 }
 
+/// Topics written once (at the start) that a live client subscribing later still gets:
+/// Foxglove draws the arm from `/robot_description` and the image from
+/// `/camera/calibration`, and a client cannot subscribe before they are written.
+pub const LATCHED_TOPICS: [&str; 2] = ["/robot_description", "/camera/calibration"];
+
+/// A latched message: its channel, its encoded bytes and its log time (ns).
+type LatchedMessage = (Arc<RawChannel>, Vec<u8>, u64);
+
+/// The last message of each latched topic, sent to every client that subscribes to it
+/// (to that client only: its own sink), so the file holds each message once.
+#[derive(Default)]
+struct Latched {
+    messages: std::sync::Mutex<HashMap<&'static str, LatchedMessage>>,
+}
+
+impl foxglove::websocket::ServerListener for Latched {
+    fn on_subscribe(
+        &self,
+        client: foxglove::websocket::Client,
+        channel: foxglove::websocket::ChannelView,
+    ) {
+        let Ok(messages) = self.messages.lock() else {
+            return;
+        };
+        if let Some((raw, data, log_time)) = messages.get(channel.topic()) {
+            raw.log_with_meta_to_sink(
+                data,
+                PartialMetadata::with_log_time(*log_time),
+                client.sink_id(),
+            );
+        }
+    }
+}
+
 /// The live server of a log and its pacing.
 struct Live {
     server: Option<foxglove::WebSocketServerHandle>,
+    /// The latched topics' messages, shared with the server's listener.
+    latched: Arc<Latched>,
     port: u16,
     speed: f64,
     /// Wall-clock instant of trial time 0, set by the first write.
@@ -221,9 +257,11 @@ impl TrialLog {
         let live = match &options.live {
             None => None,
             Some(live) => {
+                let latched = Arc::new(Latched::default());
                 let server = context
                     .websocket_server()
                     .name(concat!("rhi ", env!("CARGO_PKG_VERSION")))
+                    .listener(latched.clone())
                     .bind("127.0.0.1", live.port)
                     .start_blocking()
                     .map_err(|e| {
@@ -235,6 +273,7 @@ impl TrialLog {
                 Some(Live {
                     port: server.port(),
                     server: Some(server),
+                    latched,
                     speed: live.speed,
                     start: None,
                 })
@@ -366,6 +405,11 @@ impl TrialLog {
         };
         if let Some(live) = self.live.as_mut() {
             live.pace(time_s);
+            if LATCHED_TOPICS.contains(&topic)
+                && let Ok(mut latched) = live.latched.messages.lock()
+            {
+                latched.insert(topic, (channel.clone(), data.to_vec(), log_time));
+            }
         }
         channel.log_with_meta(data, PartialMetadata::with_log_time(log_time));
         self.messages_written += 1;

@@ -483,12 +483,8 @@ fn the_closed_loop_log_holds_the_action_path_and_force() {
             .run_closed_loop_logged(&c, &action, false, &path, Some(0.0), &Cancel::never())
             .unwrap();
         assert_eq!(written, path);
-        // Debug text: NaN (the free arm's force, the latent's drift) equals itself there.
-        assert_eq!(
-            format!("{:?}", outcome.row),
-            format!("{:?}", closed(&c, &action)),
-            "clamped {clamped}"
-        );
+        // ActionRow's equality takes a NaN (the free arm's force) as equal to a NaN.
+        assert_eq!(outcome.row, closed(&c, &action), "clamped {clamped}");
         let log = read(&path).unwrap();
         let of = |topic: &str| -> Vec<&serde_json::Value> {
             log.messages

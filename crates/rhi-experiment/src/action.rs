@@ -197,7 +197,7 @@ fn key_is_gain(e: &rhi_core::CoreError) -> bool {
 
 /// A closed-loop trial's row: the perceptual row and what the action did. Serialised as
 /// the trial table's columns followed by the action's (one flat row, for CSV).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct ActionRow {
     /// The trial's row, as [`Lab::run_trial`] computes it (its drift is the estimate's,
     /// against the true joints of each step).
@@ -217,6 +217,30 @@ pub struct ActionRow {
     pub force_toward_fake_n: f64,
     /// Largest |a| the action commanded, rad/s.
     pub max_command_rad_s: f64,
+}
+
+impl PartialEq for ActionRow {
+    /// As [`TrialRow`]'s: a NaN equals a NaN (the free arm's force).
+    fn eq(&self, other: &Self) -> bool {
+        use crate::runner::same_f64;
+        // Exhaustive on purpose: a new field fails to compile here.
+        let ActionRow {
+            row,
+            action,
+            clamped,
+            true_displacement_cm,
+            peak_true_displacement_cm,
+            force_toward_fake_n,
+            max_command_rad_s,
+        } = self;
+        *row == other.row
+            && *action == other.action
+            && *clamped == other.clamped
+            && same_f64(*true_displacement_cm, other.true_displacement_cm)
+            && same_f64(*peak_true_displacement_cm, other.peak_true_displacement_cm)
+            && same_f64(*force_toward_fake_n, other.force_toward_fake_n)
+            && same_f64(*max_command_rad_s, other.max_command_rad_s)
+    }
 }
 
 impl Serialize for ActionRow {

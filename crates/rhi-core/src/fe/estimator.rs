@@ -446,13 +446,7 @@ impl<M: ForwardModel> Estimator<M> {
                 got: drive.len().to_string(),
             });
         }
-        if let Some((index, &value)) = drive.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-            return Err(CoreError::NonFinite {
-                what: "drive",
-                index,
-                value,
-            });
-        }
+        finite("drive", drive)?;
         self.step_with(s, Some(drive))
     }
 

@@ -16,10 +16,10 @@ use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use rhi_sim::experimenter::ExperimenterConfig;
-use rhi_sim::render::{RenderOptions, Renderer};
 use rhi_sim::robot::{FOREARM_LINK, PhysicsOptions};
-use rhi_sim::scene::{BoardConfig, Scene};
 use rhi_sim::world::{World, WorldConfig, to_pose};
+use rhi_view::render::{RenderOptions, Renderer};
+use rhi_view::scene::{BoardConfig, Scene};
 
 /// A world that is stroking from t = 0, warmed up by one second.
 fn stroking_world() -> World {
@@ -129,7 +129,7 @@ fn bench_world(c: &mut Criterion) {
     c.bench_function("physics step (5 ms), held", |b| b.iter(|| physics.step()));
 }
 
-/// The head camera's rendered view (rhi_sim::render) of the default scene with the board,
+/// The head camera's rendered view (rhi_view::render) of the default scene with the board,
 /// the estimate overlay, the table and the skin: at the camera's 640×480 and at half size
 /// (the video's frames), next to one world tick for scale.
 fn bench_render(c: &mut Criterion) {

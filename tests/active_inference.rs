@@ -217,7 +217,9 @@ fn the_action_table_of_a_study_file() {
         .and_then(|c| c.validate().map(|()| c));
     match unstable {
         // The file's origin, then the key.
-        Err(rhi::sim::SimError::Config { key, .. }) => assert_eq!(key, "test: action.gain"),
+        Err(rhi::experiment::ExperimentError::Config { key, .. }) => {
+            assert_eq!(key, "test: action.gain")
+        }
         other => panic!("{other:?}"),
     }
     let short = ExperimentConfig::from_toml_str(
@@ -227,7 +229,7 @@ fn the_action_table_of_a_study_file() {
     )
     .and_then(|c| c.validate().map(|()| c));
     match short {
-        Err(rhi::sim::SimError::Config { key, .. }) => {
+        Err(rhi::experiment::ExperimentError::Config { key, .. }) => {
             assert_eq!(key, "test: action.max_velocity_rad_s")
         }
         other => panic!("{other:?}"),
@@ -348,7 +350,7 @@ fn the_goal_keys_of_the_action_table() {
     let key_of = |toml: &str| match ExperimentConfig::from_toml_str(toml, "calibrated", "test")
         .and_then(|c| c.validate().map(|()| c))
     {
-        Err(rhi::sim::SimError::Config { key, .. }) => key,
+        Err(rhi::experiment::ExperimentError::Config { key, .. }) => key,
         other => panic!("{toml}: {other:?}"),
     };
     assert_eq!(
@@ -378,7 +380,9 @@ fn the_goal_keys_of_the_action_table() {
     // A goal is for reaching: the rubber-hand closed loop refuses it, naming the key.
     let c = condition(15.0, Synchrony::Synchronous, Modality::Both, 0);
     match lab().run_closed_loop(&c, &ok.action, &Cancel::never()) {
-        Err(rhi::sim::SimError::Config { key, .. }) => assert_eq!(key, "action.goal_px"),
+        Err(rhi::experiment::ExperimentError::Config { key, .. }) => {
+            assert_eq!(key, "action.goal_px")
+        }
         other => panic!("{other:?}"),
     }
 }
@@ -468,7 +472,7 @@ fn the_closed_loop_sweep_extends_the_trial_table() {
 /// and the mean of the logged forces is the row's force.
 #[test]
 fn the_closed_loop_log_holds_the_action_path_and_force() {
-    use rhi::sim::log::{read, topics};
+    use rhi::view::log::{read, topics};
     let dir = std::env::temp_dir().join(format!("rhi-action-log-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let c = condition(15.0, Synchrony::Synchronous, Modality::Both, 1);

@@ -9,10 +9,10 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use rhi::core::fe::{Modality, VisuoTactile};
+use rhi::experiment::ExperimentError;
 use rhi::experiment::{
     Condition, ExperimentConfig, Lab, LocalisationConfig, Readout, TrialOptions, TrialOutcome,
 };
-use rhi::sim::SimError;
 use rhi::sim::experimenter::Synchrony;
 use rhi::sim::fake_arm::Side;
 use rhi::sim::perception::{Edge, Sense};
@@ -302,7 +302,7 @@ fn bad_readout_keys_are_rejected_naming_the_key() {
     ];
     for (text, key) in cases {
         match ExperimentConfig::from_toml_str(text, "calibrated", "f.toml") {
-            Err(SimError::Config { key: k, .. }) => {
+            Err(ExperimentError::Config { key: k, .. }) => {
                 assert!(k.ends_with(key), "{text:?}: key {k:?}, want {key:?}");
             }
             other => panic!("{text:?}: expected a configuration error, got {other:?}"),
@@ -314,7 +314,7 @@ fn bad_readout_keys_are_rejected_naming_the_key() {
         "[trial.localisation]\nnumber = 3\n",
     ] {
         let e = ExperimentConfig::from_toml_str(text, "calibrated", "f.toml").unwrap_err();
-        assert!(matches!(e, SimError::Config { .. }), "{text:?}: {e}");
+        assert!(matches!(e, ExperimentError::Config { .. }), "{text:?}: {e}");
     }
     // The three names parse.
     for (name, r) in [
@@ -470,7 +470,7 @@ fn the_trial_log_carries_the_readout() {
     };
     let outcome = lab.run_trial(&condition(15.0, 1), &options).unwrap();
     assert_eq!(outcome.log.as_deref(), Some(path.as_path()));
-    let contents = rhi::sim::log::read(&path).unwrap();
+    let contents = rhi::view::log::read(&path).unwrap();
     let _ = std::fs::remove_file(&path);
     assert!(contents.is_complete());
     let trial = contents

@@ -1,10 +1,10 @@
 //! What every subcommand shares: the configuration options, errors, progress bars.
 
 use indicatif::{ProgressBar, ProgressStyle};
+use rhi::experiment::ExperimentError;
 use rhi::experiment::{
     Cancel, Condition, ExperimentConfig, Lab, Readout, ResultDir, TrialRow, config_hash, sweep_with,
 };
-use rhi::sim::SimError;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 use std::time::Duration;
@@ -31,16 +31,29 @@ impl CliError {
     }
 }
 
-impl From<SimError> for CliError {
-    fn from(e: SimError) -> Self {
+impl From<ExperimentError> for CliError {
+    fn from(e: ExperimentError) -> Self {
         match e {
-            SimError::Cancelled => Self {
+            ExperimentError::Cancelled => Self {
                 message: "interrupted".to_owned(),
                 code: super::EXIT_INTERRUPTED,
             },
-            SimError::Config { .. } | SimError::Urdf { .. } => Self::config(e.to_string()),
+            ExperimentError::Config { .. }
+            | ExperimentError::Sim(rhi::sim::SimError::Urdf { .. }) => Self::config(e.to_string()),
             other => Self::run(other.to_string()),
         }
+    }
+}
+
+impl From<rhi::sim::SimError> for CliError {
+    fn from(e: rhi::sim::SimError) -> Self {
+        ExperimentError::from(e).into()
+    }
+}
+
+impl From<rhi::view::ViewError> for CliError {
+    fn from(e: rhi::view::ViewError) -> Self {
+        ExperimentError::from(e).into()
     }
 }
 
@@ -223,7 +236,7 @@ pub fn run_journaled(
     }
     bar.inc(kept as u64);
     let todo: Vec<Condition> = missing.iter().map(|&i| conditions[i]).collect();
-    let append_error: std::sync::Mutex<Option<SimError>> = std::sync::Mutex::new(None);
+    let append_error: std::sync::Mutex<Option<ExperimentError>> = std::sync::Mutex::new(None);
     let finished = std::sync::atomic::AtomicUsize::new(kept);
     let result = sweep_with(
         lab,
@@ -245,7 +258,7 @@ pub fn run_journaled(
     }
     let done = match result {
         Ok(done) => done,
-        Err(SimError::Cancelled) => {
+        Err(ExperimentError::Cancelled) => {
             bar.abandon();
             return Err(CliError {
                 message: format!(

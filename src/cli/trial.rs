@@ -1,10 +1,10 @@
 //! `rhi trial`: one trial, with its MCAP log.
 
 use super::common::{CliError, ConfigArgs, out_dir, readout_line, spinner};
-use rhi::experiment::{Condition, TrialOptions, describe};
+use rhi::experiment::{Condition, TrialOptions};
 use rhi::sim::experimenter::Synchrony;
 use rhi::sim::fake_arm::Side;
-use rhi::sim::log::LiveOptions;
+use rhi::view::log::LiveOptions;
 use rhi_core::fe::{Modality, VisuoTactile};
 use std::path::PathBuf;
 
@@ -194,7 +194,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
         .map_err(|e| CliError::config(format!("--distance-cm: {e}")))?;
     let bar = spinner("learning g_v in the simulated world");
     let lab = super::common::new_lab(config)?;
-    bar.set_message(format!("trial: {}", describe(&condition)));
+    bar.set_message(format!("trial: {}", condition));
     if lab.config().action.enabled {
         let action = lab.config().action.clone();
         let log = args.out.join("trial.mcap");
@@ -206,7 +206,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
             Some(args.image_rate_hz),
             super::common::cancel(),
         ) {
-            Err(rhi::sim::SimError::Cancelled) => {
+            Err(rhi::experiment::ExperimentError::Cancelled) => {
                 bar.finish_and_clear();
                 return Err(CliError {
                     message: format!(
@@ -225,7 +225,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
         } else {
             println!(
                 "trial: {} (action on{})",
-                describe(&condition),
+                condition,
                 if row.clamped { ", clamped" } else { "" }
             );
             println!("{}", readout_line(lab.config()));
@@ -265,7 +265,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
         ));
     }
     let outcome = match lab.run_trial(&condition, &options) {
-        Err(rhi::sim::SimError::Cancelled) => {
+        Err(rhi::experiment::ExperimentError::Cancelled) => {
             bar.finish_and_clear();
             let log = args.out.join("trial.mcap");
             // The world is simulated before the log is opened.
@@ -295,7 +295,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
             serde_json::to_string_pretty(&outcome.row).unwrap_or_default()
         );
     } else {
-        println!("trial: {}", describe(&condition));
+        println!("trial: {}", condition);
         println!("{}", readout_line(lab.config()));
         println!(
             "drift toward the fake arm: {:.3} cm (relative {:.4}); belief error after settling {:.4} rad",

@@ -236,7 +236,7 @@ where
     // plotters-svg writes embedded bitmaps as `data:png;base64,…`, which is not a media
     // type; browsers and viewers expect `data:image/png`.
     let text = text.replace("\"data:png;base64,", "\"data:image/png;base64,");
-    rhi_sim::files::write_atomic(&svg, text.as_bytes())?;
+    rhi_view::files::write_atomic(&svg, text.as_bytes())?;
     let png = stem.with_extension("png");
     {
         let root = BitMapBackend::new(&png, size).into_drawing_area();
@@ -392,7 +392,7 @@ impl RgbImage {
 pub struct CameraPanel {
     /// Panel title, e.g. the modality.
     pub title: String,
-    /// The head camera's rendered view (rhi_sim::render), the background of the panel;
+    /// The head camera's rendered view (rhi_view::render), the background of the panel;
     /// its pixels span the whole camera image.
     pub image: RgbImage,
     /// Legend of the picture's colours: (text, colour).

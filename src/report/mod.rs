@@ -30,7 +30,19 @@ pub enum ReportError {
         /// What failed.
         reason: String,
     },
-    /// The simulation failed while preparing a figure.
+    /// The simulation (or a file, or a log) failed while preparing a figure.
     #[error(transparent)]
-    Sim(#[from] rhi_sim::SimError),
+    Experiment(#[from] rhi_experiment::ExperimentError),
+}
+
+impl From<rhi_sim::SimError> for ReportError {
+    fn from(e: rhi_sim::SimError) -> Self {
+        Self::Experiment(e.into())
+    }
+}
+
+impl From<rhi_view::ViewError> for ReportError {
+    fn from(e: rhi_view::ViewError) -> Self {
+        Self::Experiment(e.into())
+    }
 }

@@ -3,9 +3,9 @@
 use super::ReportError;
 use super::figures::{CameraPanel, Panel, RgbImage, Series};
 use rhi_experiment::{Condition, Lab, TrialOutcome};
-use rhi_sim::render::{Frame, Palette, RenderOptions, render};
-use rhi_sim::scene::{BoardConfig, Scene, SceneInput, real_arm_hidden};
 use rhi_sim::world::World;
+use rhi_view::render::{Frame, Palette, RenderOptions, render};
+use rhi_view::scene::{BoardConfig, Scene, SceneInput, real_arm_hidden};
 
 /// The panels of the time-course figure (the paper's Fig. "resultsrh (b)") of a recorded
 /// trial: joint beliefs and priors against the truth, error units, g(x) and the touch, and
@@ -172,7 +172,7 @@ pub fn end_effector_markers(
 }
 
 /// One panel of the camera-view picture (the paper's Fig. "resultsrh (a)"): the head
-/// camera's rendered view (rhi_sim::render) of the real arm (behind the board when the
+/// camera's rendered view (rhi_view::render) of the real arm (behind the board when the
 /// condition hides it), the fake arm, the brushes at rest and the arm at the final belief
 /// of `outcome` as a translucent overlay, with the three end-effectors marked.
 pub fn camera_panel(

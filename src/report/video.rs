@@ -1,5 +1,5 @@
 //! The video of a trial (`rhi trial --video FILE.gif`): each frame the head camera's
-//! rendered view (rhi_sim::render) with the estimated arm overlaid and the three
+//! rendered view (rhi_view::render) with the estimated arm overlaid and the three
 //! end-effectors marked, beside the time course of the belief, the prediction errors,
 //! g(x) and the drift up to that time (the panels of [`super::scene::time_course_panels`]),
 //! encoded as an animated GIF with the `gif` crate.
@@ -15,10 +15,10 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use rhi_experiment::{Condition, Lab, TrialOutcome};
 use rhi_sim::cancel::Cancel;
-use rhi_sim::files::AtomicFile;
-use rhi_sim::render::{RenderOptions, Renderer};
-use rhi_sim::scene::{BoardConfig, Scene, SceneInput, real_arm_hidden};
 use rhi_sim::world::World;
+use rhi_view::files::AtomicFile;
+use rhi_view::render::{RenderOptions, Renderer};
+use rhi_view::scene::{BoardConfig, Scene, SceneInput, real_arm_hidden};
 
 use super::ReportError;
 use super::figures::{FAMILY, PALETTE, Panel, draw_line, fig_err, range_of, register_font};
@@ -98,7 +98,7 @@ pub fn check_video_path(path: &Path) -> Result<(), ReportError> {
 /// Writes the video of `outcome`, a recorded trial ([`rhi_experiment::TrialOptions`]
 /// with `record: true`) of `condition` in `lab`, to `path` (atomically), calling
 /// `progress(done, total)` after every frame and polling `cancel` before it (a
-/// cancelled video leaves no file: [`rhi_sim::SimError::Cancelled`]).
+/// cancelled video leaves no file: [`rhi_experiment::ExperimentError::Cancelled`]).
 ///
 /// The real arm is drawn at the record's true joints, the estimated arm at its belief;
 /// the brushes and the skin's proximity come from the lab's simulated stream of the
@@ -269,7 +269,7 @@ fn write_png(path: &Path, rgb: &[u8], width: u32, height: u32) -> Result<(), Rep
             .write_image_data(rgb)
             .map_err(|e| video_error(path, format!("PNG: {e}")))?;
     }
-    rhi_sim::files::write_atomic(path, &bytes)?;
+    rhi_view::files::write_atomic(path, &bytes)?;
     Ok(())
 }
 

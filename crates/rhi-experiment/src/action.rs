@@ -6,9 +6,9 @@
 //! With the action disabled the trial is [`Lab::run_trial`]'s, row for row
 //! (`tests/active_inference.rs` compares them over the replication's conditions).
 
+use crate::ExperimentError;
 use nalgebra::{DMatrix, DVector};
 use rhi_core::fe::{Action, ActionConfig, Estimator, Goal, GoalTarget, Modality};
-use rhi_sim::SimError;
 use rhi_sim::cancel::Cancel;
 use rhi_sim::perception::TouchLog;
 use rhi_sim::robot::Arm;
@@ -18,8 +18,8 @@ use crate::config::Condition;
 use crate::record::{StepWorld, TrialRecord};
 use crate::runner::{Lab, TrialFake, TrialRow, TrialSteps};
 use crate::trial_log;
-use rhi_sim::log::messages::{ActionCommand, EndEffectorPath, JointTorques};
-use rhi_sim::log::topics::{ACTION_COMMAND, ACTION_END_EFFECTOR, ACTION_TORQUES};
+use rhi_view::log::messages::{ActionCommand, EndEffectorPath, JointTorques};
+use rhi_view::log::topics::{ACTION_COMMAND, ACTION_END_EFFECTOR, ACTION_TORQUES};
 
 /// The `[action]` table of a study file: the [`ActionConfig`] keys, `enabled`, `clamped`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -74,8 +74,11 @@ impl ActionTrialConfig {
     /// the stability bound, so without `max_velocity_rad_s` the check uses placeholders).
     ///
     /// # Errors
-    /// [`SimError::Config`] naming `action.gain` or `action.max_velocity_rad_s`.
-    pub fn validate(&self, estimator: &rhi_core::fe::EstimatorConfig) -> Result<(), SimError> {
+    /// [`ExperimentError::Config`] naming `action.gain` or `action.max_velocity_rad_s`.
+    pub fn validate(
+        &self,
+        estimator: &rhi_core::fe::EstimatorConfig,
+    ) -> Result<(), ExperimentError> {
         let max_velocity_rad_s = if self.max_velocity_rad_s.is_empty() {
             vec![1.0; estimator.n_joints]
         } else {
@@ -92,7 +95,7 @@ impl ActionTrialConfig {
                 rhi_core::CoreError::ShapeMismatch { what, .. } => (*what).to_owned(),
                 _ => "action".to_owned(),
             };
-            SimError::Config {
+            ExperimentError::Config {
                 key,
                 value: if key_is_gain(&e) {
                     self.gain.to_string()
@@ -106,9 +109,12 @@ impl ActionTrialConfig {
 
     /// The goal's keys: at most one goal, ρ finite, non-negative and ρ·Δt < 1, the
     /// joint goal one finite angle per estimated joint, the image goal finite.
-    fn validate_goal(&self, estimator: &rhi_core::fe::EstimatorConfig) -> Result<(), SimError> {
+    fn validate_goal(
+        &self,
+        estimator: &rhi_core::fe::EstimatorConfig,
+    ) -> Result<(), ExperimentError> {
         if self.goal_px.is_some() && self.goal_joint_rad.is_some() {
-            return Err(SimError::Config {
+            return Err(ExperimentError::Config {
                 key: "action.goal_px".into(),
                 value: format!("{:?}", self.goal_px),
                 reason: "give at most one of action.goal_px and action.goal_joint_rad".into(),
@@ -137,7 +143,7 @@ impl ActionTrialConfig {
                         ..
                     }
                 );
-                SimError::Config {
+                ExperimentError::Config {
                     key: if gain { "action.goal_gain" } else { key }.into(),
                     value: if gain {
                         self.goal_gain.to_string()
@@ -273,15 +279,15 @@ impl Serialize for ActionRow {
 /// its own live world (the action changes it), so no stream is shared.
 ///
 /// # Errors
-/// The first failing trial's error, as [`SimError::Trial`] naming its condition;
-/// [`SimError::Cancelled`].
+/// The first failing trial's error, as [`ExperimentError::Trial`] naming its condition;
+/// [`ExperimentError::Cancelled`].
 pub fn sweep_closed_loop(
     lab: &Lab,
     conditions: &[Condition],
     action: &ActionTrialConfig,
     on_row: &(dyn Fn(usize, &ActionRow) + Sync),
     cancel: &Cancel,
-) -> Result<Vec<ActionRow>, SimError> {
+) -> Result<Vec<ActionRow>, ExperimentError> {
     use rayon::prelude::*;
     conditions
         .par_iter()
@@ -291,9 +297,9 @@ pub fn sweep_closed_loop(
             let row = lab
                 .run_closed_loop(c, action, cancel)
                 .map_err(|e| match e {
-                    SimError::Cancelled => e,
-                    e => SimError::Trial {
-                        condition: crate::describe(c),
+                    ExperimentError::Cancelled => e,
+                    e => ExperimentError::Trial {
+                        condition: c.to_string(),
                         source: Box::new(e),
                     },
                 })?;
@@ -446,13 +452,13 @@ impl Lab {
     ///
     /// # Errors
     /// The errors of the world, the estimator and the action's configuration
-    /// ([`rhi_core::CoreError`] naming `action.*`); [`SimError::Cancelled`].
+    /// ([`rhi_core::CoreError`] naming `action.*`); [`ExperimentError::Cancelled`].
     pub fn run_closed_loop(
         &self,
         c: &Condition,
         action: &ActionTrialConfig,
         cancel: &Cancel,
-    ) -> Result<ActionRow, SimError> {
+    ) -> Result<ActionRow, ExperimentError> {
         Ok(self.run_closed_loop_with(c, action, false, cancel)?.row)
     }
 
@@ -462,7 +468,7 @@ impl Lab {
     /// same either way.
     ///
     /// # Errors
-    /// Those of [`Lab::run_closed_loop`]; [`SimError::Config`] naming `action.goal_px` or
+    /// Those of [`Lab::run_closed_loop`]; [`ExperimentError::Config`] naming `action.goal_px` or
     /// `action.goal_joint_rad` if the action has a goal (goals are for
     /// [`Lab::run_reaching`]).
     pub fn run_closed_loop_with(
@@ -471,14 +477,14 @@ impl Lab {
         action: &ActionTrialConfig,
         record: bool,
         cancel: &Cancel,
-    ) -> Result<ClosedLoopOutcome, SimError> {
+    ) -> Result<ClosedLoopOutcome, ExperimentError> {
         self.closed_loop(c, action, record, None, cancel)
     }
 
     /// [`Lab::run_closed_loop_with`], writing the trial's MCAP log to `mcap` as it runs:
-    /// every topic of a replayed trial's log ([`rhi_sim::log::topics::ALL`], `/tf`,
+    /// every topic of a replayed trial's log ([`rhi_view::log::topics::ALL`], `/tf`,
     /// `/scene`, `/camera/*` at `image_rate_hz`, default 10 Hz, 0 for none) and the
-    /// action's ([`rhi_sim::log::topics::ACTION`]: the command and the requested torques
+    /// action's ([`rhi_view::log::topics::ACTION`]: the command and the requested torques
     /// while the action acts, the true end-effector's path every step). On an error or a
     /// cancel the log is finished (readable, every step so far) before the error returns.
     /// Returns the outcome and the log's path.
@@ -493,7 +499,7 @@ impl Lab {
         mcap: &std::path::Path,
         image_rate_hz: Option<f64>,
         cancel: &Cancel,
-    ) -> Result<(ClosedLoopOutcome, std::path::PathBuf), SimError> {
+    ) -> Result<(ClosedLoopOutcome, std::path::PathBuf), ExperimentError> {
         c.validate()?;
         // The log's scene needs the world as the trial sees it: the condition's.
         let world = self.world(self.world_config(c))?;
@@ -516,10 +522,10 @@ impl Lab {
         record: bool,
         mut log: Option<&mut trial_log::Logger>,
         cancel: &Cancel,
-    ) -> Result<ClosedLoopOutcome, SimError> {
+    ) -> Result<ClosedLoopOutcome, ExperimentError> {
         c.validate()?;
         if action.has_goal() {
-            return Err(SimError::Config {
+            return Err(ExperimentError::Config {
                 key: if action.goal_px.is_some() {
                     "action.goal_px"
                 } else {
@@ -734,17 +740,17 @@ impl Lab {
     /// fake arm's direction (horizontal, toward the body's midline).
     ///
     /// # Errors
-    /// [`SimError::Config`] naming `reach.duration_s`, `reach.tolerance_cm`,
+    /// [`ExperimentError::Config`] naming `reach.duration_s`, `reach.tolerance_cm`,
     /// `reach.initial_error_rad` or `reach.goal` (behind the camera, non-finite), or the
     /// `action.*` key of a bad gain, limit or goal; the errors of the world and the
-    /// estimator; [`SimError::Cancelled`].
+    /// estimator; [`ExperimentError::Cancelled`].
     pub fn run_reaching(
         &self,
         options: &ReachOptions,
         action: &ActionTrialConfig,
         cancel: &Cancel,
-    ) -> Result<ReachOutcome, SimError> {
-        let bad = |key: &str, value: String, reason: &str| SimError::Config {
+    ) -> Result<ReachOutcome, ExperimentError> {
+        let bad = |key: &str, value: String, reason: &str| ExperimentError::Config {
             key: key.into(),
             value,
             reason: reason.into(),

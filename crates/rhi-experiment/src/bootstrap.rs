@@ -19,6 +19,7 @@
 //! statistics, numpy's default): 16–84 % (≈ the profile's Δχ² ≤ 1) and 2.5–97.5 % (≈ Δχ² ≤
 //! 4).
 
+use crate::ExperimentError;
 use crate::calibrate::{
     Calibration, CalibrationOptions, CalibrationWorlds, calibrate_with, evaluate,
 };
@@ -29,7 +30,6 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use rhi_core::fe::Param;
-use rhi_sim::SimError;
 use rhi_sim::cancel::Cancel;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -67,8 +67,8 @@ impl BootstrapOptions {
     /// Checks the options.
     ///
     /// # Errors
-    /// [`SimError::Config`] naming `bootstrap.<key>`.
-    pub fn validate(&self) -> Result<(), SimError> {
+    /// [`ExperimentError::Config`] naming `bootstrap.<key>`.
+    pub fn validate(&self) -> Result<(), ExperimentError> {
         if !(2..=MAX_REPLICATES).contains(&self.replicates) {
             return Err(bad(
                 "replicates",
@@ -125,8 +125,8 @@ impl HumanData {
     /// and a non-zero SD.
     ///
     /// # Errors
-    /// [`SimError::Config`] naming the distance that cannot be summarised.
-    pub fn table(&self) -> Result<Vec<HumanDrift>, SimError> {
+    /// [`ExperimentError::Config`] naming the distance that cannot be summarised.
+    pub fn table(&self) -> Result<Vec<HumanDrift>, ExperimentError> {
         match self {
             Self::Table(rows) => Ok(rows.clone()),
             Self::Participants(rows) => {
@@ -188,7 +188,7 @@ pub fn resample_tables(
     data: &HumanData,
     replicates: usize,
     seed: u64,
-) -> Result<Vec<Vec<HumanDrift>>, SimError> {
+) -> Result<Vec<Vec<HumanDrift>>, ExperimentError> {
     let original = data.table()?;
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     Ok((0..replicates)
@@ -238,8 +238,11 @@ fn mean_sd(v: &[f64]) -> (f64, f64) {
 /// [0.1, 500] cm.
 ///
 /// # Errors
-/// [`SimError::Config`] naming the row and the column.
-pub fn parse_participants(text: &str, origin: &str) -> Result<Vec<ParticipantDrift>, SimError> {
+/// [`ExperimentError::Config`] naming the row and the column.
+pub fn parse_participants(
+    text: &str,
+    origin: &str,
+) -> Result<Vec<ParticipantDrift>, ExperimentError> {
     crate::human::parse_checked_csv(
         text,
         origin,
@@ -251,8 +254,8 @@ pub fn parse_participants(text: &str, origin: &str) -> Result<Vec<ParticipantDri
 /// Reads a per-participant CSV ([`parse_participants`]) from a file.
 ///
 /// # Errors
-/// [`SimError::Io`]; as [`parse_participants`].
-pub fn read_participants(path: &Path) -> Result<Vec<ParticipantDrift>, SimError> {
+/// [`ExperimentError::Io`]; as [`parse_participants`].
+pub fn read_participants(path: &Path) -> Result<Vec<ParticipantDrift>, ExperimentError> {
     crate::human::read_with(path, parse_participants)
 }
 
@@ -340,8 +343,8 @@ impl Bootstrap {
     }
 }
 
-fn bad(key: &str, value: String, reason: &str) -> SimError {
-    SimError::Config {
+fn bad(key: &str, value: String, reason: &str) -> ExperimentError {
+    ExperimentError::Config {
         key: format!("bootstrap.{key}"),
         value,
         reason: reason.to_owned(),
@@ -382,15 +385,15 @@ fn interval(quantity: &str, estimate: f64, values: impl Iterator<Item = f64>) ->
 /// the work between loss evaluations.
 ///
 /// # Errors
-/// [`SimError::Config`] for invalid options or data (naming `bootstrap.<key>` or
-/// `calibration.<key>`); errors of the trials; [`SimError::Cancelled`].
+/// [`ExperimentError::Config`] for invalid options or data (naming `bootstrap.<key>` or
+/// `calibration.<key>`); errors of the trials; [`ExperimentError::Cancelled`].
 pub fn bootstrap(
     lab: &Lab,
     data: &HumanData,
     options: &BootstrapOptions,
     progress: &(dyn Fn() + Sync),
     cancel: &Cancel,
-) -> Result<Bootstrap, SimError> {
+) -> Result<Bootstrap, ExperimentError> {
     options.validate()?;
     let original = data.table()?;
     let fit = calibrate_with(lab, &original, &options.calibration, cancel)?;

@@ -9,7 +9,7 @@
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 
-use rhi_sim::SimError;
+use crate::ExperimentError;
 use rhi_sim::experimenter::Synchrony;
 use rhi_sim::stream::WorldStream;
 
@@ -84,8 +84,8 @@ impl StreamCache {
         seed: u64,
         synchrony: Synchrony,
         ticks: usize,
-        simulate: impl FnOnce() -> Result<WorldStream, SimError>,
-    ) -> Result<Arc<WorldStream>, SimError> {
+        simulate: impl FnOnce() -> Result<WorldStream, ExperimentError>,
+    ) -> Result<Arc<WorldStream>, ExperimentError> {
         let key = (seed, synchrony, ticks);
         {
             let mut inner = self.lock();

@@ -13,6 +13,7 @@
 //! flat where the spatial window is closed), then Nelder–Mead (argmin) refines every fitted
 //! parameter. Everything is seeded, so the same options give the same numbers.
 
+use crate::ExperimentError;
 use crate::config::Condition;
 use crate::human::HumanDrift;
 use crate::runner::{Lab, TrialOptions};
@@ -21,7 +22,6 @@ use argmin::core::{CostFunction, Executor, State};
 use argmin::solver::neldermead::NelderMead;
 use rayon::prelude::*;
 use rhi_core::fe::{EstimatorConfig, Modality, Param};
-use rhi_sim::SimError;
 use rhi_sim::cancel::Cancel;
 use rhi_sim::experimenter::Synchrony;
 use rhi_sim::stream::WorldStream;
@@ -102,7 +102,7 @@ impl CalibrationWorlds {
     ///
     /// # Errors
     /// Errors of the world.
-    pub fn new(lab: &Lab, seeds: u64, first_seed: u64) -> Result<Self, SimError> {
+    pub fn new(lab: &Lab, seeds: u64, first_seed: u64) -> Result<Self, ExperimentError> {
         let streams = (0..seeds)
             .into_par_iter()
             .map(|k| lab.stream(first_seed.wrapping_add(k), Synchrony::Synchronous))
@@ -121,7 +121,7 @@ pub fn evaluate(
     worlds: &CalibrationWorlds,
     estimator: &EstimatorConfig,
     human: &[HumanDrift],
-) -> Result<Vec<CalibrationPoint>, SimError> {
+) -> Result<Vec<CalibrationPoint>, ExperimentError> {
     let mut config = lab.config().clone();
     config.estimator = estimator.clone();
     let lab = lab.with_config(config)?;
@@ -181,7 +181,7 @@ impl Loss<'_> {
         config_at(&self.base, &self.options.params, log_values)
     }
 
-    fn chi2_at(&self, c: &EstimatorConfig) -> Result<f64, SimError> {
+    fn chi2_at(&self, c: &EstimatorConfig) -> Result<f64, ExperimentError> {
         self.cancel.check()?;
         self.evaluations.set(self.evaluations.get() + 1);
         loss_of(self.lab, self.worlds, c, self.human)
@@ -224,7 +224,7 @@ pub(crate) fn loss_of(
     worlds: &CalibrationWorlds,
     c: &EstimatorConfig,
     human: &[HumanDrift],
-) -> Result<f64, SimError> {
+) -> Result<f64, ExperimentError> {
     if c.validate().is_err() {
         return Ok(f64::INFINITY);
     }
@@ -244,27 +244,27 @@ impl CostFunction for Loss<'_> {
 /// Fits `options.params` of the lab's estimator so that the robot's drift matches `human`.
 ///
 /// # Errors
-/// [`SimError::Config`] for empty options or data; errors of the trials; the optimiser's
-/// failure as [`SimError::Config`] naming `calibration`.
+/// [`ExperimentError::Config`] for empty options or data; errors of the trials; the optimiser's
+/// failure as [`ExperimentError::Config`] naming `calibration`.
 pub fn calibrate(
     lab: &Lab,
     human: &[HumanDrift],
     options: &CalibrationOptions,
-) -> Result<Calibration, SimError> {
+) -> Result<Calibration, ExperimentError> {
     calibrate_with(lab, human, options, &Cancel::never())
 }
 
 /// [`calibrate`] that stops once `cancel` is set (polled before every loss evaluation).
 ///
 /// # Errors
-/// [`SimError::Cancelled`]; otherwise as [`calibrate`].
+/// [`ExperimentError::Cancelled`]; otherwise as [`calibrate`].
 pub fn calibrate_with(
     lab: &Lab,
     human: &[HumanDrift],
     options: &CalibrationOptions,
     cancel: &Cancel,
-) -> Result<Calibration, SimError> {
-    let bad = |key: &str, reason: &str| SimError::Config {
+) -> Result<Calibration, ExperimentError> {
+    let bad = |key: &str, reason: &str| ExperimentError::Config {
         key: format!("calibration.{key}"),
         value: String::new(),
         reason: reason.to_owned(),

@@ -43,14 +43,14 @@
 //!   (all-or-none drift: no trial lies between "no drift" and "captured"). NaN if the
 //!   two percentiles coincide.
 
+use crate::ExperimentError;
 use crate::config::{Account, CompareConfig, Condition, ExperimentConfig};
 use crate::record::TrialRecord;
 use crate::runner::{Lab, TrialOptions};
-use crate::sweep::{describe, mean_sd};
+use crate::sweep::mean_sd;
 use rayon::prelude::*;
 use rhi_core::bci::{CausalInference, Stimulus, TouchTimes, simulate_trial};
 use rhi_core::fe::{Modality, VisuoTactile};
-use rhi_sim::SimError;
 use rhi_sim::cancel::Cancel;
 use rhi_sim::experimenter::Synchrony;
 use rhi_sim::perception::TouchLog;
@@ -189,13 +189,13 @@ fn observer_strokes(touch: &TouchLog) -> Vec<TouchTimes> {
 /// `progress` is called once per simulated world (seed and synchrony).
 ///
 /// # Errors
-/// [`SimError::Config`] for an invalid `compare` (naming the key); the first failing
+/// [`ExperimentError::Config`] for an invalid `compare` (naming the key); the first failing
 /// trial's error, prefixed by its condition.
 pub fn compare(
     lab: &Lab,
     compare: &CompareConfig,
     progress: &(dyn Fn() + Sync),
-) -> Result<Vec<CompareRow>, SimError> {
+) -> Result<Vec<CompareRow>, ExperimentError> {
     compare_with(lab, compare, progress, &Cancel::never())
 }
 
@@ -203,18 +203,18 @@ pub fn compare(
 /// estimator step).
 ///
 /// # Errors
-/// [`SimError::Cancelled`]; otherwise as [`compare`].
+/// [`ExperimentError::Cancelled`]; otherwise as [`compare`].
 pub fn compare_with(
     lab: &Lab,
     compare: &CompareConfig,
     progress: &(dyn Fn() + Sync),
     cancel: &Cancel,
-) -> Result<Vec<CompareRow>, SimError> {
+) -> Result<Vec<CompareRow>, ExperimentError> {
     compare.validate()?;
     if lab.config().trial.readout == crate::config::Readout::Localisation {
         // The localisation protocol moves the stimulation and stops the stroking: the
         // stimulation times below would read the wrong phase.
-        return Err(SimError::Config {
+        return Err(ExperimentError::Config {
             key: "trial.readout".to_owned(),
             value: "localisation".to_owned(),
             reason: "the comparison reads the drift at stimulation times during the stroking \
@@ -256,10 +256,10 @@ pub fn compare_with(
                 params: Default::default(),
             };
             let first = condition(compare.distances_cm[0], VisuoTactile::Likelihood);
-            let failed = |c: &Condition, e: SimError| match e {
-                SimError::Cancelled => e,
-                e => SimError::Trial {
-                    condition: describe(c),
+            let failed = |c: &Condition, e: ExperimentError| match e {
+                ExperimentError::Cancelled => e,
+                e => ExperimentError::Trial {
+                    condition: c.to_string(),
                     source: Box::new(e),
                 },
             };
@@ -331,7 +331,7 @@ pub fn compare_with(
             progress();
             Ok(rows)
         })
-        .collect::<Result<_, SimError>>()?;
+        .collect::<Result<_, ExperimentError>>()?;
     Ok(done.into_iter().flatten().collect())
 }
 

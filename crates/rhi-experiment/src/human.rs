@@ -1,7 +1,7 @@
 //! The human proprioceptive drift of the paper's Table I, the target of the calibration
 //! and the comparison of `rhi replicate`.
 
-use rhi_sim::SimError;
+use crate::ExperimentError;
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
@@ -86,7 +86,7 @@ impl HumanDrift {
 
 /// Parses a Table-I-shaped CSV (`distance_cm,mean_mm,std_mm,df,t,p`); every row is
 /// checked (a NaN mean, a zero SD, … are rejected naming the row and the column).
-pub fn parse_table(text: &str, origin: &str) -> Result<Vec<HumanDrift>, SimError> {
+pub fn parse_table(text: &str, origin: &str) -> Result<Vec<HumanDrift>, ExperimentError> {
     parse_checked_csv(text, origin, "the table has no rows", HumanDrift::check)
 }
 
@@ -101,17 +101,17 @@ pub(crate) fn parse_checked_csv<T: serde::de::DeserializeOwned>(
     origin: &str,
     empty: &str,
     check: RowCheck<T>,
-) -> Result<Vec<T>, SimError> {
+) -> Result<Vec<T>, ExperimentError> {
     let mut reader = csv::Reader::from_reader(text.as_bytes());
     let mut rows = Vec::new();
     for (i, record) in reader.deserialize::<T>().enumerate() {
         let at = || format!("{origin}: row {}", i + 2);
-        let row = record.map_err(|e| SimError::Config {
+        let row = record.map_err(|e| ExperimentError::Config {
             key: at(),
             value: String::new(),
             reason: e.to_string(),
         })?;
-        check(&row).map_err(|(column, value, reason)| SimError::Config {
+        check(&row).map_err(|(column, value, reason)| ExperimentError::Config {
             key: format!("{}, column {column}", at()),
             value,
             reason: reason.to_owned(),
@@ -119,7 +119,7 @@ pub(crate) fn parse_checked_csv<T: serde::de::DeserializeOwned>(
         rows.push(row);
     }
     if rows.is_empty() {
-        return Err(SimError::Config {
+        return Err(ExperimentError::Config {
             key: origin.to_owned(),
             value: String::new(),
             reason: empty.to_owned(),
@@ -131,9 +131,9 @@ pub(crate) fn parse_checked_csv<T: serde::de::DeserializeOwned>(
 /// The text of `path`, parsed by `parse` with the path as its origin.
 pub(crate) fn read_with<T>(
     path: &std::path::Path,
-    parse: fn(&str, &str) -> Result<T, SimError>,
-) -> Result<T, SimError> {
-    let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
+    parse: fn(&str, &str) -> Result<T, ExperimentError>,
+) -> Result<T, ExperimentError> {
+    let text = std::fs::read_to_string(path).map_err(|source| ExperimentError::Io {
         path: PathBuf::from(path),
         source,
     })?;
@@ -147,6 +147,6 @@ pub fn table1() -> Vec<HumanDrift> {
 }
 
 /// Reads a Table-I-shaped CSV from a file.
-pub fn read_table(path: &std::path::Path) -> Result<Vec<HumanDrift>, SimError> {
+pub fn read_table(path: &std::path::Path) -> Result<Vec<HumanDrift>, ExperimentError> {
     read_with(path, parse_table)
 }

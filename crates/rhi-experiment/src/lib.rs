@@ -14,6 +14,7 @@ pub mod cache;
 pub mod calibrate;
 pub mod compare;
 pub mod config;
+pub mod error;
 pub mod human;
 pub mod output;
 pub mod params;
@@ -37,6 +38,7 @@ pub use config::{
     Account, CompareConfig, Condition, ExperimentConfig, Grid, LocalisationConfig, MAX_DISTANCE_CM,
     MIN_DISTANCE_CM, ROBOT_DISTANCES_CM, Readout, TrialConfig, check_distance_cm,
 };
+pub use error::ExperimentError;
 pub use human::{HumanDrift, table1};
 pub use output::{write_csv, write_json};
 pub use params::{EstimatorParams, SWEEPABLE, parameter_name};
@@ -49,7 +51,7 @@ pub use results::{Journal, MANIFEST_FILE, Manifest, ResultDir, config_hash};
 pub use rhi_sim::cancel::Cancel;
 pub use runner::{Lab, TrialOptions, TrialOutcome, TrialRow};
 pub use sweep::{
-    StreamKey, Summary, describe, mean_sd, plan_chunks, stream_groups, summarise, sweep, sweep_with,
+    StreamKey, Summary, mean_sd, plan_chunks, stream_groups, summarise, sweep, sweep_with,
 };
 
 /// The serde name of a value (e.g. `"synchronous"` for [`Synchrony::Synchronous`]), as the

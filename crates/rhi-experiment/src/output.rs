@@ -1,14 +1,14 @@
 //! Writing tables: CSV with a header (enums by serde name) and JSON arrays of objects,
-//! each file written atomically ([`rhi_sim::files::write_atomic`]: a temporary in the same
+//! each file written atomically ([`rhi_view::files::write_atomic`]: a temporary in the same
 //! folder, flushed and renamed into place), so a reader never sees half a table.
 
-use rhi_sim::SimError;
-use rhi_sim::files::write_atomic;
+use crate::ExperimentError;
+use rhi_view::files::write_atomic;
 use serde::Serialize;
 use std::path::Path;
 
-fn io_error(path: &Path, source: std::io::Error) -> SimError {
-    SimError::Io {
+fn io_error(path: &Path, source: std::io::Error) -> ExperimentError {
+    ExperimentError::Io {
         path: path.to_path_buf(),
         source,
     }
@@ -18,8 +18,8 @@ fn io_error(path: &Path, source: std::io::Error) -> SimError {
 /// name); `path` only names the file in errors.
 ///
 /// # Errors
-/// [`SimError::Io`] naming `path` if a row cannot be serialised.
-pub fn csv_bytes<T: Serialize>(rows: &[T], path: &Path) -> Result<Vec<u8>, SimError> {
+/// [`ExperimentError::Io`] naming `path` if a row cannot be serialised.
+pub fn csv_bytes<T: Serialize>(rows: &[T], path: &Path) -> Result<Vec<u8>, ExperimentError> {
     let mut w = csv::Writer::from_writer(Vec::new());
     for r in rows {
         w.serialize(r).map_err(|e| io_error(path, e.into()))?;
@@ -31,8 +31,8 @@ pub fn csv_bytes<T: Serialize>(rows: &[T], path: &Path) -> Result<Vec<u8>, SimEr
 /// The bytes of `rows` as a pretty JSON array of objects, ending in a newline.
 ///
 /// # Errors
-/// [`SimError::Io`] naming `path` if a row cannot be serialised.
-pub fn json_bytes<T: Serialize>(rows: &[T], path: &Path) -> Result<Vec<u8>, SimError> {
+/// [`ExperimentError::Io`] naming `path` if a row cannot be serialised.
+pub fn json_bytes<T: Serialize>(rows: &[T], path: &Path) -> Result<Vec<u8>, ExperimentError> {
     let text = serde_json::to_string_pretty(rows).map_err(|e| io_error(path, e.into()))?;
     Ok((text + "\n").into_bytes())
 }
@@ -40,15 +40,15 @@ pub fn json_bytes<T: Serialize>(rows: &[T], path: &Path) -> Result<Vec<u8>, SimE
 /// Writes rows as CSV with a header, atomically.
 ///
 /// # Errors
-/// [`SimError::Io`] naming the file.
-pub fn write_csv<T: Serialize>(rows: &[T], path: &Path) -> Result<(), SimError> {
-    write_atomic(path, &csv_bytes(rows, path)?)
+/// [`ExperimentError::Io`] naming the file.
+pub fn write_csv<T: Serialize>(rows: &[T], path: &Path) -> Result<(), ExperimentError> {
+    Ok(write_atomic(path, &csv_bytes(rows, path)?)?)
 }
 
 /// Writes rows as a JSON array of objects, atomically.
 ///
 /// # Errors
-/// [`SimError::Io`] naming the file.
-pub fn write_json<T: Serialize>(rows: &[T], path: &Path) -> Result<(), SimError> {
-    write_atomic(path, &json_bytes(rows, path)?)
+/// [`ExperimentError::Io`] naming the file.
+pub fn write_json<T: Serialize>(rows: &[T], path: &Path) -> Result<(), ExperimentError> {
+    Ok(write_atomic(path, &json_bytes(rows, path)?)?)
 }

@@ -8,10 +8,10 @@
 //! ([`Lab::stream`](crate::Lab::stream)) and a parameter sweep costs no extra world
 //! simulation. Parameters of the world, of g_v learning or of the trial protocol
 //! (`world.*`, `learn.*`, `trial.*`) would change the stream or g_v: they are rejected with
-//! [`SimError::Config`]; run one study file (one lab) per value instead.
+//! [`ExperimentError::Config`]; run one study file (one lab) per value instead.
 
+use crate::ExperimentError;
 use rhi_core::fe::{EstimatorConfig, Param};
-use rhi_sim::SimError;
 use serde::de::{MapAccess, Visitor};
 use serde::ser::{SerializeMap, SerializeStruct};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
@@ -33,10 +33,10 @@ pub struct EstimatorParams {
 /// The parameter a grid key names: `"b1"` or `"estimator.b1"` → [`Param::B1`].
 ///
 /// # Errors
-/// [`SimError::Config`] with key `grid.params.<key>`: a parameter of the world, of g_v
+/// [`ExperimentError::Config`] with key `grid.params.<key>`: a parameter of the world, of g_v
 /// learning or of the trial (it would change the simulated world that the sweep shares),
 /// or a name that is no estimator parameter.
-pub fn parameter_name(key: &str) -> Result<Param, SimError> {
+pub fn parameter_name(key: &str) -> Result<Param, ExperimentError> {
     let bare = key.strip_prefix("estimator.").unwrap_or(key);
     if let Some(p) = Param::from_name(bare) {
         return Ok(p);
@@ -53,7 +53,7 @@ pub fn parameter_name(key: &str) -> Result<Param, SimError> {
             Param::names()
         )
     };
-    Err(SimError::Config {
+    Err(ExperimentError::Config {
         key: format!("grid.params.{key}"),
         value: String::new(),
         reason,
@@ -84,7 +84,7 @@ impl EstimatorParams {
     ///
     /// # Errors
     /// As [`parameter_name`].
-    pub fn set(&mut self, key: &str, value: f64) -> Result<(), SimError> {
+    pub fn set(&mut self, key: &str, value: f64) -> Result<(), ExperimentError> {
         self.insert(parameter_name(key)?, value);
         Ok(())
     }

@@ -20,6 +20,7 @@
 //! claim of a larger drift at 10 cm than at 15 cm), so each interval of a parameter has an
 //! induced interval of those predictions.
 
+use crate::ExperimentError;
 use crate::calibrate::{
     Calibration, CalibrationOptions, CalibrationWorlds, calibrate_with, config_at, evaluate,
     log_simplex, loss_of,
@@ -29,7 +30,6 @@ use crate::runner::Lab;
 use argmin::core::{CostFunction, Executor, State};
 use argmin::solver::neldermead::NelderMead;
 use rhi_core::fe::{EstimatorConfig, Param};
-use rhi_sim::SimError;
 use rhi_sim::cancel::Cancel;
 use serde::{Deserialize, Serialize};
 
@@ -147,7 +147,7 @@ impl Inner<'_> {
         config_at(&self.base, &self.free, log_values)
     }
 
-    fn chi2_of(&self, c: &EstimatorConfig) -> Result<f64, SimError> {
+    fn chi2_of(&self, c: &EstimatorConfig) -> Result<f64, ExperimentError> {
         self.cancel.check()?;
         loss_of(self.lab, self.worlds, c, self.human)
     }
@@ -162,8 +162,8 @@ impl CostFunction for Inner<'_> {
     }
 }
 
-fn bad(key: &str, value: String, reason: &str) -> SimError {
-    SimError::Config {
+fn bad(key: &str, value: String, reason: &str) -> ExperimentError {
+    ExperimentError::Config {
         key: format!("profile.{key}"),
         value,
         reason: reason.to_owned(),
@@ -174,8 +174,8 @@ impl ProfileOptions {
     /// Checks the options.
     ///
     /// # Errors
-    /// [`SimError::Config`] naming `profile.<key>`.
-    pub fn validate(&self) -> Result<(), SimError> {
+    /// [`ExperimentError::Config`] naming `profile.<key>`.
+    pub fn validate(&self) -> Result<(), ExperimentError> {
         if self.params.is_empty() {
             return Err(bad(
                 "params",
@@ -206,16 +206,16 @@ impl ProfileOptions {
 /// `cancel` stops the work between loss evaluations.
 ///
 /// # Errors
-/// [`SimError::Config`] for invalid options (naming `profile.<key>` or
+/// [`ExperimentError::Config`] for invalid options (naming `profile.<key>` or
 /// `calibration.<key>`); errors of the calibration and of the trials;
-/// [`SimError::Cancelled`].
+/// [`ExperimentError::Cancelled`].
 pub fn profile(
     lab: &Lab,
     human: &[HumanDrift],
     options: &ProfileOptions,
     progress: &(dyn Fn() + Sync),
     cancel: &Cancel,
-) -> Result<Profiles, SimError> {
+) -> Result<Profiles, ExperimentError> {
     options.validate()?;
     let fit = calibrate_with(lab, human, &options.calibration, cancel)?;
     cancel.check()?;
@@ -355,7 +355,7 @@ pub(crate) fn minimise(
     start: Vec<f64>,
     max_iterations: u64,
     evaluations: &mut usize,
-) -> Result<(f64, Vec<f64>), SimError> {
+) -> Result<(f64, Vec<f64>), ExperimentError> {
     if start.is_empty() {
         *evaluations += 1;
         return Ok((inner.chi2_of(&inner.config_at(&start))?, start));

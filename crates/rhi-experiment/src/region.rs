@@ -24,6 +24,7 @@
 //! undefined (every trial the same drift, e.g. none). The summary gives, per account and
 //! distance, the fraction of the region's points in each class.
 
+use crate::ExperimentError;
 use crate::calibrate::{
     Calibration, CalibrationOptions, CalibrationWorlds, calibrate_with, config_at, loss_of,
 };
@@ -37,7 +38,6 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use rhi_core::bci::{BciConfig, CausalInference, Readout, Stimulus, TouchTimes, simulate_trial};
 use rhi_core::fe::{EstimatorConfig, Modality, Param};
-use rhi_sim::SimError;
 use rhi_sim::cancel::Cancel;
 use rhi_sim::experimenter::Synchrony;
 use rhi_sim::stream::WorldStream;
@@ -102,8 +102,8 @@ impl Default for RegionOptions {
     }
 }
 
-fn bad(key: &str, value: String, reason: &str) -> SimError {
-    SimError::Config {
+fn bad(key: &str, value: String, reason: &str) -> ExperimentError {
+    ExperimentError::Config {
         key: format!("region.{key}"),
         value,
         reason: reason.to_owned(),
@@ -114,8 +114,8 @@ impl RegionOptions {
     /// Checks the options.
     ///
     /// # Errors
-    /// [`SimError::Config`] naming `region.<key>`.
-    pub fn validate(&self) -> Result<(), SimError> {
+    /// [`ExperimentError::Config`] naming `region.<key>`.
+    pub fn validate(&self) -> Result<(), ExperimentError> {
         if !(1..=10_000).contains(&self.samples) {
             return Err(bad(
                 "samples",
@@ -283,7 +283,7 @@ pub struct Region {
 }
 
 /// The synchronous streams of the region's trials.
-fn streams(lab: &Lab, options: &RegionOptions) -> Result<Vec<Arc<WorldStream>>, SimError> {
+fn streams(lab: &Lab, options: &RegionOptions) -> Result<Vec<Arc<WorldStream>>, ExperimentError> {
     (0..options.seeds)
         .into_par_iter()
         .map(|k| lab.stream(options.first_seed.wrapping_add(k), Synchrony::Synchronous))
@@ -298,7 +298,7 @@ fn fe_points(
     estimator: &EstimatorConfig,
     distances_cm: &[f64],
     cancel: &Cancel,
-) -> Result<Vec<(f64, Vec<f64>)>, SimError> {
+) -> Result<Vec<(f64, Vec<f64>)>, ExperimentError> {
     let mut config = lab.config().clone();
     config.estimator = estimator.clone();
     let lab = lab.with_config(config)?;
@@ -340,7 +340,7 @@ pub fn fe_shapes(
     estimator: &EstimatorConfig,
     options: &RegionOptions,
     cancel: &Cancel,
-) -> Result<Vec<RegionPoint>, SimError> {
+) -> Result<Vec<RegionPoint>, ExperimentError> {
     options.validate()?;
     let streams = streams(lab, options)?;
     let account = Account::FreeEnergy(estimator.visuo_tactile);
@@ -382,16 +382,16 @@ fn point(
 /// measured (free-energy points kept, then causal-inference points × read-outs).
 ///
 /// # Errors
-/// [`SimError::Config`] for invalid options (naming `region.<key>` or
+/// [`ExperimentError::Config`] for invalid options (naming `region.<key>` or
 /// `calibration.<key>`); errors of the calibration and the trials;
-/// [`SimError::Cancelled`].
+/// [`ExperimentError::Cancelled`].
 pub fn region(
     lab: &Lab,
     human: &[HumanDrift],
     options: &RegionOptions,
     progress: &(dyn Fn() + Sync),
     cancel: &Cancel,
-) -> Result<Region, SimError> {
+) -> Result<Region, ExperimentError> {
     options.validate()?;
     let fit = calibrate_with(lab, human, &options.calibration, cancel)?;
     let mut best = lab.config().estimator.clone();
@@ -524,7 +524,7 @@ pub fn region(
                         &drifts,
                     ))
                 })
-                .collect::<Result<_, SimError>>()?;
+                .collect::<Result<_, ExperimentError>>()?;
             points.extend(rows);
             progress();
         }

@@ -2,13 +2,13 @@
 //! configuration's grid, its summary per condition, and the comparison with Table I, with
 //! the files they are written to.
 
+use crate::ExperimentError;
 use crate::human::{HumanDrift, table1};
 use crate::output::{write_csv, write_json};
 use crate::results::ResultDir;
 use crate::runner::{Lab, TrialRow};
 use crate::sweep::{Summary, summarise, sweep_with};
 use crate::tables::{ComparisonRow, comparison, robot_reference};
-use rhi_sim::SimError;
 use rhi_sim::cancel::Cancel;
 use std::path::{Path, PathBuf};
 
@@ -51,8 +51,8 @@ impl Replication {
     /// Writes [`REPLICATION_FILES`] into `dir` (which must exist) and returns their paths.
     ///
     /// # Errors
-    /// [`SimError::Io`] naming the file.
-    pub fn write(&self, dir: &Path) -> Result<Vec<PathBuf>, SimError> {
+    /// [`ExperimentError::Io`] naming the file.
+    pub fn write(&self, dir: &Path) -> Result<Vec<PathBuf>, ExperimentError> {
         let path = |name: &str| dir.join(name);
         write_csv(&self.rows, &path("trials.csv"))?;
         write_json(&self.rows, &path("trials.json"))?;
@@ -67,8 +67,8 @@ impl Replication {
     /// manifest): the same bytes as [`Replication::write`].
     ///
     /// # Errors
-    /// [`SimError::Io`] naming the file.
-    pub fn write_into(&self, dir: &mut ResultDir) -> Result<Vec<PathBuf>, SimError> {
+    /// [`ExperimentError::Io`] naming the file.
+    pub fn write_into(&self, dir: &mut ResultDir) -> Result<Vec<PathBuf>, ExperimentError> {
         let [
             trials_csv,
             trials_json,
@@ -93,7 +93,7 @@ impl Replication {
 ///
 /// # Errors
 /// The first failing trial's error, prefixed by its condition.
-pub fn replicate(lab: &Lab, progress: &(dyn Fn() + Sync)) -> Result<Replication, SimError> {
+pub fn replicate(lab: &Lab, progress: &(dyn Fn() + Sync)) -> Result<Replication, ExperimentError> {
     replicate_with(lab, &|_, _| progress(), &Cancel::never())
 }
 
@@ -101,12 +101,12 @@ pub fn replicate(lab: &Lab, progress: &(dyn Fn() + Sync)) -> Result<Replication,
 /// stops once `cancel` is set.
 ///
 /// # Errors
-/// [`SimError::Cancelled`]; otherwise as [`replicate`].
+/// [`ExperimentError::Cancelled`]; otherwise as [`replicate`].
 pub fn replicate_with(
     lab: &Lab,
     on_row: &(dyn Fn(usize, &TrialRow) + Sync),
     cancel: &Cancel,
-) -> Result<Replication, SimError> {
+) -> Result<Replication, ExperimentError> {
     let conditions = lab.config().grid.conditions();
     let rows = sweep_with(lab, &conditions, on_row, cancel)?;
     Ok(Replication::of(lab, rows, &table1()))
@@ -142,8 +142,8 @@ pub struct NearDistance {
 /// row per distance. Measured, not tuned: nothing here depends on the claim.
 ///
 /// # Errors
-/// [`SimError::Cancelled`]; the first failing trial's error.
-pub fn near_distances(lab: &Lab, cancel: &Cancel) -> Result<Vec<NearDistance>, SimError> {
+/// [`ExperimentError::Cancelled`]; the first failing trial's error.
+pub fn near_distances(lab: &Lab, cancel: &Cancel) -> Result<Vec<NearDistance>, ExperimentError> {
     let config = lab.config();
     let grid = &config.grid;
     let side = grid.sides.first().copied().unwrap_or_default();

@@ -4,10 +4,10 @@
 //!
 //! - **Locked.** The run holds [`PathLock`] on the folder (`DIR/.rhi.lock`) from
 //!   [`ResultDir::open`] to the end: a second writer, another thread or another process,
-//!   gets [`SimError::Locked`]. The operating system releases the lock when the process
+//!   gets [`rhi_view::ViewError::Locked`]. The operating system releases the lock when the process
 //!   dies.
 //! - **Atomic files.** Every table and figure is written under a temporary name in the
-//!   folder, flushed and renamed into place ([`rhi_sim::files`]); figures are drawn into a
+//!   folder, flushed and renamed into place ([`rhi_view::files`]); figures are drawn into a
 //!   staging folder inside `DIR` and renamed out of it. A reader sees a file's old content
 //!   or its whole new content, never a part.
 //! - **A manifest**, `DIR/rhi-manifest.json` ([`Manifest`], [`MANIFEST_FILE`]): the
@@ -23,11 +23,10 @@
 //!   trials are run; the tables are then the same, byte for byte, as an uninterrupted
 //!   run's (every trial is deterministic given its condition).
 
+use crate::ExperimentError;
 use crate::config::Condition;
 use crate::runner::TrialRow;
-use crate::sweep::describe;
-use rhi_sim::SimError;
-use rhi_sim::files::{PathLock, write_atomic};
+use rhi_view::files::{PathLock, write_atomic};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use std::fs::{File, OpenOptions};
@@ -78,9 +77,9 @@ pub struct Manifest {
 /// command's overriding flags, already folded into the configuration by the caller).
 ///
 /// # Errors
-/// [`SimError::Config`] if the configuration cannot be serialised (it always can).
-pub fn config_hash<T: Serialize>(config: &T) -> Result<String, SimError> {
-    let text = serde_json::to_string(config).map_err(|e| SimError::Config {
+/// [`ExperimentError::Config`] if the configuration cannot be serialised (it always can).
+pub fn config_hash<T: Serialize>(config: &T) -> Result<String, ExperimentError> {
+    let text = serde_json::to_string(config).map_err(|e| ExperimentError::Config {
         key: "config".to_owned(),
         value: String::new(),
         reason: format!("cannot be serialised for its hash: {e}"),
@@ -94,8 +93,8 @@ fn now() -> String {
     humantime::format_rfc3339_seconds(SystemTime::now()).to_string()
 }
 
-fn io_at(path: &Path) -> impl Fn(io::Error) -> SimError + '_ {
-    move |source| SimError::Io {
+fn io_at(path: &Path) -> impl Fn(io::Error) -> ExperimentError + '_ {
+    move |source| ExperimentError::Io {
         path: path.to_path_buf(),
         source,
     }
@@ -106,7 +105,7 @@ fn io_at(path: &Path) -> impl Fn(io::Error) -> SimError + '_ {
 pub struct ResultDir {
     dir: PathBuf,
     manifest: Manifest,
-    // Held to the end of the run: a second writer gets `SimError::Locked`.
+    // Held to the end of the run: a second writer gets `rhi_view::ViewError::Locked`.
     _lock: PathLock,
 }
 
@@ -119,8 +118,8 @@ impl ResultDir {
     /// its journal is kept ([`ResultDir::journal`] reads it back).
     ///
     /// # Errors
-    /// [`SimError::Locked`] if another writer holds the folder; [`SimError::Io`] naming
-    /// the file that cannot be created, read or removed; [`SimError::Config`] with key
+    /// [`rhi_view::ViewError::Locked`] if another writer holds the folder; [`ExperimentError::Io`] naming
+    /// the file that cannot be created, read or removed; [`ExperimentError::Config`] with key
     /// `resume` if there is nothing to resume or the folder holds another study.
     pub fn open(
         dir: &Path,
@@ -128,12 +127,12 @@ impl ResultDir {
         hash: &str,
         trials: usize,
         resume: bool,
-    ) -> Result<Self, SimError> {
+    ) -> Result<Self, ExperimentError> {
         std::fs::create_dir_all(dir).map_err(io_at(dir))?;
         let lock = PathLock::acquire(dir)?;
         let manifest_path = dir.join(MANIFEST_FILE);
         let old = read_manifest(&manifest_path)?;
-        let resume_error = |reason: String| SimError::Config {
+        let resume_error = |reason: String| ExperimentError::Config {
             key: "resume".to_owned(),
             value: dir.display().to_string(),
             reason,
@@ -204,13 +203,14 @@ impl ResultDir {
         &self.manifest
     }
 
-    fn write_manifest(&self) -> Result<(), SimError> {
+    fn write_manifest(&self) -> Result<(), ExperimentError> {
         let path = self.dir.join(MANIFEST_FILE);
-        let text = serde_json::to_string_pretty(&self.manifest).map_err(|e| SimError::Io {
-            path: path.clone(),
-            source: e.into(),
-        })?;
-        write_atomic(&path, (text + "\n").as_bytes())
+        let text =
+            serde_json::to_string_pretty(&self.manifest).map_err(|e| ExperimentError::Io {
+                path: path.clone(),
+                source: e.into(),
+            })?;
+        Ok(write_atomic(&path, (text + "\n").as_bytes())?)
     }
 
     fn record(&mut self, name: &str) {
@@ -222,8 +222,12 @@ impl ResultDir {
     /// Writes `rows` as CSV to `DIR/name`, atomically, and lists it in the manifest.
     ///
     /// # Errors
-    /// [`SimError::Io`] naming the file.
-    pub fn write_csv<T: Serialize>(&mut self, name: &str, rows: &[T]) -> Result<PathBuf, SimError> {
+    /// [`ExperimentError::Io`] naming the file.
+    pub fn write_csv<T: Serialize>(
+        &mut self,
+        name: &str,
+        rows: &[T],
+    ) -> Result<PathBuf, ExperimentError> {
         let path = self.dir.join(name);
         write_atomic(&path, &crate::output::csv_bytes(rows, &path)?)?;
         self.record(name);
@@ -233,12 +237,12 @@ impl ResultDir {
     /// Writes `rows` as a JSON array to `DIR/name`, atomically, and lists it.
     ///
     /// # Errors
-    /// [`SimError::Io`] naming the file.
+    /// [`ExperimentError::Io`] naming the file.
     pub fn write_json<T: Serialize>(
         &mut self,
         name: &str,
         rows: &[T],
-    ) -> Result<PathBuf, SimError> {
+    ) -> Result<PathBuf, ExperimentError> {
         let path = self.dir.join(name);
         write_atomic(&path, &crate::output::json_bytes(rows, &path)?)?;
         self.record(name);
@@ -249,8 +253,12 @@ impl ResultDir {
     /// [`ResultDir::write_json`]): a table in both of its forms.
     ///
     /// # Errors
-    /// [`SimError::Io`] naming the file.
-    pub fn write_table<T: Serialize>(&mut self, stem: &str, rows: &[T]) -> Result<(), SimError> {
+    /// [`ExperimentError::Io`] naming the file.
+    pub fn write_table<T: Serialize>(
+        &mut self,
+        stem: &str,
+        rows: &[T],
+    ) -> Result<(), ExperimentError> {
         self.write_csv(&format!("{stem}.csv"), rows)?;
         self.write_json(&format!("{stem}.json"), rows)?;
         Ok(())
@@ -260,8 +268,8 @@ impl ResultDir {
     /// [`ResultDir::commit_staged`] moves them into place.
     ///
     /// # Errors
-    /// [`SimError::Io`] naming the staging folder.
-    pub fn staging(&self) -> Result<PathBuf, SimError> {
+    /// [`ExperimentError::Io`] naming the staging folder.
+    pub fn staging(&self) -> Result<PathBuf, ExperimentError> {
         let staging = self.dir.join(STAGING_DIR);
         std::fs::create_dir_all(&staging).map_err(io_at(&staging))?;
         Ok(staging)
@@ -272,8 +280,8 @@ impl ResultDir {
     /// their final paths, sorted by name.
     ///
     /// # Errors
-    /// [`SimError::Io`] naming the file that cannot be moved.
-    pub fn commit_staged(&mut self) -> Result<Vec<PathBuf>, SimError> {
+    /// [`ExperimentError::Io`] naming the file that cannot be moved.
+    pub fn commit_staged(&mut self) -> Result<Vec<PathBuf>, ExperimentError> {
         let staging = self.dir.join(STAGING_DIR);
         let mut names = Vec::new();
         for entry in std::fs::read_dir(&staging).map_err(io_at(&staging))? {
@@ -291,7 +299,7 @@ impl ResultDir {
             File::open(&from)
                 .and_then(|f| f.sync_all())
                 .map_err(io_at(&from))?;
-            std::fs::rename(&from, &to).map_err(|source| SimError::Commit {
+            std::fs::rename(&from, &to).map_err(|source| rhi_view::ViewError::Commit {
                 path: to.clone(),
                 temporary: from.clone(),
                 source,
@@ -308,13 +316,13 @@ impl ResultDir {
     /// to. A fresh run starts an empty journal.
     ///
     /// # Errors
-    /// [`SimError::Io`] naming the journal; [`SimError::Config`] with key `resume` if a
+    /// [`ExperimentError::Io`] naming the journal; [`ExperimentError::Config`] with key `resume` if a
     /// journal row is not the trial of its condition (the journal belongs to another
     /// study).
     pub fn journal(
         &mut self,
         conditions: &[Condition],
-    ) -> Result<(Journal, Vec<Option<TrialRow>>), SimError> {
+    ) -> Result<(Journal, Vec<Option<TrialRow>>), ExperimentError> {
         let path = self.dir.join(JOURNAL_FILE);
         let rows = read_journal(&path, conditions)?;
         let file = OpenOptions::new()
@@ -336,8 +344,8 @@ impl ResultDir {
     /// runs nothing and writes the same tables).
     ///
     /// # Errors
-    /// [`SimError::Io`] naming the manifest.
-    pub fn finish(mut self) -> Result<Manifest, SimError> {
+    /// [`ExperimentError::Io`] naming the manifest.
+    pub fn finish(mut self) -> Result<Manifest, ExperimentError> {
         if self.dir.join(JOURNAL_FILE).exists() {
             self.record(JOURNAL_FILE);
         }
@@ -358,11 +366,11 @@ fn short(hash: &str) -> &str {
     hash.get(..12).unwrap_or(hash)
 }
 
-fn remove_if_present(path: &Path) -> Result<(), SimError> {
+fn remove_if_present(path: &Path) -> Result<(), ExperimentError> {
     match std::fs::remove_file(path) {
         Ok(()) => Ok(()),
         Err(e) if e.kind() == io::ErrorKind::NotFound => Ok(()),
-        Err(source) => Err(SimError::Io {
+        Err(source) => Err(ExperimentError::Io {
             path: path.to_path_buf(),
             source,
         }),
@@ -372,13 +380,13 @@ fn remove_if_present(path: &Path) -> Result<(), SimError> {
 /// Reads a folder's manifest, `None` if there is none.
 ///
 /// # Errors
-/// [`SimError::Io`] naming the manifest if it cannot be read or is not a manifest.
-pub fn read_manifest(path: &Path) -> Result<Option<Manifest>, SimError> {
+/// [`ExperimentError::Io`] naming the manifest if it cannot be read or is not a manifest.
+pub fn read_manifest(path: &Path) -> Result<Option<Manifest>, ExperimentError> {
     let text = match std::fs::read_to_string(path) {
         Ok(t) => t,
         Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(None),
         Err(source) => {
-            return Err(SimError::Io {
+            return Err(ExperimentError::Io {
                 path: path.to_path_buf(),
                 source,
             });
@@ -386,7 +394,7 @@ pub fn read_manifest(path: &Path) -> Result<Option<Manifest>, SimError> {
     };
     serde_json::from_str(&text)
         .map(Some)
-        .map_err(|e| SimError::Io {
+        .map_err(|e| ExperimentError::Io {
             path: path.to_path_buf(),
             source: io::Error::new(
                 io::ErrorKind::InvalidData,
@@ -415,13 +423,13 @@ impl Journal {
     /// Appends the finished trial `index` (callable from worker threads).
     ///
     /// # Errors
-    /// [`SimError::Io`] naming the journal.
-    pub fn append(&self, index: usize, row: &TrialRow) -> Result<(), SimError> {
+    /// [`ExperimentError::Io`] naming the journal.
+    pub fn append(&self, index: usize, row: &TrialRow) -> Result<(), ExperimentError> {
         let line = JournalLine {
             index,
             row: row.clone(),
         };
-        let mut text = serde_json::to_string(&line).map_err(|e| SimError::Io {
+        let mut text = serde_json::to_string(&line).map_err(|e| ExperimentError::Io {
             path: self.path.clone(),
             source: e.into(),
         })?;
@@ -450,19 +458,22 @@ fn is_trial_of(row: &TrialRow, c: &Condition) -> bool {
         && row.params == c.params
 }
 
-fn read_journal(path: &Path, conditions: &[Condition]) -> Result<Vec<Option<TrialRow>>, SimError> {
+fn read_journal(
+    path: &Path,
+    conditions: &[Condition],
+) -> Result<Vec<Option<TrialRow>>, ExperimentError> {
     let mut rows: Vec<Option<TrialRow>> = vec![None; conditions.len()];
     let file = match File::open(path) {
         Ok(f) => f,
         Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(rows),
         Err(source) => {
-            return Err(SimError::Io {
+            return Err(ExperimentError::Io {
                 path: path.to_path_buf(),
                 source,
             });
         }
     };
-    let mismatch = |line: usize, reason: String| SimError::Config {
+    let mismatch = |line: usize, reason: String| ExperimentError::Config {
         key: "resume".to_owned(),
         value: format!("{} line {line}", path.display()),
         reason,
@@ -497,8 +508,7 @@ fn read_journal(path: &Path, conditions: &[Condition]) -> Result<Vec<Option<Tria
                 format!(
                     "its row is not the trial of condition {} ({}): the journal belongs to \
                      another study",
-                    line.index,
-                    describe(c)
+                    line.index, c
                 ),
             ));
         }

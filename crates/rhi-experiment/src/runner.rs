@@ -1,5 +1,6 @@
 //! One trial of SPEC.md §4, and the [`Lab`] that runs trials with one learned g_v.
 
+use crate::ExperimentError;
 use crate::cache::StreamCache;
 use crate::config::{Condition, ExperimentConfig, Readout};
 use crate::params::EstimatorParams;
@@ -7,7 +8,6 @@ use crate::record::{StepWorld, TrialRecord};
 use crate::trial_log;
 use rhi_core::fe::{Estimator, Modality, Sensations};
 use rhi_core::gp::GaussianProcess;
-use rhi_sim::SimError;
 use rhi_sim::camera::Camera;
 use rhi_sim::cancel::Cancel;
 use rhi_sim::experimenter::Synchrony;
@@ -213,11 +213,11 @@ pub struct TrialOptions {
     /// Write every time series to this MCAP file.
     pub mcap: Option<PathBuf>,
     /// Polled before every world tick and estimator step: once set, the trial ends with
-    /// [`SimError::Cancelled`] (its log, if any, is finished and readable).
+    /// [`ExperimentError::Cancelled`] (its log, if any, is finished and readable).
     pub cancel: Cancel,
     /// With [`TrialOptions::mcap`]: serve the log live as well (the Foxglove WebSocket
-    /// protocol on 127.0.0.1, paced at trial time; [`rhi_sim::log::LiveOptions`]).
-    pub live: Option<rhi_sim::log::LiveOptions>,
+    /// protocol on 127.0.0.1, paced at trial time; [`rhi_view::log::LiveOptions`]).
+    pub live: Option<rhi_view::log::LiveOptions>,
     /// With [`TrialOptions::mcap`]: the rate of the rendered head camera (`/camera/image`)
     /// and of `/scene`, Hz of trial time; `None` for the default
     /// ([`crate::trial_log::DEFAULT_IMAGE_RATE_HZ`], 10 Hz), 0 for none.
@@ -241,7 +241,7 @@ impl Lab {
     ///
     /// # Errors
     /// Any configuration error, naming its key; errors of the world or of the GP fit.
-    pub fn new(config: ExperimentConfig) -> Result<Self, SimError> {
+    pub fn new(config: ExperimentConfig) -> Result<Self, ExperimentError> {
         config.validate()?;
         let arm = World::load_arm(&config.world)?;
         let world = World::with_arm(config.world.clone(), arm.clone())?;
@@ -265,7 +265,7 @@ impl Lab {
     ///
     /// # Errors
     /// Any configuration error, naming its key.
-    pub fn with_gv(config: ExperimentConfig, gv: LearnedGv) -> Result<Self, SimError> {
+    pub fn with_gv(config: ExperimentConfig, gv: LearnedGv) -> Result<Self, ExperimentError> {
         config.validate()?;
         let arm = World::load_arm(&config.world)?;
         Ok(Self {
@@ -285,7 +285,7 @@ impl Lab {
     ///
     /// # Errors
     /// Any configuration error, naming its key; errors of the URDF if it changed.
-    pub fn with_config(&self, config: ExperimentConfig) -> Result<Self, SimError> {
+    pub fn with_config(&self, config: ExperimentConfig) -> Result<Self, ExperimentError> {
         config.validate()?;
         let same_arm = config.world.urdf == self.config.world.urdf
             && config.world.arm == self.config.world.arm;
@@ -316,13 +316,13 @@ impl Lab {
     /// bit.
     ///
     /// # Errors
-    /// Any configuration error, naming its key; [`SimError::Config`] with key
+    /// Any configuration error, naming its key; [`ExperimentError::Config`] with key
     /// `learn.training_set` if the data's lengths disagree or its inputs are not
     /// `estimator.n_joints` wide; errors of the GP fit.
     pub fn with_training_set(
         config: ExperimentConfig,
         data: rhi_sim::learn::TrainingSet,
-    ) -> Result<Self, SimError> {
+    ) -> Result<Self, ExperimentError> {
         config.validate()?;
         let n = data.x_measured.len();
         let width = config.estimator.n_joints;
@@ -338,7 +338,7 @@ impl Lab {
             .chain(&data.x_true)
             .any(|x| x.len() != width);
         if n == 0 || lengths.iter().any(|&l| l != n) || ragged {
-            return Err(SimError::Config {
+            return Err(ExperimentError::Config {
                 key: "learn.training_set".to_owned(),
                 value: format!("{n} samples"),
                 reason: format!(
@@ -417,20 +417,24 @@ impl Lab {
     ///
     /// # Errors
     /// Errors of the world.
-    pub fn stream(&self, seed: u64, synchrony: Synchrony) -> Result<Arc<WorldStream>, SimError> {
+    pub fn stream(
+        &self,
+        seed: u64,
+        synchrony: Synchrony,
+    ) -> Result<Arc<WorldStream>, ExperimentError> {
         self.stream_with(seed, synchrony, &Cancel::never())
     }
 
     /// [`Lab::stream`], polling `cancel` before every tick of a stream it simulates.
     ///
     /// # Errors
-    /// Errors of the world; [`SimError::Cancelled`] (nothing is cached then).
+    /// Errors of the world; [`ExperimentError::Cancelled`] (nothing is cached then).
     pub fn stream_with(
         &self,
         seed: u64,
         synchrony: Synchrony,
         cancel: &Cancel,
-    ) -> Result<Arc<WorldStream>, SimError> {
+    ) -> Result<Arc<WorldStream>, ExperimentError> {
         self.streams
             .get_or_simulate(seed, synchrony, self.n_ticks(), || {
                 self.simulate_stream_with(seed, synchrony, cancel)
@@ -446,32 +450,32 @@ impl Lab {
         &self,
         seed: u64,
         synchrony: Synchrony,
-    ) -> Result<WorldStream, SimError> {
+    ) -> Result<WorldStream, ExperimentError> {
         self.simulate_stream_with(seed, synchrony, &Cancel::never())
     }
 
     /// [`Lab::simulate_stream`], polling `cancel` before every tick.
     ///
     /// # Errors
-    /// Errors of the world; [`SimError::Cancelled`].
+    /// Errors of the world; [`ExperimentError::Cancelled`].
     pub fn simulate_stream_with(
         &self,
         seed: u64,
         synchrony: Synchrony,
         cancel: &Cancel,
-    ) -> Result<WorldStream, SimError> {
+    ) -> Result<WorldStream, ExperimentError> {
         let world = self.world(self.stream_config(seed, synchrony))?;
-        WorldStream::simulate_with(world, self.n_ticks(), cancel)
+        Ok(WorldStream::simulate_with(world, self.n_ticks(), cancel)?)
     }
 
     /// A world of this lab (e.g. [`Lab::world_config`] of a condition) built from the
     /// lab's arm, without reading its URDF again.
     ///
     /// # Errors
-    /// Errors of the world; [`SimError::Config`] naming `arm` if `config.arm` is not the
+    /// Errors of the world; [`ExperimentError::Config`] naming `arm` if `config.arm` is not the
     /// lab's.
-    pub fn world(&self, config: WorldConfig) -> Result<World, SimError> {
-        World::with_arm(config, self.arm.clone())
+    pub fn world(&self, config: WorldConfig) -> Result<World, ExperimentError> {
+        Ok(World::with_arm(config, self.arm.clone())?)
     }
 
     /// The lab's cache of world streams (its size, hits and misses; [`StreamCache::clear`]).
@@ -508,7 +512,7 @@ impl Lab {
         &self,
         condition: &Condition,
         options: &TrialOptions,
-    ) -> Result<TrialOutcome, SimError> {
+    ) -> Result<TrialOutcome, ExperimentError> {
         let stream = self.stream_with(condition.seed, condition.synchrony, &options.cancel)?;
         self.run_on(&stream, condition, options)
     }
@@ -517,17 +521,17 @@ impl Lab {
     /// condition's seed and synchrony): the same numbers as [`Lab::run_trial`].
     ///
     /// # Errors
-    /// As [`Lab::run_trial`]; [`SimError::Config`] if the stream is of another seed or
+    /// As [`Lab::run_trial`]; [`ExperimentError::Config`] if the stream is of another seed or
     /// synchrony.
     pub fn run_on(
         &self,
         stream: &WorldStream,
         condition: &Condition,
         options: &TrialOptions,
-    ) -> Result<TrialOutcome, SimError> {
+    ) -> Result<TrialOutcome, ExperimentError> {
         condition.validate()?;
         if stream.seed() != condition.seed || stream.synchrony() != condition.synchrony {
-            return Err(SimError::Config {
+            return Err(ExperimentError::Config {
                 key: "stream".to_owned(),
                 value: format!("seed {}, {:?}", stream.seed(), stream.synchrony()),
                 reason: format!(
@@ -568,7 +572,7 @@ impl Lab {
         c: &Condition,
         options: &TrialOptions,
         mut log: Option<&mut trial_log::Logger>,
-    ) -> Result<TrialOutcome, SimError> {
+    ) -> Result<TrialOutcome, ExperimentError> {
         let trial = &self.config.trial;
         let arm = stream.arm();
         let view = stream.fake_view(&self.fake_arm(c))?;
@@ -769,7 +773,7 @@ impl TrialSteps {
         sensations: &Sensations,
         read_every_step: bool,
         at: &TrialFake<'_>,
-    ) -> Result<&'e rhi_core::fe::State, SimError> {
+    ) -> Result<&'e rhi_core::fe::State, ExperimentError> {
         if k == self.settle_ticks {
             self.settle_error_rad = max_abs_diff(estimator.state().belief(), &self.x_true);
         }

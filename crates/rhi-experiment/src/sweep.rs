@@ -1,12 +1,11 @@
 //! Many trials at once: a grid of conditions run in parallel with rayon, and the summary
 //! per condition.
 
+use crate::ExperimentError;
 use crate::config::Condition;
 use crate::params::EstimatorParams;
 use crate::runner::{Lab, TrialOptions, TrialRow};
-use crate::serde_name;
 use rayon::prelude::*;
-use rhi_sim::SimError;
 use rhi_sim::cancel::Cancel;
 use rhi_sim::experimenter::Synchrony;
 use serde::{Deserialize, Serialize};
@@ -27,7 +26,7 @@ pub fn sweep(
     lab: &Lab,
     conditions: &[Condition],
     progress: &(dyn Fn() + Sync),
-) -> Result<Vec<TrialRow>, SimError> {
+) -> Result<Vec<TrialRow>, ExperimentError> {
     sweep_with(lab, conditions, &|_, _| progress(), &Cancel::never())
 }
 
@@ -37,25 +36,19 @@ pub fn sweep(
 /// so the sweep ends within a tick of the flag.
 ///
 /// # Errors
-/// [`SimError::Cancelled`] once `cancel` is set (the rows already handed to `on_row` are
+/// [`ExperimentError::Cancelled`] once `cancel` is set (the rows already handed to `on_row` are
 /// the finished ones); otherwise as [`sweep`].
 pub fn sweep_with(
     lab: &Lab,
     conditions: &[Condition],
     on_row: &(dyn Fn(usize, &TrialRow) + Sync),
     cancel: &Cancel,
-) -> Result<Vec<TrialRow>, SimError> {
+) -> Result<Vec<TrialRow>, ExperimentError> {
     let options = TrialOptions {
         cancel: cancel.clone(),
         ..TrialOptions::default()
     };
-    let failed = |c: &Condition, e: SimError| match e {
-        SimError::Cancelled => e,
-        e => SimError::Trial {
-            condition: describe(c),
-            source: Box::new(e),
-        },
-    };
+    let failed = |c: &Condition, e: ExperimentError| e.in_trial(c);
     let keys: Vec<StreamKey> = conditions.iter().map(StreamKey::of).collect();
     let groups = stream_groups(&keys);
     let done: Vec<Vec<(usize, TrialRow)>> = groups
@@ -75,7 +68,7 @@ pub fn sweep_with(
                         .map(|o| (i, o.row))
                         .map_err(|e| failed(c, e))?;
                     on_row(i, &row.1);
-                    Ok::<_, SimError>(row)
+                    Ok::<_, ExperimentError>(row)
                 })
                 .collect::<Result<Vec<_>, _>>()
         })
@@ -132,13 +125,13 @@ pub fn stream_groups<K: Eq + Hash + Clone>(keys: &[K]) -> Vec<Vec<usize>> {
 /// once more). Returns the row indices of each chunk.
 ///
 /// # Errors
-/// [`SimError::Config`] naming `chunk_trials` if it is 0.
+/// [`ExperimentError::Config`] naming `chunk_trials` if it is 0.
 pub fn plan_chunks<K: Eq + Hash + Clone>(
     keys: &[K],
     chunk_trials: usize,
-) -> Result<Vec<Vec<usize>>, SimError> {
+) -> Result<Vec<Vec<usize>>, ExperimentError> {
     if chunk_trials == 0 {
-        return Err(SimError::Config {
+        return Err(ExperimentError::Config {
             key: "chunk_trials".to_owned(),
             value: "0".to_owned(),
             reason: "must be at least 1".to_owned(),
@@ -158,22 +151,6 @@ pub fn plan_chunks<K: Eq + Hash + Clone>(
         chunks.push(current);
     }
     Ok(chunks)
-}
-
-/// A condition in words, for error messages and progress bars.
-pub fn describe(c: &Condition) -> String {
-    let params = c.params.describe();
-    format!(
-        "distance {} cm, {}, {}, {}, {}, seed {}{}{}",
-        c.distance_cm,
-        serde_name(&c.side),
-        serde_name(&c.modality),
-        serde_name(&c.synchrony),
-        serde_name(&c.variant),
-        c.seed,
-        if params.is_empty() { "" } else { ", " },
-        params
-    )
 }
 
 /// Mean and standard deviation of the drift over the seeds of one condition.

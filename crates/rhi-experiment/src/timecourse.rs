@@ -11,12 +11,12 @@
 //! the first minute of stimulation and further over the next minutes; the figure draws
 //! that claim as a reference (its shape only: the paper gives no numbers).
 
+use crate::ExperimentError;
 use crate::config::{Condition, Readout};
 use crate::runner::{Lab, TrialOptions};
-use crate::sweep::{describe, mean_sd};
+use crate::sweep::mean_sd;
 use rayon::prelude::*;
 use rhi_core::fe::Modality;
-use rhi_sim::SimError;
 use rhi_sim::cancel::Cancel;
 use rhi_sim::experimenter::Synchrony;
 use serde::{Deserialize, Serialize};
@@ -58,9 +58,9 @@ impl TimecourseOptions {
     /// Checks the grid.
     ///
     /// # Errors
-    /// [`SimError::Config`] naming `timecourse.<key>`.
-    pub fn validate(&self) -> Result<(), SimError> {
-        let bad = |key: &str, value: String, reason: &str| SimError::Config {
+    /// [`ExperimentError::Config`] naming `timecourse.<key>`.
+    pub fn validate(&self) -> Result<(), ExperimentError> {
+        let bad = |key: &str, value: String, reason: &str| ExperimentError::Config {
             key: format!("timecourse.{key}"),
             value,
             reason: reason.to_owned(),
@@ -135,13 +135,13 @@ pub struct TimecoursePoint {
 ///
 /// # Errors
 /// Invalid options; the first failing trial's error, prefixed by its condition;
-/// [`SimError::Cancelled`].
+/// [`ExperimentError::Cancelled`].
 pub fn timecourse(
     lab: &Lab,
     options: &TimecourseOptions,
     progress: &(dyn Fn() + Sync),
     cancel: &Cancel,
-) -> Result<(Vec<TimecourseRow>, Vec<TimecoursePoint>), SimError> {
+) -> Result<(Vec<TimecourseRow>, Vec<TimecoursePoint>), ExperimentError> {
     options.validate()?;
     let mut cells = Vec::new();
     for &readout in &options.readouts {
@@ -176,10 +176,10 @@ pub fn timecourse(
                 seed,
                 params: Default::default(),
             };
-            let failed = |e: SimError| match e {
-                SimError::Cancelled => e,
-                e => SimError::Trial {
-                    condition: format!("{}, stimulation {t} s, read-out {readout:?}", describe(&c)),
+            let failed = |e: ExperimentError| match e {
+                ExperimentError::Cancelled => e,
+                e => ExperimentError::Trial {
+                    condition: format!("{}, stimulation {t} s, read-out {readout:?}", c),
                     source: Box::new(e),
                 },
             };
@@ -196,7 +196,7 @@ pub fn timecourse(
                 drift_cm: outcome.row.drift_cm,
             })
         })
-        .collect::<Result<Vec<_>, SimError>>()?;
+        .collect::<Result<Vec<_>, ExperimentError>>()?;
     let points = summarise(&rows);
     Ok((rows, points))
 }

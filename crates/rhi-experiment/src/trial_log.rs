@@ -1,16 +1,16 @@
-//! The MCAP log of a trial (rhi_sim::log), written from the step record as the trial runs.
+//! The MCAP log of a trial (rhi_view::log), written from the step record as the trial runs.
 
+use crate::ExperimentError;
 use crate::config::{Condition, ExperimentConfig};
 use crate::record::TrialRecord;
 use crate::serde_name;
 use rhi_core::fe::Sensations;
-use rhi_sim::SimError;
 use rhi_sim::fake_arm::FakeArm;
-use rhi_sim::log::{LiveOptions, LogOptions, TrialLog, messages as m, topics as t, views};
 use rhi_sim::perception::{Edge, Sense};
-use rhi_sim::render::{RenderOptions, Renderer};
-use rhi_sim::scene::{BoardConfig, Scene, arm_primitives, real_arm_hidden};
 use rhi_sim::world::{Tick, World};
+use rhi_view::log::{LiveOptions, LogOptions, TrialLog, messages as m, topics as t, views};
+use rhi_view::render::{RenderOptions, Renderer};
+use rhi_view::scene::{BoardConfig, Scene, arm_primitives, real_arm_hidden};
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -35,18 +35,18 @@ impl Logger {
     ///
     /// # Errors
     /// Errors of the log.
-    pub(crate) fn write<M: rhi_sim::log::LogMessage>(
+    pub(crate) fn write<M: rhi_view::log::LogMessage>(
         &mut self,
-        topic: rhi_sim::log::Topic<M>,
+        topic: rhi_view::log::Topic<M>,
         time_s: f64,
         message: &M,
-    ) -> Result<(), SimError> {
-        self.log.write(topic, time_s, message)
+    ) -> Result<(), ExperimentError> {
+        Ok(self.log.write(topic, time_s, message)?)
     }
 
     /// Finishes the log ([`TrialLog::finish`]).
-    pub(crate) fn finish(self) -> Result<std::path::PathBuf, SimError> {
-        self.log.finish()
+    pub(crate) fn finish(self) -> Result<std::path::PathBuf, ExperimentError> {
+        Ok(self.log.finish()?)
     }
 }
 
@@ -56,7 +56,7 @@ impl Logger {
 /// [`DEFAULT_IMAGE_RATE_HZ`], 0 for none) is the rate of `/camera/image` and `/scene`.
 ///
 /// # Errors
-/// Errors of the log; [`SimError::Config`] for a negative or non-finite image rate.
+/// Errors of the log; [`ExperimentError::Config`] for a negative or non-finite image rate.
 pub(crate) fn open(
     path: &Path,
     c: &Condition,
@@ -64,10 +64,10 @@ pub(crate) fn open(
     world: &World,
     live: Option<&LiveOptions>,
     image_rate_hz: Option<f64>,
-) -> Result<Logger, SimError> {
+) -> Result<Logger, ExperimentError> {
     let rate = image_rate_hz.unwrap_or(DEFAULT_IMAGE_RATE_HZ);
     if !(rate.is_finite() && rate >= 0.0) {
-        return Err(SimError::Config {
+        return Err(ExperimentError::Config {
             key: "log.image_rate_hz".to_owned(),
             value: rate.to_string(),
             reason: "must be finite and ≥ 0 (0: no images)".to_owned(),
@@ -113,7 +113,7 @@ pub(crate) fn open(
     log.write_metadata("rhi.trial", entries)?;
     // What Foxglove draws the scene with: once, at time 0.
     let urdf = match &config.world.urdf {
-        Some(path) => std::fs::read_to_string(path).map_err(|e| SimError::Io {
+        Some(path) => std::fs::read_to_string(path).map_err(|e| ExperimentError::Io {
             path: path.clone(),
             source: e,
         })?,
@@ -157,7 +157,7 @@ pub(crate) fn step(
     sensations: &Sensations,
     fake: &FakeArm,
     record: &TrialRecord,
-) -> Result<(), SimError> {
+) -> Result<(), ExperimentError> {
     let log = &mut logger.log;
     let k = record.len().saturating_sub(1);
     let trace = record.trace();

@@ -4,16 +4,16 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use rhi_core::fe::Param;
+use rhi_experiment::ExperimentError;
 use rhi_experiment::{
     Condition, EstimatorParams, ExperimentConfig, Lab, TrialOptions, summarise, sweep, write_csv,
 };
-use rhi_sim::SimError;
 use std::sync::OnceLock;
 
 /// Short trials: 1 s settling, 2 s of stroking.
 const SHORT: &str = "[trial]\nduration_s = 3.0\nsettle_s = 1.0\n";
 
-fn config(extra: &str) -> Result<ExperimentConfig, SimError> {
+fn config(extra: &str) -> Result<ExperimentConfig, ExperimentError> {
     ExperimentConfig::from_toml_str(&format!("{SHORT}{extra}"), "calibrated", "study.toml")
 }
 
@@ -24,7 +24,7 @@ fn lab() -> &'static Lab {
 
 fn config_error(extra: &str) -> (String, String, String) {
     match config(extra) {
-        Err(SimError::Config { key, value, reason }) => (key, value, reason),
+        Err(ExperimentError::Config { key, value, reason }) => (key, value, reason),
         other => panic!("expected a configuration error, got {other:?}"),
     }
 }
@@ -204,7 +204,7 @@ fn toml_errors_point_at_the_line_of_the_key() {
     assert!(reason.contains("seedz"), "{reason}");
     // A wrong type on the first line of the file.
     match ExperimentConfig::from_toml_str("preset = 3\n", "calibrated", "study.toml") {
-        Err(SimError::Config { key, .. }) => assert!(key.contains("line 1"), "{key}"),
+        Err(ExperimentError::Config { key, .. }) => assert!(key.contains("line 1"), "{key}"),
         other => panic!("expected a configuration error, got {other:?}"),
     }
 }

@@ -10,13 +10,13 @@
 
 use rhi_core::limits::{MAX_GP_TRAINING_POINTS, MAX_TRIALS};
 use rhi_experiment::ExperimentConfig;
-use rhi_sim::SimError;
+use rhi_experiment::ExperimentError;
 use rhi_sim::world::{World, WorldConfig};
 
 /// The key, value and reason of a configuration error of `text` read as `study.toml`.
 fn rejected(text: &str) -> (String, String, String) {
     match ExperimentConfig::from_toml_str(text, "calibrated", "study.toml") {
-        Err(SimError::Config { key, value, reason }) => (key, value, reason),
+        Err(ExperimentError::Config { key, value, reason }) => (key, value, reason),
         other => panic!("{text:?}: expected a configuration error, got {other:?}"),
     }
 }
@@ -121,13 +121,13 @@ fn a_negative_physics_step_is_blamed_on_dt_s_by_the_world_too() {
     let mut config = WorldConfig::default();
     config.physics.dt_s = -0.005;
     match World::new(config) {
-        Err(SimError::Config { key, .. }) => assert_eq!(key, "physics.dt_s"),
+        Err(rhi_sim::SimError::Config { key, .. }) => assert_eq!(key, "physics.dt_s"),
         other => panic!("expected a configuration error, got {other:?}"),
     }
     // A world run whose ticks would not fit in memory is refused before it starts.
     let mut world = World::new(WorldConfig::default()).unwrap();
     match world.run(usize::MAX / 2) {
-        Err(SimError::Core(rhi_core::CoreError::TooLarge { what, .. })) => {
+        Err(rhi_sim::SimError::Core(rhi_core::CoreError::TooLarge { what, .. })) => {
             assert!(what.contains("World.run"), "{what}");
         }
         other => panic!("expected TooLarge, got {:?}", other.map(|t| t.len())),

@@ -1,6 +1,6 @@
 //! The study-file (TOML) loader and the human-data (Table I) CSV loader on arbitrary and
 //! mutated input (issue 13): they never panic or abort, every rejection is a
-//! `SimError::Config` whose key starts with the name of the input, and whatever they
+//! `ExperimentError::Config` whose key starts with the name of the input, and whatever they
 //! accept is valid and within rhi's limits.
 //!
 //! - proptest: arbitrary text; tables of known and unknown keys with values of every
@@ -17,8 +17,8 @@ mod fuzz_support;
 use proptest::prelude::*;
 use rhi_core::limits::{MAX_GP_TRAINING_POINTS, MAX_TRIALS};
 use rhi_experiment::ExperimentConfig;
+use rhi_experiment::ExperimentError;
 use rhi_experiment::human::{TABLE1_CSV, parse_table};
-use rhi_sim::SimError;
 
 const ORIGIN: &str = "study.toml";
 
@@ -31,14 +31,14 @@ fn check_study(text: &str) -> bool {
             assert!(config.learn.samples <= MAX_GP_TRAINING_POINTS);
             true
         }
-        Err(SimError::Config { key, .. }) => {
+        Err(ExperimentError::Config { key, .. }) => {
             assert!(
                 key.starts_with(&format!("{ORIGIN}: ")),
                 "the key names the file: {key:?}"
             );
             false
         }
-        Err(other) => panic!("expected SimError::Config, got {other:?}"),
+        Err(other) => panic!("expected ExperimentError::Config, got {other:?}"),
     }
 }
 
@@ -53,14 +53,14 @@ fn check_table(text: &str) -> bool {
             }
             true
         }
-        Err(SimError::Config { key, .. }) => {
+        Err(ExperimentError::Config { key, .. }) => {
             assert!(
                 key.starts_with("human.csv"),
                 "the key names the file: {key:?}"
             );
             false
         }
-        Err(other) => panic!("expected SimError::Config, got {other:?}"),
+        Err(other) => panic!("expected ExperimentError::Config, got {other:?}"),
     }
 }
 

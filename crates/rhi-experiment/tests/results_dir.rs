@@ -6,9 +6,9 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use rhi_core::fe::{Modality, VisuoTactile};
+use rhi_experiment::ExperimentError;
 use rhi_experiment::results::{JOURNAL_FILE, MANIFEST_FILE, read_manifest};
 use rhi_experiment::{Condition, EstimatorParams, ResultDir, TrialRow};
-use rhi_sim::SimError;
 use rhi_sim::experimenter::Synchrony;
 use rhi_sim::fake_arm::Side;
 use std::path::PathBuf;
@@ -58,7 +58,9 @@ fn a_second_writer_is_locked_out_until_the_first_is_done() {
     let dir = folder("lock");
     let first = ResultDir::open(&dir, "test", "h", 0, false).unwrap();
     match ResultDir::open(&dir, "test", "h", 0, false) {
-        Err(SimError::Locked { path, .. }) => assert_eq!(path, dir),
+        Err(ExperimentError::View(rhi_view::ViewError::Locked { path, .. })) => {
+            assert_eq!(path, dir)
+        }
         other => panic!("expected Locked, got {other:?}"),
     }
     first.finish().unwrap();
@@ -161,7 +163,7 @@ fn a_journal_of_another_study_is_refused_naming_the_line() {
     let other: Vec<Condition> = (5..=6).map(condition).collect();
     let mut out = ResultDir::open(&dir, "test", "h", 2, true).unwrap();
     match out.journal(&other) {
-        Err(SimError::Config { key, value, reason }) => {
+        Err(ExperimentError::Config { key, value, reason }) => {
             assert_eq!(key, "resume");
             assert!(value.ends_with("line 1"), "{value}");
             assert!(reason.contains("another study"), "{reason}");
@@ -175,7 +177,7 @@ fn resume_needs_the_same_command_and_configuration() {
     let dir = folder("resume");
     assert!(matches!(
         ResultDir::open(&dir, "test", "h", 0, true),
-        Err(SimError::Config { key, .. }) if key == "resume"
+        Err(ExperimentError::Config { key, .. }) if key == "resume"
     ));
     ResultDir::open(&dir, "test", "h", 0, false)
         .unwrap()
@@ -184,7 +186,7 @@ fn resume_needs_the_same_command_and_configuration() {
     for (command, hash) in [("other", "h"), ("test", "g")] {
         assert!(matches!(
             ResultDir::open(&dir, command, hash, 0, true),
-            Err(SimError::Config { key, .. }) if key == "resume"
+            Err(ExperimentError::Config { key, .. }) if key == "resume"
         ));
     }
     ResultDir::open(&dir, "test", "h", 0, true).unwrap();

@@ -5,9 +5,9 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use rhi_core::fe::{Modality, VisuoTactile};
+use rhi_experiment::ExperimentError;
 use rhi_experiment::human::parse_table;
 use rhi_experiment::{Condition, ExperimentConfig, Lab, TrialOptions};
-use rhi_sim::SimError;
 use rhi_sim::experimenter::Synchrony;
 use rhi_sim::fake_arm::Side;
 
@@ -36,7 +36,7 @@ fn a_trial_outside_the_distance_range_is_rejected_naming_distance_cm() {
     );
     for d in [1e6, 1e-300, 0.0, -5.0, f64::NAN, f64::INFINITY] {
         match lab.run_trial(&condition(d), &TrialOptions::default()) {
-            Err(SimError::Config { key, reason, .. }) => {
+            Err(ExperimentError::Config { key, reason, .. }) => {
                 assert_eq!(key, "distance_cm", "{d}");
                 assert!(reason.contains("[0.1, 500]"), "{reason}");
             }
@@ -71,7 +71,7 @@ fn world_keys_that_every_trial_sets_are_rejected_with_the_key_to_use() {
         ),
     ] {
         match ExperimentConfig::from_toml_str(text, "calibrated", "study.toml") {
-            Err(SimError::Config { key: k, reason, .. }) => {
+            Err(ExperimentError::Config { key: k, reason, .. }) => {
                 assert_eq!(k, format!("study.toml: {key}"));
                 assert!(reason.contains(instead), "{key}: {reason}");
             }
@@ -95,7 +95,7 @@ fn a_human_table_with_a_nan_mean_or_no_spread_is_rejected_naming_row_and_column(
     ] {
         let text = format!("{header}20,12.79,18.99,17,2.86,0.011\n{row}\n");
         match parse_table(&text, "human.csv") {
-            Err(SimError::Config { key, .. }) => {
+            Err(ExperimentError::Config { key, .. }) => {
                 assert_eq!(key, format!("human.csv: row 3, column {column}"), "{row}");
             }
             other => panic!("{row}: expected a configuration error, got {other:?}"),

@@ -75,8 +75,8 @@ pub fn run_closed_loop<'py>(
     let est = inner
         .config()
         .estimator_with(c.variant, &c.params)
-        .map_err(errors::sim)?;
-    action.validate(&est).map_err(errors::sim)?;
+        .map_err(errors::experiment)?;
+    action.validate(&est).map_err(errors::experiment)?;
     let outcome = errors::interruptible(py, "run_closed_loop", |cancel| match &mcap {
         Some(path) => inner
             .run_closed_loop_logged(&c, &action, record, path, None, cancel)

@@ -1,6 +1,7 @@
 //! Every mapping of a Rust error to a Python exception (polars' `error.rs` habit): the one
 //! hierarchy under `rhi.RhiError`, built once at import, and [`RhiErr`], the one error
-//! type of the bindings: it converts from [`CoreError`], [`SimError`] and [`PyErr`], so
+//! type of the bindings: it converts from [`CoreError`], [`SimError`], [`ViewError`],
+//! [`ExperimentError`] and [`PyErr`], so
 //! binding code uses `?` on any of them and returns [`RhiResult`].
 //!
 //! ```text
@@ -29,8 +30,10 @@ use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyDict, PyTuple, PyType};
 use rhi_core::CoreError;
+use rhi_experiment::ExperimentError;
 use rhi_sim::SimError;
 use rhi_sim::cancel::Cancel;
+use rhi_view::ViewError;
 
 /// The exception classes, created once per interpreter.
 struct Classes {
@@ -223,20 +226,38 @@ fn core_kind(e: &CoreError) -> Kind {
 /// The class of a [`SimError`].
 fn sim_kind(e: &SimError) -> Kind {
     match e {
-        SimError::Io { .. }
-        | SimError::Log { .. }
-        | SimError::Locked { .. }
-        | SimError::Commit { .. }
-        | SimError::Unfinished { .. } => Kind::Log,
+        SimError::Io { .. } => Kind::Log,
         SimError::Urdf { .. } | SimError::Config { .. } | SimError::UnknownFrame { .. } => {
             Kind::Config
         }
         SimError::Core(core) => core_kind(core),
         SimError::JointCount { .. } => Kind::Shape,
         SimError::Physics { .. } => Kind::Simulation,
+        _ => Kind::Simulation,
+    }
+}
+
+/// The class of a [`ViewError`].
+fn view_kind(e: &ViewError) -> Kind {
+    match e {
+        ViewError::Config { .. } => Kind::Config,
+        ViewError::Sim(e) => sim_kind(e),
+        // Io, Log, Locked, Commit, Unfinished, and any variant added later: a file.
+        _ => Kind::Log,
+    }
+}
+
+/// The class of an [`ExperimentError`].
+fn experiment_kind(e: &ExperimentError) -> Kind {
+    match e {
+        ExperimentError::Config { .. } => Kind::Config,
+        ExperimentError::Io { .. } => Kind::Log,
         // A failing trial of a sweep keeps the class of its cause; the message names the
         // condition.
-        SimError::Trial { source, .. } => sim_kind(source),
+        ExperimentError::Trial { source, .. } => experiment_kind(source),
+        ExperimentError::Sim(e) => sim_kind(e),
+        ExperimentError::View(e) => view_kind(e),
+        ExperimentError::Core(e) => core_kind(e),
         _ => Kind::Simulation,
     }
 }
@@ -248,8 +269,12 @@ fn sim_kind(e: &SimError) -> Kind {
 pub enum RhiErr {
     /// An error of rhi-core (the GP, the estimator, causal inference).
     Core(CoreError),
-    /// An error of rhi-sim or rhi-experiment (the world, the protocol, files).
+    /// An error of rhi-sim (the world).
     Sim(SimError),
+    /// An error of rhi-view (a log, a result file, the renderer).
+    View(ViewError),
+    /// An error of rhi-experiment (the protocol, a study file, a trial).
+    Experiment(ExperimentError),
     /// A Python exception (a conversion, a type error).
     Py(PyErr),
 }
@@ -269,6 +294,18 @@ impl From<SimError> for RhiErr {
     }
 }
 
+impl From<ViewError> for RhiErr {
+    fn from(e: ViewError) -> Self {
+        Self::View(e)
+    }
+}
+
+impl From<ExperimentError> for RhiErr {
+    fn from(e: ExperimentError) -> Self {
+        Self::Experiment(e)
+    }
+}
+
 impl From<PyErr> for RhiErr {
     fn from(e: PyErr) -> Self {
         Self::Py(e)
@@ -280,6 +317,8 @@ impl From<RhiErr> for PyErr {
         match e {
             RhiErr::Core(e) => core(e),
             RhiErr::Sim(e) => sim(e),
+            RhiErr::View(e) => error(view_kind(&e), e.to_string()),
+            RhiErr::Experiment(e) => experiment(e),
             RhiErr::Py(e) => e,
         }
     }
@@ -293,6 +332,11 @@ pub fn core(e: CoreError) -> PyErr {
 /// A [`SimError`] as a Python exception.
 pub fn sim(e: SimError) -> PyErr {
     error(sim_kind(&e), e.to_string())
+}
+
+/// An [`ExperimentError`] as a Python exception.
+pub fn experiment(e: ExperimentError) -> PyErr {
+    error(experiment_kind(&e), e.to_string())
 }
 
 /// Runs `f`, turning a Rust panic into `rhi.SimulationError` so that no panic reaches

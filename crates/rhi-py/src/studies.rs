@@ -46,7 +46,7 @@ pub fn bootstrap<'py>(
     options.validate()?;
     let data = match (human, participants) {
         (Some(_), Some(_)) => {
-            return Err(rhi_sim::SimError::Config {
+            return Err(rhi_experiment::ExperimentError::Config {
                 key: "human, participants".to_owned(),
                 value: String::new(),
                 reason: "give one of them, not both".to_owned(),

@@ -38,50 +38,6 @@ pub enum SimError {
     /// An error of the mathematics (GP, estimator).
     #[error(transparent)]
     Core(#[from] rhi_core::CoreError),
-    /// Writing or reading an MCAP log failed.
-    #[error("MCAP log {path}: {reason}")]
-    Log {
-        /// The log file.
-        path: PathBuf,
-        /// What failed.
-        reason: String,
-    },
-    /// Another writer holds the lock of a path ([`crate::files::PathLock`]).
-    #[error(
-        "{path}: another rhi process or thread is writing it (it holds the lock {lock}); \
-         wait for it to finish or write elsewhere"
-    )]
-    Locked {
-        /// The locked file or folder.
-        path: PathBuf,
-        /// The lock file.
-        lock: PathBuf,
-    },
-    /// A finished temporary could not be renamed into place ([`crate::files::AtomicFile`]);
-    /// the final path keeps its old content.
-    #[error("{path}: cannot move the finished temporary {temporary} into place: {source}")]
-    Commit {
-        /// The final path.
-        path: PathBuf,
-        /// The temporary that was written.
-        temporary: PathBuf,
-        /// The underlying error.
-        #[source]
-        source: std::io::Error,
-    },
-    /// A log was asked for whose file does not exist, but an unfinished temporary of its
-    /// writer does (the writer was killed, or is still running).
-    #[error(
-        "{path}: no such file, but its writer's unfinished temporary {temporary} exists (the \
-         writer was killed or is still writing); read that file to recover its complete \
-         messages (rhi_sim::log::read on it, or rhi.io.read_trial_log(path, recover=True))"
-    )]
-    Unfinished {
-        /// The final path asked for.
-        path: PathBuf,
-        /// The newest temporary beside it.
-        temporary: PathBuf,
-    },
     /// A robot link or joint was asked for by a name the loaded robot does not have.
     #[error("robot \"{robot}\": no {kind} named \"{name}\"")]
     UnknownFrame {
@@ -109,15 +65,6 @@ pub enum SimError {
         robot: String,
         /// What failed.
         reason: String,
-    },
-    /// A trial of a sweep failed; names its condition.
-    #[error("trial ({condition}): {source}")]
-    Trial {
-        /// The condition, in words.
-        condition: String,
-        /// What failed.
-        #[source]
-        source: Box<SimError>,
     },
     /// The work was cancelled ([`crate::cancel::Cancel`]: Ctrl-C, a `KeyboardInterrupt`)
     /// before it finished; what had finished is kept where the caller keeps it.

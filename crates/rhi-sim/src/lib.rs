@@ -1,4 +1,5 @@
-//! rhi-sim: the simulated world of rhi (SPEC.md §3, §4).
+//! rhi-sim: the simulated world of rhi (SPEC.md §3, §4), and nothing else: what is
+//! rendered, logged or written to disk of it is `rhi-view`'s.
 //!
 //! - [`robot`]: the UR5 from URDF ([`robot::urdf`] is the only module touching urdf-rs),
 //!   its kinematics and its rapier multibody.
@@ -7,13 +8,9 @@
 //! - [`experimenter`]: the brushes stroking the real and the fake arm.
 //! - [`perception`]: the touch-onset detectors, the synchrony δ and a stream's touch log.
 //! - [`fake_arm`]: the visual-only fake arm, translated on the table.
-//! - [`render`]: a software rasteriser of the head camera's view of a scene.
-//! - [`scene`]: everything visible at one time (arms, brushes, board, skin), world frame.
 //! - [`world`]: the world that steps physics and samples sensations at 20 Hz.
 //! - [`stream`]: a world simulated once over a trial and viewed through any fake arm.
 //! - [`learn`]: learning the visual forward model g_v from simulated data.
-//! - [`log`]: MCAP logging of trials, and reading logs back (truncated ones too).
-//! - [`files`]: atomic file writes and locks on paths.
 //! - [`cancel`]: the stop flag long loops poll (Ctrl-C, `KeyboardInterrupt`).
 
 pub mod camera;
@@ -21,13 +18,9 @@ pub mod cancel;
 pub mod error;
 pub mod experimenter;
 pub mod fake_arm;
-pub mod files;
 pub mod learn;
-pub mod log;
 pub mod perception;
-pub mod render;
 pub mod robot;
-pub mod scene;
 pub mod skin;
 pub mod stream;
 pub mod world;

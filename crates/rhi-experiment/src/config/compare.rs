@@ -1,10 +1,10 @@
 //! The `[compare]` table of a study file: the grid of `rhi compare` and the
 //! causal-inference observer, and the accounts it compares (see [`crate::compare`]).
 
+use crate::ExperimentError;
 use crate::config::grid::ROBOT_DISTANCES_CM;
 use rhi_core::bci::{BciConfig, CausalInference, Readout};
 use rhi_core::fe::VisuoTactile;
-use rhi_sim::SimError;
 use rhi_sim::experimenter::Synchrony;
 use rhi_sim::fake_arm::Side;
 use serde::{Deserialize, Serialize};
@@ -66,9 +66,9 @@ impl CompareConfig {
     /// Checks the lists and the observer.
     ///
     /// # Errors
-    /// [`SimError::Config`] naming the key (`compare.…`).
-    pub fn validate(&self) -> Result<(), SimError> {
-        let bad = |key: &str, value: String, reason: &str| SimError::Config {
+    /// [`ExperimentError::Config`] naming the key (`compare.…`).
+    pub fn validate(&self) -> Result<(), ExperimentError> {
+        let bad = |key: &str, value: String, reason: &str| ExperimentError::Config {
             key: format!("compare.{key}"),
             value,
             reason: reason.to_owned(),

@@ -1,8 +1,8 @@
 //! The `[grid]` table: the conditions of `rhi sweep` and `rhi replicate` (SPEC.md §4).
 
+use crate::ExperimentError;
 use crate::params::{EstimatorParams, parameter_name};
 use rhi_core::fe::{Modality, VisuoTactile};
-use rhi_sim::SimError;
 use rhi_sim::experimenter::Synchrony;
 use rhi_sim::fake_arm::Side;
 use serde::{Deserialize, Serialize};
@@ -22,12 +22,12 @@ pub const MIN_DISTANCE_CM: f64 = 0.1;
 /// [[`MIN_DISTANCE_CM`], [`MAX_DISTANCE_CM`]] cm.
 ///
 /// # Errors
-/// [`SimError::Config`] naming `key` and the value.
-pub fn check_distance_cm(key: &str, distance_cm: f64) -> Result<(), SimError> {
+/// [`ExperimentError::Config`] naming `key` and the value.
+pub fn check_distance_cm(key: &str, distance_cm: f64) -> Result<(), ExperimentError> {
     if distance_cm.is_finite() && (MIN_DISTANCE_CM..=MAX_DISTANCE_CM).contains(&distance_cm) {
         Ok(())
     } else {
-        Err(SimError::Config {
+        Err(ExperimentError::Config {
             key: key.to_owned(),
             value: distance_cm.to_string(),
             reason: format!("every distance must be in [{MIN_DISTANCE_CM}, {MAX_DISTANCE_CM}] cm"),
@@ -40,14 +40,14 @@ pub fn check_distance_cm(key: &str, distance_cm: f64) -> Result<(), SimError> {
 /// while listing them).
 ///
 /// # Errors
-/// [`SimError::Config`] naming `key` (the seeds, the usual culprit) and stating the count
+/// [`ExperimentError::Config`] naming `key` (the seeds, the usual culprit) and stating the count
 /// and the limit.
-pub fn check_trial_count(key: &str, seeds: u64, trials: u128) -> Result<(), SimError> {
+pub fn check_trial_count(key: &str, seeds: u64, trials: u128) -> Result<(), ExperimentError> {
     let limit = rhi_core::limits::MAX_TRIALS;
     if trials <= u128::from(limit) {
         return Ok(());
     }
-    Err(SimError::Config {
+    Err(ExperimentError::Config {
         key: key.to_owned(),
         value: seeds.to_string(),
         reason: format!(
@@ -78,14 +78,34 @@ pub struct Condition {
     pub params: EstimatorParams,
 }
 
+/// The condition in words, for error messages and progress bars: `distance 15 cm, medial,
+/// both, synchronous, likelihood, seed 1` and the overridden parameters.
+impl std::fmt::Display for Condition {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let params = self.params.describe();
+        write!(
+            f,
+            "distance {} cm, {}, {}, {}, {}, seed {}{}{}",
+            self.distance_cm,
+            crate::serde_name(&self.side),
+            crate::serde_name(&self.modality),
+            crate::serde_name(&self.synchrony),
+            crate::serde_name(&self.variant),
+            self.seed,
+            if params.is_empty() { "" } else { ", " },
+            params
+        )
+    }
+}
+
 impl Condition {
     /// Checks what the condition itself holds (its distance, [`check_distance_cm`]); the
     /// estimator overrides are checked against the lab's configuration when the trial's
     /// estimator is built.
     ///
     /// # Errors
-    /// [`SimError::Config`] naming `distance_cm`.
-    pub fn validate(&self) -> Result<(), SimError> {
+    /// [`ExperimentError::Config`] naming `distance_cm`.
+    pub fn validate(&self) -> Result<(), ExperimentError> {
         check_distance_cm("distance_cm", self.distance_cm)
     }
 }
@@ -148,9 +168,9 @@ impl Grid {
     /// Checks the lists.
     ///
     /// # Errors
-    /// [`SimError::Config`] naming the key.
-    pub fn validate(&self) -> Result<(), SimError> {
-        let empty = |key: &str| SimError::Config {
+    /// [`ExperimentError::Config`] naming the key.
+    pub fn validate(&self) -> Result<(), ExperimentError> {
+        let empty = |key: &str| ExperimentError::Config {
             key: format!("grid.{key}"),
             value: "[]".to_owned(),
             reason: "must not be empty".to_owned(),
@@ -171,7 +191,7 @@ impl Grid {
             return Err(empty("variants"));
         }
         if self.seeds == 0 {
-            return Err(SimError::Config {
+            return Err(ExperimentError::Config {
                 key: "grid.seeds".to_owned(),
                 value: "0".to_owned(),
                 reason: "must be at least 1".to_owned(),
@@ -186,7 +206,7 @@ impl Grid {
             let name = parameter_name(key)?;
             let at = format!("grid.params.{key}");
             if seen.contains(&name) {
-                return Err(SimError::Config {
+                return Err(ExperimentError::Config {
                     key: at,
                     value: String::new(),
                     reason: format!("parameter `{name}` is given twice"),
@@ -194,14 +214,14 @@ impl Grid {
             }
             seen.push(name);
             if values.is_empty() {
-                return Err(SimError::Config {
+                return Err(ExperimentError::Config {
                     key: at,
                     value: "[]".to_owned(),
                     reason: "must not be empty".to_owned(),
                 });
             }
             if let Some(v) = values.iter().find(|v| !v.is_finite()) {
-                return Err(SimError::Config {
+                return Err(ExperimentError::Config {
                     key: at,
                     value: v.to_string(),
                     reason: "every value must be finite".to_owned(),

@@ -12,9 +12,9 @@ pub use grid::{
 };
 pub use trial::{LocalisationConfig, Readout, TrialConfig};
 
+use crate::ExperimentError;
 use crate::params::EstimatorParams;
 use rhi_core::fe::{EstimatorConfig, VisuoTactile};
-use rhi_sim::SimError;
 use rhi_sim::learn::LearnConfig;
 use rhi_sim::world::WorldConfig;
 use serde::{Deserialize, Serialize};
@@ -69,8 +69,8 @@ impl ExperimentConfig {
     /// `trial.readout` (a file's `[trial] readout` or `--readout` still sets another).
     ///
     /// # Errors
-    /// [`SimError::Core`] with `UnknownPreset` for an unknown name.
-    pub fn with_preset(preset: &str) -> Result<Self, SimError> {
+    /// [`ExperimentError::Core`] with `UnknownPreset` for an unknown name.
+    pub fn with_preset(preset: &str) -> Result<Self, ExperimentError> {
         let mut trial = TrialConfig::default();
         if let Some(readout) = preset_readout(preset) {
             trial.readout = readout;
@@ -87,25 +87,29 @@ impl ExperimentConfig {
     ///
     /// # Errors
     /// The first invalid value, naming its key.
-    pub fn validate(&self) -> Result<(), SimError> {
+    pub fn validate(&self) -> Result<(), ExperimentError> {
         self.check_per_trial_keys()?;
         // The world's own values first, named with their `world.` key: the estimator's
         // period below is checked against the world's sensor rate.
-        self.world.validate().map_err(|e| match e {
-            SimError::Config { key, value, reason } => SimError::Config {
-                key: format!("world.{key}"),
-                value,
-                reason,
-            },
-            other => other,
-        })?;
-        self.estimator.validate().map_err(|e| SimError::Config {
-            key: "estimator".to_owned(),
-            value: String::new(),
-            reason: e.to_string(),
-        })?;
+        self.world
+            .validate()
+            .map_err(|e| match ExperimentError::from(e) {
+                ExperimentError::Config { key, value, reason } => ExperimentError::Config {
+                    key: format!("world.{key}"),
+                    value,
+                    reason,
+                },
+                other => other,
+            })?;
+        self.estimator
+            .validate()
+            .map_err(|e| ExperimentError::Config {
+                key: "estimator".to_owned(),
+                value: String::new(),
+                reason: e.to_string(),
+            })?;
         if (self.estimator.dt_s * self.world.sensor_rate_hz - 1.0).abs() > 1e-9 {
-            return Err(SimError::Config {
+            return Err(ExperimentError::Config {
                 key: "estimator.dt_s".to_owned(),
                 value: self.estimator.dt_s.to_string(),
                 reason: format!(
@@ -126,7 +130,7 @@ impl ExperimentConfig {
                     let mut p = EstimatorParams::default();
                     p.set(key, value)?;
                     self.estimator_with(variant, &p)
-                        .map_err(|e| SimError::Config {
+                        .map_err(|e| ExperimentError::Config {
                             key: format!("grid.params.{key}"),
                             value: value.to_string(),
                             reason: e.to_string(),
@@ -141,9 +145,9 @@ impl ExperimentConfig {
     /// [`rhi_core::limits::MAX_TRIAL_TICKS`].
     ///
     /// # Errors
-    /// [`SimError::Config`] naming `trial.duration_s` or `compare.stimulation_s`, stating
+    /// [`ExperimentError::Config`] naming `trial.duration_s` or `compare.stimulation_s`, stating
     /// the ticks and the limit.
-    fn check_trial_ticks(&self) -> Result<(), SimError> {
+    fn check_trial_ticks(&self) -> Result<(), ExperimentError> {
         let most = rhi_core::limits::MAX_TRIAL_TICKS;
         let rate = self.world.sensor_rate_hz;
         let longest_compare = self.compare.times().last().copied().unwrap_or(0.0);
@@ -161,7 +165,7 @@ impl ExperimentConfig {
         ] {
             let ticks = (seconds * rate).ceil();
             if ticks > most as f64 {
-                return Err(SimError::Config {
+                return Err(ExperimentError::Config {
                     key: key.to_owned(),
                     value: value.to_string(),
                     reason: format!(
@@ -180,11 +184,11 @@ impl ExperimentConfig {
     /// it is rejected with the key to use instead.
     ///
     /// # Errors
-    /// [`SimError::Config`] naming the `world.` key and the key to use.
-    fn check_per_trial_keys(&self) -> Result<(), SimError> {
+    /// [`ExperimentError::Config`] naming the `world.` key and the key to use.
+    fn check_per_trial_keys(&self) -> Result<(), ExperimentError> {
         let default = WorldConfig::default();
         let w = &self.world;
-        let set_per_trial = |key: &str, value: String, instead: &str| SimError::Config {
+        let set_per_trial = |key: &str, value: String, instead: &str| ExperimentError::Config {
             key: format!("world.{key}"),
             value,
             reason: format!("is set by every trial of an experiment; use {instead}"),
@@ -238,12 +242,12 @@ impl ExperimentConfig {
     /// and the parameter overrides `params`, validated.
     ///
     /// # Errors
-    /// [`SimError::Core`] if the overridden configuration is invalid.
+    /// [`ExperimentError::Core`] if the overridden configuration is invalid.
     pub fn estimator_with(
         &self,
         reading: VisuoTactile,
         params: &EstimatorParams,
-    ) -> Result<EstimatorConfig, SimError> {
+    ) -> Result<EstimatorConfig, ExperimentError> {
         let mut e = self.estimator_for(reading);
         params.apply(&mut e);
         e.validate()?;
@@ -282,10 +286,10 @@ impl ExperimentConfig {
     /// laid over the preset and the result is validated.
     ///
     /// # Errors
-    /// [`SimError::Io`] if the file cannot be read; [`SimError::Config`] naming the file and
+    /// [`ExperimentError::Io`] if the file cannot be read; [`ExperimentError::Config`] naming the file and
     /// the key for anything wrong in it.
-    pub fn from_toml_file(path: &Path, preset: &str) -> Result<Self, SimError> {
-        let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
+    pub fn from_toml_file(path: &Path, preset: &str) -> Result<Self, ExperimentError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ExperimentError::Io {
             path: path.to_path_buf(),
             source,
         })?;
@@ -295,9 +299,9 @@ impl ExperimentConfig {
     /// [`ExperimentConfig::from_toml_file`] on text; `origin` names it in errors.
     ///
     /// # Errors
-    /// [`SimError::Config`] naming `origin` and the key.
-    pub fn from_toml_str(text: &str, preset: &str, origin: &str) -> Result<Self, SimError> {
-        let in_file = |key: String, value: String, reason: String| SimError::Config {
+    /// [`ExperimentError::Config`] naming `origin` and the key.
+    pub fn from_toml_str(text: &str, preset: &str, origin: &str) -> Result<Self, ExperimentError> {
+        let in_file = |key: String, value: String, reason: String| ExperimentError::Config {
             key: format!("{origin}: {key}"),
             value,
             reason,
@@ -334,7 +338,7 @@ impl ExperimentConfig {
                     in_file("file".to_owned(), String::new(), e.to_string())
                 })?;
         config.validate().map_err(|e| match e {
-            SimError::Config { key, value, reason } => in_file(key, value, reason),
+            ExperimentError::Config { key, value, reason } => in_file(key, value, reason),
             other => in_file("file".to_owned(), String::new(), other.to_string()),
         })?;
         Ok(config)

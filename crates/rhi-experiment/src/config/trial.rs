@@ -1,6 +1,6 @@
 //! The `[trial]` table: the protocol of one trial (SPEC.md §4).
 
-use rhi_sim::SimError;
+use crate::ExperimentError;
 use serde::{Deserialize, Serialize};
 
 /// How a trial's drift is read (SPEC.md §4, "Read-outs").
@@ -85,9 +85,9 @@ impl TrialConfig {
     /// Checks the ranges.
     ///
     /// # Errors
-    /// [`SimError::Config`] naming the key.
-    pub fn validate(&self) -> Result<(), SimError> {
-        let bad = |key: &str, value: f64, reason: &str| SimError::Config {
+    /// [`ExperimentError::Config`] naming the key.
+    pub fn validate(&self) -> Result<(), ExperimentError> {
+        let bad = |key: &str, value: f64, reason: &str| ExperimentError::Config {
             key: format!("trial.{key}"),
             value: value.to_string(),
             reason: reason.to_owned(),

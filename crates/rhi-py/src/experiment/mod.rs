@@ -203,10 +203,7 @@ impl PyLab {
                 .config()
                 .estimator_with(c.variant, &c.params)
                 .map_err(|e| {
-                    errors::error(
-                        errors::Kind::Config,
-                        format!("condition {i} ({}): {e}", rhi_experiment::describe(&c)),
-                    )
+                    errors::error(errors::Kind::Config, format!("condition {i} ({}): {e}", c))
                 })?;
             out.push(c);
         }
@@ -260,7 +257,7 @@ impl PyLab {
                 "Lab.run_trial: live=True serves the log being written: give mcap=PATH".to_owned(),
             ));
         }
-        let live = live.then_some(rhi_sim::log::LiveOptions { port, speed });
+        let live = live.then_some(rhi_view::log::LiveOptions { port, speed });
         let lab = &self.inner;
         let outcome = errors::interruptible(py, "Lab.run_trial", |cancel| {
             let options = TrialOptions {
@@ -361,7 +358,7 @@ impl PyLab {
                 r.write_into(&mut dir)?;
                 dir.finish()?;
             }
-            Ok::<_, rhi_sim::SimError>(r)
+            Ok::<_, rhi_experiment::ExperimentError>(r)
         })?;
         Ok((
             rows_dict(py, &replication.rows)?,
@@ -441,7 +438,7 @@ impl PyLab {
                 for _ in 0..repeats {
                     std::hint::black_box(lab.run_trial(&c, &options)?);
                 }
-                Ok::<_, rhi_sim::SimError>(start.elapsed().as_secs_f64())
+                Ok::<_, rhi_experiment::ExperimentError>(start.elapsed().as_secs_f64())
             })
         })?;
         Ok(seconds / repeats as f64)

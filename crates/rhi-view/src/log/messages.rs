@@ -13,7 +13,7 @@
 use nalgebra::Point3;
 use serde::{Deserialize, Serialize};
 
-use crate::camera::{Camera, Visibility};
+use rhi_sim::camera::{Camera, Visibility};
 
 /// A message type of the trial log: a serde struct with a named JSON Schema.
 pub trait LogMessage: Serialize {

@@ -6,8 +6,8 @@ use std::path::PathBuf;
 
 use nalgebra::Point3;
 use rhi_sim::camera::{Camera, CameraConfig};
-use rhi_sim::log::views::RobotDescription;
-use rhi_sim::log::{
+use rhi_view::log::views::RobotDescription;
+use rhi_view::log::{
     Belief, Drift, ErrorUnits, FreeEnergy, HandPixel, Joints, LogCompression, LogOptions, Prior,
     SkinProximity, TouchEvent, TouchKind, TouchLikelihood, TrialLog, VisualPrediction, topics,
 };
@@ -288,7 +288,7 @@ fn bad_times_and_bad_options_are_typed_errors() {
         let err = log
             .write(topics::ESTIMATOR_FREE_ENERGY, t, &FreeEnergy { f: 0.0 })
             .unwrap_err();
-        assert!(matches!(err, rhi_sim::SimError::Log { .. }), "{err}");
+        assert!(matches!(err, rhi_view::ViewError::Log { .. }), "{err}");
     }
     log.write(topics::ESTIMATOR_FREE_ENERGY, 0.0, &FreeEnergy { f: 0.0 })
         .unwrap();
@@ -297,7 +297,7 @@ fn bad_times_and_bad_options_are_typed_errors() {
     std::fs::remove_file(&path).unwrap();
 
     let bad = |options| match TrialLog::create_with(temp_path("bad-options"), options) {
-        Err(rhi_sim::SimError::Config { key, .. }) => key,
+        Err(rhi_view::ViewError::Config { key, .. }) => key,
         other => panic!("{other:?}"),
     };
     assert_eq!(
@@ -320,6 +320,6 @@ fn bad_times_and_bad_options_are_typed_errors() {
         .join("x.mcap");
     assert!(matches!(
         TrialLog::create(&missing_dir),
-        Err(rhi_sim::SimError::Io { .. })
+        Err(rhi_view::ViewError::Io { .. })
     ));
 }

@@ -4,9 +4,9 @@
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-use rhi_sim::SimError;
-use rhi_sim::files::{PathLock, temporaries};
-use rhi_sim::log::{self, FreeEnergy, Joints, LogEnd, LogOptions, TrialLog, topics};
+use rhi_view::ViewError;
+use rhi_view::files::{PathLock, temporaries};
+use rhi_view::log::{self, FreeEnergy, Joints, LogEnd, LogOptions, TrialLog, topics};
 
 /// Set in a child process of this test binary: the log path the child writes until killed.
 const CHILD_LOG_ENV: &str = "RHI_TEST_LOG_CHILD";
@@ -107,14 +107,14 @@ fn a_second_log_on_the_same_path_fails_with_the_lock_error() {
     let mut first = TrialLog::create(&path).unwrap();
     write_step(&mut first, 0);
     match TrialLog::create(&path) {
-        Err(e @ SimError::Locked { .. }) => {
+        Err(e @ ViewError::Locked { .. }) => {
             assert!(e.to_string().contains(&path.display().to_string()), "{e}");
             assert!(
                 e.to_string().contains("another rhi process or thread"),
                 "{e}"
             );
         }
-        other => panic!("expected SimError::Locked, got {other:?}"),
+        other => panic!("expected ViewError::Locked, got {other:?}"),
     }
     // From another thread too.
     let p = path.clone();
@@ -122,7 +122,7 @@ fn a_second_log_on_the_same_path_fails_with_the_lock_error() {
         .join()
         .unwrap();
     assert!(
-        matches!(from_thread, Err(SimError::Locked { .. })),
+        matches!(from_thread, Err(ViewError::Locked { .. })),
         "{from_thread:?}"
     );
     // The refused attempts left the first log alone.
@@ -192,8 +192,8 @@ fn a_writer_killed_with_sigkill_leaves_a_recoverable_temporary_and_no_final_file
         std::slice::from_ref(&temporary)
     );
     match log::read(&path) {
-        Err(e @ SimError::Unfinished { .. }) => {
-            let SimError::Unfinished {
+        Err(e @ ViewError::Unfinished { .. }) => {
+            let ViewError::Unfinished {
                 temporary: named, ..
             } = &e
             else {
@@ -205,7 +205,7 @@ fn a_writer_killed_with_sigkill_leaves_a_recoverable_temporary_and_no_final_file
                 "{e}"
             );
         }
-        other => panic!("expected SimError::Unfinished, got {other:?}"),
+        other => panic!("expected ViewError::Unfinished, got {other:?}"),
     }
     let bytes = std::fs::read(&temporary).unwrap();
     assert_ne!(&bytes[bytes.len() - 8..], END_MAGIC);

@@ -14,9 +14,9 @@ use std::process::ExitCode;
 use nalgebra::Point3;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use rhi_sim::SimError;
 use rhi_sim::camera::{Camera, CameraConfig};
-use rhi_sim::log::{
+use rhi_view::ViewError;
+use rhi_view::log::{
     Belief, ErrorUnits, FreeEnergy, HandPixel, Joints, Prior, SkinProximity, TouchEvent, TouchKind,
     TouchLikelihood, TrialLog, VisualPrediction, topics,
 };
@@ -24,7 +24,7 @@ use rhi_sim::log::{
 const STEPS: u32 = 20;
 const DT_S: f64 = 0.05;
 
-fn write(path: &str) -> Result<(), SimError> {
+fn write(path: &str) -> Result<(), ViewError> {
     let camera = Camera::new(CameraConfig::default())?;
     let mut rng = ChaCha8Rng::seed_from_u64(4);
     let mut log = TrialLog::create(path)?;

@@ -7,10 +7,10 @@
 use nalgebra::{Isometry3, Point3, Translation3, Vector3};
 use rhi_sim::camera::Camera;
 use rhi_sim::fake_arm::{FakeArmConfig, Side};
-use rhi_sim::render::{Label, RenderOptions, Renderer};
 use rhi_sim::robot::Shape;
-use rhi_sim::scene::{BoardConfig, Part, Primitive, Scene};
 use rhi_sim::world::{World, WorldConfig};
+use rhi_view::render::{Label, RenderOptions, Renderer};
+use rhi_view::scene::{BoardConfig, Part, Primitive, Scene};
 
 fn flat() -> RenderOptions {
     RenderOptions {
@@ -42,7 +42,7 @@ fn empty(scene: &Scene) -> Scene {
 }
 
 /// The centroid of the pixel centres labelled `label`, and how many there are.
-fn centroid(frame: &rhi_sim::render::Frame, label: Label) -> ([f64; 2], usize) {
+fn centroid(frame: &rhi_view::render::Frame, label: Label) -> ([f64; 2], usize) {
     let (mut su, mut sv, mut n) = (0.0, 0.0, 0);
     for (x, y) in frame.pixels_of(label) {
         su += f64::from(x) + 0.5;
@@ -186,7 +186,7 @@ fn each_side_s_board_hides_the_real_arm_and_nothing_of_the_fake_one() {
                     .render(&scene)
             };
             let (with, without) = (render(true), render(false));
-            let at = |frame: &rhi_sim::render::Frame, p: &Point3<f64>| {
+            let at = |frame: &rhi_view::render::Frame, p: &Point3<f64>| {
                 let q = world.camera().project(p).pixel_uv;
                 frame.label_at(q[0] as u32, q[1] as u32)
             };
@@ -325,7 +325,7 @@ fn near_plane_clipping_draws_only_what_is_in_front() {
         for &(x, y) in &drawn {
             let (p, inside) = ray_hit(&r, &camera, t, f64::from(x) + 0.5, f64::from(y) + 0.5);
             assert!(
-                inside && p.z >= rhi_sim::render::NEAR_M - 1e-9,
+                inside && p.z >= rhi_view::render::NEAR_M - 1e-9,
                 "pixel ({x}, {y}) hits {p:?}"
             );
         }
@@ -334,7 +334,7 @@ fn near_plane_clipping_draws_only_what_is_in_front() {
         for y in 0..frame.height {
             for x in 0..frame.width {
                 let (p, inside) = ray_hit(&r, &camera, t, f64::from(x) + 0.5, f64::from(y) + 0.5);
-                if inside && p.z >= rhi_sim::render::NEAR_M {
+                if inside && p.z >= rhi_view::render::NEAR_M {
                     expected += 1;
                 }
             }
@@ -413,7 +413,7 @@ fn the_estimate_is_a_translucent_overlay() {
     let (world, mut scene) = world_scene(true);
     let x = world.home_x();
     scene.estimated_arm = Some(
-        rhi_sim::scene::arm_primitives(world.arm(), &world.arm().q_from_x(&x).unwrap()).unwrap(),
+        rhi_view::scene::arm_primitives(world.arm(), &world.arm().q_from_x(&x).unwrap()).unwrap(),
     );
     let options = RenderOptions {
         estimate_alpha: 0.5,

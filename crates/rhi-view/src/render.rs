@@ -6,7 +6,7 @@
 //! wholly behind it is dropped, one crossing it is cut to the part in front), projected
 //! with the pinhole of [`Camera::project`] (`u = fx·x/z + cx`, `v = fy·y/z + cy`, the image
 //! scaled by [`RenderOptions::scale`]) and rasterised at the pixel centres
-//! (`(i + ½, j + ½)`, [`crate::camera`]'s convention) with a z-buffer on 1/z, which is
+//! (`(i + ½, j + ½)`, [`rhi_sim::camera`]'s convention) with a z-buffer on 1/z, which is
 //! affine in screen space, so depth is perspective-correct. Shading is flat Lambert with
 //! a fixed light in the camera frame (two-sided: a cut-open cylinder shows its inside).
 //!
@@ -22,10 +22,10 @@
 
 use nalgebra::{Isometry3, Point3, Vector3};
 
-use crate::SimError;
-use crate::camera::Camera;
-use crate::robot::Shape;
+use crate::ViewError;
 use crate::scene::{Part, Primitive, Scene};
+use rhi_sim::camera::Camera;
+use rhi_sim::robot::Shape;
 
 /// The near clipping plane, m in front of the optical centre: nothing nearer is drawn.
 pub const NEAR_M: f64 = 0.01;
@@ -352,11 +352,11 @@ impl Renderer {
     /// `options.scale`).
     ///
     /// # Errors
-    /// [`SimError::Config`] naming `render.scale` (not finite and > 0, or an image side
+    /// [`ViewError::Config`] naming `render.scale` (not finite and > 0, or an image side
     /// of 0 or above [`MAX_SIDE_PX`]), `render.estimate_alpha` (outside [0, 1]) or
     /// `render.segments` (< 3).
-    pub fn new(camera: &Camera, options: RenderOptions) -> Result<Self, SimError> {
-        let bad = |key: &str, value: String, reason: &str| SimError::Config {
+    pub fn new(camera: &Camera, options: RenderOptions) -> Result<Self, ViewError> {
+        let bad = |key: &str, value: String, reason: &str| ViewError::Config {
             key: key.to_owned(),
             value,
             reason: reason.to_owned(),
@@ -746,6 +746,6 @@ enum MeshKind {
 ///
 /// # Errors
 /// As [`Renderer::new`].
-pub fn render(camera: &Camera, scene: &Scene, options: RenderOptions) -> Result<Frame, SimError> {
+pub fn render(camera: &Camera, scene: &Scene, options: RenderOptions) -> Result<Frame, ViewError> {
     Ok(Renderer::new(camera, options)?.render(scene))
 }

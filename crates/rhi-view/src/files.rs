@@ -8,7 +8,7 @@
 //!   temporary, never a half-written final file. [`temporaries`] lists such leftovers.
 //! - [`PathLock`] holds an exclusive lock ([`File::try_lock`]) on `.NAME.lock` beside a
 //!   file, or `.rhi.lock` inside a folder. A second writer, another thread or another
-//!   process, gets [`SimError::Locked`]. The lock is released on drop and by the operating
+//!   process, gets [`ViewError::Locked`]. The lock is released on drop and by the operating
 //!   system when the process dies, so a killed writer never leaves a stale lock.
 
 use std::ffi::OsString;
@@ -17,7 +17,7 @@ use std::io::{self, BufWriter, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use crate::SimError;
+use crate::ViewError;
 
 /// Counter of the temporaries created by this process (the `<n>` of their names).
 static TEMPORARY_COUNTER: AtomicU64 = AtomicU64::new(0);
@@ -40,9 +40,9 @@ const LOCK_ATTEMPTS: usize = 64;
 /// path untouched.
 ///
 /// ```no_run
-/// # fn main() -> Result<(), rhi_sim::SimError> {
+/// # fn main() -> Result<(), rhi_view::ViewError> {
 /// use std::io::Write;
-/// let mut file = rhi_sim::files::AtomicFile::create("results/trials.csv")?;
+/// let mut file = rhi_view::files::AtomicFile::create("results/trials.csv")?;
 /// writeln!(file, "seed,drift_cm").map_err(|e| file.io_error(e))?;
 /// file.commit()?;
 /// # Ok(()) }
@@ -60,9 +60,9 @@ impl AtomicFile {
     /// `path` until [`AtomicFile::commit`].
     ///
     /// # Errors
-    /// [`SimError::Io`] naming the temporary when it cannot be created (e.g. the folder
-    /// does not exist), or [`SimError::Io`] naming `path` when it has no file name.
-    pub fn create(path: impl AsRef<Path>) -> Result<Self, SimError> {
+    /// [`ViewError::Io`] naming the temporary when it cannot be created (e.g. the folder
+    /// does not exist), or [`ViewError::Io`] naming `path` when it has no file name.
+    pub fn create(path: impl AsRef<Path>) -> Result<Self, ViewError> {
         let path = path.as_ref().to_path_buf();
         let name = file_name(&path)?;
         let pid = std::process::id();
@@ -88,7 +88,7 @@ impl AtomicFile {
                 // A leftover of an earlier process with the same pid: take the next number.
                 Err(e) if e.kind() == io::ErrorKind::AlreadyExists => {}
                 Err(source) => {
-                    return Err(SimError::Io {
+                    return Err(ViewError::Io {
                         path: temporary,
                         source,
                     });
@@ -107,10 +107,10 @@ impl AtomicFile {
         &self.temporary
     }
 
-    /// An I/O error of this file as a [`SimError::Io`] naming its final path, for callers
+    /// An I/O error of this file as a [`ViewError::Io`] naming its final path, for callers
     /// of the [`Write`] methods.
-    pub fn io_error(&self, source: io::Error) -> SimError {
-        SimError::Io {
+    pub fn io_error(&self, source: io::Error) -> ViewError {
+        ViewError::Io {
             path: self.path.clone(),
             source,
         }
@@ -121,12 +121,12 @@ impl AtomicFile {
     /// final path.
     ///
     /// # Errors
-    /// [`SimError::Io`] naming the temporary when it cannot be flushed or synced, and
-    /// [`SimError::Commit`] when it cannot be renamed; the temporary is removed either way
+    /// [`ViewError::Io`] naming the temporary when it cannot be flushed or synced, and
+    /// [`ViewError::Commit`] when it cannot be renamed; the temporary is removed either way
     /// and the final path keeps its old content.
-    pub fn commit(mut self) -> Result<PathBuf, SimError> {
+    pub fn commit(mut self) -> Result<PathBuf, ViewError> {
         let Some(writer) = self.file.take() else {
-            return Err(SimError::Io {
+            return Err(ViewError::Io {
                 path: self.temporary.clone(),
                 source: io::Error::other("already committed"),
             });
@@ -138,15 +138,15 @@ impl AtomicFile {
         outcome.map(|()| self.path.clone())
     }
 
-    fn persist(&self, writer: BufWriter<File>) -> Result<(), SimError> {
-        let io = |source| SimError::Io {
+    fn persist(&self, writer: BufWriter<File>) -> Result<(), ViewError> {
+        let io = |source| ViewError::Io {
             path: self.temporary.clone(),
             source,
         };
         let file = writer.into_inner().map_err(|e| io(e.into_error()))?;
         file.sync_all().map_err(io)?;
         drop(file);
-        std::fs::rename(&self.temporary, &self.path).map_err(|source| SimError::Commit {
+        std::fs::rename(&self.temporary, &self.path).map_err(|source| ViewError::Commit {
             path: self.path.clone(),
             temporary: self.temporary.clone(),
             source,
@@ -200,7 +200,7 @@ impl Drop for AtomicFile {
 ///
 /// # Errors
 /// As [`AtomicFile::create`] and [`AtomicFile::commit`].
-pub fn write_atomic(path: impl AsRef<Path>, bytes: &[u8]) -> Result<(), SimError> {
+pub fn write_atomic(path: impl AsRef<Path>, bytes: &[u8]) -> Result<(), ViewError> {
     let mut file = AtomicFile::create(path)?;
     file.write_all(bytes).map_err(|e| file.io_error(e))?;
     file.commit()?;
@@ -211,9 +211,9 @@ pub fn write_atomic(path: impl AsRef<Path>, bytes: &[u8]) -> Result<(), SimError
 /// before its commit, or one still writing), newest first by modification time.
 ///
 /// # Errors
-/// [`SimError::Io`] naming the folder when it cannot be listed (a missing folder lists
+/// [`ViewError::Io`] naming the folder when it cannot be listed (a missing folder lists
 /// nothing).
-pub fn temporaries(path: impl AsRef<Path>) -> Result<Vec<PathBuf>, SimError> {
+pub fn temporaries(path: impl AsRef<Path>) -> Result<Vec<PathBuf>, ViewError> {
     let path = path.as_ref();
     let name = file_name(path)?;
     let mut prefix = OsString::from(".");
@@ -225,7 +225,7 @@ pub fn temporaries(path: impl AsRef<Path>) -> Result<Vec<PathBuf>, SimError> {
         Ok(entries) => entries,
         Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(Vec::new()),
         Err(source) => {
-            return Err(SimError::Io {
+            return Err(ViewError::Io {
                 path: folder,
                 source,
             });
@@ -233,7 +233,7 @@ pub fn temporaries(path: impl AsRef<Path>) -> Result<Vec<PathBuf>, SimError> {
     };
     let mut found = Vec::new();
     for entry in entries {
-        let entry = entry.map_err(|source| SimError::Io {
+        let entry = entry.map_err(|source| ViewError::Io {
             path: folder.clone(),
             source,
         })?;
@@ -264,9 +264,9 @@ impl PathLock {
     /// Takes the lock of `path` without waiting.
     ///
     /// # Errors
-    /// [`SimError::Locked`] when another thread or process holds it; [`SimError::Io`]
+    /// [`ViewError::Locked`] when another thread or process holds it; [`ViewError::Io`]
     /// naming the lock file when it cannot be created or locked (e.g. a missing folder).
-    pub fn acquire(path: impl AsRef<Path>) -> Result<Self, SimError> {
+    pub fn acquire(path: impl AsRef<Path>) -> Result<Self, ViewError> {
         let path = path.as_ref().to_path_buf();
         let lock_path = if path.is_dir() {
             path.join(FOLDER_LOCK_NAME)
@@ -276,7 +276,7 @@ impl PathLock {
             name.push(".lock");
             path.with_file_name(name)
         };
-        let io = |source| SimError::Io {
+        let io = |source| ViewError::Io {
             path: lock_path.clone(),
             source,
         };
@@ -294,7 +294,7 @@ impl PathLock {
             match file.try_lock() {
                 Ok(()) => {}
                 Err(TryLockError::WouldBlock) => {
-                    return Err(SimError::Locked {
+                    return Err(ViewError::Locked {
                         path: path.clone(),
                         lock: lock_path.clone(),
                     });
@@ -351,10 +351,10 @@ fn is_same_file(_file: &File, _path: &Path) -> bool {
     true
 }
 
-fn file_name(path: &Path) -> Result<OsString, SimError> {
+fn file_name(path: &Path) -> Result<OsString, ViewError> {
     path.file_name()
         .map(OsString::from)
-        .ok_or_else(|| SimError::Io {
+        .ok_or_else(|| ViewError::Io {
             path: path.to_path_buf(),
             source: io::Error::new(io::ErrorKind::InvalidInput, "not a file path"),
         })

@@ -27,7 +27,7 @@
 //!
 //! Write errors: the SDK logs a message to its sinks without returning an error (a sink's
 //! failure is reported through `tracing`), so a failed write surfaces at the next flush
-//! or at [`TrialLog::finish`], which return [`crate::SimError::Log`].
+//! or at [`TrialLog::finish`], which return [`crate::ViewError::Log`].
 //!
 //! | topic | message | content |
 //! |---|---|---|

@@ -8,8 +8,8 @@ use std::process::Child;
 use std::sync::mpsc;
 use std::time::Duration;
 
-use rhi_sim::SimError;
-use rhi_sim::files::PathLock;
+use rhi_view::ViewError;
+use rhi_view::files::PathLock;
 
 mod files_support;
 
@@ -20,10 +20,10 @@ fn folder(name: &str) -> PathBuf {
     files_support::folder("lock", name)
 }
 
-fn assert_locked(result: Result<PathLock, SimError>, path: &Path) {
+fn assert_locked(result: Result<PathLock, ViewError>, path: &Path) {
     match result {
-        Err(e @ SimError::Locked { .. }) => {
-            let SimError::Locked { path: named, lock } = &e else {
+        Err(e @ ViewError::Locked { .. }) => {
+            let ViewError::Locked { path: named, lock } = &e else {
                 unreachable!()
             };
             assert_eq!(named, path);
@@ -35,7 +35,7 @@ fn assert_locked(result: Result<PathLock, SimError>, path: &Path) {
                 "{message}"
             );
         }
-        other => panic!("expected SimError::Locked, got {other:?}"),
+        other => panic!("expected ViewError::Locked, got {other:?}"),
     }
 }
 
@@ -88,7 +88,7 @@ fn another_thread_cannot_take_a_held_lock() {
         std::thread::spawn(move || PathLock::acquire(&path).map(|_| ()))
     };
     match contender.join().unwrap() {
-        Err(SimError::Locked { path: named, .. }) => assert_eq!(named, path),
+        Err(ViewError::Locked { path: named, .. }) => assert_eq!(named, path),
         other => panic!("{other:?}"),
     }
     release_tx.send(()).unwrap();
@@ -116,7 +116,7 @@ fn child_process_holding_a_lock() {
             let _ = std::io::stdin().read_line(&mut line);
             drop(lock);
         }
-        Err(e @ SimError::Locked { .. }) => println!("REFUSED {e}"),
+        Err(e @ ViewError::Locked { .. }) => println!("REFUSED {e}"),
         Err(e) => println!("ERROR {e}"),
     }
 }

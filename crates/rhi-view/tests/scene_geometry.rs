@@ -6,8 +6,8 @@
 use nalgebra::{Point3, Vector3};
 use rhi_core::fe::{EstimatorConfig, Modality};
 use rhi_sim::robot::{FOREARM_LINK, Shape};
-use rhi_sim::scene::{BoardConfig, Part, Scene, real_arm_hidden};
 use rhi_sim::world::{World, WorldConfig};
+use rhi_view::scene::{BoardConfig, Part, Scene, real_arm_hidden};
 
 fn scene(hide: bool) -> (World, Scene) {
     let mut world = World::new(WorldConfig::default()).unwrap();
@@ -49,7 +49,7 @@ fn the_fake_arm_is_the_real_arm_translated_by_its_distance() {
     let offset = Vector3::from(d) * (world.config().fake_arm.distance_cm / 100.0);
     assert_eq!(fake.len(), scene.real_arm.len());
     // The real arm holds its pose to within the motors' error; the held pose is exact.
-    let held = rhi_sim::scene::arm_primitives(world.arm(), world.home_q()).unwrap();
+    let held = rhi_view::scene::arm_primitives(world.arm(), world.home_q()).unwrap();
     for (f, r) in fake.iter().zip(&held) {
         assert_eq!(f.name, r.name);
         let t = f.pose.translation.vector - r.pose.translation.vector;
@@ -118,5 +118,11 @@ fn a_bad_board_is_a_typed_error() {
     let e = Scene::of_tick(&world, &tick, None, true, &board).unwrap_err();
     assert!(e.to_string().contains("board.size_m"), "{e}");
     let e = Scene::of_tick(&world, &tick, Some(&[0.0]), true, &BoardConfig::default()).unwrap_err();
-    assert!(matches!(e, rhi_sim::SimError::JointCount { .. }), "{e}");
+    assert!(
+        matches!(
+            e,
+            rhi_view::ViewError::Sim(rhi_sim::SimError::JointCount { .. })
+        ),
+        "{e}"
+    );
 }

@@ -1,12 +1,12 @@
 //! Everything visible in the world at one time, in world coordinates (SPEC.md §3, "Scene").
 //!
 //! A [`Scene`] lists primitives (boxes, cylinders, capsules, spheres, as
-//! [`crate::robot::Shape`], each with a world pose) and the skin cells:
+//! [`rhi_sim::robot::Shape`], each with a world pose) and the skin cells:
 //!
 //! - the real arm at its true joints, one [`Primitive`] per URDF collision shape of every
 //!   link (the project's UR5 has one cylinder per link and no meshes);
-//! - the fake arm ([`crate::world::World::fake_arm`]) when present;
-//! - the arm at an estimated belief x̂ ([`crate::robot::Arm::q_from_x`]) when given;
+//! - the fake arm ([`rhi_sim::world::World::fake_arm`]) when present;
+//! - the arm at an estimated belief x̂ ([`rhi_sim::robot::Arm::q_from_x`]) when given;
 //! - the two brushes of the experimenter (the one stroking the real forearm and the one
 //!   seen on the fake forearm): a bristle capsule of the rapier brush's size, along the
 //!   forearm, and a handle cylinder rising from it along the skin's facing direction;
@@ -21,10 +21,10 @@
 use nalgebra::{Isometry3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
-use crate::SimError;
-use crate::robot::{Arm, FOREARM_LINK, Shape};
-use crate::world::{Tick, World};
+use crate::ViewError;
 use rhi_core::fe::{EstimatorConfig, Modality};
+use rhi_sim::robot::{Arm, FOREARM_LINK, Shape};
+use rhi_sim::world::{Tick, World};
 
 /// Default centre of the board, world frame, m: over the real forearm and hand of the
 /// default world (forearm axis at y ≈ 0.016, z ≈ 0.11 from x ≈ 0.30 to 0.69; wrist and
@@ -78,10 +78,10 @@ impl BoardConfig {
     /// The default board for a fake arm on `side`: [`BoardConfig::default`] (medial) or
     /// the one of [`LATERAL_BOARD_CENTRE_M`] and [`LATERAL_BOARD_SIZE_M`] (lateral), each
     /// covering the real arm and leaving the fake arm of the default world in sight.
-    pub fn for_side(side: crate::fake_arm::Side) -> Self {
+    pub fn for_side(side: rhi_sim::fake_arm::Side) -> Self {
         match side {
-            crate::fake_arm::Side::Medial => Self::default(),
-            crate::fake_arm::Side::Lateral => Self {
+            rhi_sim::fake_arm::Side::Medial => Self::default(),
+            rhi_sim::fake_arm::Side::Lateral => Self {
                 centre_m: LATERAL_BOARD_CENTRE_M,
                 size_m: LATERAL_BOARD_SIZE_M,
                 rpy_rad: [0.0; 3],
@@ -92,8 +92,8 @@ impl BoardConfig {
     /// The board as a primitive named `"board"`.
     ///
     /// # Errors
-    /// [`SimError::Config`] naming `board.…` for a non-finite value or a side ≤ 0.
-    pub fn primitive(&self) -> Result<Primitive, SimError> {
+    /// [`ViewError::Config`] naming `board.…` for a non-finite value or a side ≤ 0.
+    pub fn primitive(&self) -> Result<Primitive, ViewError> {
         for (key, v) in [
             ("board.centre_m", &self.centre_m),
             ("board.size_m", &self.size_m),
@@ -187,7 +187,7 @@ pub const BRUSH_HANDLE_LENGTH_M: f64 = 0.06;
 pub struct SceneInput<'a> {
     /// World time, s.
     pub time_s: f64,
-    /// The real arm's full joint configuration ([`crate::robot::Robot::dof`] values), rad.
+    /// The real arm's full joint configuration ([`rhi_sim::robot::Robot::dof`] values), rad.
     pub q_true: &'a [f64],
     /// The estimated joints x̂ (the belief), rad; `None` draws no estimated arm.
     pub x_hat: Option<&'a [f64]>,
@@ -202,11 +202,11 @@ pub struct SceneInput<'a> {
 }
 
 /// The primitives of every link of `arm` at `q`, world frame: one per collision shape,
-/// named after its link, in the order of [`crate::robot::Robot::links`].
+/// named after its link, in the order of [`rhi_sim::robot::Robot::links`].
 ///
 /// # Errors
-/// [`SimError::JointCount`] when `q` has the wrong length.
-pub fn arm_primitives(arm: &Arm, q: &[f64]) -> Result<Vec<Primitive>, SimError> {
+/// [`rhi_sim::SimError::JointCount`] when `q` has the wrong length.
+pub fn arm_primitives(arm: &Arm, q: &[f64]) -> Result<Vec<Primitive>, ViewError> {
     let poses = arm.link_poses(q)?;
     Ok(arm
         .robot()
@@ -227,14 +227,14 @@ impl Scene {
     /// The scene of `world` with explicit inputs; the board, when up, is `board`.
     ///
     /// # Errors
-    /// [`SimError::JointCount`] for a `q_true` or `x_hat` of the wrong length;
-    /// [`SimError::Config`] naming `scene.proximity` when the proximities are not one per
+    /// [`rhi_sim::SimError::JointCount`] for a `q_true` or `x_hat` of the wrong length;
+    /// [`ViewError::Config`] naming `scene.proximity` when the proximities are not one per
     /// skin cell, or naming `board.…` for a bad board.
     pub fn new(
         world: &World,
         input: &SceneInput<'_>,
         board: &BoardConfig,
-    ) -> Result<Self, SimError> {
+    ) -> Result<Self, ViewError> {
         let arm = world.arm();
         let skin = world.skin();
         if input.proximity.len() != skin.cells().len() {
@@ -314,7 +314,7 @@ impl Scene {
         x_hat: Option<&[f64]>,
         hide_real_arm: bool,
         board: &BoardConfig,
-    ) -> Result<Self, SimError> {
+    ) -> Result<Self, ViewError> {
         let truth = &tick.truth;
         Self::new(
             world,
@@ -413,8 +413,8 @@ fn brush_primitives(
     ]
 }
 
-fn config_error(key: &str, value: &impl std::fmt::Debug, reason: impl Into<String>) -> SimError {
-    SimError::Config {
+fn config_error(key: &str, value: &impl std::fmt::Debug, reason: impl Into<String>) -> ViewError {
+    ViewError::Config {
         key: key.to_owned(),
         value: format!("{value:?}"),
         reason: reason.into(),

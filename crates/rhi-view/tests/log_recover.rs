@@ -8,8 +8,8 @@
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
-use rhi_sim::SimError;
-use rhi_sim::log::{
+use rhi_view::ViewError;
+use rhi_view::log::{
     self, FreeEnergy, Joints, LogCompression, LogEnd, LogOptions, SkinProximity, TrialLog, topics,
 };
 
@@ -191,7 +191,7 @@ fn a_log_cut_anywhere_reads_back_every_message_of_its_complete_chunks() {
             std::fs::write(&cut_path, &bytes[..cut]).unwrap();
             let result = log::read(&cut_path);
             if cut < MAGIC_LEN {
-                assert!(matches!(result, Err(SimError::Log { .. })), "{result:?}");
+                assert!(matches!(result, Err(ViewError::Log { .. })), "{result:?}");
                 continue;
             }
             let contents = result.unwrap_or_else(|e| panic!("cut at {cut}: {e}"));
@@ -241,7 +241,7 @@ fn garbage_and_corruption_are_errors_naming_the_file_not_truncation() {
     for garbage in garbage {
         std::fs::write(&path, garbage).unwrap();
         match log::read(&path) {
-            Err(e @ SimError::Log { .. }) => {
+            Err(e @ ViewError::Log { .. }) => {
                 assert!(e.to_string().contains(&path.display().to_string()), "{e}");
             }
             other => panic!("{other:?}"),
@@ -255,12 +255,12 @@ fn garbage_and_corruption_are_errors_naming_the_file_not_truncation() {
     corrupt[end - 20] ^= 0xFF;
     std::fs::write(&path, &corrupt).unwrap();
     match log::read(&path) {
-        Err(e @ SimError::Log { .. }) => {
+        Err(e @ ViewError::Log { .. }) => {
             assert!(e.to_string().contains(&format!("at byte {start}")), "{e}");
         }
         other => panic!("{other:?}"),
     }
     let missing = temp_path("recover-missing");
-    assert!(matches!(log::read(&missing), Err(SimError::Io { .. })));
+    assert!(matches!(log::read(&missing), Err(ViewError::Io { .. })));
     std::fs::remove_file(&path).unwrap();
 }

@@ -2,7 +2,7 @@
 //! head camera's calibration (`/camera/calibration`), in Foxglove's published schemas
 //! ([`foxglove::schemas`]).
 //!
-//! Frames. `world` is the world (robot base) frame of [`crate::world`]. The true arm's
+//! Frames. `world` is the world (robot base) frame of [`rhi_sim::world`]. The true arm's
 //! links are frames named as in the URDF (`base_link`, `shoulder_link`, …), the
 //! estimated arm's the same names under [`ESTIMATE_PREFIX`] (`estimate/base_link`, …):
 //! `world → base_link` is the arm's base pose, and every URDF joint gives
@@ -18,11 +18,11 @@ use nalgebra::{Isometry3, Point3, Translation3};
 use serde::{Deserialize, Serialize};
 
 use super::messages::LogMessage;
-use crate::SimError;
-use crate::camera::Camera;
+use crate::ViewError;
 use crate::render::Frame;
-use crate::robot::{Arm, Shape};
 use crate::scene::{Primitive, Scene};
+use rhi_sim::camera::Camera;
+use rhi_sim::robot::{Arm, Shape};
 
 /// The world frame's id.
 pub const WORLD_FRAME: &str = "world";
@@ -269,14 +269,14 @@ pub fn raw_image(frame: Frame, time_s: f64) -> RawImage {
 /// `<prefix><parent> → <prefix><child>` per URDF joint, appended to `out`.
 ///
 /// # Errors
-/// [`SimError::JointCount`] when `q` has the wrong length.
+/// [`rhi_sim::SimError::JointCount`] when `q` has the wrong length.
 pub fn arm_transforms(
     arm: &Arm,
     q: &[f64],
     prefix: &str,
     time_s: f64,
     out: &mut Vec<FrameTransform>,
-) -> Result<(), SimError> {
+) -> Result<(), ViewError> {
     let poses = arm.link_poses(q)?;
     let robot = arm.robot();
     let links = robot.links();
@@ -303,14 +303,14 @@ pub fn arm_transforms(
 /// `q_estimate` (under [`ESTIMATE_PREFIX`]) and the camera.
 ///
 /// # Errors
-/// [`SimError::JointCount`] when a joint vector has the wrong length.
+/// [`rhi_sim::SimError::JointCount`] when a joint vector has the wrong length.
 pub fn frame_transforms(
     arm: &Arm,
     camera: &Camera,
     q_true: &[f64],
     q_estimate: &[f64],
     time_s: f64,
-) -> Result<FrameTransforms, SimError> {
+) -> Result<FrameTransforms, ViewError> {
     let mut transforms = Vec::with_capacity(2 * (arm.robot().joints().len() + 1) + 1);
     arm_transforms(arm, q_true, "", time_s, &mut transforms)?;
     arm_transforms(arm, q_estimate, ESTIMATE_PREFIX, time_s, &mut transforms)?;
@@ -325,7 +325,7 @@ pub fn frame_transforms(
 
 /// The head camera's calibration in the ROS/Foxglove convention (frame [`CAMERA_FRAME`]):
 /// no distortion (`plumb_bob`, d = 0), K = [fx 0 cx′; 0 fy cy′; 0 0 1], R = I,
-/// P = [K | 0]. The principal point is shifted by −½ px: [`crate::camera`] puts (0, 0)
+/// P = [K | 0]. The principal point is shifted by −½ px: [`rhi_sim::camera`] puts (0, 0)
 /// at the top-left pixel's corner, ROS at its centre.
 pub fn camera_calibration(camera: &Camera, time_s: f64) -> CameraCalibration {
     let [fx, fy] = camera.focal_px();
@@ -384,10 +384,9 @@ mod tests {
     /// every link's visuals are its collisions, same origin and geometry.
     #[test]
     fn the_ur5_with_visuals_parses_and_matches_its_collisions() {
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/ur5.urdf");
-        let text = std::fs::read_to_string(path).unwrap();
-        let robot = urdf_rs::read_from_string(&urdf_with_visuals(&text)).unwrap();
-        let original = urdf_rs::read_from_string(&text).unwrap();
+        let text = rhi_sim::robot::UR5_URDF;
+        let robot = urdf_rs::read_from_string(&urdf_with_visuals(text)).unwrap();
+        let original = urdf_rs::read_from_string(text).unwrap();
         assert_eq!(robot.links.len(), original.links.len());
         let mut visuals = 0;
         for link in &robot.links {

@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use super::messages::LogMessage;
 use super::topics::Topic;
-use crate::SimError;
+use crate::ViewError;
 use crate::files::{AtomicFile, PathLock};
 
 /// Message encoding of every channel (MCAP well-known encoding).
@@ -93,7 +93,7 @@ impl Default for LiveOptions {
 /// `.NAME.tmp-<pid>-<n>` ([`AtomicFile`]), renamed into place when it is finished, and
 /// the path is locked for the log's lifetime ([`PathLock`], lock file `.NAME.lock`): a
 /// second `TrialLog` on the same path, in another thread or process, fails with
-/// [`SimError::Locked`]. So the final path is never a half-written file, and an existing
+/// [`ViewError::Locked`]. So the final path is never a half-written file, and an existing
 /// file there is replaced only by a finished log.
 ///
 /// Crash safety: dropping a `TrialLog` without [`TrialLog::finish`] (an error returned
@@ -105,8 +105,8 @@ impl Default for LiveOptions {
 /// back ([`crate::files::temporaries`] finds the temporary).
 ///
 /// ```no_run
-/// # fn main() -> Result<(), rhi_sim::SimError> {
-/// use rhi_sim::log::{topics, Joints, TrialLog};
+/// # fn main() -> Result<(), rhi_view::ViewError> {
+/// use rhi_view::log::{topics, Joints, TrialLog};
 /// let mut log = TrialLog::create("trial.mcap")?;
 /// log.write(topics::JOINTS_TRUE, 0.05, &Joints { angles_rad: vec![0.1, -1.2, 1.5] })?;
 /// let path = log.finish()?;
@@ -195,29 +195,29 @@ impl TrialLog {
     /// the temporary; a file at `path` is replaced when the log is finished.
     ///
     /// # Errors
-    /// [`SimError::Locked`] when another `TrialLog` (thread or process) writes `path`,
-    /// [`SimError::Io`] when the lock or temporary file cannot be created (e.g. a missing
-    /// folder), [`SimError::Log`] when the MCAP header cannot be written.
-    pub fn create(path: impl AsRef<Path>) -> Result<Self, SimError> {
+    /// [`ViewError::Locked`] when another `TrialLog` (thread or process) writes `path`,
+    /// [`ViewError::Io`] when the lock or temporary file cannot be created (e.g. a missing
+    /// folder), [`ViewError::Log`] when the MCAP header cannot be written.
+    pub fn create(path: impl AsRef<Path>) -> Result<Self, ViewError> {
         Self::create_with(path, LogOptions::default())
     }
 
     /// Starts the log of `path` with the given options.
     ///
     /// # Errors
-    /// As [`TrialLog::create`], and [`SimError::Config`] for a zero chunk size or a
+    /// As [`TrialLog::create`], and [`ViewError::Config`] for a zero chunk size or a
     /// negative or NaN flush interval.
-    pub fn create_with(path: impl AsRef<Path>, options: LogOptions) -> Result<Self, SimError> {
+    pub fn create_with(path: impl AsRef<Path>, options: LogOptions) -> Result<Self, ViewError> {
         let path = path.as_ref().to_path_buf();
         if options.chunk_size_bytes == 0 {
-            return Err(SimError::Config {
+            return Err(ViewError::Config {
                 key: "log.chunk_size_bytes".into(),
                 value: "0".into(),
                 reason: "must be > 0".into(),
             });
         }
         if options.flush_interval_s.is_nan() || options.flush_interval_s < 0.0 {
-            return Err(SimError::Config {
+            return Err(ViewError::Config {
                 key: "log.flush_interval_s".into(),
                 value: options.flush_interval_s.to_string(),
                 reason: "must be ≥ 0 (inf = never)".into(),
@@ -226,7 +226,7 @@ impl TrialLog {
         if let Some(live) = &options.live
             && !(live.speed.is_finite() && live.speed > 0.0)
         {
-            return Err(SimError::Config {
+            return Err(ViewError::Config {
                 key: "log.live.speed".into(),
                 value: live.speed.to_string(),
                 reason: "must be finite and > 0".into(),
@@ -319,14 +319,14 @@ impl TrialLog {
     /// channel are registered on its first message.
     ///
     /// # Errors
-    /// [`SimError::Log`] when `time_s` is negative or not finite, the message cannot be
+    /// [`ViewError::Log`] when `time_s` is negative or not finite, the message cannot be
     /// serialised, or the file cannot be written.
     pub fn write<M: LogMessage>(
         &mut self,
         topic: Topic<M>,
         time_s: f64,
         message: &M,
-    ) -> Result<(), SimError> {
+    ) -> Result<(), ViewError> {
         let info = topic.info();
         let mut buffer = std::mem::take(&mut self.buffer);
         buffer.clear();
@@ -359,7 +359,7 @@ impl TrialLog {
         topic: Topic<T>,
         time_s: f64,
         message: &T,
-    ) -> Result<(), SimError> {
+    ) -> Result<(), ViewError> {
         let topic = topic.name();
         let mut buffer = std::mem::take(&mut self.buffer);
         buffer.clear();
@@ -383,7 +383,7 @@ impl TrialLog {
         time_s: f64,
         data: &[u8],
         describe: impl FnOnce() -> (Option<Schema>, String),
-    ) -> Result<(), SimError> {
+    ) -> Result<(), ViewError> {
         let log_time = time_to_ns(time_s)
             .ok_or_else(|| log_error(&self.path, format!("{topic}: bad time {time_s} s")))?;
         if self.writer.is_none() {
@@ -424,12 +424,12 @@ impl TrialLog {
     /// strings), readable with `iter_metadata` in Python.
     ///
     /// # Errors
-    /// [`SimError::Log`] when the file cannot be written.
+    /// [`ViewError::Log`] when the file cannot be written.
     pub fn write_metadata(
         &mut self,
         name: &str,
         entries: BTreeMap<String, String>,
-    ) -> Result<(), SimError> {
+    ) -> Result<(), ViewError> {
         self.writer_ref()?
             .write_metadata(name, entries)
             .map_err(|e| log_error(&self.path, format!("metadata {name}: {e}")))
@@ -438,8 +438,8 @@ impl TrialLog {
     /// Closes the open chunk and flushes the temporary to the operating system.
     ///
     /// # Errors
-    /// [`SimError::Log`] when the file cannot be written.
-    pub fn flush(&mut self) -> Result<(), SimError> {
+    /// [`ViewError::Log`] when the file cannot be written.
+    pub fn flush(&mut self) -> Result<(), ViewError> {
         self.writer_ref()?
             .flush()
             .map_err(|e| log_error(&self.path, format!("cannot flush: {e}")))
@@ -449,15 +449,15 @@ impl TrialLog {
     /// final path and returns that path.
     ///
     /// # Errors
-    /// [`SimError::Log`] when the summary cannot be written, [`SimError::Io`] when the
-    /// file cannot be flushed, [`SimError::Commit`] when it cannot be renamed. On an error
+    /// [`ViewError::Log`] when the summary cannot be written, [`ViewError::Io`] when the
+    /// file cannot be flushed, [`ViewError::Commit`] when it cannot be renamed. On an error
     /// the temporary is removed and the final path keeps its old content.
-    pub fn finish(mut self) -> Result<PathBuf, SimError> {
+    pub fn finish(mut self) -> Result<PathBuf, ViewError> {
         self.close()?;
         Ok(std::mem::take(&mut self.path))
     }
 
-    fn close(&mut self) -> Result<(), SimError> {
+    fn close(&mut self) -> Result<(), ViewError> {
         if let Some(server) = self.live.as_mut().and_then(|l| l.server.take()) {
             // Graceful: every client is told the server stops, then its tasks end.
             server.stop().wait_blocking();
@@ -472,7 +472,7 @@ impl TrialLog {
         Ok(())
     }
 
-    fn writer_ref(&self) -> Result<&McapWriterHandle<AtomicFile>, SimError> {
+    fn writer_ref(&self) -> Result<&McapWriterHandle<AtomicFile>, ViewError> {
         match self.writer.as_ref() {
             Some(writer) => Ok(writer),
             None => Err(log_error(&self.path, "the log is already finished")),
@@ -510,8 +510,8 @@ fn time_to_ns(time_s: f64) -> Option<u64> {
     (ns.is_finite() && (0.0..1.8e19).contains(&ns)).then_some(ns as u64)
 }
 
-fn log_error(path: &Path, reason: impl Into<String>) -> SimError {
-    SimError::Log {
+fn log_error(path: &Path, reason: impl Into<String>) -> ViewError {
+    ViewError::Log {
         path: path.to_path_buf(),
         reason: reason.into(),
     }

@@ -19,7 +19,7 @@ use mcap::read::{ChannelAccumulator, ChunkReader};
 use mcap::records::Record;
 use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 
-use crate::SimError;
+use crate::ViewError;
 use crate::files;
 
 /// One message of a log.
@@ -94,29 +94,29 @@ impl LogContents {
 /// the file is finished or was cut short (see the [module](self) documentation).
 ///
 /// # Errors
-/// [`SimError::Unfinished`] when `path` does not exist but a writer's temporary of it
-/// does (read that temporary to recover it); [`SimError::Io`] when the file cannot be
-/// read; [`SimError::Log`] naming the byte offset when it is not an MCAP file or is
+/// [`ViewError::Unfinished`] when `path` does not exist but a writer's temporary of it
+/// does (read that temporary to recover it); [`ViewError::Io`] when the file cannot be
+/// read; [`ViewError::Log`] naming the byte offset when it is not an MCAP file or is
 /// corrupt other than by truncation (bad magic, bad CRC, a record that does not parse,
 /// a message on a `json` channel that is not JSON, or one naming an unknown channel).
-pub fn read(path: impl AsRef<Path>) -> Result<LogContents, SimError> {
+pub fn read(path: impl AsRef<Path>) -> Result<LogContents, ViewError> {
     let path = path.as_ref();
     let bytes = match std::fs::read(path) {
         Ok(bytes) => bytes,
         Err(source) if source.kind() == std::io::ErrorKind::NotFound => {
             if let Some(temporary) = files::temporaries(path)?.into_iter().next() {
-                return Err(SimError::Unfinished {
+                return Err(ViewError::Unfinished {
                     path: path.to_path_buf(),
                     temporary,
                 });
             }
-            return Err(SimError::Io {
+            return Err(ViewError::Io {
                 path: path.to_path_buf(),
                 source,
             });
         }
         Err(source) => {
-            return Err(SimError::Io {
+            return Err(ViewError::Io {
                 path: path.to_path_buf(),
                 source,
             });
@@ -149,14 +149,14 @@ impl<'p> Scan<'p> {
         }
     }
 
-    fn error(&self, offset: usize, reason: impl std::fmt::Display) -> SimError {
-        SimError::Log {
+    fn error(&self, offset: usize, reason: impl std::fmt::Display) -> ViewError {
+        ViewError::Log {
             path: self.path.to_path_buf(),
             reason: format!("at byte {offset}: {reason}"),
         }
     }
 
-    fn run(mut self, bytes: &[u8]) -> Result<LogContents, SimError> {
+    fn run(mut self, bytes: &[u8]) -> Result<LogContents, ViewError> {
         let mut reader = LinearReader::new_with_options(
             LinearReaderOptions::default()
                 .with_emit_chunks(true)
@@ -223,7 +223,7 @@ impl<'p> Scan<'p> {
     }
 
     /// Takes one record of the file (at byte `offset`); a chunk is read whole.
-    fn record(&mut self, record: Record<'_>, offset: usize) -> Result<(), SimError> {
+    fn record(&mut self, record: Record<'_>, offset: usize) -> Result<(), ViewError> {
         match record {
             Record::Chunk { header, data } => {
                 if self.in_summary {

@@ -3,8 +3,8 @@
 
 use std::path::{Path, PathBuf};
 
-use rhi_sim::SimError;
-use rhi_sim::log::{FreeEnergy, Joints, LogOptions, TrialLog, topics};
+use rhi_view::ViewError;
+use rhi_view::log::{FreeEnergy, Joints, LogOptions, TrialLog, topics};
 
 fn temp_path(name: &str) -> PathBuf {
     std::env::temp_dir().join(format!("rhi-sim-{}-{name}.mcap", std::process::id()))
@@ -31,7 +31,7 @@ fn read_all(bytes: &[u8], ignore_end_magic: bool) -> Vec<(String, u64, serde_jso
 }
 
 /// A trial that logs two topics at 20 Hz and fails with an injected error at step 25.
-fn failing_trial(path: &Path) -> Result<(), SimError> {
+fn failing_trial(path: &Path) -> Result<(), ViewError> {
     let mut log = TrialLog::create(path)?;
     for k in 0..100u32 {
         let t = f64::from(k) * 0.05;
@@ -44,7 +44,7 @@ fn failing_trial(path: &Path) -> Result<(), SimError> {
         )?;
         if k == 25 {
             // The injected failure: the world returns an error between two topics.
-            return Err(SimError::Config {
+            return Err(ViewError::Config {
                 key: "world.injected".into(),
                 value: format!("step {k}"),
                 reason: "injected failure".into(),
@@ -60,7 +60,7 @@ fn failing_trial(path: &Path) -> Result<(), SimError> {
 fn a_trial_aborted_by_an_error_leaves_a_finished_file_with_every_message_before_it() {
     let path = temp_path("abort-error");
     let err = failing_trial(&path).unwrap_err();
-    assert!(matches!(err, SimError::Config { .. }), "{err}");
+    assert!(matches!(err, ViewError::Config { .. }), "{err}");
 
     let bytes = std::fs::read(&path).unwrap();
     // Finished: it ends with the magic and has a summary with statistics.

@@ -7,8 +7,8 @@ use std::collections::BTreeSet;
 use serde_json::Value;
 
 use rhi_sim::camera::Visibility;
-use rhi_sim::log::views::RobotDescription;
-use rhi_sim::log::{
+use rhi_view::log::views::RobotDescription;
+use rhi_view::log::{
     ActionCommand, Belief, Drift, EndEffectorPath, ErrorUnits, FreeEnergy, HandPixel, JointTorques,
     Joints, LogMessage, Prior, SkinProximity, TouchEvent, TouchKind, TouchLikelihood,
     VisualPrediction, topics,

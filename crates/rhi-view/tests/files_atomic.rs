@@ -4,8 +4,8 @@
 use std::io::Write;
 use std::path::PathBuf;
 
-use rhi_sim::SimError;
-use rhi_sim::files::{AtomicFile, temporaries, write_atomic};
+use rhi_view::ViewError;
+use rhi_view::files::{AtomicFile, temporaries, write_atomic};
 
 mod files_support;
 
@@ -116,7 +116,7 @@ fn a_missing_folder_is_an_io_error_naming_the_file() {
         .join("rhi-files-no-such-folder")
         .join("x.csv");
     match write_atomic(&path, b"1") {
-        Err(SimError::Io { path: named, .. }) => {
+        Err(ViewError::Io { path: named, .. }) => {
             assert_eq!(named.parent(), path.parent());
             assert!(named.to_string_lossy().contains(".x.csv.tmp-"), "{named:?}");
         }

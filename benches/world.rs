@@ -134,10 +134,19 @@ fn bench_world(c: &mut Criterion) {
 /// (the video's frames), next to one world tick for scale.
 fn bench_render(c: &mut Criterion) {
     let mut world = stroking_world();
+    let view = rhi::sim::stream::FakeArmView::new(&world, &world.config().fake_arm).unwrap();
     let tick = world.tick().unwrap();
     let mut x = world.home_x();
     x[0] += 0.05;
-    let scene = Scene::of_tick(&world, &tick, Some(&x), true, &BoardConfig::default()).unwrap();
+    let scene = Scene::of_tick(
+        &world,
+        &tick,
+        &view,
+        Some(&x),
+        true,
+        &BoardConfig::default(),
+    )
+    .unwrap();
     let mut full = Renderer::new(world.camera(), RenderOptions::default()).unwrap();
     let mut half = Renderer::new(
         world.camera(),
@@ -157,7 +166,15 @@ fn bench_render(c: &mut Criterion) {
     group.bench_function("scene build (Scene::of_tick)", |b| {
         b.iter(|| {
             black_box(
-                Scene::of_tick(&world, &tick, Some(&x), true, &BoardConfig::default()).unwrap(),
+                Scene::of_tick(
+                    &world,
+                    &tick,
+                    &view,
+                    Some(&x),
+                    true,
+                    &BoardConfig::default(),
+                )
+                .unwrap(),
             )
         })
     });

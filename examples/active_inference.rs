@@ -6,8 +6,9 @@
 //! `cargo run --release --example active_inference`
 
 use rhi::core::fe::{Modality, VisuoTactile};
-use rhi::experiment::action::{ActionRow, ActionTrialConfig};
-use rhi::experiment::{Cancel, Condition, ExperimentConfig, Lab};
+use rhi::experiment::{
+    ActionRow, ActionTrialConfig, Condition, ExperimentConfig, Lab, TrialOptions,
+};
 use rhi::sim::experimenter::Synchrony;
 use rhi::sim::fake_arm::Side;
 
@@ -28,7 +29,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let closed = |c: &Condition,
                   action: &ActionTrialConfig|
      -> Result<ActionRow, Box<dyn std::error::Error>> {
-        Ok(lab.run_closed_loop(c, action, &Cancel::never())?)
+        Ok(lab
+            .run_closed_loop(c, action, &TrialOptions::default())?
+            .row)
     };
     let timed = |action: &ActionTrialConfig| -> Result<f64, Box<dyn std::error::Error>> {
         let start = std::time::Instant::now();

@@ -5,7 +5,7 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::print_stdout)]
 
-use rhi::experiment::action::{ActionStep, ActionTrialConfig, ReachOptions};
+use rhi::experiment::{ActionStep, ActionTrialConfig, ReachOptions};
 use rhi::experiment::{Cancel, ExperimentConfig, Lab};
 use rhi::sim::experimenter::Synchrony;
 

@@ -7,7 +7,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use rhi::core::fe::{Modality, VisuoTactile};
-use rhi::experiment::action::{ActionRow, ActionTrialConfig};
+use rhi::experiment::{ActionRow, ActionTrialConfig};
 use rhi::experiment::{Cancel, Condition, ExperimentConfig, Lab, TrialOptions};
 use rhi::sim::experimenter::Synchrony;
 use rhi::sim::fake_arm::Side;
@@ -31,7 +31,10 @@ fn condition(distance_cm: f64, synchrony: Synchrony, modality: Modality, seed: u
 }
 
 fn closed(c: &Condition, action: &ActionTrialConfig) -> ActionRow {
-    lab().run_closed_loop(c, action, &Cancel::never()).unwrap()
+    lab()
+        .run_closed_loop(c, action, &TrialOptions::default())
+        .map(|o| o.row)
+        .unwrap()
 }
 
 #[test]
@@ -42,7 +45,10 @@ fn action_off_gives_every_row_of_the_replication_unchanged() {
     let off = ActionTrialConfig::default();
     for c in &conditions {
         let old = lab.run_trial(c, &TrialOptions::default()).unwrap().row;
-        let new = lab.run_closed_loop(c, &off, &Cancel::never()).unwrap();
+        let new = lab
+            .run_closed_loop(c, &off, &TrialOptions::default())
+            .map(|o| o.row)
+            .unwrap();
         // Debug prints every f64 exactly (NaN included, which == would not compare).
         assert_eq!(format!("{old:?}"), format!("{:?}", new.row), "{c:?}");
         assert_eq!(new.true_displacement_cm, 0.0);
@@ -180,7 +186,7 @@ fn synchronous_stroking_moves_and_pushes_the_true_arm_toward_the_fake_one() {
 /// (3 × 3) and one with a redundant joint (3 × 4) comes back.
 #[test]
 fn the_end_effector_force_inverts_the_jacobian_transpose() {
-    use rhi::experiment::action::end_effector_force;
+    use rhi::experiment::end_effector_force;
     let force = [1.5, -0.7, 2.25];
     for n in [3usize, 4] {
         let jac: Vec<f64> = (0..3 * n)
@@ -263,7 +269,7 @@ fn the_action_table_of_a_study_file() {
 #[test]
 #[should_panic(expected = "reaching invariant not met")]
 fn reaching_a_visual_goal_from_a_wrong_belief() {
-    use rhi::experiment::action::ReachOptions;
+    use rhi::experiment::ReachOptions;
     let action = ActionTrialConfig::default();
     for seed in 0..3 {
         let options = ReachOptions {
@@ -298,7 +304,7 @@ fn reaching_a_visual_goal_from_a_wrong_belief() {
 /// is the forward kinematics of the recorded belief.
 #[test]
 fn the_reaching_record_is_consistent_with_the_kinematics_and_the_camera() {
-    use rhi::experiment::action::ReachOptions;
+    use rhi::experiment::ReachOptions;
     let options = ReachOptions {
         duration_s: 1.0,
         record: true,
@@ -379,7 +385,10 @@ fn the_goal_keys_of_the_action_table() {
     assert_eq!(ok.action.goal_px, Some([300.0, 200.0]));
     // A goal is for reaching: the rubber-hand closed loop refuses it, naming the key.
     let c = condition(15.0, Synchrony::Synchronous, Modality::Both, 0);
-    match lab().run_closed_loop(&c, &ok.action, &Cancel::never()) {
+    match lab()
+        .run_closed_loop(&c, &ok.action, &TrialOptions::default())
+        .map(|o| o.row)
+    {
         Err(rhi::experiment::ExperimentError::Config { key, .. }) => {
             assert_eq!(key, "action.goal_px")
         }
@@ -396,10 +405,18 @@ fn the_closed_loop_record_changes_nothing_and_holds_the_torques() {
     for clamped in [false, true] {
         let action = ActionTrialConfig::on(clamped);
         let plain = lab()
-            .run_closed_loop(&c, &action, &Cancel::never())
+            .run_closed_loop(&c, &action, &TrialOptions::default())
+            .map(|o| o.row)
             .unwrap();
         let recorded = lab()
-            .run_closed_loop_with(&c, &action, true, &Cancel::never())
+            .run_closed_loop(
+                &c,
+                &action,
+                &TrialOptions {
+                    record: true,
+                    ..TrialOptions::default()
+                },
+            )
             .unwrap();
         assert_eq!(format!("{plain:?}"), format!("{:?}", recorded.row));
         let record = recorded.record.unwrap();
@@ -427,8 +444,8 @@ fn the_closed_loop_record_changes_nothing_and_holds_the_torques() {
 /// columns, value for value, followed by the action's.
 #[test]
 fn the_closed_loop_sweep_extends_the_trial_table() {
-    use rhi::experiment::action::sweep_closed_loop;
     use rhi::experiment::output::csv_bytes;
+    use rhi::experiment::sweep_closed_loop;
     let conditions = [
         condition(15.0, Synchrony::Synchronous, Modality::Both, 0),
         condition(40.0, Synchrony::Asynchronous, Modality::Both, 1),
@@ -476,16 +493,25 @@ fn the_closed_loop_log_holds_the_action_path_and_force() {
     let dir = std::env::temp_dir().join(format!("rhi-action-log-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let c = condition(15.0, Synchrony::Synchronous, Modality::Both, 1);
-    let world = rhi::sim::world::World::new(lab().world_config(&c)).unwrap();
-    let arm = world.arm().clone();
-    let direction = world.fake_arm().direction();
+    let live = lab().live_world(&c).unwrap();
+    let arm = live.world().arm().clone();
+    let direction = live.view().arm().direction();
     let limits: Vec<f64> = arm.robot().chain_joints().map(|j| j.velocity).collect();
     for clamped in [false, true] {
         let action = ActionTrialConfig::on(clamped);
         let path = dir.join(format!("clamped-{clamped}.mcap"));
-        let (outcome, written) = lab()
-            .run_closed_loop_logged(&c, &action, false, &path, Some(0.0), &Cancel::never())
+        let outcome = lab()
+            .run_closed_loop(
+                &c,
+                &action,
+                &TrialOptions {
+                    mcap: Some(path.clone()),
+                    image_rate_hz: Some(0.0),
+                    ..TrialOptions::default()
+                },
+            )
             .unwrap();
+        let written = outcome.log.clone().unwrap();
         assert_eq!(written, path);
         // ActionRow's equality takes a NaN (the free arm's force) as equal to a NaN.
         assert_eq!(outcome.row, closed(&c, &action), "clamped {clamped}");

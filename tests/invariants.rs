@@ -16,7 +16,7 @@ use rhi::core::gp::GaussianProcess;
 use rhi::experiment::{Condition, ExperimentConfig, Lab, TrialOptions, TrialRow, sweep};
 use rhi::sim::experimenter::Synchrony;
 use rhi::sim::fake_arm::Side;
-use rhi::sim::world::World;
+
 use std::sync::OnceLock;
 
 const SEEDS: u64 = 5;
@@ -72,8 +72,11 @@ fn mean_drift(distance_cm: f64, m: Modality, s: Synchrony, v: VisuoTactile) -> f
 /// o_v of the fake arm of a condition, without pixel noise: its end-effector projected by
 /// the world's camera, normalised image units.
 fn seen_touch(c: &Condition) -> [f64; 2] {
-    let world = World::new(lab().world_config(c)).unwrap();
-    let p = world.camera().project(world.fake_arm().end_effector());
+    let world = lab().live_world(c).unwrap();
+    let p = world
+        .world()
+        .camera()
+        .project(world.view().arm().end_effector());
     assert!(p.visible.is_visible(), "{c:?}: the fake hand is not seen");
     p.normalised
 }
@@ -181,8 +184,8 @@ fn rest_drift(v: VisuoTactile, distance_cm: f64, delta_s: f64) -> f64 {
     let c = condition(distance_cm, Modality::Both, Synchrony::Synchronous, v, 1);
     let mut config = lab().config().estimator_with(v, &c.params).unwrap();
     config.modality = Modality::Both;
-    let world = World::new(lab().world_config(&c)).unwrap();
-    let s_p = world.home_x();
+    let world = lab().live_world(&c).unwrap();
+    let s_p = world.world().home_x();
     let o_v = seen_touch(&c);
     let want = rest_point(&config, &s_p, o_v, delta_s);
     let got = constant_stimulation_end(&config, &s_p, o_v, delta_s, 200.0);
@@ -402,15 +405,15 @@ fn trial_drift_is_the_displacement_of_the_hand_toward_the_fake_arm() {
             };
             let outcome = lab().run_trial(&c, &TrialOptions::default()).unwrap();
             let (belief, truth) = (&outcome.belief_rad, &outcome.x_true_rad);
-            let world = World::new(lab().world_config(&c)).unwrap();
+            let world = lab().live_world(&c).unwrap();
             assert_eq!(
                 outcome.row.drift_cm,
                 world.drift_cm(belief, truth).unwrap(),
                 "{v:?} {side:?}: the trial's drift is the world's"
             );
-            let arm = world.arm();
-            let real = arm.end_effector_x(&world.home_x()).unwrap();
-            let fake = world.fake_arm().end_effector_m();
+            let arm = world.world().arm();
+            let real = arm.end_effector_x(&world.world().home_x()).unwrap();
+            let fake = world.view().arm().end_effector_m();
             let toward = [fake[0] - real.x, fake[1] - real.y];
             let apart_cm = 100.0 * toward[0].hypot(toward[1]);
             assert!(

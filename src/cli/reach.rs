@@ -2,7 +2,7 @@
 
 use super::common::{CliError, new_lab, spinner};
 use rhi::experiment::ExperimentConfig;
-use rhi::experiment::action::{ReachGoal, ReachOptions};
+use rhi::experiment::{ReachGoal, ReachOptions};
 use std::path::Path;
 
 /// The goal and length given on the command line.
@@ -97,7 +97,7 @@ struct ReachOutcomeSummary {
 }
 
 impl ReachOutcomeSummary {
-    fn of(o: &rhi::experiment::action::ReachOutcome) -> Self {
+    fn of(o: &rhi::experiment::ReachOutcome) -> Self {
         Self {
             goal_m: o.goal_m,
             goal_px: o.goal_px,

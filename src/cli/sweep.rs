@@ -54,7 +54,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
             ));
         }
         let action = lab.config().action.clone();
-        let rows = rhi::experiment::action::sweep_closed_loop(
+        let rows = rhi::experiment::sweep_closed_loop(
             &lab,
             &conditions,
             &action,

@@ -55,7 +55,7 @@ pub struct Args {
     speed: f64,
     /// Rate of the rendered head camera (`/camera/image`) and of `/scene` in the log, Hz
     /// of trial time; 0 for none.
-    #[arg(long, default_value_t = rhi::experiment::trial_log::DEFAULT_IMAGE_RATE_HZ)]
+    #[arg(long, default_value_t = rhi::experiment::DEFAULT_IMAGE_RATE_HZ)]
     image_rate_hz: f64,
     /// Also write a video of the trial to FILE.gif: the head camera's rendered view with
     /// the estimated arm overlaid, beside the time course of the belief, the errors and
@@ -198,14 +198,13 @@ pub fn run(args: Args) -> Result<(), CliError> {
     if lab.config().action.enabled {
         let action = lab.config().action.clone();
         let log = args.out.join("trial.mcap");
-        let (outcome, log) = match lab.run_closed_loop_logged(
-            &condition,
-            &action,
-            false,
-            &log,
-            Some(args.image_rate_hz),
-            super::common::cancel(),
-        ) {
+        let options = TrialOptions {
+            mcap: Some(log.clone()),
+            image_rate_hz: Some(args.image_rate_hz),
+            cancel: super::common::cancel().clone(),
+            ..TrialOptions::default()
+        };
+        let outcome = match lab.run_closed_loop(&condition, &action, &options) {
             Err(rhi::experiment::ExperimentError::Cancelled) => {
                 bar.finish_and_clear();
                 return Err(CliError {

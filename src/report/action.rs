@@ -7,7 +7,7 @@ use super::ReportError;
 use super::figures::{Backend, FAMILY, PALETTE, svg_and_png_generic};
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use rhi_experiment::action::ReachOutcome;
+use rhi_experiment::ReachOutcome;
 use rhi_sim::camera::Camera;
 use std::path::{Path, PathBuf};
 
@@ -129,7 +129,7 @@ pub struct ActionPoint {
 /// The means of closed-loop rows per distance and synchrony (over seeds and any other
 /// factor), ascending in distance. NaN values are left out of a mean (all NaN: NaN).
 #[must_use]
-pub fn action_points(rows: &[rhi_experiment::action::ActionRow]) -> Vec<ActionPoint> {
+pub fn action_points(rows: &[rhi_experiment::ActionRow]) -> Vec<ActionPoint> {
     use rhi_sim::experimenter::Synchrony;
     let mean = |v: Vec<f64>| {
         let v: Vec<f64> = v.into_iter().filter(|x| !x.is_nan()).collect();

@@ -3,6 +3,7 @@
 use super::ReportError;
 use super::figures::{CameraPanel, Panel, RgbImage, Series};
 use rhi_experiment::{Condition, Lab, TrialOutcome};
+use rhi_sim::fake_arm::FakeArm;
 use rhi_sim::world::World;
 use rhi_view::render::{Frame, Palette, RenderOptions, render};
 use rhi_view::scene::{BoardConfig, Scene, SceneInput, real_arm_hidden};
@@ -149,6 +150,7 @@ pub fn frame_image(frame: Frame) -> RgbImage {
 /// legend texts.
 pub fn end_effector_markers(
     world: &World,
+    fake: &FakeArm,
     q_true: &[f64],
     belief_rad: &[f64],
 ) -> Result<Vec<(String, [f64; 2])>, ReportError> {
@@ -160,10 +162,7 @@ pub fn end_effector_markers(
             "real end-effector".to_owned(),
             px(arm.end_effector(q_true)?),
         ),
-        (
-            "fake end-effector".to_owned(),
-            px(*world.fake_arm().end_effector()),
-        ),
+        ("fake end-effector".to_owned(), px(*fake.end_effector())),
         (
             "estimated end-effector".to_owned(),
             px(arm.end_effector_x(belief_rad)?),
@@ -181,19 +180,21 @@ pub fn camera_panel(
     outcome: &TrialOutcome,
     title: &str,
 ) -> Result<CameraPanel, ReportError> {
-    let mut world = World::new(lab.world_config(condition))?;
-    let tick = world.tick()?;
+    let mut live = lab.live_world(condition)?;
+    let tick = live.tick()?;
+    let (world, fake) = (live.world(), live.view().arm());
     let hidden = real_arm_hidden(&lab.config().estimator, condition.modality);
     let home = world.home_q().to_vec();
     let scene = Scene::new(
-        &world,
+        world,
         &SceneInput {
             time_s: 0.0,
             q_true: &home,
             x_hat: Some(&outcome.belief_rad),
             proximity: &tick.truth.proximity,
             real_brush_m: tick.truth.real_brush_m,
-            seen_brush_m: tick.truth.seen_brush_m,
+            seen_brush_m: live.view().seen_brush_m(&tick),
+            fake_arm: Some(fake),
             hide_real_arm: hidden,
         },
         &BoardConfig::for_side(condition.side),
@@ -203,6 +204,6 @@ pub fn camera_panel(
         title: title.to_owned(),
         image: frame_image(frame),
         legend: view_legend(hidden),
-        markers: end_effector_markers(&world, &home, &outcome.belief_rad)?,
+        markers: end_effector_markers(world, fake, &home, &outcome.belief_rad)?,
     })
 }

@@ -15,7 +15,6 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use rhi_experiment::{Condition, Lab, TrialOutcome};
 use rhi_sim::cancel::Cancel;
-use rhi_sim::world::World;
 use rhi_view::files::AtomicFile;
 use rhi_view::render::{RenderOptions, Renderer};
 use rhi_view::scene::{BoardConfig, Scene, SceneInput, real_arm_hidden};
@@ -139,8 +138,9 @@ pub fn trial_video(
         return Err(video_error(path, "the trial has no steps"));
     };
     register_font()?;
-    let world = World::new(lab.world_config(condition))?;
     let stream = lab.stream(condition.seed, condition.synchrony)?;
+    let world = stream.world();
+    let view = stream.fake_view(&lab.fake_arm(condition))?;
     let ticks = stream.ticks();
     let arm = world.arm();
     let hidden = real_arm_hidden(&lab.config().estimator, condition.modality);
@@ -191,25 +191,26 @@ pub fn trial_video(
             .partition_point(|tk| tk.time_s <= step.time_s + 1e-9)
             .max(1)
             - 1;
-        let truth = ticks
+        let tick = ticks
             .get(j)
-            .map(|tk| &tk.truth)
             .ok_or_else(|| video_error(path, "the trial's world stream has no ticks"))?;
+        let truth = &tick.truth;
         let scene = Scene::new(
-            &world,
+            world,
             &SceneInput {
                 time_s: step.time_s,
                 q_true: &q_true,
                 x_hat: Some(&belief),
                 proximity: &truth.proximity,
                 real_brush_m: truth.real_brush_m,
-                seen_brush_m: truth.seen_brush_m,
+                seen_brush_m: view.seen_brush_m(tick),
+                fake_arm: Some(view.arm()),
                 hide_real_arm: hidden,
             },
             &board,
         )?;
         let frame = renderer.render(&scene);
-        let markers = super::scene::end_effector_markers(&world, &q_true, &belief)?;
+        let markers = super::scene::end_effector_markers(world, view.arm(), &q_true, &belief)?;
         let scale = f64::from(cw) / f64::from(world.camera().image_width_px());
         {
             let root = BitMapBackend::with_buffer(&mut buffer, (width, height)).into_drawing_area();

@@ -20,12 +20,12 @@
 //! 4).
 
 use crate::ExperimentError;
+use crate::Lab;
 use crate::calibrate::{
     Calibration, CalibrationOptions, CalibrationWorlds, calibrate_with, evaluate,
 };
 use crate::human::HumanDrift;
 use crate::profile::{Inner, minimise, predicted_points};
-use crate::runner::Lab;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;

@@ -14,9 +14,10 @@
 //! parameter. Everything is seeded, so the same options give the same numbers.
 
 use crate::ExperimentError;
+use crate::Lab;
 use crate::config::Condition;
 use crate::human::HumanDrift;
-use crate::runner::{Lab, TrialOptions};
+use crate::protocol::TrialOptions;
 use crate::sweep::mean_sd;
 use argmin::core::{CostFunction, Executor, State};
 use argmin::solver::neldermead::NelderMead;

@@ -44,9 +44,10 @@
 //!   two percentiles coincide.
 
 use crate::ExperimentError;
+use crate::Lab;
 use crate::config::{Account, CompareConfig, Condition, ExperimentConfig};
-use crate::record::TrialRecord;
-use crate::runner::{Lab, TrialOptions};
+use crate::protocol::TrialOptions;
+use crate::protocol::TrialRecord;
 use crate::sweep::mean_sd;
 use rayon::prelude::*;
 use rhi_core::bci::{CausalInference, Stimulus, TouchTimes, simulate_trial};

@@ -66,9 +66,10 @@ impl ExperimentError {
         }
     }
 
-    /// An error of `condition`'s trial, or the cancellation as it is.
+    /// An error of the trial of `condition` (a [`crate::Condition`], in words), or the
+    /// cancellation as it is.
     #[must_use]
-    pub fn in_trial(self, condition: &crate::config::Condition) -> Self {
+    pub fn in_trial(self, condition: &impl std::fmt::Display) -> Self {
         match self {
             Self::Cancelled => self,
             e => Self::Trial {

@@ -6,9 +6,9 @@
 //! alone); the facade `rhi`, its command and the Python bindings depend on it.
 //!
 //! Data flows one way: [`ExperimentConfig`] → [`Lab`] (the world and the learned g_v) →
-//! [`Lab::run_trial`] per [`Condition`] → [`TrialRow`]s → [`summarise`] / CSV / JSON.
+//! [`Lab::run_trial`] per [`Condition`] (every trial runs on the one driver of
+//! [`protocol`]) → [`TrialRow`]s → [`summarise`] / CSV / JSON.
 
-pub mod action;
 pub mod bootstrap;
 pub mod cache;
 pub mod calibrate;
@@ -16,18 +16,19 @@ pub mod compare;
 pub mod config;
 pub mod error;
 pub mod human;
+mod lab;
 pub mod output;
 pub mod params;
 pub mod profile;
-pub mod record;
+pub mod protocol;
+pub mod readout;
 pub mod region;
 pub mod replicate;
 pub mod results;
-pub mod runner;
+mod rows;
 pub mod sweep;
 pub mod tables;
 pub mod timecourse;
-pub mod trial_log;
 
 pub use cache::{DEFAULT_STREAM_CACHE_BYTES, StreamCache, StreamCacheStats};
 pub use compare::{
@@ -35,23 +36,28 @@ pub use compare::{
     intermediate_fraction, summarise_compare,
 };
 pub use config::{
-    Account, CompareConfig, Condition, ExperimentConfig, Grid, LocalisationConfig, MAX_DISTANCE_CM,
-    MIN_DISTANCE_CM, ROBOT_DISTANCES_CM, Readout, TrialConfig, check_distance_cm,
+    Account, ActionTrialConfig, CompareConfig, Condition, ExperimentConfig, Grid,
+    LocalisationConfig, MAX_DISTANCE_CM, MIN_DISTANCE_CM, ROBOT_DISTANCES_CM, Readout, TrialConfig,
+    check_distance_cm,
 };
 pub use error::ExperimentError;
 pub use human::{HumanDrift, table1};
+pub use lab::Lab;
 pub use output::{write_csv, write_json};
 pub use params::{EstimatorParams, SWEEPABLE, parameter_name};
-pub use record::{StepWorld, TrialRecord};
+pub use protocol::{
+    ActionRow, ActionStep, ClosedLoopOutcome, DEFAULT_IMAGE_RATE_HZ, ReachGoal, ReachOptions,
+    ReachOutcome, StepWorld, TrialOptions, TrialOutcome, TrialRecord, TrialRow, end_effector_force,
+};
 pub use replicate::{
     NEAR_CLAIM, NEAR_DISTANCES_CM, NearDistance, REPLICATION_FILES, Replication, near_distances,
     replicate, replicate_with,
 };
 pub use results::{Journal, MANIFEST_FILE, Manifest, ResultDir, config_hash};
 pub use rhi_sim::cancel::Cancel;
-pub use runner::{Lab, TrialOptions, TrialOutcome, TrialRow};
 pub use sweep::{
-    StreamKey, Summary, mean_sd, plan_chunks, stream_groups, summarise, sweep, sweep_with,
+    StreamKey, Summary, mean_sd, plan_chunks, stream_groups, summarise, sweep, sweep_closed_loop,
+    sweep_with,
 };
 
 /// The serde name of a value (e.g. `"synchronous"` for [`Synchrony::Synchronous`]), as the

@@ -21,12 +21,12 @@
 //! induced interval of those predictions.
 
 use crate::ExperimentError;
+use crate::Lab;
 use crate::calibrate::{
     Calibration, CalibrationOptions, CalibrationWorlds, calibrate_with, config_at, evaluate,
     log_simplex, loss_of,
 };
 use crate::human::HumanDrift;
-use crate::runner::Lab;
 use argmin::core::{CostFunction, Executor, State};
 use argmin::solver::neldermead::NelderMead;
 use rhi_core::fe::{EstimatorConfig, Param};

@@ -25,13 +25,14 @@
 //! distance, the fraction of the region's points in each class.
 
 use crate::ExperimentError;
+use crate::Lab;
 use crate::calibrate::{
     Calibration, CalibrationOptions, CalibrationWorlds, calibrate_with, config_at, loss_of,
 };
 use crate::compare::{bimodality_coefficient, intermediate_fraction};
 use crate::config::{Account, Condition, ROBOT_DISTANCES_CM, check_trial_count};
 use crate::human::HumanDrift;
-use crate::runner::{Lab, TrialOptions};
+use crate::protocol::TrialOptions;
 use crate::sweep::mean_sd;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;

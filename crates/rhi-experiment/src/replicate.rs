@@ -3,10 +3,11 @@
 //! the files they are written to.
 
 use crate::ExperimentError;
+use crate::Lab;
 use crate::human::{HumanDrift, table1};
 use crate::output::{write_csv, write_json};
+use crate::protocol::TrialRow;
 use crate::results::ResultDir;
-use crate::runner::{Lab, TrialRow};
 use crate::sweep::{Summary, summarise, sweep_with};
 use crate::tables::{ComparisonRow, comparison, robot_reference};
 use rhi_sim::cancel::Cancel;

@@ -25,7 +25,7 @@
 
 use crate::ExperimentError;
 use crate::config::Condition;
-use crate::runner::TrialRow;
+use crate::protocol::TrialRow;
 use rhi_view::files::{PathLock, write_atomic};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};

@@ -2,9 +2,11 @@
 //! per condition.
 
 use crate::ExperimentError;
+use crate::Lab;
+use crate::config::ActionTrialConfig;
 use crate::config::Condition;
 use crate::params::EstimatorParams;
-use crate::runner::{Lab, TrialOptions, TrialRow};
+use crate::protocol::{ActionRow, TrialOptions, TrialRow};
 use rayon::prelude::*;
 use rhi_sim::cancel::Cancel;
 use rhi_sim::experimenter::Synchrony;
@@ -153,6 +155,39 @@ pub fn plan_chunks<K: Eq + Hash + Clone>(
     Ok(chunks)
 }
 
+/// Runs the closed-loop trial of every condition ([`Lab::run_closed_loop`]) in parallel
+/// (rayon), rows in the conditions' order; `on_row(i, row)` after each. Each trial ticks
+/// its own live world (the action changes it), so no stream is shared.
+///
+/// # Errors
+/// The first failing trial's error, as [`ExperimentError::Trial`] naming its condition;
+/// [`ExperimentError::Cancelled`].
+pub fn sweep_closed_loop(
+    lab: &Lab,
+    conditions: &[Condition],
+    action: &ActionTrialConfig,
+    on_row: &(dyn Fn(usize, &ActionRow) + Sync),
+    cancel: &Cancel,
+) -> Result<Vec<ActionRow>, ExperimentError> {
+    let options = TrialOptions {
+        cancel: cancel.clone(),
+        ..TrialOptions::default()
+    };
+    conditions
+        .par_iter()
+        .enumerate()
+        .map(|(i, c)| {
+            cancel.check()?;
+            let row = lab
+                .run_closed_loop(c, action, &options)
+                .map_err(|e| e.in_trial(c))?
+                .row;
+            on_row(i, &row);
+            Ok(row)
+        })
+        .collect()
+}
+
 /// Mean and standard deviation of the drift over the seeds of one condition.
 ///
 /// Serialised as flat columns in the order of the fields, the overridden estimator
@@ -191,21 +226,21 @@ pub struct Summary {
     /// Mean visual drift (the trials' `visual_drift_cm`), cm; NaN without the rubber
     /// hand's latent.
     #[serde(
-        default = "crate::runner::nan",
-        deserialize_with = "crate::runner::nan_if_null"
+        default = "crate::rows::nan",
+        deserialize_with = "crate::rows::nan_if_null"
     )]
     pub visual_drift_mean_cm: f64,
     /// Sample standard deviation of the visual drift, cm; NaN without the latent.
     #[serde(
-        default = "crate::runner::nan",
-        deserialize_with = "crate::runner::nan_if_null"
+        default = "crate::rows::nan",
+        deserialize_with = "crate::rows::nan_if_null"
     )]
     pub visual_drift_sd_cm: f64,
 }
 
 impl PartialEq for Summary {
     fn eq(&self, other: &Self) -> bool {
-        use crate::runner::same_f64;
+        use crate::rows::same_f64;
         // Exhaustive on purpose: a new field fails to compile here.
         let Summary {
             distance_cm,

@@ -12,8 +12,9 @@
 //! that claim as a reference (its shape only: the paper gives no numbers).
 
 use crate::ExperimentError;
+use crate::Lab;
 use crate::config::{Condition, Readout};
-use crate::runner::{Lab, TrialOptions};
+use crate::protocol::TrialOptions;
 use crate::sweep::mean_sd;
 use rayon::prelude::*;
 use rhi_core::fe::Modality;

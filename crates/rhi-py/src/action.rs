@@ -3,7 +3,7 @@
 
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use rhi_experiment::action::{ActionStep, ActionTrialConfig, ReachGoal, ReachOptions};
+use rhi_experiment::{ActionStep, ActionTrialConfig, ReachGoal, ReachOptions, TrialOptions};
 
 use crate::conv;
 use crate::errors;
@@ -77,11 +77,14 @@ pub fn run_closed_loop<'py>(
         .estimator_with(c.variant, &c.params)
         .map_err(errors::experiment)?;
     action.validate(&est).map_err(errors::experiment)?;
-    let outcome = errors::interruptible(py, "run_closed_loop", |cancel| match &mcap {
-        Some(path) => inner
-            .run_closed_loop_logged(&c, &action, record, path, None, cancel)
-            .map(|(outcome, _)| outcome),
-        None => inner.run_closed_loop_with(&c, &action, record, cancel),
+    let outcome = errors::interruptible(py, "run_closed_loop", |cancel| {
+        let options = TrialOptions {
+            record,
+            mcap: mcap.clone(),
+            cancel: cancel.clone(),
+            ..TrialOptions::default()
+        };
+        inner.run_closed_loop(&c, &action, &options)
     })?;
     let row = flat_row(py, &outcome.row)?;
     let steps = match &outcome.record {

@@ -4,7 +4,8 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use rhi_core::fe::Sensations;
 use rhi_sim::learn::{LearnConfig, learn_gv};
-use rhi_sim::world::{Tick, World, WorldConfig};
+use rhi_sim::stream::LiveWorld;
+use rhi_sim::world::{Tick, WorldConfig};
 
 use crate::conv;
 use crate::errors::{self, RhiErr, RhiResult};
@@ -129,7 +130,7 @@ fn ticks_dict<'py>(py: Python<'py>, ticks: &[Tick], n_est: usize) -> PyResult<Bo
 /// `config`) wait for it.
 #[pyclass(module = "rhi._rhi", name = "World", frozen)]
 pub struct PyWorld {
-    inner: Shared<World>,
+    inner: Shared<LiveWorld>,
 }
 
 #[pymethods]
@@ -147,7 +148,7 @@ impl PyWorld {
         if let Some(s) = seed {
             config.seed = s;
         }
-        let inner = errors::guard("World()", || py.detach(|| World::new(config)))?;
+        let inner = errors::guard("World()", || py.detach(|| LiveWorld::new(config)))?;
         Ok(Self {
             inner: Shared::new("World", inner),
         })
@@ -169,14 +170,14 @@ impl PyWorld {
     fn run<'py>(&self, py: Python<'py>, n: usize) -> RhiResult<Bound<'py, PyDict>> {
         let (ticks, n_est) = self.inner.try_write("run", |inner| {
             let ticks = errors::guard("World.run", || py.detach(|| inner.run(n)))?;
-            Ok((ticks, inner.home_x().len()))
+            Ok((ticks, inner.world().home_x().len()))
         })?;
         Ok(ticks_dict(py, &ticks, n_est)?)
     }
 
     /// The true angles of the estimated joints in the held pose, rad.
     fn home_x<'py>(&self, py: Python<'py>) -> RhiResult<Bound<'py, numpy::PyArray1<f64>>> {
-        let x = self.inner.read(py, "home_x", World::home_x)?;
+        let x = self.inner.read(py, "home_x", |w| w.world().home_x())?;
         Ok(conv::array1(py, &x))
     }
 
@@ -188,7 +189,9 @@ impl PyWorld {
         x_hat: &Bound<'_, PyAny>,
         x_true: &Bound<'_, PyAny>,
     ) -> RhiResult<f64> {
-        let n = self.inner.read(py, "drift_cm", |w| w.home_x().len())?;
+        let n = self
+            .inner
+            .read(py, "drift_cm", |w| w.world().home_x().len())?;
         let a = conv::vector(x_hat, "x_hat", Some(n))?;
         let b = conv::vector(x_true, "x_true", Some(n))?;
         Ok(self.inner.read(py, "drift_cm", |w| w.drift_cm(&a, &b))??)
@@ -212,7 +215,7 @@ impl PyWorld {
         )?;
         let learned = errors::guard("World.learn_gv", || {
             let learned = self.inner.read_detached(py, "learn_gv", |world| {
-                learn_gv(world.arm(), world.camera(), &lc)
+                learn_gv(world.world().arm(), world.world().camera(), &lc)
             })??;
             Ok::<_, RhiErr>(learned)
         })?;
@@ -225,20 +228,22 @@ impl PyWorld {
     /// World time, s.
     #[getter]
     fn time_s(&self, py: Python<'_>) -> RhiResult<f64> {
-        self.inner.read(py, "time_s", World::time_s)
+        self.inner.read(py, "time_s", |w| w.world().time_s())
     }
 
     /// Sensor period Δt, s.
     #[getter]
     fn sensor_period_s(&self, py: Python<'_>) -> RhiResult<f64> {
         self.inner
-            .read(py, "sensor_period_s", World::sensor_period_s)
+            .read(py, "sensor_period_s", |w| w.world().sensor_period_s())
     }
 
     /// The configuration as a dict.
     #[getter]
     fn config<'py>(&self, py: Python<'py>) -> RhiResult<Bound<'py, PyAny>> {
-        let config = self.inner.read(py, "config", |w| w.config().clone())?;
+        let config = self
+            .inner
+            .read(py, "config", |w| w.world().config().clone())?;
         Ok(conv::to_py(py, &config)?)
     }
 
@@ -248,9 +253,9 @@ impl PyWorld {
             .peek(|w| {
                 format!(
                     "World(time_s={}, seed={}, fake_arm distance_cm={})",
-                    w.time_s(),
-                    w.config().seed,
-                    w.config().fake_arm.distance_cm
+                    w.world().time_s(),
+                    w.world().config().seed,
+                    w.view().arm().config().distance_cm
                 )
             })
             .unwrap_or_else(|| "World(in use by a call in another thread)".to_owned())

@@ -1,19 +1,28 @@
-//! A world simulated once and replayed (SPEC.md §4): [`WorldStream`] holds every tick of a
-//! whole trial and its [`TouchLog`]; [`FakeArmView`] is a condition's fake arm on it.
+//! A world simulated once and replayed, and what the robot sees of the fake arm (SPEC.md
+//! §3, §4).
 //!
-//! The stream is independent of the fake arm's distance and side: the fake arm is visual
-//! only and static, so where it stands changes o_v and the direction of the drift and
-//! nothing else of the world (physics, skin, the brushes' timing, the touch events, the
-//! other noise streams; see [`World::tick`]). A sweep therefore simulates one stream per
-//! seed and synchrony and views it through the fake arm of each condition.
+//! - [`WorldStream`] holds every tick of a whole trial and its [`TouchLog`].
+//! - [`FakeArmView`] is a condition's fake arm and the one producer of what the robot sees
+//!   of it: the seen touch location o_v of every tick, drawn from the world's seed, for a
+//!   replayed stream and a live world alike.
+//! - [`LiveWorld`] is a world ticked live and seen through a fake arm's view.
+//!
+//! The world itself places no fake arm: the fake arm is visual only and static, so where it
+//! stands changes o_v, the seen brush's place and the direction of the drift, and nothing
+//! else of the world (physics, skin, the brushes' timing, the touch events, the other noise
+//! streams; see [`World::tick`]). A sweep therefore simulates one stream per seed and
+//! synchrony and views it through the fake arm of each condition.
+
+use rand_chacha::ChaCha8Rng;
 
 use crate::SimError;
+use crate::camera::Camera;
 use crate::cancel::Cancel;
 use crate::experimenter::Synchrony;
 use crate::fake_arm::{FakeArm, FakeArmConfig};
 use crate::perception::TouchLog;
 use crate::robot::Arm;
-use crate::world::{Observation, Tick, World, WorldConfig};
+use crate::world::{Observation, STREAM_FAKE_HAND, Tick, World, WorldConfig, random_stream};
 
 /// The ticks of one simulated world over a whole trial, its touch log, and the world
 /// after the last tick (its arm, camera, experimenter and configuration).
@@ -51,11 +60,7 @@ impl WorldStream {
             events.extend_from_slice(&tick.truth.touch_events);
             ticks.push(tick);
         }
-        let touch = TouchLog::new(
-            events,
-            world.experimenter().schedule().visual_starts_s(),
-            world.config().experimenter.stroke.period_s,
-        );
+        let touch = world.touch_log(events);
         Ok(Self {
             world,
             ticks,
@@ -75,7 +80,8 @@ impl WorldStream {
         self.world.config().experimenter.synchrony
     }
 
-    /// The ticks, one per estimator step.
+    /// The ticks, one per estimator step. Their `sensations.seen_touch` is `None`: the
+    /// world sees no fake arm; a [`FakeArmView`] says what a condition's robot sees.
     #[must_use]
     pub fn ticks(&self) -> &[Tick] {
         &self.ticks
@@ -124,37 +130,102 @@ impl WorldStream {
         WORLD_ALLOWANCE + ticks + touch
     }
 
-    /// The stream seen through the fake arm `fake`: its o_v at every tick, bit for bit what
-    /// [`World::tick`] reports as `seen_touch` in a world with the same configuration but
-    /// fake arm `fake`.
+    /// The stream seen through the fake arm `fake`, from its first tick.
     ///
     /// # Errors
     /// An invalid `fake` configuration.
     pub fn fake_view(&self, fake: &FakeArmConfig) -> Result<FakeArmView, SimError> {
-        let (arm, seen) = self.world.fake_observations(fake, self.ticks.len())?;
-        Ok(FakeArmView { arm, seen })
+        FakeArmView::new(&self.world, fake)
     }
 }
 
-/// One condition's fake arm on a [`WorldStream`]: the arm and its seen touch location o_v
-/// at every tick (normalised image units; `None` when not seen or absent).
+/// A condition's fake arm in a world, and what the robot sees of it: the one producer of
+/// o_v (SPEC.md §3). Each call of [`FakeArmView::observe`] is the next tick's seen touch
+/// location, drawn from the world's seed on its own random stream ([`STREAM_FAKE_HAND`]),
+/// so a stream replayed through a view sees, bit for bit, what a live world seen through
+/// the same view sees.
 #[derive(Debug, Clone)]
 pub struct FakeArmView {
     arm: FakeArm,
-    seen: Vec<Observation>,
+    rng: ChaCha8Rng,
+    pixel_sd_px: f64,
+    last_px: Option<[f64; 2]>,
 }
 
 impl FakeArmView {
+    /// The fake arm `fake` of `world`'s arm in its held pose, before the world's first
+    /// tick's observation. Only `fake`'s place and presence are used; whether the seen brush
+    /// is detected is the world's (`world.fake_arm.present`).
+    ///
+    /// # Errors
+    /// An invalid `fake` configuration.
+    pub fn new(world: &World, fake: &FakeArmConfig) -> Result<Self, SimError> {
+        let config = world.config();
+        Ok(Self {
+            arm: FakeArm::new(world.arm(), world.home_q(), fake.clone())?,
+            rng: random_stream(config.seed, STREAM_FAKE_HAND),
+            pixel_sd_px: config.noise.pixel_sd_px,
+            last_px: None,
+        })
+    }
+
     /// The fake arm.
     #[must_use]
     pub fn arm(&self) -> &FakeArm {
         &self.arm
     }
 
-    /// o_v at every tick of the stream.
+    /// Whether the fake arm is there to be seen.
     #[must_use]
-    pub fn seen(&self) -> &[Observation] {
-        &self.seen
+    pub fn present(&self) -> bool {
+        self.arm.config().present
+    }
+
+    /// The next tick's o_v: the fake hand through `camera` with pixel noise, normalised
+    /// image units; `None` when it is not in the image or there is no fake arm.
+    pub fn observe(&mut self, camera: &Camera) -> Observation {
+        if !self.present() {
+            self.last_px = None;
+            return None;
+        }
+        self.last_px = camera.observe(self.arm.end_effector(), self.pixel_sd_px, &mut self.rng);
+        self.last_px.map(|p| camera.pixel_to_normalised(p))
+    }
+
+    /// The pixels behind the latest o_v ([`FakeArmView::observe`]), with noise.
+    #[must_use]
+    pub fn last_observed_px(&self) -> Option<[f64; 2]> {
+        self.last_px
+    }
+
+    /// The centre of the brush seen on this fake forearm at `tick`, world frame, m: the
+    /// world's seen-brush offset (from the fake forearm's origin) at this arm's origin.
+    #[must_use]
+    pub fn seen_brush_m(&self, tick: &Tick) -> [f64; 3] {
+        let origin = self.arm.world_from_forearm().translation.vector;
+        let o = tick.truth.seen_brush_offset_m;
+        [origin.x + o[0], origin.y + o[1], origin.z + o[2]]
+    }
+
+    /// Fills in what the robot sees of this fake arm at `tick` (the next observation):
+    /// `sensations.seen_touch` and the ground truth's fake hand.
+    pub fn see(&mut self, tick: &mut Tick, camera: &Camera) {
+        tick.sensations.seen_touch = self.observe(camera);
+        let truth = &mut tick.truth;
+        if self.present() {
+            let p = self.arm.end_effector();
+            let projection = camera.project(p);
+            truth.fake_end_effector_m = Some([p.x, p.y, p.z]);
+            truth.fake_end_effector_px = projection
+                .visible
+                .is_visible()
+                .then_some(projection.pixel_uv);
+            truth.fake_hand_observed_px = self.last_px;
+        } else {
+            truth.fake_end_effector_m = None;
+            truth.fake_end_effector_px = None;
+            truth.fake_hand_observed_px = None;
+        }
     }
 
     /// Drift of an estimate toward this fake arm, cm ([`FakeArm::drift_cm`]).
@@ -163,5 +234,87 @@ impl FakeArmView {
     /// As [`FakeArm::drift_cm`].
     pub fn drift_cm(&self, real: &Arm, x_hat: &[f64], x_true: &[f64]) -> Result<f64, SimError> {
         self.arm.drift_cm(real, x_hat, x_true)
+    }
+}
+
+/// A world ticked live and seen through a fake arm's [`FakeArmView`]: each tick's
+/// sensations hold the view's o_v and its ground truth the fake hand and the seen brush.
+/// It reads as its [`World`] (`Deref`); ticking goes through [`LiveWorld::tick`], so that
+/// every tick is seen.
+#[derive(Debug)]
+pub struct LiveWorld {
+    world: World,
+    view: FakeArmView,
+}
+
+impl std::ops::Deref for LiveWorld {
+    type Target = World;
+
+    fn deref(&self) -> &World {
+        &self.world
+    }
+}
+
+impl LiveWorld {
+    /// The world of `config`, seen through its own `fake_arm`.
+    ///
+    /// # Errors
+    /// Errors of the world and of the fake arm's configuration.
+    pub fn new(config: WorldConfig) -> Result<Self, SimError> {
+        let fake = config.fake_arm.clone();
+        Self::seen_through(World::new(config)?, &fake)
+    }
+
+    /// `world` (before its first tick) seen through the fake arm `fake`.
+    ///
+    /// # Errors
+    /// An invalid `fake` configuration.
+    pub fn seen_through(world: World, fake: &FakeArmConfig) -> Result<Self, SimError> {
+        let view = FakeArmView::new(&world, fake)?;
+        Ok(Self { world, view })
+    }
+
+    /// Advances one sensor period and reads the sensors, the fake arm's included.
+    ///
+    /// # Errors
+    /// As [`World::tick`].
+    pub fn tick(&mut self) -> Result<Tick, SimError> {
+        let mut tick = self.world.tick()?;
+        self.view.see(&mut tick, self.world.camera());
+        Ok(tick)
+    }
+
+    /// Runs `n` ticks.
+    ///
+    /// # Errors
+    /// As [`World::run`].
+    pub fn run(&mut self, n: usize) -> Result<Vec<Tick>, SimError> {
+        World::check_run(n)?;
+        (0..n).map(|_| self.tick()).collect()
+    }
+
+    /// The world.
+    #[must_use]
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// The world, mutable (its physics, e.g. the motors' commands).
+    pub fn world_mut(&mut self) -> &mut World {
+        &mut self.world
+    }
+
+    /// The fake arm's view.
+    #[must_use]
+    pub fn view(&self) -> &FakeArmView {
+        &self.view
+    }
+
+    /// Drift of an estimate toward the fake arm, cm ([`FakeArm::drift_cm`]).
+    ///
+    /// # Errors
+    /// As [`FakeArm::drift_cm`].
+    pub fn drift_cm(&self, x_hat: &[f64], x_true: &[f64]) -> Result<f64, SimError> {
+        self.view.drift_cm(self.world.arm(), x_hat, x_true)
     }
 }

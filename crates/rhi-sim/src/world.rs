@@ -2,7 +2,9 @@
 //!
 //! A [`World`] holds the UR5 multibody in rapier (motors holding the default pose), the
 //! experimenter's kinematic brush on the real forearm, the 117-cell skin, the head camera
-//! and the visual-only fake arm with its seen brush. [`World::tick`] advances physics by one
+//! and the motion of the brush seen on a fake forearm. Where a fake arm stands, and what the
+//! robot sees of it (o_v), is a condition's [`crate::stream::FakeArmView`]: the world places
+//! no fake arm. [`World::tick`] advances physics by one
 //! sensor period (default 10 steps of 5 ms = 50 ms, the estimator's Δt of 20 Hz), sampling
 //! the skin and the touch-event detectors after every physics step, and then reads the
 //! sensors into the estimator's [`Sensations`] plus the ground truth.
@@ -14,8 +16,9 @@
 //!   z ≈ 0.11 m, the hand (`tool0`) at (0.787, 0.109, 0.026) m, 2.6 cm above the table.
 //! - Head camera at (−0.25, 0.15, 1.0) m (above and behind the base, towards the body's
 //!   midline at +y), looking at (0.7, 0.11, 0) m, 640×480 px, f = 500 px.
-//! - Fake arm: the same arm in the same pose, translated by `distance_cm` along +y
-//!   (medial, towards the midline; −y lateral). Drift is measured along that direction.
+//! - Fake arm (a condition's view, [`crate::stream::FakeArmView`]): the same arm in the
+//!   same pose, translated by `distance_cm` along +y (medial, towards the midline; −y
+//!   lateral). Drift is measured along that direction.
 //! - Skin: 9 rings × 13 cells on the upper half of the forearm tube (r = 6 cm), 4 cm from
 //!   each end.
 //! - Brush: a capsule (r 1 cm, segment 5 cm along the forearm) stroking the top of the
@@ -41,7 +44,7 @@ use crate::camera::{Camera, CameraConfig, CameraPose};
 use crate::experimenter::{
     Experimenter, ExperimenterConfig, brush_body, brush_collider, brush_pose,
 };
-use crate::fake_arm::{FakeArm, FakeArmConfig};
+use crate::fake_arm::FakeArmConfig;
 use crate::perception::{SynchronyTracker, TactileEventDetector, TouchEvent, VisualEventDetector};
 use crate::robot::{
     Arm, ArmConfig, ChainSpec, FOREARM_LINK, PhysicsOptions, RobotPhysics, Shape, urdf,
@@ -116,7 +119,10 @@ pub struct WorldConfig {
     pub skin_facing: [f64; 3],
     /// The experimenter. Default [`ExperimenterConfig::default`] (synchronous, from 5 s).
     pub experimenter: ExperimenterConfig,
-    /// The fake arm. Default [`FakeArmConfig::default`] (15 cm, medial).
+    /// The fake arm. The world itself uses only `present` (whether the brush seen on a
+    /// fake forearm is detected as visual touch events); its place is a condition's
+    /// ([`crate::stream::FakeArmView`], [`crate::stream::LiveWorld`]). Default
+    /// [`FakeArmConfig::default`] (present, 15 cm, medial).
     pub fake_arm: FakeArmConfig,
     /// Sensor noise. Default [`NoiseConfig::default`].
     pub noise: NoiseConfig,
@@ -155,11 +161,13 @@ pub struct GroundTruth {
     pub end_effector_px: Option<[f64; 2]>,
     /// The own hand as observed (with noise), px: the pixels behind `own_hand`.
     pub own_hand_observed_px: Option<[f64; 2]>,
-    /// The fake hand in the world, m (`None` without a fake arm).
+    /// The fake hand in the world, m (`None` without a fake arm, and from a bare world: a
+    /// [`crate::stream::FakeArmView`] fills it in).
     pub fake_end_effector_m: Option<[f64; 3]>,
-    /// Its true projection, px.
+    /// Its true projection, px (filled in by the view).
     pub fake_end_effector_px: Option<[f64; 2]>,
-    /// The fake hand as observed (with noise), px: the pixels behind o_v.
+    /// The fake hand as observed (with noise), px: the pixels behind o_v (filled in by the
+    /// view).
     pub fake_hand_observed_px: Option<[f64; 2]>,
     /// Filtered proximity of the 117 skin cells at the tick's end.
     pub proximity: Vec<f64>,
@@ -167,8 +175,10 @@ pub struct GroundTruth {
     pub touch_events: Vec<TouchEvent>,
     /// Centre of the real brush, world, m.
     pub real_brush_m: [f64; 3],
-    /// Centre of the seen brush on the fake arm, world, m.
-    pub seen_brush_m: [f64; 3],
+    /// Centre of the brush seen on the fake forearm relative to that forearm's origin,
+    /// world axes, m: the same wherever the fake arm stands (a fake arm's view places it:
+    /// [`crate::stream::FakeArmView::seen_brush_m`]).
+    pub seen_brush_offset_m: [f64; 3],
     /// The latest visual touch onset so far, s.
     pub visual_onset_s: Option<f64>,
     /// The latest tactile onset so far, s.
@@ -196,7 +206,9 @@ pub struct World {
     camera: Camera,
     skin: Skin,
     experimenter: Experimenter,
-    fake: FakeArm,
+    // The seen brush's frame: the real forearm's orientation in the held pose (the fake
+    // arm is the real one translated).
+    fake_forearm_rotation: nalgebra::UnitQuaternion<f64>,
     brush: RigidBodyHandle,
     home_q: Vec<f64>,
     substeps: usize,
@@ -204,14 +216,14 @@ pub struct World {
     tick: u64,
     rng_joints: ChaCha8Rng,
     rng_own: ChaCha8Rng,
-    rng_fake: ChaCha8Rng,
     visual: VisualEventDetector,
     tactile: TactileEventDetector,
     synchrony: SynchronyTracker,
     events: Vec<TouchEvent>,
 }
 
-fn stream(seed: u64, stream: u64) -> ChaCha8Rng {
+/// Random stream `stream` of seed `seed` (one of [`STREAM_JOINTS`], …).
+pub fn random_stream(seed: u64, stream: u64) -> ChaCha8Rng {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     rng.set_stream(stream);
     rng
@@ -408,11 +420,12 @@ impl World {
         let skin = Skin::new(config.skin.clone(), patch)?;
         let patch = *skin.patch();
         let camera = Camera::new(config.camera.clone())?;
-        let fake = FakeArm::new(&arm, &home_q, config.fake_arm.clone())?;
+        // The fake arm's place is a condition's; its configuration must still be valid.
+        config.fake_arm.validate()?;
         let mut experimenter = Experimenter::new(
             config.experimenter.clone(),
             patch,
-            stream(config.seed, STREAM_EXPERIMENTER),
+            random_stream(config.seed, STREAM_EXPERIMENTER),
         )?;
 
         let start = brush_pose(
@@ -430,15 +443,14 @@ impl World {
         let substeps = (1.0 / config.sensor_rate_hz / config.physics.dt_s).round() as usize;
         Ok(Self {
             visual: VisualEventDetector::new(config.experimenter.visual_speed_threshold_m_s),
-            rng_joints: stream(config.seed, STREAM_JOINTS),
-            rng_own: stream(config.seed, STREAM_OWN_HAND),
-            rng_fake: stream(config.seed, STREAM_FAKE_HAND),
+            rng_joints: random_stream(config.seed, STREAM_JOINTS),
+            rng_own: random_stream(config.seed, STREAM_OWN_HAND),
             config,
             physics,
             camera,
             skin,
             experimenter,
-            fake,
+            fake_forearm_rotation: world_from_forearm.rotation,
             brush,
             home_q,
             substeps,
@@ -493,11 +505,6 @@ impl World {
         &self.experimenter
     }
 
-    /// The fake arm.
-    pub fn fake_arm(&self) -> &FakeArm {
-        &self.fake
-    }
-
     /// The held configuration of the real arm (all chain joints), rad.
     pub fn home_q(&self) -> &[f64] {
         &self.home_q
@@ -523,44 +530,15 @@ impl World {
         self.substeps
     }
 
-    /// Drift of an estimate (SPEC.md §4): the horizontal displacement of the end-effector
-    /// at `x_hat` from the one at `x_true` (both estimated joints, rad, the others at the
-    /// held pose), along the direction towards the fake arm, cm (positive = towards it).
-    pub fn drift_cm(&self, x_hat: &[f64], x_true: &[f64]) -> Result<f64, SimError> {
-        self.fake.drift_cm(self.physics.arm(), x_hat, x_true)
-    }
-
-    /// The fake arm `fake` would make in a world like this one, and the fake hand's
-    /// observations o_v (normalised image units, `None` when not seen) in its first `n_ticks`
-    /// ticks — bit for bit what [`World::tick`] reports as `seen_touch` in a world with the
-    /// same configuration but fake arm `fake`.
-    ///
-    /// The fake arm is visual only and static: its distance and side change o_v and the
-    /// direction of the drift, and nothing else of the stream (physics, skin, the brushes'
-    /// timing, the other noise streams). Experiments use this to simulate the physics once
-    /// per seed and synchrony and replay it for every distance.
-    ///
-    /// # Errors
-    /// An invalid `fake` configuration.
-    pub fn fake_observations(
-        &self,
-        fake: &FakeArmConfig,
-        n_ticks: usize,
-    ) -> Result<(FakeArm, Vec<Observation>), SimError> {
-        let arm = FakeArm::new(self.physics.arm(), &self.home_q, fake.clone())?;
-        if !fake.present {
-            return Ok((arm, vec![None; n_ticks]));
-        }
-        let mut rng = stream(self.config.seed, STREAM_FAKE_HAND);
-        let px = self.config.noise.pixel_sd_px;
-        let observations = (0..n_ticks)
-            .map(|_| {
-                self.camera
-                    .observe(arm.end_effector(), px, &mut rng)
-                    .map(|p| self.camera.pixel_to_normalised(p))
-            })
-            .collect();
-        Ok((arm, observations))
+    /// The touch log of `events`, this world's touch events (a whole trial's), with the
+    /// experimenter's schedule of the seen strokes.
+    #[must_use]
+    pub fn touch_log(&self, events: Vec<TouchEvent>) -> crate::perception::TouchLog {
+        crate::perception::TouchLog::new(
+            events,
+            self.experimenter.schedule().visual_starts_s(),
+            self.config.experimenter.stroke.period_s,
+        )
     }
 
     /// Advances one sensor period and reads the sensors.
@@ -570,15 +548,13 @@ impl World {
         // (SPEC.md §3): its velocity, and so the visual touch events, depend only on the
         // forearm's orientation. They are detected on the brush's offset from the fake
         // forearm's origin, so the stream is the same (bit for bit) wherever the fake arm
-        // stands; its position is added back only for the ground truth.
-        let world_from_fake = *self.fake.world_from_forearm();
-        let rotation = world_from_fake.rotation;
-        let origin = world_from_fake.translation.vector;
+        // stands; a fake arm's view adds its origin back.
+        let rotation = self.fake_forearm_rotation;
         let stroke_dir = rotation * Vector3::from(self.skin.patch().axis);
         let stroke_dir = [stroke_dir.x, stroke_dir.y, stroke_dir.z];
         let fake_present = self.config.fake_arm.present;
         self.events.clear();
-        let mut seen_brush = [0.0; 3];
+        let mut seen_brush_offset = [0.0; 3];
         for _ in 0..self.substeps {
             let t = (self.step + 1) as f64 * dt;
             // The experimenter follows the forearm where it is.
@@ -590,11 +566,7 @@ impl World {
             self.skin
                 .sample(&self.physics.world().query_pipeline(), &forearm, dt)?;
             let offset = rotation * Vector3::from(self.experimenter.visual_centre_in_link(t));
-            seen_brush = [
-                origin.x + offset.x,
-                origin.y + offset.y,
-                origin.z + offset.z,
-            ];
+            seen_brush_offset = [offset.x, offset.y, offset.z];
             if fake_present
                 && let Some(e) = self
                     .visual
@@ -609,10 +581,10 @@ impl World {
             }
         }
         self.tick += 1;
-        self.read_sensors(seen_brush)
+        self.read_sensors(seen_brush_offset)
     }
 
-    fn read_sensors(&mut self, seen_brush_m: [f64; 3]) -> Result<Tick, SimError> {
+    fn read_sensors(&mut self, seen_brush_offset_m: [f64; 3]) -> Result<Tick, SimError> {
         let arm = self.physics.arm();
         let q = self.physics.joint_angles();
         let x = arm.x_from_q(&q)?;
@@ -628,20 +600,6 @@ impl World {
         let hand = arm.end_effector(&q)?;
         let hand_projection = self.camera.project(&hand);
         let own_observed = self.camera.observe(&hand, px, &mut self.rng_own);
-        let (fake_m, fake_px, fake_observed) = if self.config.fake_arm.present {
-            let p = self.fake.end_effector();
-            let projection = self.camera.project(p);
-            (
-                Some(arr(p)),
-                projection
-                    .visible
-                    .is_visible()
-                    .then_some(projection.pixel_uv),
-                self.camera.observe(p, px, &mut self.rng_fake),
-            )
-        } else {
-            (None, None, None)
-        };
         let brush = self
             .physics
             .world()
@@ -655,7 +613,8 @@ impl World {
             joints_rad,
             own_hand: own_observed.map(|p| self.camera.pixel_to_normalised(p)),
             touch: self.skin.touch(),
-            seen_touch: fake_observed.map(|p| self.camera.pixel_to_normalised(p)),
+            // What the robot sees of a fake arm is a condition's view's.
+            seen_touch: None,
             synchrony_s: self.synchrony.synchrony_s(),
         };
         let truth = GroundTruth {
@@ -667,13 +626,13 @@ impl World {
                 .is_visible()
                 .then_some(hand_projection.pixel_uv),
             own_hand_observed_px: own_observed,
-            fake_end_effector_m: fake_m,
-            fake_end_effector_px: fake_px,
-            fake_hand_observed_px: fake_observed,
+            fake_end_effector_m: None,
+            fake_end_effector_px: None,
+            fake_hand_observed_px: None,
             proximity: self.skin.proximity().to_vec(),
             touch_events: self.events.clone(),
             real_brush_m: brush,
-            seen_brush_m,
+            seen_brush_offset_m,
             visual_onset_s: self.synchrony.visual_onset_s(),
             tactile_onset_s: self.synchrony.tactile_onset_s(),
         };
@@ -691,11 +650,20 @@ impl World {
     /// [`rhi_core::CoreError::TooLarge`] (before anything runs) when `n` ticks would take
     /// more than [`rhi_core::limits::MAX_RESULT_BYTES`]; an error of [`World::tick`].
     pub fn run(&mut self, n: usize) -> Result<Vec<Tick>, SimError> {
+        Self::check_run(n)?;
+        (0..n).map(|_| self.tick()).collect()
+    }
+
+    /// Whether `n` ticks may be held in memory ([`World::run`]'s check).
+    ///
+    /// # Errors
+    /// [`rhi_core::CoreError::TooLarge`] above [`rhi_core::limits::MAX_RESULT_BYTES`].
+    pub fn check_run(n: usize) -> Result<(), SimError> {
         rhi_core::limits::check_result(
             "World.run(n): the ticks",
             n as u64,
             std::mem::size_of::<Tick>() as u64,
         )?;
-        (0..n).map(|_| self.tick()).collect()
+        Ok(())
     }
 }

@@ -5,6 +5,7 @@
 use rhi_sim::experimenter::{ExperimenterConfig, Synchrony};
 use rhi_sim::fake_arm::{FakeArmConfig, Side};
 use rhi_sim::perception::{Edge, Sense};
+use rhi_sim::stream::LiveWorld;
 use rhi_sim::world::{Tick, World, WorldConfig};
 
 /// A short trial: stroking from 0.5 s.
@@ -19,8 +20,9 @@ fn config(seed: u64) -> WorldConfig {
     }
 }
 
-fn run(config: WorldConfig, ticks: usize) -> (World, Vec<Tick>) {
-    let mut world = World::new(config).unwrap();
+/// The world of `config` seen through its own fake arm, run for `ticks` ticks.
+fn run(config: WorldConfig, ticks: usize) -> (LiveWorld, Vec<Tick>) {
+    let mut world = LiveWorld::new(config).unwrap();
     let stream = world.run(ticks).unwrap();
     (world, stream)
 }
@@ -62,6 +64,7 @@ fn noise_streams_are_independent_of_the_experimenter() {
 #[test]
 fn sensations_match_ground_truth_and_the_arm_holds_its_pose() {
     let (world, stream) = run(config(3), 80);
+    let world = world.world();
     assert_eq!(world.sensor_period_s(), 0.05);
     let home = world.home_x();
     let n = stream.len() as f64;
@@ -120,21 +123,22 @@ fn fake_arm_is_the_same_pose_translated_by_the_distance() {
             side,
             ..Default::default()
         };
-        let world = World::new(c).unwrap();
+        let live = LiveWorld::new(c).unwrap();
+        let world = live.world();
         let real = world.arm().end_effector(world.home_q()).unwrap();
-        let fake = world.fake_arm().end_effector_m();
+        let fake = live.view().arm().end_effector_m();
         let d = [fake[0] - real.x, fake[1] - real.y, fake[2] - real.z];
         assert!(
             d[0].abs() < 1e-12 && (d[1] - sign * 0.25).abs() < 1e-12 && d[2].abs() < 1e-12,
             "{d:?}"
         );
-        assert_eq!(world.fake_arm().direction(), [0.0, sign, 0.0]);
+        assert_eq!(live.view().arm().direction(), [0.0, sign, 0.0]);
         // Drift along the direction towards the fake arm: moving the pan joint towards +y
         // (positive pan at the default pose) is positive drift for the medial side.
         let x = world.home_x();
         let mut x_hat = x.clone();
         x_hat[0] += 0.01;
-        let drift = world.drift_cm(&x_hat, &x).unwrap();
+        let drift = live.drift_cm(&x_hat, &x).unwrap();
         let reach = real.x.hypot(real.y - 0.0);
         assert!(
             sign * drift > 0.0 && (drift.abs() - 0.01 * reach * 100.0).abs() < 0.2,
@@ -255,10 +259,10 @@ fn holding_changes_no_number_and_skips_the_held_steps() {
             a.iter().any(|t| t.sensations.touch > 0.0),
             "the brush was never felt"
         );
-        assert_eq!(stepped.physics().held_steps(), 0);
+        assert_eq!(stepped.world().physics().held_steps(), 0);
         // The arm starts at rest on its targets: after HOLD_AFTER_STEPS steps it is held.
-        let n = substeps(&held, 400);
-        let skipped = held.physics().held_steps();
+        let n = substeps(held.world(), 400);
+        let skipped = held.world().physics().held_steps();
         assert!(
             skipped + 10 >= n,
             "only {skipped} of {n} steps held while the arm stood still"

@@ -5,7 +5,7 @@
 //!
 //! - the real arm at its true joints, one [`Primitive`] per URDF collision shape of every
 //!   link (the project's UR5 has one cylinder per link and no meshes);
-//! - the fake arm ([`rhi_sim::world::World::fake_arm`]) when present;
+//! - the fake arm of a condition ([`rhi_sim::stream::FakeArmView`]) when present;
 //! - the arm at an estimated belief x̂ ([`rhi_sim::robot::Arm::q_from_x`]) when given;
 //! - the two brushes of the experimenter (the one stroking the real forearm and the one
 //!   seen on the fake forearm): a bristle capsule of the rapier brush's size, along the
@@ -16,14 +16,17 @@
 //!
 //! No rendering here: [`crate::render`] rasterises a scene through the head camera, and
 //! the Foxglove log turns it into scene entities. Build one with [`Scene::of_tick`] (from a
-//! world tick's ground truth) or [`Scene::new`] (from explicit inputs).
+//! world tick's ground truth and a fake arm's view) or [`Scene::new`] (from explicit
+//! inputs).
 
 use nalgebra::{Isometry3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::ViewError;
 use rhi_core::fe::{EstimatorConfig, Modality};
+use rhi_sim::fake_arm::FakeArm;
 use rhi_sim::robot::{Arm, FOREARM_LINK, Shape};
+use rhi_sim::stream::FakeArmView;
 use rhi_sim::world::{Tick, World};
 
 /// Default centre of the board, world frame, m: over the real forearm and hand of the
@@ -197,6 +200,8 @@ pub struct SceneInput<'a> {
     pub real_brush_m: [f64; 3],
     /// Centre of the brush seen on the fake forearm, world, m.
     pub seen_brush_m: [f64; 3],
+    /// The fake arm (drawn with its seen brush when present); `None`: none.
+    pub fake_arm: Option<&'a FakeArm>,
     /// Whether the board is up ([`real_arm_hidden`]).
     pub hide_real_arm: bool,
 }
@@ -245,12 +250,10 @@ impl Scene {
             ));
         }
         let real_arm = arm_primitives(arm, input.q_true)?;
-        let fake = world.fake_arm();
-        let fake_present = fake.config().present;
-        let fake_arm = if fake_present {
-            Some(arm_primitives(fake.arm(), fake.q())?)
-        } else {
-            None
+        let fake = input.fake_arm.filter(|f| f.config().present);
+        let fake_arm = match fake {
+            Some(f) => Some(arm_primitives(f.arm(), f.q())?),
+            None => None,
         };
         let estimated_arm = match input.x_hat {
             Some(x) => Some(arm_primitives(arm, &arm.q_from_x(x)?)?),
@@ -270,8 +273,7 @@ impl Scene {
             )
         };
         let real_brush = brush_on(&world_from_forearm, input.real_brush_m);
-        let seen_brush =
-            fake_present.then(|| brush_on(fake.world_from_forearm(), input.seen_brush_m));
+        let seen_brush = fake.map(|f| brush_on(f.world_from_forearm(), input.seen_brush_m));
         let board = if input.hide_real_arm {
             Some(board.primitive()?)
         } else {
@@ -303,14 +305,16 @@ impl Scene {
         })
     }
 
-    /// The scene of a tick of `world` (its ground truth: joints, brushes, proximity), with
-    /// the arm at belief `x_hat` when given and the board up when `hide_real_arm`.
+    /// The scene of a tick of `world` (its ground truth: joints, brushes, proximity) seen
+    /// with the fake arm of `view`, with the arm at belief `x_hat` when given and the board
+    /// up when `hide_real_arm`.
     ///
     /// # Errors
     /// As [`Scene::new`].
     pub fn of_tick(
         world: &World,
         tick: &Tick,
+        view: &FakeArmView,
         x_hat: Option<&[f64]>,
         hide_real_arm: bool,
         board: &BoardConfig,
@@ -324,7 +328,8 @@ impl Scene {
                 x_hat,
                 proximity: &truth.proximity,
                 real_brush_m: truth.real_brush_m,
-                seen_brush_m: truth.seen_brush_m,
+                seen_brush_m: view.seen_brush_m(tick),
+                fake_arm: Some(view.arm()),
                 hide_real_arm,
             },
             board,

@@ -8,6 +8,7 @@ use nalgebra::{Isometry3, Point3, Translation3, Vector3};
 use rhi_sim::camera::Camera;
 use rhi_sim::fake_arm::{FakeArmConfig, Side};
 use rhi_sim::robot::Shape;
+use rhi_sim::stream::LiveWorld;
 use rhi_sim::world::{World, WorldConfig};
 use rhi_view::render::{Label, RenderOptions, Renderer};
 use rhi_view::scene::{BoardConfig, Part, Primitive, Scene};
@@ -21,10 +22,18 @@ fn flat() -> RenderOptions {
     }
 }
 
-fn world_scene(hide: bool) -> (World, Scene) {
-    let mut world = World::new(WorldConfig::default()).unwrap();
+fn world_scene(hide: bool) -> (LiveWorld, Scene) {
+    let mut world = LiveWorld::new(WorldConfig::default()).unwrap();
     let tick = world.tick().unwrap();
-    let scene = Scene::of_tick(&world, &tick, None, hide, &BoardConfig::default()).unwrap();
+    let scene = Scene::of_tick(
+        world.world(),
+        &tick,
+        world.view(),
+        None,
+        hide,
+        &BoardConfig::default(),
+    )
+    .unwrap();
     (world, scene)
 }
 
@@ -55,8 +64,8 @@ fn centroid(frame: &rhi_view::render::Frame, label: Label) -> ([f64; 2], usize) 
 #[test]
 fn a_small_sphere_at_the_fake_hand_lands_on_its_projection() {
     let (world, scene) = world_scene(false);
-    let camera = world.camera();
-    let ee = *world.fake_arm().end_effector();
+    let camera = world.world().camera();
+    let ee = *world.view().arm().end_effector();
     let mut s = empty(&scene);
     s.fake_arm = Some(vec![Primitive {
         name: "marker".to_owned(),
@@ -75,8 +84,8 @@ fn a_small_sphere_at_the_fake_hand_lands_on_its_projection() {
 #[test]
 fn the_rendered_fake_hand_covers_its_projected_end_effector() {
     let (world, scene) = world_scene(true);
-    let camera = world.camera();
-    let p = camera.project(world.fake_arm().end_effector()).pixel_uv;
+    let camera = world.world().camera();
+    let p = camera.project(world.view().arm().end_effector()).pixel_uv;
     // Only the last link (the tool flange, whose face centre is the end-effector).
     let mut s = empty(&scene);
     let flange: Vec<Primitive> = scene
@@ -168,7 +177,7 @@ fn arm_points(world: &World, arm: &rhi_sim::robot::Arm, q: &[f64]) -> Vec<Point3
 fn each_side_s_board_hides_the_real_arm_and_nothing_of_the_fake_one() {
     for side in [Side::Medial, Side::Lateral] {
         for distance_cm in [15.0, 25.0] {
-            let mut world = World::new(WorldConfig {
+            let mut live = LiveWorld::new(WorldConfig {
                 fake_arm: FakeArmConfig {
                     side,
                     distance_cm,
@@ -177,10 +186,11 @@ fn each_side_s_board_hides_the_real_arm_and_nothing_of_the_fake_one() {
                 ..Default::default()
             })
             .unwrap();
-            let tick = world.tick().unwrap();
+            let tick = live.tick().unwrap();
+            let (world, view) = (live.world(), live.view());
             let board = BoardConfig::for_side(side);
             let render = |hide: bool| {
-                let scene = Scene::of_tick(&world, &tick, None, hide, &board).unwrap();
+                let scene = Scene::of_tick(world, &tick, view, None, hide, &board).unwrap();
                 Renderer::new(world.camera(), flat())
                     .unwrap()
                     .render(&scene)
@@ -191,7 +201,7 @@ fn each_side_s_board_hides_the_real_arm_and_nothing_of_the_fake_one() {
                 frame.label_at(q[0] as u32, q[1] as u32)
             };
             let what = format!("{side:?} at {distance_cm} cm");
-            for p in arm_points(&world, world.arm(), world.home_q()) {
+            for p in arm_points(world, world.arm(), world.home_q()) {
                 assert_eq!(
                     at(&with, &p),
                     Some(Label::Part(Part::Board)),
@@ -204,9 +214,9 @@ fn each_side_s_board_hides_the_real_arm_and_nothing_of_the_fake_one() {
                     "{what}: {p:?} shows {bare:?}"
                 );
             }
-            let fake = world.fake_arm();
+            let fake = view.arm();
             let mut seen = 0;
-            for p in arm_points(&world, fake.arm(), fake.q()) {
+            for p in arm_points(world, fake.arm(), fake.q()) {
                 // The board changes nothing of what is seen of the fake arm.
                 assert_eq!(at(&with, &p), at(&without, &p), "{what}: {p:?}");
                 seen += usize::from(at(&with, &p) == Some(Label::Part(Part::FakeArm)));

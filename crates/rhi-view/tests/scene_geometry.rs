@@ -6,14 +6,23 @@
 use nalgebra::{Point3, Vector3};
 use rhi_core::fe::{EstimatorConfig, Modality};
 use rhi_sim::robot::{FOREARM_LINK, Shape};
-use rhi_sim::world::{World, WorldConfig};
+use rhi_sim::stream::LiveWorld;
+use rhi_sim::world::WorldConfig;
 use rhi_view::scene::{BoardConfig, Part, Scene, real_arm_hidden};
 
-fn scene(hide: bool) -> (World, Scene) {
-    let mut world = World::new(WorldConfig::default()).unwrap();
+fn scene(hide: bool) -> (LiveWorld, Scene) {
+    let mut world = LiveWorld::new(WorldConfig::default()).unwrap();
     let tick = world.tick().unwrap();
     let x_hat = world.home_x();
-    let scene = Scene::of_tick(&world, &tick, Some(&x_hat), hide, &BoardConfig::default()).unwrap();
+    let scene = Scene::of_tick(
+        &world,
+        &tick,
+        world.view(),
+        Some(&x_hat),
+        hide,
+        &BoardConfig::default(),
+    )
+    .unwrap();
     (world, scene)
 }
 
@@ -45,7 +54,7 @@ fn skin_cells_lie_on_the_forearm_cylinder() {
 fn the_fake_arm_is_the_real_arm_translated_by_its_distance() {
     let (world, scene) = scene(true);
     let fake = scene.fake_arm.as_ref().unwrap();
-    let d = world.fake_arm().direction();
+    let d = world.view().arm().direction();
     let offset = Vector3::from(d) * (world.config().fake_arm.distance_cm / 100.0);
     assert_eq!(fake.len(), scene.real_arm.len());
     // The real arm holds its pose to within the motors' error; the held pose is exact.
@@ -60,18 +69,29 @@ fn the_fake_arm_is_the_real_arm_translated_by_its_distance() {
 
 #[test]
 fn brushes_sit_at_the_ground_truth_centres() {
-    let mut world = World::new(WorldConfig::default()).unwrap();
+    let mut world = LiveWorld::new(WorldConfig::default()).unwrap();
     let mut tick = world.tick().unwrap();
     for _ in 0..120 {
         tick = world.tick().unwrap(); // 6 s: the first stroke has started
     }
-    let scene = Scene::of_tick(&world, &tick, None, true, &BoardConfig::default()).unwrap();
+    let scene = Scene::of_tick(
+        &world,
+        &tick,
+        world.view(),
+        None,
+        true,
+        &BoardConfig::default(),
+    )
+    .unwrap();
     let bristles = &scene.real_brush[0];
     assert_eq!(bristles.name, "brush_bristles");
     let c = bristles.pose.translation.vector;
     assert!((c - Vector3::from(tick.truth.real_brush_m)).norm() < 1e-12);
     let seen = &scene.seen_brush.as_ref().unwrap()[0];
-    assert!((seen.pose.translation.vector - Vector3::from(tick.truth.seen_brush_m)).norm() < 1e-12);
+    assert!(
+        (seen.pose.translation.vector - Vector3::from(world.view().seen_brush_m(&tick))).norm()
+            < 1e-12
+    );
     // The bristles lie along the forearm axis.
     let forearm = world
         .arm()
@@ -109,15 +129,23 @@ fn the_board_is_up_exactly_when_the_own_hand_is_not_used() {
 
 #[test]
 fn a_bad_board_is_a_typed_error() {
-    let mut world = World::new(WorldConfig::default()).unwrap();
+    let mut world = LiveWorld::new(WorldConfig::default()).unwrap();
     let tick = world.tick().unwrap();
     let board = BoardConfig {
         size_m: [0.1, 0.0, 0.1],
         ..Default::default()
     };
-    let e = Scene::of_tick(&world, &tick, None, true, &board).unwrap_err();
+    let e = Scene::of_tick(&world, &tick, world.view(), None, true, &board).unwrap_err();
     assert!(e.to_string().contains("board.size_m"), "{e}");
-    let e = Scene::of_tick(&world, &tick, Some(&[0.0]), true, &BoardConfig::default()).unwrap_err();
+    let e = Scene::of_tick(
+        &world,
+        &tick,
+        world.view(),
+        Some(&[0.0]),
+        true,
+        &BoardConfig::default(),
+    )
+    .unwrap_err();
     assert!(
         matches!(
             e,

@@ -1,16 +1,20 @@
 //! What an experiment is made of: the estimator, the world, g_v learning, the trial
 //! protocol and the grid of conditions (SPEC.md §4), with TOML overrides.
 
+mod action;
 mod compare;
 mod grid;
 mod trial;
 
+pub use action::{ActionTrialConfig, DEFAULT_GOAL_GAIN};
+
+pub use crate::readout::{LocalisationConfig, Readout};
 pub use compare::{Account, CompareConfig};
 pub use grid::{
     Condition, Grid, MAX_DISTANCE_CM, MIN_DISTANCE_CM, ROBOT_DISTANCES_CM, check_distance_cm,
     check_trial_count,
 };
-pub use trial::{LocalisationConfig, Readout, TrialConfig};
+pub use trial::TrialConfig;
 
 use crate::ExperimentError;
 use crate::params::EstimatorParams;
@@ -44,8 +48,8 @@ pub struct ExperimentConfig {
     /// Active inference (SPEC.md §1 "Action (active inference)"): the `[action]` table.
     /// Default off; left out of the serialised configuration while it is the default, so
     /// that every configuration (and its hash) without an action is as it was.
-    #[serde(skip_serializing_if = "crate::action::ActionTrialConfig::is_default")]
-    pub action: crate::action::ActionTrialConfig,
+    #[serde(skip_serializing_if = "ActionTrialConfig::is_default")]
+    pub action: ActionTrialConfig,
 }
 
 impl Default for ExperimentConfig {
@@ -58,7 +62,7 @@ impl Default for ExperimentConfig {
             trial: TrialConfig::default(),
             grid: Grid::default(),
             compare: CompareConfig::default(),
-            action: crate::action::ActionTrialConfig::default(),
+            action: ActionTrialConfig::default(),
         }
     }
 }

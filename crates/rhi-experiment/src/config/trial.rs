@@ -1,48 +1,8 @@
 //! The `[trial]` table: the protocol of one trial (SPEC.md §4).
 
 use crate::ExperimentError;
+use crate::readout::{LocalisationConfig, Readout, ReadoutAccumulator, Timing};
 use serde::{Deserialize, Serialize};
-
-/// How a trial's drift is read (SPEC.md §4, "Read-outs").
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Readout {
-    /// The drift at the trial's last step (the paper's figure; near the peak of a stroke
-    /// with the default timing).
-    #[default]
-    End,
-    /// The mean drift over the last `cycle_window_s` of the stimulation (default one
-    /// stroke period).
-    CycleMean,
-    /// The human protocol: `localisation.count` localisations before the stimulation and
-    /// as many after it, the stroking stopped (no touch, no seen touch) and
-    /// `localisation.delay_s` after the last stroke; drift = mean post − mean pre.
-    Localisation,
-}
-
-/// The localisations of [`Readout::Localisation`]. Every field says its default.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct LocalisationConfig {
-    /// Localisations per phase (before and after the stimulation). Default 10, as the
-    /// paper's participants.
-    pub count: u32,
-    /// Time between two localisations of a phase, s. Default 2.
-    pub spacing_s: f64,
-    /// Time from the end of the stimulation (when the stroking stops) to the first
-    /// post-stimulation localisation, s. Default 2 (one stroke period).
-    pub delay_s: f64,
-}
-
-impl Default for LocalisationConfig {
-    fn default() -> Self {
-        Self {
-            count: 10,
-            spacing_s: 2.0,
-            delay_s: 2.0,
-        }
-    }
-}
 
 /// The trial protocol (SPEC.md §4). Every field says its default.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -146,67 +106,58 @@ impl TrialConfig {
         Ok(())
     }
 
-    /// The stimulation's length, s: `duration_s − settle_s` for every read-out.
+    /// The trial's timing under its read-out ([`Timing`]: the one place that says what
+    /// the read-out does to the protocol).
+    #[must_use]
+    pub fn timing(&self) -> Timing<'_> {
+        Timing {
+            readout: self.readout,
+            duration_s: self.duration_s,
+            settle_s: self.settle_s,
+            cycle_window_s: self.cycle_window_s,
+            localisation: &self.localisation,
+        }
+    }
+
+    /// The stimulation's length, s ([`Timing::stimulation_s`]).
+    #[must_use]
     pub fn stimulation_s(&self) -> f64 {
-        self.duration_s - self.settle_s
+        self.timing().stimulation_s()
     }
 
-    /// The window of [`Readout::CycleMean`], s, given the stroke period `period_s`:
-    /// `cycle_window_s`, or one stroke period when unset, at most the stimulation (a
-    /// stimulation shorter than a period is averaged whole, never the settle phase).
+    /// The window of [`Readout::CycleMean`], s ([`Timing::cycle_window`]).
+    #[must_use]
     pub fn cycle_window(&self, period_s: f64) -> f64 {
-        self.cycle_window_s
-            .unwrap_or(period_s)
-            .min(self.stimulation_s())
+        self.timing().cycle_window(period_s)
     }
 
-    /// Length of one localisation phase, s (`count × spacing_s`).
-    pub fn localisation_phase_s(&self) -> f64 {
-        f64::from(self.localisation.count) * self.localisation.spacing_s
-    }
-
-    /// When the stimulation starts, s of world time: after the settle phase, and under
-    /// [`Readout::Localisation`] after the pre-stimulation localisations.
+    /// When the stimulation starts, s of world time ([`Timing::stimulation_start_s`]).
+    #[must_use]
     pub fn stimulation_start_s(&self) -> f64 {
-        match self.readout {
-            Readout::Localisation => self.settle_s + self.localisation_phase_s(),
-            _ => self.settle_s,
-        }
+        self.timing().stimulation_start_s()
     }
 
-    /// When the stroking stops (no stroke starts after it), s of world time; `None` for
-    /// the read-outs that stroke to the end.
+    /// When the stroking stops, s of world time ([`Timing::stimulation_stop_s`]).
+    #[must_use]
     pub fn stimulation_stop_s(&self) -> Option<f64> {
-        match self.readout {
-            Readout::Localisation => Some(self.stimulation_start_s() + self.stimulation_s()),
-            _ => None,
-        }
+        self.timing().stimulation_stop_s()
     }
 
-    /// How long the world runs, s: `duration_s`, and under [`Readout::Localisation`] the
-    /// pre-stimulation phase, the delay and the post-stimulation phase as well.
+    /// How long the world runs, s ([`Timing::world_duration_s`]).
+    #[must_use]
     pub fn world_duration_s(&self) -> f64 {
-        match self.readout {
-            Readout::Localisation => {
-                self.duration_s
-                    + self.localisation_phase_s()
-                    + self.localisation.delay_s
-                    + self.localisation_phase_s()
-            }
-            _ => self.duration_s,
-        }
+        self.timing().world_duration_s()
     }
 
-    /// The times of the localisations, s of world time: (before, after) the stimulation.
+    /// The times of the localisations, s of world time ([`Timing::localisation_times_s`]).
+    #[must_use]
     pub fn localisation_times_s(&self) -> (Vec<f64>, Vec<f64>) {
-        let l = &self.localisation;
-        let pre0 = self.settle_s;
-        let post0 = self.stimulation_stop_s().unwrap_or(self.duration_s) + l.delay_s;
-        let at = |t0: f64| -> Vec<f64> {
-            (0..l.count)
-                .map(|i| t0 + f64::from(i) * l.spacing_s)
-                .collect()
-        };
-        (at(pre0), at(post0))
+        self.timing().localisation_times_s()
+    }
+
+    /// What the read-out averages at estimator step `dt_s` with stroke period `period_s`.
+    #[must_use]
+    pub fn readout_accumulator(&self, dt_s: f64, period_s: f64) -> ReadoutAccumulator {
+        self.timing().accumulator(dt_s, period_s)
     }
 }

@@ -1,8 +1,11 @@
-//! The one step record of a trial: rhi-core's [`Trace`] (the estimator's side of every
+//! The one step record of a trial (an [`Observer`] of its steps): rhi-core's [`Trace`] (the estimator's side of every
 //! step) beside one [`StepWorld`] per step (the world's side). The Python steps table, the
 //! MCAP log and the figures all read this record.
 
 use rhi_core::fe::{State, Trace};
+
+use super::observe::{Observer, Step};
+use crate::ExperimentError;
 
 /// The world's side of one estimator step: what the estimator's [`Trace`] does not know.
 /// Equality is field by field, with a NaN equal to a NaN (`visual_drift_cm` without the
@@ -45,7 +48,7 @@ impl PartialEq for StepWorld {
             && *seen_touch == other.seen_touch
             && *synchrony_s == other.synchrony_s
             && *drift_cm == other.drift_cm
-            && crate::runner::same_f64(*visual_drift_cm, other.visual_drift_cm)
+            && crate::rows::same_f64(*visual_drift_cm, other.visual_drift_cm)
     }
 }
 
@@ -102,5 +105,27 @@ impl TrialRecord {
     /// The drift after every step, cm.
     pub fn drift_cm(&self) -> impl Iterator<Item = f64> + '_ {
         self.world.iter().map(|w| w.drift_cm)
+    }
+}
+
+impl Observer for TrialRecord {
+    fn reads_every_step(&self) -> bool {
+        true
+    }
+
+    fn step(&mut self, s: &Step<'_>) -> Result<(), ExperimentError> {
+        self.push(
+            s.state,
+            StepWorld {
+                time_s: s.tick.time_s,
+                x_true_rad: s.x_true.to_vec(),
+                touch: s.sensations.touch,
+                seen_touch: s.sensations.seen_touch,
+                synchrony_s: s.sensations.synchrony_s,
+                drift_cm: s.drift_cm,
+                visual_drift_cm: s.visual_drift_cm,
+            },
+        );
+        Ok(())
     }
 }

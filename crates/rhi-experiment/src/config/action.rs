@@ -1,0 +1,214 @@
+//! The `[action]` table: active inference in a trial (SPEC.md "Action (active inference)")
+//! and reaching's goal.
+
+use rhi_core::fe::{ActionConfig, Goal, GoalTarget};
+use rhi_sim::robot::Arm;
+use serde::{Deserialize, Serialize};
+
+use crate::ExperimentError;
+
+/// The `[action]` table of a study file: the [`ActionConfig`] keys, `enabled`, `clamped`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ActionTrialConfig {
+    /// Whether the action acts at all. Default false: the paper's perceptual trial.
+    pub enabled: bool,
+    /// Clamped: the motors hold the arm where it is and the controller's torques are
+    /// recorded (a force measurement). Default false.
+    pub clamped: bool,
+    /// [`ActionConfig::gain`].
+    pub gain: f64,
+    /// [`ActionConfig::max_velocity_rad_s`]; empty (the default): the URDF's velocity
+    /// limits of the estimated joints.
+    pub max_velocity_rad_s: Vec<f64>,
+    /// Reaching ([`crate::Lab::run_reaching`]): a goal in the camera image, pixels `[u, v]`.
+    /// `None` (the default): no image goal. At most one of `goal_px`, `goal_joint_rad`.
+    pub goal_px: Option<[f64; 2]>,
+    /// Reaching: a goal in joint space, one angle per estimated joint, rad. `None` (the
+    /// default): no joint goal.
+    pub goal_joint_rad: Option<Vec<f64>>,
+    /// Reaching: the goal's gain ρ, 1/s ([`Goal`]; ρ·Δt < 1). Default 1.
+    pub goal_gain: f64,
+}
+
+/// The goal's default gain ρ (1/s).
+pub const DEFAULT_GOAL_GAIN: f64 = 1.0;
+
+impl Default for ActionTrialConfig {
+    fn default() -> Self {
+        Self {
+            enabled: false,
+            clamped: false,
+            gain: ActionConfig::default().gain,
+            max_velocity_rad_s: Vec::new(),
+            goal_px: None,
+            goal_joint_rad: None,
+            goal_gain: DEFAULT_GOAL_GAIN,
+        }
+    }
+}
+
+impl ActionTrialConfig {
+    /// Whether this is the default (off, default gain): left out of a serialised
+    /// configuration.
+    #[must_use]
+    pub fn is_default(&self) -> bool {
+        *self == Self::default()
+    }
+
+    /// Checks the gain and the limits against `estimator` (the limits' values do not enter
+    /// the stability bound, so without `max_velocity_rad_s` the check uses placeholders).
+    ///
+    /// # Errors
+    /// [`ExperimentError::Config`] naming `action.gain` or `action.max_velocity_rad_s`.
+    pub fn validate(
+        &self,
+        estimator: &rhi_core::fe::EstimatorConfig,
+    ) -> Result<(), ExperimentError> {
+        let max_velocity_rad_s = if self.max_velocity_rad_s.is_empty() {
+            vec![1.0; estimator.n_joints]
+        } else {
+            self.max_velocity_rad_s.clone()
+        };
+        self.validate_goal(estimator)?;
+        let config = ActionConfig {
+            gain: self.gain,
+            max_velocity_rad_s,
+        };
+        config.validate(estimator).map_err(|e| {
+            let key = match &e {
+                rhi_core::CoreError::InvalidParameter { name, .. } => (*name).to_owned(),
+                rhi_core::CoreError::ShapeMismatch { what, .. } => (*what).to_owned(),
+                _ => "action".to_owned(),
+            };
+            ExperimentError::Config {
+                key,
+                value: if key_is_gain(&e) {
+                    self.gain.to_string()
+                } else {
+                    format!("{:?}", self.max_velocity_rad_s)
+                },
+                reason: e.to_string(),
+            }
+        })
+    }
+
+    /// The goal's keys: at most one goal, ρ finite, non-negative and ρ·Δt < 1, the
+    /// joint goal one finite angle per estimated joint, the image goal finite.
+    fn validate_goal(
+        &self,
+        estimator: &rhi_core::fe::EstimatorConfig,
+    ) -> Result<(), ExperimentError> {
+        if self.goal_px.is_some() && self.goal_joint_rad.is_some() {
+            return Err(ExperimentError::Config {
+                key: "action.goal_px".into(),
+                value: format!("{:?}", self.goal_px),
+                reason: "give at most one of action.goal_px and action.goal_joint_rad".into(),
+            });
+        }
+        let (key, target, value) = match (&self.goal_px, &self.goal_joint_rad) {
+            (Some(px), _) => ("action.goal_px", GoalTarget::Image(*px), format!("{px:?}")),
+            (_, Some(x)) => (
+                "action.goal_joint_rad",
+                GoalTarget::Joints(x.clone()),
+                format!("{x:?}"),
+            ),
+            (None, None) => (
+                "action.goal_gain",
+                GoalTarget::Image([0.0; 2]),
+                String::new(),
+            ),
+        };
+        Goal::new(target, self.goal_gain, estimator)
+            .map(|_| ())
+            .map_err(|e| {
+                let gain = matches!(
+                    e,
+                    rhi_core::CoreError::InvalidParameter {
+                        name: "goal.gain",
+                        ..
+                    }
+                );
+                ExperimentError::Config {
+                    key: if gain { "action.goal_gain" } else { key }.into(),
+                    value: if gain {
+                        self.goal_gain.to_string()
+                    } else {
+                        value
+                    },
+                    reason: e.to_string(),
+                }
+            })
+    }
+
+    /// Refuses a goal: goals are for reaching trials, a rubber-hand trial's closed loop has
+    /// none.
+    ///
+    /// # Errors
+    /// [`ExperimentError::Config`] naming `action.goal_px` or `action.goal_joint_rad`.
+    pub fn refuse_goal(&self) -> Result<(), ExperimentError> {
+        if !self.has_goal() {
+            return Ok(());
+        }
+        Err(ExperimentError::Config {
+            key: if self.goal_px.is_some() {
+                "action.goal_px"
+            } else {
+                "action.goal_joint_rad"
+            }
+            .into(),
+            value: format!(
+                "{:?}",
+                self.goal_px.map(Vec::from).or(self.goal_joint_rad.clone())
+            ),
+            reason: "a goal is for reaching trials (`rhi trial --reach`, Lab::run_reaching); \
+                     the rubber-hand trial's closed loop has none"
+                .into(),
+        })
+    }
+
+    /// Whether a goal is configured (`goal_px` or `goal_joint_rad`).
+    #[must_use]
+    pub fn has_goal(&self) -> bool {
+        self.goal_px.is_some() || self.goal_joint_rad.is_some()
+    }
+
+    /// The action enabled with the default gain, free or clamped.
+    #[must_use]
+    pub fn on(clamped: bool) -> Self {
+        Self {
+            enabled: true,
+            clamped,
+            ..Self::default()
+        }
+    }
+
+    /// The [`ActionConfig`] for `arm`: the URDF's velocity limits of its estimated joints
+    /// unless `max_velocity_rad_s` is given.
+    #[must_use]
+    pub fn action_config(&self, arm: &Arm) -> ActionConfig {
+        let max_velocity_rad_s = if self.max_velocity_rad_s.is_empty() {
+            let joints: Vec<_> = arm.robot().chain_joints().collect();
+            arm.estimated_indices()
+                .iter()
+                .map(|&i| joints.get(i).map_or(f64::NAN, |j| j.velocity))
+                .collect()
+        } else {
+            self.max_velocity_rad_s.clone()
+        };
+        ActionConfig {
+            gain: self.gain,
+            max_velocity_rad_s,
+        }
+    }
+}
+
+fn key_is_gain(e: &rhi_core::CoreError) -> bool {
+    matches!(
+        e,
+        rhi_core::CoreError::InvalidParameter {
+            name: "action.gain",
+            ..
+        }
+    )
+}

@@ -2,7 +2,7 @@
 
 The paper (after Abdulkarim & Ehrsson 2016): "The illusion index was calculated by
 subtracting the average response to control statements S4-S10 from the average response
-to illusion statements S1-S3" (SPEC.md §6). The statement groups are parameters, so the
+to illusion statements S1-S3". The statement groups are parameters, so the
 same routine serves other questionnaires (e.g. Motyka & Litwin 2019: Q1–Q3 vs Q4–Q6).
 """
 
@@ -14,7 +14,8 @@ import numpy as np
 import pandas as pd
 
 from .factors import check_factors
-from .load import HumanDataError, validate_questionnaire
+from .load import HumanDataError, _questionnaire
+from .missing import check_policy
 
 __all__ = ["DEFAULT_CONTROL", "DEFAULT_ILLUSION", "illusion_index"]
 
@@ -32,21 +33,43 @@ def illusion_index(
     factors: Optional[Sequence[str]] = None,
     conditions: Optional[Sequence[str]] = None,
     require_all: bool = True,
+    missing: Optional[str] = None,
 ) -> pd.DataFrame:
     """Illusion index per participant and cell of the design.
 
-    ``factors``: the condition columns (default ``distance_cm`` and, if present,
-    ``synchrony``; ``conditions`` is their old name). Returns columns ``participant``, the
-    factors, ``illusion_mean`` (mean
-    score of the ``illusion`` statements), ``control_mean`` (mean of the ``control``
-    statements) and ``illusion_index`` = ``illusion_mean`` − ``control_mean``, in score
-    units (−200..200 at most on the paper's −100..100 scale). Statements in neither group
-    are ignored.
+    Parameters
+    ----------
+    questionnaire : pandas.DataFrame
+        Long or wide questionnaire (validated here).
+    illusion, control : sequence of str
+        The statement groups (default the paper's S1–S3 and S4–S10). Statements in
+        neither group are ignored.
+    factors : sequence of str, optional
+        The condition columns (default ``distance_cm`` and, if present, ``synchrony``;
+        ``conditions`` is their old name).
+    require_all : bool
+        The old spelling of ``missing``: True is ``"error"``, False
+        ``"drop-response"``.
+    missing : {"error", "drop-response", "drop-participant"}, optional
+        A questionnaire (participant × cell) that lacks a statement of either group:
+        an error naming it, the means of the answers present (NaN when a group has
+        none), or the participant left out. Default from ``require_all``.
 
-    With ``require_all`` (default) every questionnaire (participant × condition) must
-    answer every statement of both groups, else :class:`HumanDataError`; without it the
-    means use the answers present (NaN when a group has none). A statement of a group that
-    occurs nowhere in the data is always an error (most likely a naming mismatch).
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``participant``, the factors, ``illusion_mean`` (mean score of the
+        illusion statements), ``control_mean`` (of the control statements) and
+        ``illusion_index`` = ``illusion_mean`` − ``control_mean``, in score units
+        (−200..200 at most on the paper's −100..100 scale). ``attrs["missing"]``
+        lists the lacking answers (one dict each).
+
+    Raises
+    ------
+    HumanDataError
+        A statement of a group occurs nowhere in the data (most likely a naming
+        mismatch: always an error), or a questionnaire lacks one under
+        ``missing="error"``.
     """
     ill = _group(illusion, "illusion")
     ctl = _group(control, "control")
@@ -71,33 +94,49 @@ def illusion_index(
             column="statement",
         )
     key = ["participant", *conditions]
-    wanted = q[q["statement"].isin((*ill, *ctl))]
-    if require_all:
-        counts = wanted.groupby(key, sort=False)["statement"].nunique()
-        all_keys = q[key].drop_duplicates()
-        counts = all_keys.merge(counts.rename("n").reset_index(), on=key, how="left")
-        counts = counts.fillna({"n": 0})
-        short = counts[counts["n"] < len(ill) + len(ctl)]
-        if len(short):
-            k = short.iloc[0]
-            mask = (q[key] == k[key]).all(axis=1).to_numpy()
-            row = int(np.flatnonzero(mask)[0]) + 1
-            have = set(q.loc[mask, "statement"])
-            lacking = [s for s in (*ill, *ctl) if s not in have]
-            label = ", ".join(f"{c}={k[c]!r}" for c in key)
-            raise HumanDataError(
-                f"questionnaire {label} lacks statement(s) {', '.join(lacking)} "
-                "(pass require_all=False to average the answers present)",
-                path="<DataFrame>",
-                column="statement",
-                row=row,
-            )
+    if missing is None:
+        missing = "error" if require_all else "drop-response"
+    check_policy(missing)
+    lacking_rows = _lacking(q, key, (*ill, *ctl))
+    if len(lacking_rows) and missing == "error":
+        k = lacking_rows.iloc[0]
+        mask = (q[key] == k[key]).all(axis=1).to_numpy()
+        row = int(np.flatnonzero(mask)[0]) + 1
+        label = ", ".join(f"{c}={k[c]!r}" for c in key)
+        lacking = list(lacking_rows.loc[(lacking_rows[key] == k[key]).all(axis=1), "statement"])
+        who = pd.unique(lacking_rows["participant"])
+        raise HumanDataError(
+            f"questionnaire {label} lacks statement(s) {', '.join(lacking)}; "
+            f"{len(lacking_rows)} answer(s) lacking in all, of participant(s) "
+            f"{', '.join(map(str, who))}. Choose what to do: missing='drop-response' (average "
+            "the answers present) or missing='drop-participant' (leave those participants out)",
+            path=questionnaire.attrs.get("source", "<DataFrame>"),
+            column="statement",
+            row=row,
+        )
+    if len(lacking_rows) and missing == "drop-participant":
+        q = q[~q["participant"].isin(set(lacking_rows["participant"]))]
     groups = q[key].drop_duplicates().sort_values(key).reset_index(drop=True)
     ill_mean = _mean(q, ill, key, "illusion_mean")
     ctl_mean = _mean(q, ctl, key, "control_mean")
     out = groups.merge(ill_mean, on=key, how="left").merge(ctl_mean, on=key, how="left")
     out["illusion_index"] = out["illusion_mean"] - out["control_mean"]
+    out.attrs["missing"] = lacking_rows.assign(
+        action="the group means use the answers present"
+        if missing == "drop-response"
+        else "participant left out"
+    ).to_dict("records")
     return out
+
+
+def _lacking(q: pd.DataFrame, key: list, statements: Tuple[str, ...]) -> pd.DataFrame:
+    """One row per (questionnaire, statement) of ``statements`` with no answer: the key
+    columns and ``statement``."""
+    cells = q[key].drop_duplicates()
+    want = cells.merge(pd.DataFrame({"statement": list(statements)}), how="cross")
+    have = q[key + ["statement"]].drop_duplicates().assign(_have=True)
+    both = want.merge(have, on=key + ["statement"], how="left")
+    return both[both["_have"].isna()].drop(columns="_have").reset_index(drop=True)
 
 
 def _natural(name: str) -> Tuple[str, int]:
@@ -110,7 +149,17 @@ def _natural(name: str) -> Tuple[str, int]:
 def _validated(questionnaire: pd.DataFrame, conditions: Tuple[str, ...]) -> pd.DataFrame:
     # The score range was checked when the data were loaded; any finite score will do here.
     anything = (-np.finfo(float).max, np.finfo(float).max)
-    return validate_questionnaire(questionnaire, score_range=anything, conditions=conditions)
+    q, _, _, _ = _questionnaire(
+        questionnaire,
+        score_range=anything,
+        factors=conditions,
+        illusion=None,
+        control=None,
+        source=questionnaire.attrs.get("source", "<DataFrame>"),
+        columns=None,
+        missing="drop-response",
+    )
+    return q
 
 
 def _group(statements: Sequence[str], name: str) -> Tuple[str, ...]:

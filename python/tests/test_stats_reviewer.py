@@ -55,16 +55,16 @@ def test_one_sample_tests_equal_scipy_and_textbook():
         assert row.p == pytest.approx(ref.pvalue, rel=RTOL)
         assert row.df == len(v) - 1 == row.n - 1
         lo, hi = stats.t.interval(0.95, len(v) - 1, loc=v.mean(), scale=stats.sem(v))
-        # pingouin rounds its CI to 2 decimals.
-        assert row.ci95_low == pytest.approx(lo, abs=0.006)
-        assert row.ci95_high == pytest.approx(hi, abs=0.006)
+        # At full precision (pingouin's CI95 column is rounded to 2 decimals).
+        assert row.ci95_low == pytest.approx(lo, rel=1e-12)
+        assert row.ci95_high == pytest.approx(hi, rel=1e-12)
         assert row.cohen_d == pytest.approx(v.mean() / v.std(ddof=1), rel=RTOL)
         assert row.bf10 == pytest.approx(_jzs_bf10(ref.statistic, len(v)), rel=1e-4)
         assert row.sem == pytest.approx(stats.sem(v), rel=RTOL)
     # Bonferroni over all six cells of the measure, stated in the table.
     np.testing.assert_allclose(out["p_corrected"], np.minimum(out["p"] * 6, 1.0), rtol=RTOL)
     assert set(out["correction"]) == {"bonferroni over 6 cells of proprioceptive_drift_mm"}
-    assert out["method"].str.contains("pingouin.ttest").all()
+    assert out["method"].str.contains("scipy.stats.ttest_1samp").all()
 
 
 def test_correct_pvalues_by_hand_and_pingouin():

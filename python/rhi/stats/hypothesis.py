@@ -4,22 +4,27 @@ Every function returns a DataFrame with one row per test and a ``method`` column
 the test and the library that computed it:
 
 - :func:`one_sample_tests`: each measure against 0 in each cell of the design, with the
-  95 % confidence interval of the mean, Cohen's d (signed: mean / SD), the JZS Bayes
-  factor BF10 (Cauchy prior, r = 0.707) and p corrected over the cells
-  (``pingouin.ttest``, ``pingouin.bayesfactor_ttest``).
+  95 % confidence interval of the mean (Student's t, full precision), Cohen's d (signed:
+  mean / SD) with its exact CI, the JZS Bayes factor BF10 (Cauchy prior, r = 0.707),
+  the achieved power and the N for 80 % power, and p corrected over the cells
+  (``scipy.stats.ttest_1samp``, ``pingouin.bayesfactor_ttest``,
+  ``statsmodels.stats.power``).
 - :func:`contrast_tests`: two levels of a factor (e.g. synchronous vs asynchronous) in
   each cell of the other factors: paired t-test where the factor varies within
-  participants, Welch's t-test where it varies between them (``pingouin.ttest``).
+  participants (d_z and d_av, both named), Welch's t-test where it varies between
+  them (d_s) (``scipy.stats``).
 - :func:`rm_anova`: repeated-measures ANOVA over the within-participant factors (one or
   two), or the mixed ANOVA with one within and one between factor, with the
-  Greenhouse–Geisser sphericity correction and Mauchly's test (``pingouin.rm_anova``,
-  ``pingouin.mixed_anova``).
+  Greenhouse–Geisser sphericity correction, Mauchly's test, partial and generalised η²
+  (``pingouin.rm_anova``, ``pingouin.mixed_anova``).
 - :func:`rm_correlation`: the repeated-measures correlation of two measures
   (``pingouin.rm_corr``, Bakdash & Marusich 2017): the common within-participant
   association, which treats the participant's cells as repeated measures rather than as
   independent observations (what a pooled correlation does).
 - :func:`correct_pvalues`: Bonferroni, Holm, or Benjamini–Hochberg FDR
   (``statsmodels.stats.multitest.multipletests``).
+
+For questionnaire items (ordinal scores) see :mod:`rhi.stats.items`.
 
 All p-values are two-sided. Only what no library does is written here: which rows form
 a test, the listwise removal of incomplete participants (with a warning naming them)
@@ -37,6 +42,9 @@ import numpy as np
 import pandas as pd
 from numpy.typing import ArrayLike
 
+from scipy import stats as sps
+
+from .effects import d_confidence_interval, n_for_power, t_power
 from .factors import check_factors
 from .load import HumanDataError
 
@@ -196,24 +204,45 @@ def one_sample_tests(
     popmean: float = 0.0,
     correction: str = "bonferroni",
     n_comparisons: Optional[int] = None,
+    alpha: float = 0.05,
 ) -> pd.DataFrame:
     """One-sample t-test of each measure against ``popmean`` in each cell of the design.
 
-    ``columns``: the measures (default those of :data:`rhi.stats.MEASURES` present);
-    ``factors``: the cells (default ``distance_cm`` and, if present, ``synchrony``).
-    Missing values (excluded outliers) are left out of their cell. The correction runs
-    over all cells of one measure (the paper: Bonferroni over its six distances), or over
-    ``n_comparisons`` tests; the ``correction`` column says which.
+    Parameters
+    ----------
+    measures : pandas.DataFrame
+        One row per participant and cell (see :func:`rhi.stats.participant_measures`).
+    columns : sequence of str, optional
+        The measures (default those of :data:`rhi.stats.MEASURES` present).
+    factors : sequence of str, optional
+        The cells (default ``distance_cm`` and, if present, ``synchrony``).
+    popmean : float
+        The value tested against (0: no drift).
+    correction : {"bonferroni", "holm", "fdr_bh", "none"}
+        Over all cells of one measure (the paper: Bonferroni over its six distances),
+        or over ``n_comparisons`` tests; the ``correction`` column says which.
+    n_comparisons : int, optional
+        The size of the family, if larger than the cells given.
+    alpha : float
+        The level of the power columns (uncorrected).
 
-    Columns: ``measure``, the factors, ``n``, ``mean``, ``sd``, ``sem``, ``ci95_low``,
-    ``ci95_high`` (95 % CI of the mean), ``t``, ``df``, ``p``, ``p_corrected``,
-    ``correction``, ``cohen_d`` (signed, (mean − popmean) / SD), ``bf10``, ``method``.
-    A cell with fewer than two values gets NaN statistics.
+    Returns
+    -------
+    pandas.DataFrame
+        One row per measure and cell: ``measure``, the factors, ``n``, ``mean``,
+        ``sd``, ``sem``, ``ci95_low``, ``ci95_high`` (the 95 % CI of the mean, Student's
+        t, full precision), ``t``, ``df``, ``p`` (two-sided; ``scipy.stats.ttest_1samp``),
+        ``p_corrected``, ``correction``, ``cohen_d`` ((mean − popmean) / SD, signed),
+        ``d_ci95_low``, ``d_ci95_high`` (its exact CI, noncentral t), ``bf10`` (JZS,
+        r = 0.707; ``pingouin.bayesfactor_ttest``), ``achieved_power`` (of an effect as
+        large as observed, at ``alpha``), ``n_for_80_power`` (participants for 80 %
+        power at the observed d), ``method``. Missing values (excluded outliers) are
+        left out of their cell; a cell with fewer than two values gets NaN statistics.
     """
-    pg = _pingouin()
     factors = list(check_factors(factors, measures.columns))
     columns = _measure_columns(measures, columns)
     check_finite(measures, columns)
+    nan = float("nan")
     tables = []
     for col in columns:
         rows = []
@@ -221,37 +250,47 @@ def one_sample_tests(
             v = _values(cell[col])
             n = v.size
             row: Dict[str, object] = {"measure": col, **key, "n": n}
-            row["mean"] = float(v.mean()) if n else float("nan")
-            nan = float("nan")
-            if n >= 2:
-                r = pg.ttest(v, float(popmean))
-                sd = float(v.std(ddof=1))
-                t = float(r["T"].iloc[0])
-                ci = np.asarray(r["CI95"].iloc[0], dtype=float)
+            row["mean"] = float(v.mean()) if n else nan
+            sd = float(v.std(ddof=1)) if n >= 2 else nan
+            if n >= 2 and sd > 0:
+                r = sps.ttest_1samp(v, float(popmean))
+                ci = r.confidence_interval(0.95)
+                t = float(r.statistic)
+                d = (float(v.mean()) - popmean) / sd
+                d_lo, d_hi = d_confidence_interval(t, n - 1, 1.0 / np.sqrt(n))
                 row.update(
                     sd=sd,
                     sem=sd / np.sqrt(n),
-                    ci95_low=float(ci[0]),
-                    ci95_high=float(ci[1]),
+                    ci95_low=float(ci.low),
+                    ci95_high=float(ci.high),
                     t=t,
-                    df=float(r["dof"].iloc[0]),
-                    p=float(_col(r, "p_val")),
-                    cohen_d=(float(v.mean()) - popmean) / sd if sd > 0 else nan,
+                    df=float(n - 1),
+                    p=float(r.pvalue),
+                    cohen_d=d,
+                    d_ci95_low=d_lo,
+                    d_ci95_high=d_hi,
                     bf10=_bf10(t, n),
+                    achieved_power=t_power(d, n, alpha=alpha),
+                    n_for_80_power=n_for_power(d, alpha=alpha),
                 )
             else:
-                row.update(sd=nan, sem=nan, ci95_low=nan, ci95_high=nan, t=nan, df=nan, p=nan,
-                           cohen_d=nan, bf10=nan)
+                row.update(sd=sd, sem=sd / np.sqrt(n) if n >= 2 else nan, ci95_low=nan,
+                           ci95_high=nan, t=nan, df=nan, p=nan, cohen_d=nan, d_ci95_low=nan,
+                           d_ci95_high=nan, bf10=nan, achieved_power=nan, n_for_80_power=nan)
             rows.append(row)
         table = pd.DataFrame(rows)
         m = int(table["p"].notna().sum()) if n_comparisons is None else int(n_comparisons)
         table["p_corrected"] = correct_pvalues(table["p"].to_numpy(), correction, n_comparisons)
         table["correction"] = _correction_label(correction, m, f"cells of {col}")
-        table["method"] = f"one-sample t-test against {popmean:g} (pingouin.ttest; BF10 JZS r=0.707)"
+        table["method"] = (
+            f"one-sample t-test against {popmean:g} (scipy.stats.ttest_1samp; CI Student t; "
+            f"d CI noncentral t; BF10 pingouin JZS r=0.707; power statsmodels at alpha={alpha:g})"
+        )
         tables.append(table)
     out = pd.concat(tables, ignore_index=True)
     order = ["measure", *factors, "n", "mean", "sd", "sem", "ci95_low", "ci95_high", "t",
-             "df", "p", "p_corrected", "correction", "cohen_d", "bf10", "method"]
+             "df", "p", "p_corrected", "correction", "cohen_d", "d_ci95_low", "d_ci95_high",
+             "bf10", "achieved_power", "n_for_80_power", "method"]
     return out[order]
 
 
@@ -274,23 +313,54 @@ def contrast_tests(
     correction: str = "bonferroni",
     n_comparisons: Optional[int] = None,
     subject: str = "participant",
+    alpha: float = 0.05,
 ) -> pd.DataFrame:
     """Level a − level b of ``factor`` in each cell of the other factors.
 
-    ``levels``: the two levels compared (default: the factor's two levels, synchronous
-    before asynchronous for ``synchrony``; a factor with more levels needs them named).
-    Where the factor varies within participants, a paired t-test over the participants
-    with both values in that cell (the others are left out, with an
-    :class:`IncompleteDataWarning`); where it varies between participants, Welch's
-    t-test. The correction runs over the cells of one measure.
+    Parameters
+    ----------
+    measures : pandas.DataFrame
+        One row per participant and cell.
+    columns : sequence of str, optional
+        The measures (default those of :data:`rhi.stats.MEASURES` present).
+    factor : str
+        The factor whose two levels are compared.
+    levels : (a, b), optional
+        The two levels (default the factor's two, synchronous before asynchronous
+        for ``synchrony``; a factor with more levels needs them named).
+    factors : sequence of str, optional
+        The design (default ``distance_cm`` and, if present, ``synchrony``).
+    correction : {"bonferroni", "holm", "fdr_bh", "none"}
+        Over the cells of one measure.
+    n_comparisons : int, optional
+        The size of the family.
+    subject : str
+        The participant column.
+    alpha : float
+        The level of the power columns.
 
-    Columns: ``measure``, the other factors, ``factor``, ``level_a``, ``level_b``,
-    ``n_a``, ``n_b``, ``mean_a``, ``mean_b``, ``difference`` (mean a − mean b),
-    ``ci95_low``, ``ci95_high`` (95 % CI of the difference), ``t``, ``df``, ``p``,
-    ``p_corrected``, ``correction``, ``cohen_d`` (signed; paired: mean difference / SD of
-    the differences; Welch: difference / pooled SD), ``bf10``, ``method``.
+    Returns
+    -------
+    pandas.DataFrame
+        One row per measure and cell of the other factors: ``measure``, the other
+        factors, ``factor``, ``level_a``, ``level_b``, ``n_a``, ``n_b``, ``mean_a``,
+        ``mean_b``, ``difference`` (mean a − mean b), ``ci95_low``, ``ci95_high`` (95 %
+        CI of the difference, full precision), ``t``, ``df``, ``p``, ``p_corrected``,
+        ``correction``, ``cohen_d`` and ``cohen_d_kind`` (``d_z`` paired, ``d_s``
+        between), ``d_z``, ``d_av`` (paired; NaN between), ``d_s`` (between; NaN
+        paired), ``d_ci95_low``/``d_ci95_high`` (exact CI of ``cohen_d``), ``bf10``,
+        ``achieved_power``, ``n_for_80_power`` (pairs; per group between), ``method``.
+
+    Notes
+    -----
+    Where the factor varies within participants: a paired t-test
+    (``scipy.stats.ttest_rel``) over the participants with both values in that cell
+    (the others are left out, with an :class:`IncompleteDataWarning`); where it varies
+    between participants: Welch's t-test (``scipy.stats.ttest_ind(equal_var=False)``).
+    d_z = mean difference / SD of the differences; d_av = mean difference /
+    √((SD_a² + SD_b²)/2) (Cumming 2012, pingouin's paired d); d_s = difference / pooled
+    SD.
     """
-    pg = _pingouin()
     factors = list(check_factors(factors, measures.columns))
     if factor not in factors:
         factors.append(factor)
@@ -314,6 +384,7 @@ def contrast_tests(
             raise ValueError(f"factor {factor!r} has no level {lv!r}; levels: {present}")
     within = design(measures, [factor], subject)[factor] == "within"
     others = [f for f in factors if f != factor]
+    nan = float("nan")
     tables = []
     for col in columns:
         rows = []
@@ -322,7 +393,6 @@ def contrast_tests(
             b = cell[cell[factor] == b_level]
             row: Dict[str, object] = {"measure": col, **key, "factor": factor,
                                       "level_a": a_level, "level_b": b_level}
-            nan = float("nan")
             if within:
                 pairs = a.set_index(subject)[col].to_frame("a").join(
                     b.set_index(subject)[col].to_frame("b"), how="outer"
@@ -338,35 +408,57 @@ def contrast_tests(
                     )
                 pairs = pairs.dropna()
                 x, y = pairs["a"].to_numpy(float), pairs["b"].to_numpy(float)
-                row.update(n_a=len(x), n_b=len(y))
-                ok = len(x) >= 2
-                method = "paired t-test (pingouin.ttest, paired=True; BF10 JZS r=0.707)"
+                ok = len(x) >= 2 and np.std(x - y) > 0
+                method = ("paired t-test (scipy.stats.ttest_rel; d_z CI noncentral t; BF10 "
+                          f"pingouin JZS r=0.707; power statsmodels at alpha={alpha:g})")
             else:
                 x = a[col].dropna().to_numpy(float)
                 y = b[col].dropna().to_numpy(float)
-                row.update(n_a=len(x), n_b=len(y))
-                ok = len(x) >= 2 and len(y) >= 2
-                method = "Welch t-test (pingouin.ttest, correction=True; BF10 JZS r=0.707)"
+                ok = len(x) >= 2 and len(y) >= 2 and (np.var(x) + np.var(y)) > 0
+                method = ("Welch t-test (scipy.stats.ttest_ind, equal_var=False; d_s CI "
+                          f"noncentral t; BF10 pingouin JZS r=0.707; power statsmodels at alpha={alpha:g})")
+            row.update(n_a=len(x), n_b=len(y))
             row.update(mean_a=float(np.mean(x)) if len(x) else nan,
                        mean_b=float(np.mean(y)) if len(y) else nan)
             row["difference"] = row["mean_a"] - row["mean_b"]  # type: ignore[operator]
-            if ok:
-                r = pg.ttest(x, y, paired=within, correction=True)
-                t = float(r["T"].iloc[0])
-                ci = np.asarray(r["CI95"].iloc[0], dtype=float)
-                d = float(_col(r, "cohen_d")) * np.sign(row["difference"])  # type: ignore[arg-type]
-                if within:
-                    diff = x - y
-                    d = float(diff.mean() / diff.std(ddof=1)) if diff.std(ddof=1) > 0 else nan
-                    bf = _bf10(t, len(x), paired=True)
-                else:
-                    bf = _bf10(t, len(x), len(y))
-                row.update(ci95_low=float(ci[0]), ci95_high=float(ci[1]), t=t,
-                           df=float(r["dof"].iloc[0]), p=float(_col(r, "p_val")), cohen_d=d,
-                           bf10=bf)
-            else:
-                row.update(ci95_low=nan, ci95_high=nan, t=nan, df=nan, p=nan, cohen_d=nan,
-                           bf10=nan)
+            stats_row: Dict[str, object] = dict(
+                ci95_low=nan, ci95_high=nan, t=nan, df=nan, p=nan, cohen_d=nan,
+                cohen_d_kind="d_z" if within else "d_s", d_z=nan, d_av=nan, d_s=nan,
+                d_ci95_low=nan, d_ci95_high=nan, bf10=nan, achieved_power=nan,
+                n_for_80_power=nan,
+            )
+            if ok and within:
+                r = sps.ttest_rel(x, y)
+                ci = r.confidence_interval(0.95)
+                t, n = float(r.statistic), len(x)
+                diff = x - y
+                d_z = float(diff.mean() / diff.std(ddof=1))
+                d_av = float(diff.mean() / np.sqrt((x.var(ddof=1) + y.var(ddof=1)) / 2.0))
+                lo, hi = d_confidence_interval(t, n - 1, 1.0 / np.sqrt(n))
+                stats_row.update(
+                    ci95_low=float(ci.low), ci95_high=float(ci.high), t=t, df=float(n - 1),
+                    p=float(r.pvalue), cohen_d=d_z, d_z=d_z, d_av=d_av, d_ci95_low=lo,
+                    d_ci95_high=hi, bf10=_bf10(t, n, paired=True),
+                    achieved_power=t_power(d_z, n, alpha=alpha, kind="paired"),
+                    n_for_80_power=n_for_power(d_z, alpha=alpha, kind="paired"),
+                )
+            elif ok:
+                r = sps.ttest_ind(x, y, equal_var=False)
+                ci = r.confidence_interval(0.95)
+                t, n1, n2 = float(r.statistic), len(x), len(y)
+                pooled = np.sqrt(((n1 - 1) * x.var(ddof=1) + (n2 - 1) * y.var(ddof=1)) / (n1 + n2 - 2))
+                d_s = float((x.mean() - y.mean()) / pooled)
+                # The exact CI of d_s is that of Student's t on n1 + n2 − 2 df.
+                t_student = d_s / np.sqrt(1.0 / n1 + 1.0 / n2)
+                lo, hi = d_confidence_interval(t_student, n1 + n2 - 2, np.sqrt(1.0 / n1 + 1.0 / n2))
+                stats_row.update(
+                    ci95_low=float(ci.low), ci95_high=float(ci.high), t=t, df=float(r.df),
+                    p=float(r.pvalue), cohen_d=d_s, d_s=d_s, d_ci95_low=lo, d_ci95_high=hi,
+                    bf10=_bf10(t, n1, n2),
+                    achieved_power=t_power(d_s, n1, alpha=alpha, kind="two-sample", n2=n2),
+                    n_for_80_power=n_for_power(d_s, alpha=alpha, kind="two-sample", ratio=n2 / n1),
+                )
+            row.update(stats_row)
             row["method"] = method
             rows.append(row)
         table = pd.DataFrame(rows)
@@ -377,7 +469,8 @@ def contrast_tests(
     out = pd.concat(tables, ignore_index=True)
     order = ["measure", *others, "factor", "level_a", "level_b", "n_a", "n_b", "mean_a",
              "mean_b", "difference", "ci95_low", "ci95_high", "t", "df", "p", "p_corrected",
-             "correction", "cohen_d", "bf10", "method"]
+             "correction", "cohen_d", "cohen_d_kind", "d_z", "d_av", "d_s", "d_ci95_low",
+             "d_ci95_high", "bf10", "achieved_power", "n_for_80_power", "method"]
     return out[order]
 
 
@@ -426,9 +519,13 @@ def rm_anova(
     Columns: ``measure``, ``source`` (a factor, or ``a * b`` for the interaction),
     ``df1``, ``df2``, ``F``, ``p`` (uncorrected), ``eps`` (Greenhouse–Geisser ε),
     ``p_gg`` (the sphericity-corrected p: F on ε·df1, ε·df2; equal to p for one degree
-    of freedom), ``sphericity_W``, ``sphericity_p`` (Mauchly's test), ``effect_size``,
-    ``effect_size_kind`` (``ng2`` generalised or ``np2`` partial η²), ``n_participants``,
-    ``method``.
+    of freedom), ``sphericity_W``, ``sphericity_p`` (Mauchly's test),
+    ``eta2_partial`` (partial η² = SS_effect / (SS_effect + SS_error of that effect)),
+    ``eta2_generalised`` (generalised η², Olejnik & Algina 2003, Bakeman 2005: comparable
+    across within and between designs; between-only designs, all factors manipulated:
+    equal to the partial), ``effect_size`` and ``effect_size_kind`` (pingouin's default
+    of the design: ``ng2`` within, ``np2`` mixed and between; kept for older code),
+    ``n_participants``, ``method``.
     """
     pg = _pingouin()
     columns = _measure_columns(measures, columns)
@@ -443,20 +540,26 @@ def rm_anova(
     for col in columns:
         if len(within) in (1, 2) and not between:
             data = _complete(measures, col, within, subject)
-            r = pg.rm_anova(data, dv=col, within=within if len(within) > 1 else within[0],
-                            subject=subject, correction=True)
+            w = within if len(within) > 1 else within[0]
+            r = pg.rm_anova(data, dv=col, within=w, subject=subject, correction=True, effsize="ng2")
+            r["np2"] = _column(pg.rm_anova(data, dv=col, within=w, subject=subject, correction=True,
+                                           effsize="np2"), "np2", len(r))
             method = f"repeated-measures ANOVA over {' × '.join(within)} (pingouin.rm_anova, Greenhouse–Geisser)"
             kind = "ng2"
         elif len(within) == 1 and len(between) == 1:
             data = _complete(measures, col, within, subject)
             r = pg.mixed_anova(data, dv=col, within=within[0], between=between[0],
-                               subject=subject, correction=True)
+                               subject=subject, correction=True, effsize="np2")
+            r["ng2"] = _column(pg.mixed_anova(data, dv=col, within=within[0], between=between[0],
+                                              subject=subject, correction=True, effsize="ng2"), "ng2", len(r))
             method = (f"mixed ANOVA, {within[0]} within × {between[0]} between "
                       "(pingouin.mixed_anova, Greenhouse–Geisser)")
             kind = "np2"
         elif not within and between:
             data = measures.dropna(subset=[col])
             r = pg.anova(data, dv=col, between=between if len(between) > 1 else between[0])
+            # All factors between (and manipulated): generalised η² is the partial one.
+            r["ng2"] = _column(r, "np2", len(r))
             method = f"ANOVA over {' × '.join(between)} (pingouin.anova)"
             kind = "np2"
         else:
@@ -466,6 +569,13 @@ def rm_anova(
             )
         tables.append(_anova_rows(r, col, kind, method, data[subject].nunique(), within, between))
     return pd.concat(tables, ignore_index=True)
+
+
+def _column(result: pd.DataFrame, name: str, n: int) -> np.ndarray:
+    """A column of a pingouin table, NaN where pingouin left it out (degenerate data)."""
+    if name in result.columns and len(result) == n:
+        return result[name].to_numpy(dtype=float)
+    return np.full(n, np.nan)
 
 
 def _anova_rows(r: pd.DataFrame, col: str, kind: str, method: str, n: int,
@@ -493,6 +603,8 @@ def _anova_rows(r: pd.DataFrame, col: str, kind: str, method: str, n: int,
             "p_gg": get("p_gg_corr").to_numpy(),
             "sphericity_W": get("w_spher").to_numpy(),
             "sphericity_p": get("p_spher").to_numpy(),
+            "eta2_partial": get("np2").to_numpy(),
+            "eta2_generalised": get("ng2").to_numpy(),
             "effect_size": get(kind).to_numpy(),
             "effect_size_kind": kind,
             "n_participants": n,

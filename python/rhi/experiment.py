@@ -21,7 +21,7 @@ import json
 import os
 import warnings
 from functools import lru_cache
-from typing import Any, Dict, Mapping, Optional, Tuple, Union
+from typing import Any, Dict, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import pandas as pd
@@ -79,8 +79,8 @@ def run_trial(
     speed: float = 1.0,
     image_rate_hz: Optional[float] = None,
 ) -> Tuple[Dict[str, Any], pd.DataFrame]:
-    """One trial of SPEC.md §4: the belief starts off, settles with proprioception only,
-    then the stimulation of the condition runs until the end of the trial.
+    """One trial: the belief starts off, settles with proprioception only, then the
+    stimulation of the condition runs until the end of the trial.
 
     ``modality``: "proprioception", "visuotactile" or "both"; ``synchrony``: "sync" or
     "async" (or "synchronous"/"asynchronous"); ``variant``: "likelihood" or
@@ -127,6 +127,7 @@ def sweep(
     chunk_trials: Optional[int] = None,
     retries: int = 2,
     progress: bool = True,
+    id_columns: Optional[Sequence[str]] = None,
 ) -> pd.DataFrame:
     """Every condition of ``grid``, run in Rust; locally in parallel (rayon, without the
     GIL), or on a Dask cluster with ``client=``. Returns the trial table
@@ -141,7 +142,9 @@ def sweep(
       values become columns of the table. Every combination is run;
     - a DataFrame of conditions, one row per trial: "distance_cm" and any of "side",
       "modality", "synchrony", "variant", "seed", and estimator-parameter columns
-      (NaN = the configuration's value);
+      (NaN = the configuration's value); columns named in ``id_columns`` (e.g. a
+      ``participant``) are not conditions: they are carried through to the result,
+      first, row for row;
     - the path of a study file (TOML, as ``rhi sweep --config FILE``), whose
       configuration and grid are used (``config`` must then be None), so the same file
       gives the same table from the command line and from here.
@@ -153,6 +156,37 @@ def sweep(
     one row for row and bit for bit. ``progress``: a tqdm bar (if tqdm is installed) on
     a cluster. ``df.attrs`` holds ``trials_requested`` and ``trials_returned``.
     """
+    ids = None
+    if id_columns is not None:
+        if not isinstance(grid, pd.DataFrame):
+            raise TypeError("id_columns= goes with a DataFrame of conditions")
+        names = [id_columns] if isinstance(id_columns, str) else list(id_columns)
+        absent = [c for c in names if c not in grid.columns]
+        if absent:
+            raise KeyError(f"id_columns {absent} are not columns of the conditions: {list(grid.columns)}")
+        ids = grid[names].reset_index(drop=True)
+        grid = grid.drop(columns=names)
+    table = _sweep(grid, config=config, preset=preset, lab=lab, client=client,
+                   chunk_trials=chunk_trials, retries=retries, progress=progress)
+    if ids is None:
+        return table
+    attrs = dict(table.attrs)
+    out = pd.concat([ids, table.drop(columns=[c for c in ids.columns if c in table.columns])], axis=1)
+    out.attrs.update(attrs)
+    return out
+
+
+def _sweep(
+    grid: Grid,
+    *,
+    config: Config,
+    preset: str,
+    lab: Optional[Lab],
+    client: Any,
+    chunk_trials: Optional[int],
+    retries: int,
+    progress: bool,
+) -> pd.DataFrame:
     if isinstance(grid, (str, os.PathLike)):
         if config is not None:
             raise TypeError("give either a study file as `grid` or `config`, not both")

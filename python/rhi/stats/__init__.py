@@ -1,4 +1,4 @@
-"""Statistics of human rubber-hand experiments (SPEC.md §6), for any design.
+"""Statistics of human rubber-hand experiments, for any design.
 
 On numpy, scipy, pandas, pingouin and statsmodels; it never touches the native model
 (``rhi._rhi``) except to read the paper's Table I.
@@ -28,7 +28,7 @@ On numpy, scipy, pandas, pingouin and statsmodels; it never touches the native m
   :func:`read_motyka2019_questionnaire`.
 """
 
-from .analysis import HumanAnalysis, analyse_experiment, participant_measures
+from .analysis import SKIPPED_COLUMNS, HumanAnalysis, analyse_experiment, participant_measures
 from .drift import drift, proprioceptive_drift, visual_drift
 from .exclusion import MEASURES, Exclusion, exclude_outliers
 from .factors import DEFAULT_FACTORS, SYNCHRONY_LEVELS, normalise_synchrony
@@ -43,7 +43,10 @@ from .hypothesis import (
     rm_correlation,
     rm_correlations,
 )
+from .effects import d_confidence_interval, n_for_power, t_power
 from .illusion import DEFAULT_CONTROL, DEFAULT_ILLUSION, illusion_index
+from .items import ITEM_TEST_COLUMNS, item_tests
+from .missing import MISSING_POLICIES, MissingDataWarning
 from .inference import (
     TTEST_COLUMNS,
     PartialCorrelation,
@@ -63,8 +66,11 @@ from .load import (
     PAPER_SCORE_RANGE,
     PHASES,
     QUESTIONNAIRE_COLUMNS,
+    SCORE_SCALES,
     HumanDataError,
     HumanExperiment,
+    ScoreRangeWarning,
+    infer_score_range,
     load_experiment,
     read_localisations,
     read_questionnaire,
@@ -81,11 +87,22 @@ from .motyka import (
     read_motyka2019_questionnaire,
 )
 from .synthetic import PAPER_DISTANCES_CM, STATEMENT_CENTRES, synthetic_experiment
-from .table1 import read_table1_csv, table1
+from .table1 import TABLE1_LAYOUT, read_table1_csv, table1, table1_layout
 
 from .robot import robot_measures, robot_partial_correlations
 
 __all__ = [
+    "ITEM_TEST_COLUMNS",
+    "MISSING_POLICIES",
+    "SCORE_SCALES",
+    "SKIPPED_COLUMNS",
+    "MissingDataWarning",
+    "ScoreRangeWarning",
+    "d_confidence_interval",
+    "infer_score_range",
+    "item_tests",
+    "n_for_power",
+    "t_power",
     "CORRECTIONS",
     "DEFAULT_FACTORS",
     "IncompleteDataWarning",
@@ -139,6 +156,8 @@ __all__ = [
     "read_table1_csv",
     "synthetic_experiment",
     "table1",
+    "table1_layout",
+    "TABLE1_LAYOUT",
     "ttest_1samp",
     "ttest_by_condition",
     "ttest_from_summary",

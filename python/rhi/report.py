@@ -7,7 +7,10 @@ analysis, as tables and figures in one folder.
   condition) and ``comparison.csv``/``.json`` (the robot beside Table I) — the same files,
   byte for byte, as ``rhi replicate`` for the same configuration.
 - Humans: the paper's Table I with t and p recomputed (:func:`rhi.stats.table1`) →
-  ``table1.csv``; a human data set, the SYNTHETIC one of
+  ``table1.csv``, in the layout of Rust's own copy (``distance_cm, mean_mm, std_mm, df,
+  t, p``, then ``n, t_recomputed, p_recomputed, p_bonferroni``), so that the file reads
+  back into ``rhi calibrate --human``; the data set's own proprioceptive drift in the
+  same layout → ``human_table1.csv`` (:func:`rhi.stats.table1_layout`); a human data set, the SYNTHETIC one of
   :func:`rhi.stats.synthetic_experiment` by default (distance × synchronous/asynchronous)
   or a user's CSV files (``--human-dir`` with ``localisations.csv`` and
   ``questionnaire.csv``, or ``--localisations``/``--questionnaire``; long or wide;
@@ -18,7 +21,10 @@ analysis, as tables and figures in one folder.
   asynchronous per distance), ``human_anova.csv`` (rm/mixed ANOVA, sphericity-corrected),
   ``human_excluded.csv`` (who was excluded, from which measure and cell),
   ``human_partial_correlations.csv`` (the paper's, pooled) and
-  ``human_rm_correlations.csv`` (repeated-measures correlations).
+  ``human_rm_correlations.csv`` (repeated-measures correlations),
+  ``human_item_tests.csv`` (rank tests of every questionnaire statement) and
+  ``human_skipped.csv`` (what the data did not allow, and why). The human analysis runs
+  before the robot, so a problem with the data fails at once.
 - ``robot_partial_correlations.csv``: the same partial correlations on the robot's trials
   (modality both), with the robot illusion index (:func:`rhi.stats.robot_measures`).
 - ``human_comparison.csv``: per distance, Rust's comparison with the human statistics
@@ -157,6 +163,9 @@ def comparison_table(
         }
     )
     out = rust.merge(t1, on="distance_cm", how="outer")
+    if "measure" not in human_tests.columns:
+        human_tests = pd.DataFrame(columns=["measure", "distance_cm", "n", "mean", "sd", "ci95_low",
+                                            "ci95_high", "p", "p_corrected", "correction"])
     drift = human_tests[human_tests["measure"] == "proprioceptive_drift_mm"]
     extra = [c for c in drift.columns[: list(drift.columns).index("n")] if c not in ("measure", "distance_cm", "synchrony")]
     if extra:
@@ -225,6 +234,8 @@ def _human_experiment(
     illusion: Optional[Sequence[str]] = None,
     control: Optional[Sequence[str]] = None,
     synthetic_synchrony: bool = True,
+    score_range: Optional[Tuple[float, float]] = None,
+    missing: str = "error",
 ) -> stats.HumanExperiment:
     if human_dir is None and localisations is None and questionnaire is None:
         return stats.synthetic_experiment(
@@ -242,7 +253,17 @@ def _human_experiment(
         if folder is None:
             raise TypeError("--localisations needs --questionnaire (or --human-dir)")
         q = folder / "questionnaire.csv"
-    return stats.load_experiment(loc, q, factors=factors, illusion=illusion, control=control)
+    return stats.load_experiment(loc, q, factors=factors, illusion=illusion, control=control,
+                                 score_range=score_range, missing=missing)
+
+
+def _own_table1(tests: pd.DataFrame) -> pd.DataFrame:
+    """The data set's synchronous proprioceptive drift in Table I's layout; empty when
+    the design has no single row per distance (other factors) or no drift."""
+    try:
+        return stats.table1_layout(tests) if len(tests) else pd.DataFrame(columns=list(stats.TABLE1_LAYOUT))
+    except (KeyError, ValueError):
+        return pd.DataFrame(columns=list(stats.TABLE1_LAYOUT))
 
 
 def _print(message: str, verbose: bool) -> None:
@@ -266,6 +287,8 @@ def run_report(
     synthetic_seed: int = 0,
     figure_distance_cm: float = 15.0,
     verbose: bool = True,
+    score_range: Optional[Tuple[float, float]] = None,
+    missing: str = "error",
 ) -> Report:
     """Runs the robot replication and the human analysis and writes the report into
     ``out`` (created if needed). ``config`` is an experiment configuration dict (see
@@ -279,7 +302,9 @@ def run_report(
     (see :func:`rhi.stats.load_experiment`); None = the SYNTHETIC data set drawn with
     ``synthetic_seed`` (distance × synchronous/asynchronous). ``correction``: the
     multiple-comparison correction of the human tests (``bonferroni``, ``holm``,
-    ``fdr_bh``), over all cells of a measure."""
+    ``fdr_bh``), over all cells of a measure. ``score_range``: the questionnaire's scale
+    (inferred with a warning if not given); ``missing``: the missing-value policy
+    (``error``, ``drop-response``, ``drop-participant``; see :mod:`rhi.stats.missing`)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -298,7 +323,11 @@ def run_report(
         factors=factors,
         illusion=illusion,
         control=control,
+        score_range=score_range,
+        missing=missing,
     )
+    t1 = stats.table1()
+    analysis = stats.analyse_experiment(human, correction=correction)
     folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)
     files: List[Path] = []
@@ -318,10 +347,8 @@ def run_report(
     n_seeds = int(trials["seed"].nunique())
     _print(f"robot: {len(trials)} trials (preset {cfg['preset']!r}, {n_seeds} seeds)", verbose)
 
-    # The humans.
-    t1 = stats.table1()
-    analysis = stats.analyse_experiment(human, correction=correction)
-    ttests = analysis.ttests["proprioceptive_drift_mm"]
+    # The humans (analysed above).
+    ttests = analysis.ttests.get("proprioceptive_drift_mm", pd.DataFrame(columns=list(stats.TTEST_COLUMNS)))
     tests = analysis.tests if analysis.tests is not None else pd.DataFrame()
     pcs = analysis.partial_correlations if analysis.partial_correlations is not None else pd.DataFrame()
     comparison = comparison_table(t1, tests, robot, summary, variant=variant)
@@ -332,6 +359,8 @@ def run_report(
         f"{analysis.exclusion.k:g} SD of the cell)",
         verbose,
     )
+    for r in analysis.skipped.itertuples():
+        _print(f"  skipped {r.analysis}{' of ' + r.measure if r.measure else ''}: {r.reason}", verbose)
 
     # The robot's illusion index against its drift, by the humans' correlation analysis.
     try:
@@ -346,7 +375,10 @@ def run_report(
     )
 
     tables: Dict[str, pd.DataFrame] = {
-        "table1.csv": t1,
+        "table1.csv": stats.table1_layout(t1),
+        "human_table1.csv": _own_table1(tests),
+        "human_item_tests.csv": analysis.item_tests if analysis.item_tests is not None else pd.DataFrame(),
+        "human_skipped.csv": analysis.skipped,
         "human_ttests.csv": ttests,
         "human_tests.csv": tests,
         "human_anova.csv": analysis.anova if analysis.anova is not None else pd.DataFrame(),
@@ -472,7 +504,7 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--duration-s", type=float, default=None, help="trial length, s (overrides trial.duration_s)")
     r.add_argument(
         "--readout", default=None, choices=["end", "cycle-mean", "localisation"],
-        help="how a trial's drift is read (trial.readout; SPEC.md §4 Read-outs; default: the config's, end)",
+        help="how a trial's drift is read (trial.readout; default: the config's, end)",
     )
     r.add_argument("--distances", type=float, nargs="+", default=None, help="robot distances, cm (grid.distances_cm)")
     human = r.add_mutually_exclusive_group()
@@ -493,6 +525,14 @@ def _parser() -> argparse.ArgumentParser:
         help="multiple-comparison correction of the human tests, over all cells (default: bonferroni)",
     )
     r.add_argument("--synthetic-seed", type=int, default=0, help="seed of the synthetic data set (default 0)")
+    r.add_argument(
+        "--score-range", type=float, nargs=2, default=None, metavar=("LOW", "HIGH"),
+        help="the questionnaire's scale, e.g. 1 7 (default: inferred from the scores, with a warning)",
+    )
+    r.add_argument(
+        "--missing", default="error", choices=list(stats.MISSING_POLICIES),
+        help="what to do with missing responses (default: error, naming the first)",
+    )
     r.add_argument("--quiet", action="store_true", help="print nothing")
     return p
 
@@ -526,6 +566,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             correction=args.correction,
             synthetic_seed=args.synthetic_seed,
             verbose=not args.quiet,
+            score_range=None if args.score_range is None else tuple(args.score_range),
+            missing=args.missing,
         )
     except (RhiError, TypeError, ValueError, KeyError, OSError) as e:
         print(f"error: {e}", file=sys.stderr)

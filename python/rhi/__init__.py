@@ -2,35 +2,35 @@
 
 The model (Gaussian process, free-energy estimator, simulated world, experiments) lives in
 Rust and is reached through the private native module ``rhi._rhi``; this package
-re-exports it, builds pandas tables around it (:func:`run_trial`, :func:`sweep`,
-:func:`replicate`) and adds the statistics of human data (:mod:`rhi.stats`), figures
-(:mod:`rhi.plot`), log reading (:mod:`rhi.io`), Bayesian causal inference (:mod:`rhi.bci`),
-its comparison with the free-energy estimator on the same trials (:func:`compare`) and the
+re-exports it, builds pandas tables around it (``run_trial``, ``sweep``,
+``replicate``) and adds the statistics of human data (``rhi.stats``), figures
+(``rhi.plot``), log reading (``rhi.io``), Bayesian causal inference (``rhi.bci``),
+its comparison with the free-energy estimator on the same trials (``compare``) and the
 report (``python -m rhi report``). Sweeps and per-participant fits scale out on a
-Dask cluster (``client=``; :mod:`rhi.distributed`, :func:`fit_participants`); Dask is
-optional (``pip install rhi[dask]``) and imported only when a client is given.
+Dask cluster (``client=``; ``rhi.distributed``, ``fit_participants``); Dask is
+optional (``pip install 'dask[distributed]'``) and imported only when a client is given.
 
-Errors: every domain error is an :class:`RhiError`; :class:`ConfigError`,
-:class:`ShapeError` and :class:`NotFiniteError` are also ``ValueError`` s,
-:class:`NumericalError` an ``ArithmeticError``, :class:`LogError` an ``OSError``,
-:class:`BusyError` a ``RuntimeError``, :class:`ResourceError` a ``MemoryError`` (a
+Errors: every domain error is an ``RhiError``; ``ConfigError``,
+``ShapeError`` and ``NotFiniteError`` are also ``ValueError`` s,
+``NumericalError`` an ``ArithmeticError``, ``LogError`` an ``OSError``,
+``BusyError`` a ``RuntimeError``, ``ResourceError`` a ``MemoryError`` (a
 request above one of rhi's limits, refused before anything is allocated: a GP on more
 than 23 170 points, a result of more than 2 GiB; a study of more than a million trials
-is a :class:`ConfigError` naming its key). An unknown keyword or configuration key raises ``TypeError``. Arrays of any real dtype
+is a ``ConfigError`` naming its key). An unknown keyword or configuration key raises ``TypeError``. Arrays of any real dtype
 (float, int, bool) and any memory layout are accepted and converted to float64.
 
 Threads: long calls release the GIL, so one object may be used by several threads; no
 call ever fails with pyo3's ``PanicException`` or deadlocks. Per class:
 
-- :class:`GaussianProcess`: ``predict`` and ``predict_var`` run in parallel; ``fit`` and
+- ``GaussianProcess``: ``predict`` and ``predict_var`` run in parallel; ``fit`` and
   ``fit_hyperparameters`` train without blocking them, then wait for the running
   predictions (which use the previous model) before installing the new one.
-- :class:`BodyEstimator` and :class:`World`: one call changes the object at a time.
+- ``BodyEstimator`` and ``World``: one call changes the object at a time.
   ``BodyEstimator.step``/``run``/``reset``/``time_run``/setting ``modality`` and
-  ``World.tick``/``run`` raise :class:`BusyError` while another thread's call on the same
+  ``World.tick``/``run`` raise ``BusyError`` while another thread's call on the same
   object runs (the message names the class and both methods); their readers (``state``,
   ``steps``, ``config``, ``World.time_s``, ``home_x``, ``learn_gv``, …) wait for it.
-- :class:`Lab` and :class:`rhi.bci.CausalInference` are immutable: any number of threads
+- ``Lab`` and ``rhi.bci.CausalInference`` are immutable: any number of threads
   may call them at once.
 """
 
@@ -60,7 +60,7 @@ from ._rhi import (
 from .compare import bimodality_coefficient, compare, compare_region, intermediate_fraction
 from .profile import bootstrap, profile
 from .experiment import replicate, run_trial, sweep, timecourse, trial_table
-from .fit import fit_participants
+from .fit import ParticipantFits, fit_participants
 
 __all__ = [
     "BodyEstimator",
@@ -84,6 +84,7 @@ __all__ = [
     "profile",
     "bootstrap",
     "experiment_config",
+    "ParticipantFits",
     "fit_participants",
     "intermediate_fraction",
     "io",

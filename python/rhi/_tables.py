@@ -21,7 +21,7 @@ def trial_table(columns: Mapping[str, Any]) -> pd.DataFrame:
     ``rhi_sim::experiment::TrialRow`` in order (distance_cm, side, modality, synchrony,
     variant, seed, drift_cm, relative_drift, settle_error_rad, tactile_onsets,
     visual_onsets, duration_s, readout, illusion_index, visual_drift_cm; the last NaN
-    without the rubber hand's latent, SPEC.md §1)."""
+    without the model's estimate of the rubber hand, which is off by default)."""
     return pd.DataFrame({k: np.asarray(v) for k, v in columns.items()})
 
 

@@ -17,7 +17,7 @@ trials were asked for and how many came back (``trials_requested``,
 ``trials_returned``; also ``chunks`` and the ``worker_pids`` that ran them); a
 difference raises :class:`IncompleteSweepError`.
 
-Dask is optional (``pip install rhi[dask]``): this module imports it only when a
+Dask is optional (``pip install 'dask[distributed]'``): this module imports it only when a
 client is used.
 """
 
@@ -36,8 +36,8 @@ from ._tables import trial_table
 
 __all__ = ["ChunkError", "IncompleteSweepError", "plan_chunks", "run_chunk", "sweep_on"]
 
-#: Trials per chunk that :func:`rhi.sweep` uses on a cluster by default (benches/README.md,
-#: "Sweeps on Dask": Dask costs ≈ 10 ms per chunk; a chunk's cost is ≈ 0.1 s of world
+#: Trials per chunk that :func:`rhi.sweep` uses on a cluster by default (measured in
+#: the project's benches of sweeps on Dask: Dask costs ≈ 10 ms per chunk; a chunk's cost is ≈ 0.1 s of world
 #: simulation per seed × synchrony group of 12 s trials, shared by the group's trials, so
 #: 128 trials (≥ 6 groups of the replication grid's 21) keep the overhead ≈ 1–2 %).
 DEFAULT_CHUNK_TRIALS = 128

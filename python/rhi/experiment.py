@@ -1,17 +1,17 @@
-"""Trials and sweeps of the robot experiment (SPEC.md §4) as pandas tables.
+"""Trials and sweeps of the robot experiment as pandas tables.
 
-Thin layer over :class:`rhi.Lab` (rhi_sim::experiment): Rust runs the trials (in
+Thin layer over ``rhi.Lab`` (rhi_sim::experiment): Rust runs the trials (in
 parallel, without the GIL) and returns columns; this module only builds DataFrames.
 
 A configuration is a dict nested like the project's TOML file, laid over a preset by
-serde, so every default comes from Rust (see :func:`rhi.experiment_config`)::
+serde, so every default comes from Rust (see ``rhi.experiment_config``)::
 
     {"preset": "calibrated",
      "estimator": {"b1": 20.0, ...}, "world": {...}, "learn": {...},
      "trial": {"duration_s": 12.0, "settle_s": 5.0, ...},
      "grid": {"distances_cm": [...], "modalities": [...], "seeds": 10, ...}}
 
-Building a :class:`rhi.Lab` learns g_v in the simulated world; the functions here keep
+Building a ``rhi.Lab`` learns g_v in the simulated world; the functions here keep
 the labs of the last few configurations, or take one as ``lab=``.
 """
 
@@ -46,7 +46,7 @@ def _cached_lab(key: str, preset: str) -> Lab:
 
 
 def lab_for(config: Config = None, *, preset: str = "calibrated") -> Lab:
-    """The :class:`rhi.Lab` of ``config`` over ``preset``, built once per configuration
+    """The ``rhi.Lab`` of ``config`` over ``preset``, built once per configuration
     (the last four are kept)."""
     key = json.dumps(dict(config or {}), sort_keys=True, default=_jsonable)
     return _cached_lab(key, preset)
@@ -93,7 +93,7 @@ def run_trial(
     time (default 10; 0: none; a negative or non-finite rate is a ``ConfigError``).
 
     Returns (row, trace): the trial's row of the trial table as a dict, and its steps as
-    a DataFrame (see :func:`steps_table`).
+    a DataFrame (see ``steps_table``).
     """
     lab = lab if lab is not None else lab_for(config, preset=preset)
     row, steps = lab.run_trial(
@@ -131,7 +131,7 @@ def sweep(
 ) -> pd.DataFrame:
     """Every condition of ``grid``, run in Rust; locally in parallel (rayon, without the
     GIL), or on a Dask cluster with ``client=``. Returns the trial table
-    (:func:`trial_table`), one row per condition in the grid's order.
+    (``trial_table``), one row per condition in the grid's order.
 
     ``grid`` is one of:
 
@@ -150,9 +150,9 @@ def sweep(
       gives the same table from the command line and from here.
 
     ``client``: a ``dask.distributed.Client``. The conditions are run in chunks of about
-    ``chunk_trials`` trials (default :data:`rhi.distributed.DEFAULT_CHUNK_TRIALS`), one
+    ``chunk_trials`` trials (default ``rhi.distributed.DEFAULT_CHUNK_TRIALS``), one
     Dask task each, retried up to ``retries`` times; a chunk that keeps failing raises
-    :class:`rhi.distributed.ChunkError` naming its conditions. The result equals the local
+    ``rhi.distributed.ChunkError`` naming its conditions. The result equals the local
     one row for row and bit for bit. ``progress``: a tqdm bar (if tqdm is installed) on
     a cluster. ``df.attrs`` holds ``trials_requested`` and ``trials_returned``.
     """

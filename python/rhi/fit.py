@@ -1,13 +1,13 @@
 """Per-participant fits of the model's estimator parameters to human drift, and their
 predictions.
 
-:func:`fit_participants` fits, for each participant of a human data set, the named
+``fit_participants`` fits, for each participant of a human data set, the named
 estimator parameters (default b1) so that the robot's drift across the participant's
-conditions matches that participant's. It returns a :class:`ParticipantFits` (a
-DataFrame, one row per participant) whose :meth:`ParticipantFits.predict` runs the
+conditions matches that participant's. It returns a ``ParticipantFits`` (a
+DataFrame, one row per participant) whose ``ParticipantFits.predict`` runs the
 model with each participant's parameters in any condition: other distances,
 asynchronous stroking, another modality. The model runs in Rust
-(:meth:`rhi.Lab.run_conditions`, the engine of :func:`rhi.sweep`); this module only
+(``rhi.Lab.run_conditions``, the engine of ``rhi.sweep``); this module only
 sets up the loss, calls scipy's optimisers (one participant per Dask task when a client
 is given) and tabulates.
 
@@ -58,7 +58,7 @@ __all__ = [
     "participant_loss",
 ]
 
-#: The drift columns :func:`fit_participants` reads, first present wins (the unit in the
+#: The drift columns ``fit_participants`` reads, first present wins (the unit in the
 #: name; mm is converted to cm).
 DRIFT_COLUMNS: Tuple[str, ...] = ("drift_cm", "proprioceptive_drift_cm", "proprioceptive_drift_mm")
 
@@ -237,7 +237,7 @@ def _readout(name: Optional[str]) -> Optional[str]:
 
 
 class ParticipantFits(pd.DataFrame):
-    """The result of :func:`fit_participants`: a DataFrame, one row per participant, that
+    """The result of ``fit_participants``: a DataFrame, one row per participant, that
     also predicts.
 
     Columns: ``participant``, the fitted parameters, ``readout`` (how the model's drift
@@ -293,7 +293,7 @@ class ParticipantFits(pd.DataFrame):
 
         Notes
         -----
-        Every prediction is a run of the Rust model (:func:`rhi.sweep` with the
+        Every prediction is a run of the Rust model (``rhi.sweep`` with the
         participant's parameters as columns), never a formula in Python.
         """
         from .experiment import sweep
@@ -343,7 +343,7 @@ class ParticipantFits(pd.DataFrame):
 
 
 def _conditions(conditions: Union[pd.DataFrame, Mapping[str, Any], None], info: Mapping[str, Any]) -> pd.DataFrame:
-    """The conditions of :meth:`ParticipantFits.predict` as a DataFrame with
+    """The conditions of ``ParticipantFits.predict`` as a DataFrame with
     ``distance_cm`` and ``synchrony`` (normalised) and any other condition columns."""
     if conditions is None:
         cond = info["observed"][["distance_cm", "synchrony"]].drop_duplicates()
@@ -404,13 +404,13 @@ def fit_participants(
         ``participant``, ``distance_cm``, the drift and optionally ``synchrony``. The
         drift is the first of ``drift_cm``, ``proprioceptive_drift_cm`` or
         ``proprioceptive_drift_mm`` (converted to cm) present, so the per-participant
-        measures of :mod:`rhi.stats` go in as they are, e.g.
+        measures of ``rhi.stats`` go in as they are, e.g.
         ``fit_participants(rhi.stats.analyse_experiment(exp).exclusion.data)``.
     params : sequence of str
-        The estimator parameters to fit (of :data:`DEFAULT_BOUNDS`: a1, b1, a2, b2,
+        The estimator parameters to fit (of ``DEFAULT_BOUNDS``: a1, b1, a2, b2,
         lambda, sigma_x, sigma_p, sigma_v, sigma_vt).
     bounds : mapping, optional
-        Search interval per parameter (default :data:`DEFAULT_BOUNDS`), positive.
+        Search interval per parameter (default ``DEFAULT_BOUNDS``), positive.
     seeds : int
         Model trials per condition (seeds ``first_seed`` …), fixed, so the fit is
         reproducible.
@@ -437,7 +437,7 @@ def fit_participants(
         Nelder–Mead budget of several parameters.
     min_explained : float
         A fit whose ``fraction_explained`` is below it is marked ``poor_fit`` and
-        named in a :class:`FitWarning`.
+        named in a ``FitWarning``.
     retries : int
         Dask retries per participant.
 
@@ -445,13 +445,13 @@ def fit_participants(
     -------
     ParticipantFits
         One row per participant (in order of first appearance; see
-        :class:`ParticipantFits` for the columns), with
-        :meth:`ParticipantFits.predict`.
+        ``ParticipantFits`` for the columns), with
+        ``ParticipantFits.predict``.
 
     Warns
     -----
     IncompleteDataWarning
-        Missing values (outliers excluded by :func:`rhi.stats.exclude_outliers`) are
+        Missing values (outliers excluded by ``rhi.stats.exclude_outliers``) are
         dropped, naming the participant and condition; a participant fitted on fewer
         conditions than the data set has is named too (one with none is left out).
     FitWarning

@@ -1,22 +1,22 @@
 """Figures (matplotlib): a lab's own human data, and the replication beside the robot.
 
-A lab's own data, from the per-participant measures of :mod:`rhi.stats` (or a
-:class:`rhi.stats.HumanAnalysis`); no robot and no Table I unless asked:
+A lab's own data, from the per-participant measures of ``rhi.stats`` (or a
+``rhi.stats.HumanAnalysis``); no robot and no Table I unless asked:
 
-- :func:`drift_by_condition`: drift per condition, the mean with its 95 % CI and every
+- ``drift_by_condition``: drift per condition, the mean with its 95 % CI and every
   participant's value;
-- :func:`relative_drift`: the same, divided by the distance between the hands;
-- :func:`questionnaire_items`: every statement's scores per condition;
-- :func:`drift_vs_illusion`: each participant's drift against their illusion index.
+- ``relative_drift``: the same, divided by the distance between the hands;
+- ``questionnaire_items``: every statement's scores per condition;
+- ``drift_vs_illusion``: each participant's drift against their illusion index.
 
-The replication: :func:`drift_vs_distance` (the comparison table of
-:func:`rhi.report.comparison_table`) and :func:`time_course` (one robot trial).
+The replication: ``drift_vs_distance`` (the comparison table of
+``rhi.report.comparison_table``) and ``time_course`` (one robot trial).
 
-Plotting only: every number comes from Rust (the robot, Table I), :mod:`rhi.stats` or
+Plotting only: every number comes from Rust (the robot, Table I), ``rhi.stats`` or
 the comparison table. Each function draws a new figure and returns it; the caller saves
 it. Use a non-interactive backend (``matplotlib.use("Agg")``) on machines without a
 display. What a reviewer checks is built in: short titles, error bars that say what
-they are in the words of the tables (:mod:`rhi.stats.vocabulary`: "95 % CI of the mean",
+they are in the words of the tables (``rhi.stats.vocabulary``: "95 % CI of the mean",
 "±1 SD"), legends outside the data, axis labels with units, distinct colours, and the
 sign convention of every drift on its axis.
 """
@@ -50,7 +50,7 @@ RELATIVE_AXIS_LABEL = "relative drift (drift / distance, cm/cm)\n+ = toward the 
 #: The x label of a distance axis.
 DISTANCE_AXIS_LABEL = "distance between real and rubber hand (cm)"
 
-#: Series of the comparison table drawn by :func:`drift_vs_distance`: (column prefix,
+#: Series of the comparison table drawn by ``drift_vs_distance``: (column prefix,
 #: label, marker, filled, error bar). Error bars: ``ci`` = the 95 % CI of the mean
 #: (``<prefix>_ci95_low_cm``/``_high_cm`` or the half-width ``<prefix>_ci95_cm``),
 #: ``sd`` = ±1 SD (``<prefix>_sd_cm``; the robot's spread over seeds).
@@ -88,8 +88,8 @@ def drift_vs_distance(
     robot_seeds: Optional[int] = None,
 ):
     """Two panels: drift (cm) and relative drift (drift / distance) against distance,
-    one series per prefix of :data:`SERIES` present in the comparison table (see
-    :func:`rhi.report.comparison_table`). Humans carry the 95 % CI of their mean; the
+    one series per prefix of ``SERIES`` present in the comparison table (see
+    ``rhi.report.comparison_table``). Humans carry the 95 % CI of their mean; the
     robot ±1 SD over its seeds (the spread of the model's sensor noise and stroke
     timing, not a between-person spread); the legend says which, and a caption below
     the axes repeats it. ``data_label`` names the human data set in the legend."""
@@ -150,7 +150,7 @@ def time_course(
     title: Optional[str] = None,
     figsize: Tuple[float, float] = (10, 10),
 ):
-    """The time course of one trial (the steps of :func:`rhi.run_trial`), five panels
+    """The time course of one trial (the steps of ``rhi.run_trial``), five panels
     sharing the time axis: belief x̂ and true angle of each joint (each series its own
     colour), the drift toward the fake arm (its axis scaled to the stimulation phase;
     the settling phase shaded), the felt touch s_t, the visuo-tactile likelihood g_t on
@@ -311,7 +311,7 @@ def drift_by_condition(
     table1 : bool
         Also draw the paper's Table I (from Rust), with its 95 % CI.
     robot : pandas.DataFrame, optional
-        Also draw a robot trial table (:func:`rhi.sweep`; modality ``both``), mean
+        Also draw a robot trial table (``rhi.sweep``; modality ``both``), mean
         ±1 SD over its seeds per distance and synchrony.
     title : str or None
         The figure's title ("auto": from the measure).
@@ -321,7 +321,7 @@ def drift_by_condition(
     -------
     matplotlib.figure.Figure
         One axes; the legend, right of the data, names each series' error bar
-        (:data:`rhi.stats.vocabulary.CI95`, :data:`rhi.stats.vocabulary.SD`).
+        (``rhi.stats.vocabulary.CI95``, ``rhi.stats.vocabulary.SD``).
     """
     import matplotlib.pyplot as plt
 
@@ -434,7 +434,7 @@ def drift_by_condition(
 
 
 def relative_drift(measures, **kwargs):
-    """:func:`drift_by_condition` with ``relative=True``: drift divided by the distance
+    """``drift_by_condition`` with ``relative=True``: drift divided by the distance
     between the hands (dimensionless), mean with its 95 % CI and every participant."""
     return drift_by_condition(measures, relative=True, **kwargs)
 
@@ -456,7 +456,7 @@ def questionnaire_items(
     Parameters
     ----------
     questionnaire : pandas.DataFrame
-        The long questionnaire (:attr:`rhi.stats.HumanExperiment.questionnaire`).
+        The long questionnaire (``rhi.stats.HumanExperiment.questionnaire``).
         Where the design has more cells than ``hue`` separates, a participant's
         answers are averaged over them first.
     score_range : (float, float), optional

@@ -1,21 +1,21 @@
 """``python -m rhi report``: the robot replication through the bindings beside the human
 analysis, as tables and figures in one folder.
 
-- Robot: :meth:`rhi.Lab.replicate` (the configuration's grid, ``seeds`` seeds per
+- Robot: ``rhi.Lab.replicate`` (the configuration's grid, ``seeds`` seeds per
   condition), computed and written by Rust exactly as ``rhi replicate`` writes them:
   ``trials.csv``/``.json``, ``summary.csv``/``.json`` (mean and SD of the drift per
   condition) and ``comparison.csv``/``.json`` (the robot beside Table I) — the same files,
   byte for byte, as ``rhi replicate`` for the same configuration.
-- Humans: the paper's Table I with t and p recomputed (:func:`rhi.stats.table1`) →
+- Humans: the paper's Table I with t and p recomputed (``rhi.stats.table1``) →
   ``table1.csv``, in the layout of Rust's own copy (``distance_cm, mean_mm, std_mm, df,
   t, p``, then ``n, t_recomputed, p_recomputed, p_bonferroni``), so that the file reads
   back into ``rhi calibrate --human``; the data set's own proprioceptive drift in the
-  same layout → ``human_table1.csv`` (:func:`rhi.stats.table1_layout`); a human data set, the SYNTHETIC one of
-  :func:`rhi.stats.synthetic_experiment` by default (distance × synchronous/asynchronous)
+  same layout → ``human_table1.csv`` (``rhi.stats.table1_layout``); a human data set, the SYNTHETIC one of
+  ``rhi.stats.synthetic_experiment`` by default (distance × synchronous/asynchronous)
   or a user's CSV files (``--human-dir`` with ``localisations.csv`` and
   ``questionnaire.csv``, or ``--localisations``/``--questionnaire``; long or wide;
   ``--factors``, ``--illusion``/``--control``), analysed by
-  :func:`rhi.stats.analyse_experiment` → ``human_tests.csv`` (every measure against 0 per
+  ``rhi.stats.analyse_experiment`` → ``human_tests.csv`` (every measure against 0 per
   cell: CI, Cohen's d, BF10, corrected p, ``--correction``), ``human_ttests.csv`` (the
   proprioceptive drift in Table I's columns), ``human_contrasts.csv`` (synchronous −
   asynchronous per distance), ``human_anova.csv`` (rm/mixed ANOVA, sphericity-corrected),
@@ -26,7 +26,7 @@ analysis, as tables and figures in one folder.
   ``human_skipped.csv`` (what the data did not allow, and why). The human analysis runs
   before the robot, so a problem with the data fails at once.
 - ``robot_partial_correlations.csv``: the same partial correlations on the robot's trials
-  (modality both), with the robot illusion index (:func:`rhi.stats.robot_measures`).
+  (modality both), with the robot illusion index (``rhi.stats.robot_measures``).
 - ``human_comparison.csv``: per distance, Rust's comparison with the human statistics
   beside it (Table I's t and p recomputed, with Bonferroni p; the data set's drift after
   exclusion with its corrected p; both synchrony levels where the data have them),
@@ -61,7 +61,7 @@ PathLike = Union[str, "os.PathLike[str]"]
 
 @dataclass
 class Report:
-    """What :func:`run_report` computed and wrote."""
+    """What ``run_report`` computed and wrote."""
 
     out: Path
     trials: pd.DataFrame
@@ -75,15 +75,15 @@ class Report:
     human_comparison: pd.DataFrame
     time_course: pd.DataFrame
     files: List[Path] = field(default_factory=list)
-    #: One-sample tests of every measure per cell (:func:`rhi.stats.one_sample_tests`).
+    #: One-sample tests of every measure per cell (``rhi.stats.one_sample_tests``).
     human_tests: Optional[pd.DataFrame] = None
-    #: The rm/mixed ANOVA of every measure (:func:`rhi.stats.rm_anova`).
+    #: The rm/mixed ANOVA of every measure (``rhi.stats.rm_anova``).
     human_anova: Optional[pd.DataFrame] = None
-    #: Synchronous − asynchronous per distance (:func:`rhi.stats.contrast_tests`).
+    #: Synchronous − asynchronous per distance (``rhi.stats.contrast_tests``).
     human_contrasts: Optional[pd.DataFrame] = None
-    #: Who was excluded, from which measure and cell (:func:`rhi.stats.exclude_outliers`).
+    #: Who was excluded, from which measure and cell (``rhi.stats.exclude_outliers``).
     human_excluded: Optional[pd.DataFrame] = None
-    #: Repeated-measures correlations (:func:`rhi.stats.rm_correlations`).
+    #: Repeated-measures correlations (``rhi.stats.rm_correlations``).
     human_rm_correlations: Optional[pd.DataFrame] = None
     #: The human design's factors.
     human_factors: Tuple[str, ...] = ()
@@ -116,7 +116,7 @@ def comparison_table(
     robot_summary: Optional[pd.DataFrame] = None,
     variant: Optional[str] = None,
 ) -> pd.DataFrame:
-    """Rust's robot-vs-human comparison (``comparison``, as :meth:`rhi.Lab.replicate`
+    """Rust's robot-vs-human comparison (``comparison``, as ``rhi.Lab.replicate``
     returns it) with the human statistics beside it, one row per distance (the union of
     the sources), every drift in cm (+ = toward the rubber hand):
 
@@ -124,7 +124,7 @@ def comparison_table(
       mean, t and p recomputed from its summary figures, and ``human_table1_p_bonferroni``
       over its six distances, as the paper corrects);
     - ``human_data_*``: the human data set's proprioceptive drift after exclusion (the
-      ``proprioceptive_drift_mm`` rows of :func:`rhi.stats.one_sample_tests`, converted
+      ``proprioceptive_drift_mm`` rows of ``rhi.stats.one_sample_tests``, converted
       to cm: mean, SD, n, 95 % CI, p and ``p_corrected`` with the ``correction`` named);
       with a ``synchrony`` factor, the synchronous cells, and the asynchronous ones as
       ``human_data_async_*``;
@@ -135,7 +135,8 @@ def comparison_table(
       distance, as Rust picks the synchronous ones) when given;
     - each series' relative drift (mean / distance);
     - ``robot_readout``: how the robot's drift was read (``end``, ``cycle_mean`` or
-      ``localisation``; SPEC.md §4 "Read-outs").
+      ``localisation``: the last step, the mean over the last stroke cycle, or the human
+      pointing protocol).
     """
     rust = pd.DataFrame(
         {
@@ -292,19 +293,19 @@ def run_report(
 ) -> Report:
     """Runs the robot replication and the human analysis and writes the report into
     ``out`` (created if needed). ``config`` is an experiment configuration dict (see
-    :func:`rhi.experiment_config`) over ``preset``; ``seeds`` overrides its
+    ``rhi.experiment_config``) over ``preset``; ``seeds`` overrides its
     ``grid.seeds``.
 
     The human data: ``human_dir`` (a folder with ``localisations.csv`` and
     ``questionnaire.csv``) or the two files ``localisations``/``questionnaire``, long or
     wide, with the design's ``factors`` (default ``distance_cm`` and, if present,
     ``synchrony``) and the questionnaire's statement groups ``illusion``/``control``
-    (see :func:`rhi.stats.load_experiment`); None = the SYNTHETIC data set drawn with
+    (see ``rhi.stats.load_experiment``); None = the SYNTHETIC data set drawn with
     ``synthetic_seed`` (distance × synchronous/asynchronous). ``correction``: the
     multiple-comparison correction of the human tests (``bonferroni``, ``holm``,
     ``fdr_bh``), over all cells of a measure. ``score_range``: the questionnaire's scale
     (inferred with a warning if not given); ``missing``: the missing-value policy
-    (``error``, ``drop-response``, ``drop-participant``; see :mod:`rhi.stats.missing`)."""
+    (``error``, ``drop-response``, ``drop-participant``; see ``rhi.stats.missing``)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -445,7 +446,7 @@ def run_report(
               if len(pcs) else "(no questionnaire in the data set)")
         visual_on = "visual_drift_cm" in trials.columns and bool(np.isfinite(trials["visual_drift_cm"]).any())
         print("\nRobot (illusion index = mean touched g_t/(a1·a2); "
-              + ("visual drift: the rubber hand's estimate r̂, SPEC.md §1):\n" if visual_on else
+              + ("visual drift: the model's estimate r̂ of the rubber hand):\n" if visual_on else
                  "no visual drift: the paper's model has no estimate of the rubber hand):\n"))
         print(robot_pcs_note or robot_pcs[cols].to_string(index=False, float_format=lambda v: f"{v:.3f}"))
         print(f"\nwrote {len(files)} files to {folder} in {time.perf_counter() - started:.1f} s")

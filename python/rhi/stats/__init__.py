@@ -5,27 +5,27 @@ On numpy, scipy, pandas, pingouin and statsmodels; it never touches the native m
 
 - Design: the condition columns are *factors* (``factors=[...]``; default
   ``distance_cm`` and, where present, ``synchrony``, whose values may be spelled
-  sync/async as everywhere in rhi; :mod:`rhi.stats.factors`). They run through loading,
+  sync/async as everywhere in rhi; ``rhi.stats.factors``). They run through loading,
   validation, measures, exclusion (per cell), tests, correction and the report.
-- Load: :func:`load_experiment` reads the two CSV files (localisations and
-  questionnaire; long or wide, found and stated in :attr:`HumanExperiment.formats`) into
-  a validated :class:`HumanExperiment`; bad input raises :class:`HumanDataError` (a
+- Load: ``load_experiment`` reads the two CSV files (localisations and
+  questionnaire; long or wide, found and stated in ``HumanExperiment.formats``) into
+  a validated ``HumanExperiment``; bad input raises ``HumanDataError`` (a
   ``ValueError``) naming file, column and row.
-- Measures: :func:`proprioceptive_drift`, :func:`visual_drift` (mean post − mean pre, mm)
-  and :func:`illusion_index` (mean S1–S3 − mean S4–S10, groups ``illusion=``/
-  ``control=``), together in :func:`participant_measures`.
-- Analysis: :func:`exclude_outliers` (beyond k = 2 SD of the cell mean),
-  :func:`ttest_by_condition` (the paper's Table I columns), and the reviewers' tables
-  from pingouin/statsmodels, each with a ``method`` column: :func:`one_sample_tests`
-  (CI, Cohen's d, BF10, corrected p), :func:`contrast_tests` (synchronous vs
-  asynchronous), :func:`rm_anova` (with sphericity correction), :func:`rm_correlations`
-  beside the paper's pooled :func:`partial_correlations`, :func:`correct_pvalues`
-  (Bonferroni, Holm, FDR); all of it in :func:`analyse_experiment`.
-- The paper's Table I: :func:`table1`, with t and p recomputed by
-  :func:`ttest_from_summary`.
-- Data without people: :func:`synthetic_experiment` (SYNTHETIC, seeded) and the real
+- Measures: ``proprioceptive_drift``, ``visual_drift`` (mean post − mean pre, mm)
+  and ``illusion_index`` (mean S1–S3 − mean S4–S10, groups ``illusion=``/
+  ``control=``), together in ``participant_measures``.
+- Analysis: ``exclude_outliers`` (beyond k = 2 SD of the cell mean),
+  ``ttest_by_condition`` (the paper's Table I columns), and the reviewers' tables
+  from pingouin/statsmodels, each with a ``method`` column: ``one_sample_tests``
+  (CI, Cohen's d, BF10, corrected p), ``contrast_tests`` (synchronous vs
+  asynchronous), ``rm_anova`` (with sphericity correction), ``rm_correlations``
+  beside the paper's pooled ``partial_correlations``, ``correct_pvalues``
+  (Bonferroni, Holm, FDR); all of it in ``analyse_experiment``.
+- The paper's Table I: ``table1``, with t and p recomputed by
+  ``ttest_from_summary``.
+- Data without people: ``synthetic_experiment`` (SYNTHETIC, seeded) and the real
   published questionnaire of Motyka & Litwin (2019),
-  :func:`read_motyka2019_questionnaire`.
+  ``read_motyka2019_questionnaire``.
 """
 
 from .analysis import SKIPPED_COLUMNS, HumanAnalysis, analyse_experiment, participant_measures

@@ -10,7 +10,7 @@ measures (the paper's pooled partial correlations beside the repeated-measures
 correlations) and rank tests of every questionnaire statement.
 
 Every test the data allow is run; the others are listed in
-:attr:`HumanAnalysis.skipped` with the reason (a study that localised only the real
+``HumanAnalysis.skipped`` with the reason (a study that localised only the real
 hand has no visual drift; a design without a synchrony factor has no synchrony
 contrast; …).
 """
@@ -43,7 +43,7 @@ from .missing import MISSING_COLUMNS, check_policy, empty_missing, warn_missing
 
 __all__ = ["SKIPPED_COLUMNS", "HumanAnalysis", "analyse_experiment", "participant_measures"]
 
-#: Columns of :attr:`HumanAnalysis.skipped`: the ``analysis`` (``tests``,
+#: Columns of ``HumanAnalysis.skipped``: the ``analysis`` (``tests``,
 #: ``contrasts``, ``anova``, ``rm_correlations``, ``partial_correlations``,
 #: ``item_tests``), the ``measure`` it concerns (empty for all) and the ``reason``.
 SKIPPED_COLUMNS: Tuple[str, ...] = ("analysis", "measure", "reason")
@@ -147,17 +147,17 @@ def _groups(
 
 @dataclass(frozen=True, eq=False)
 class HumanAnalysis:
-    """Everything :func:`analyse_experiment` computes.
+    """Everything ``analyse_experiment`` computes.
 
     Attributes
     ----------
     measures : pandas.DataFrame
-        Per participant and cell, before exclusion (see :func:`participant_measures`).
+        Per participant and cell, before exclusion (see ``participant_measures``).
     exclusion : Exclusion
         ``.data`` has excluded values set to NaN, ``.excluded`` lists them.
     ttests : dict
         Per measure present: the t-tests against zero per cell in the paper's Table I
-        columns (see :func:`rhi.stats.ttest_by_condition`).
+        columns (see ``rhi.stats.ttest_by_condition``).
     partial_correlations : pandas.DataFrame or None
         Partial correlations between the measures present, pooled over cells (the
         paper's); None when fewer than two measures are present.
@@ -167,24 +167,24 @@ class HumanAnalysis:
         The design's factors.
     tests : pandas.DataFrame or None
         One-sample tests of every measure present in every cell
-        (:func:`rhi.stats.one_sample_tests`).
+        (``rhi.stats.one_sample_tests``).
     contrasts : pandas.DataFrame or None
         Synchronous − asynchronous per cell of the other factors
-        (:func:`rhi.stats.contrast_tests`); None without a synchrony factor of two
+        (``rhi.stats.contrast_tests``); None without a synchrony factor of two
         levels.
     anova : pandas.DataFrame or None
         The repeated-measures or mixed ANOVA of every measure present
-        (:func:`rhi.stats.rm_anova`); None when the design has a single cell.
+        (``rhi.stats.rm_anova``); None when the design has a single cell.
     rm_correlations : pandas.DataFrame or None
         Repeated-measures correlations between the measures
-        (:func:`rhi.stats.rm_correlations`); None when no participant has three cells.
+        (``rhi.stats.rm_correlations``); None when no participant has three cells.
     correction : str
         The multiple-comparison correction used.
     item_tests : pandas.DataFrame or None
-        Rank tests of every questionnaire statement (:func:`rhi.stats.item_tests`);
+        Rank tests of every questionnaire statement (``rhi.stats.item_tests``);
         None without a questionnaire.
     skipped : pandas.DataFrame
-        What was not run and why (columns :data:`SKIPPED_COLUMNS`).
+        What was not run and why (columns ``SKIPPED_COLUMNS``).
     missing : pandas.DataFrame
         Every missing value, from loading and from the analysis, and what was done.
     missing_policy : str
@@ -296,7 +296,7 @@ def analyse_experiment(
     Parameters
     ----------
     experiment : HumanExperiment
-        From :func:`rhi.stats.load_experiment` or :func:`rhi.stats.synthetic_experiment`.
+        From ``rhi.stats.load_experiment`` or ``rhi.stats.synthetic_experiment``.
     factors : sequence of str, optional
         The design (default the experiment's).
     k : float
@@ -315,7 +315,7 @@ def analyse_experiment(
         What to do with a participant lacking a value the design expects (a cell not
         localised, a statement not answered): an error naming it, the tests on the
         values present (listwise per test), or the participant left out of all
-        (default the experiment's policy, :attr:`HumanExperiment.missing_policy`).
+        (default the experiment's policy, ``HumanExperiment.missing_policy``).
     alpha : float
         The level of the power columns.
     item_correction : {"holm", "bonferroni", "fdr_bh", "none"}
@@ -324,8 +324,8 @@ def analyse_experiment(
     Returns
     -------
     HumanAnalysis
-        Every table, with :attr:`HumanAnalysis.skipped` (what the data did not allow,
-        and why) and :attr:`HumanAnalysis.missing`; :meth:`HumanAnalysis.summary` says
+        Every table, with ``HumanAnalysis.skipped`` (what the data did not allow,
+        and why) and ``HumanAnalysis.missing``; ``HumanAnalysis.summary`` says
         it in words.
 
     Raises

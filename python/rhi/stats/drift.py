@@ -3,7 +3,7 @@
 The paper: "The proprioceptive drift and visual drift were calculated by subtracting the
 average of the first localization phase from the second localization phase for the real
 hand and the rubber hand separately". With the localisation line oriented
-from the real toward the rubber hand (see :mod:`rhi.stats.load`), a positive
+from the real toward the rubber hand (see ``rhi.stats.load``), a positive
 proprioceptive drift is toward the rubber hand, and a visual drift of the rubber hand
 toward the real hand is negative.
 """
@@ -33,14 +33,14 @@ def drift(
     ----------
     localisations : pandas.DataFrame
         Long or wide localisations (validated here, see
-        :func:`rhi.stats.validate_localisations`).
+        ``rhi.stats.validate_localisations``).
     hand : {"real", "rubber"}
         ``"real"``: the proprioceptive drift; ``"rubber"``: the visual drift.
     factors : sequence of str, optional
         The design's condition columns (default ``distance_cm`` and, if present,
         ``synchrony``).
     missing : {"error", "drop-response", "drop-participant"}
-        What to do with blank responses (see :mod:`rhi.stats.missing`).
+        What to do with blank responses (see ``rhi.stats.missing``).
 
     Returns
     -------
@@ -75,7 +75,7 @@ def proprioceptive_drift(
     localisations: pd.DataFrame, *, factors: Optional[Sequence[str]] = None, missing: str = "error"
 ) -> pd.DataFrame:
     """Proprioceptive drift (real hand), mm, + = toward the rubber hand: columns
-    ``participant``, the factors, ``proprioceptive_drift_mm`` (see :func:`drift`)."""
+    ``participant``, the factors, ``proprioceptive_drift_mm`` (see ``drift``)."""
     factors = check_factors(factors, localisations.columns)
     d = drift(localisations, "real", factors=factors, missing=missing)
     return d[["participant", *factors, "drift_mm"]].rename(
@@ -88,7 +88,7 @@ def visual_drift(
 ) -> pd.DataFrame:
     """Visual drift (rubber hand), mm, + = away from the real hand (the line's
     orientation), so a seen rubber hand drifting toward the real one is negative: columns
-    ``participant``, the factors, ``visual_drift_mm`` (see :func:`drift`)."""
+    ``participant``, the factors, ``visual_drift_mm`` (see ``drift``)."""
     factors = check_factors(factors, localisations.columns)
     d = drift(localisations, "rubber", factors=factors, missing=missing)
     return d[["participant", *factors, "drift_mm"]].rename(

@@ -8,13 +8,13 @@
   a between-participant d); between-participant ``d_s`` = difference / pooled SD.
 - The confidence interval of ``d``, ``d_z`` and ``d_s``: exact, by inverting the
   noncentral t distribution of the observed t (Steiger & Fouladi 1997; Cumming &
-  Finch 2001), with :class:`scipy.stats.nct`. ``d_av`` has no exact interval and gets
+  Finch 2001), with ``scipy.stats.nct``. ``d_av`` has no exact interval and gets
   none.
 - Power of the two-sided t-test at ``alpha`` for an effect of a given size, and the
   number of participants for 80 % power (``statsmodels.stats.power``). The *achieved*
   power of an effect as large as the one observed is a function of its p-value: it says
   nothing the p-value does not, and a reviewer asking for it usually wants the N for
-  80 % power of an effect of interest, which :func:`n_for_power` gives for any d.
+  80 % power of an effect of interest, which ``n_for_power`` gives for any d.
 """
 
 from __future__ import annotations

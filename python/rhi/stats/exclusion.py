@@ -1,7 +1,7 @@
 """Exclusion of outliers beyond k standard deviations of the condition mean.
 
 The paper: "Data exceeding a range of two standard deviations around the mean was
-excluded from further analysis" (SPEC.md §6). Read here as: per cell of the design (one
+excluded from further analysis". Read here as: per cell of the design (one
 combination of the factors, e.g. 25 cm × synchronous) and per measure, a value x is excluded when |x − mean| > k · SD, mean and SD (ddof = 1) taken
 over that condition's values of that measure, in one pass (the mean and SD are not
 recomputed after excluding). A participant excluded from one measure keeps the others,
@@ -21,7 +21,7 @@ from .factors import check_factors
 __all__ = ["MEASURES", "Exclusion", "exclude_outliers"]
 
 #: The per-participant measures of the paper's analysis, as produced by
-#: :func:`rhi.stats.participant_measures`.
+#: ``rhi.stats.participant_measures``.
 MEASURES = ("proprioceptive_drift_mm", "visual_drift_mm", "illusion_index")
 
 _REPORT_COLUMNS = ["measure", "value", "condition_mean", "condition_std", "lower", "upper"]
@@ -29,7 +29,7 @@ _REPORT_COLUMNS = ["measure", "value", "condition_mean", "condition_std", "lower
 
 @dataclass(frozen=True, eq=False)
 class Exclusion:
-    """Result of :func:`exclude_outliers`.
+    """Result of ``exclude_outliers``.
 
     ``data`` is the input with every excluded value set to NaN (rows are kept, so other
     measures of the same participant stay in). ``excluded`` lists what was excluded: the
@@ -58,7 +58,7 @@ def exclude_outliers(
 
     ``factors``: the columns whose combinations are the cells (default ``distance_cm``
     and, if present, ``synchrony``; ``condition`` is the old name). ``columns`` defaults
-    to those of :data:`MEASURES` present in ``measures``. Values exactly k SD from the
+    to those of ``MEASURES`` present in ``measures``. Values exactly k SD from the
     mean are kept ("exceeding" the range excludes). Missing values are ignored. Cells
     with fewer than two values of a measure exclude nothing.
     """

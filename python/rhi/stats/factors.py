@@ -1,7 +1,7 @@
 """Design factors: the condition columns of a human experiment.
 
 A rubber-hand study crosses conditions (the distance between the hands, synchronous or
-asynchronous stroking, a hand position, …). In :mod:`rhi.stats` they are *factors*:
+asynchronous stroking, a hand position, …). In ``rhi.stats`` they are *factors*:
 columns named by the user (``factors=[...]``) that every table carries, from the loaded
 files through the per-participant measures, the exclusion, the tests and the report.
 

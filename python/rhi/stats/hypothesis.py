@@ -3,28 +3,28 @@
 Every function returns a DataFrame with one row per test and a ``method`` column naming
 the test and the library that computed it:
 
-- :func:`one_sample_tests`: each measure against 0 in each cell of the design, with the
+- ``one_sample_tests``: each measure against 0 in each cell of the design, with the
   95 % confidence interval of the mean (Student's t, full precision), Cohen's d (signed:
   mean / SD) with its exact CI, the JZS Bayes factor BF10 (Cauchy prior, r = 0.707),
   the achieved power and the N for 80 % power, and p corrected over the cells
   (``scipy.stats.ttest_1samp``, ``pingouin.bayesfactor_ttest``,
   ``statsmodels.stats.power``).
-- :func:`contrast_tests`: two levels of a factor (e.g. synchronous vs asynchronous) in
+- ``contrast_tests``: two levels of a factor (e.g. synchronous vs asynchronous) in
   each cell of the other factors: paired t-test where the factor varies within
   participants (d_z and d_av, both named), Welch's t-test where it varies between
   them (d_s) (``scipy.stats``).
-- :func:`rm_anova`: repeated-measures ANOVA over the within-participant factors (one or
+- ``rm_anova``: repeated-measures ANOVA over the within-participant factors (one or
   two), or the mixed ANOVA with one within and one between factor, with the
   Greenhouse–Geisser sphericity correction, Mauchly's test, partial and generalised η²
   (``pingouin.rm_anova``, ``pingouin.mixed_anova``).
-- :func:`rm_correlation`: the repeated-measures correlation of two measures
+- ``rm_correlation``: the repeated-measures correlation of two measures
   (``pingouin.rm_corr``, Bakdash & Marusich 2017): the common within-participant
   association, which treats the participant's cells as repeated measures rather than as
   independent observations (what a pooled correlation does).
-- :func:`correct_pvalues`: Bonferroni, Holm, or Benjamini–Hochberg FDR
+- ``correct_pvalues``: Bonferroni, Holm, or Benjamini–Hochberg FDR
   (``statsmodels.stats.multitest.multipletests``).
 
-For questionnaire items (ordinal scores) see :mod:`rhi.stats.items`.
+For questionnaire items (ordinal scores) see ``rhi.stats.items``.
 
 All p-values are two-sided. Only what no library does is written here: which rows form
 a test, the listwise removal of incomplete participants (with a warning naming them)
@@ -175,7 +175,7 @@ def _measure_columns(measures: pd.DataFrame, columns: Optional[Sequence[str]]) -
 
 
 def check_finite(measures: pd.DataFrame, columns: Sequence[str]) -> None:
-    """A :class:`HumanDataError` naming the column and row (from 1) of the first infinite
+    """A ``HumanDataError`` naming the column and row (from 1) of the first infinite
     value: NaN means missing (e.g. excluded), ±inf is a mistake."""
     for column in columns:
         v = pd.to_numeric(measures[column], errors="coerce").to_numpy(dtype=float)
@@ -211,9 +211,9 @@ def one_sample_tests(
     Parameters
     ----------
     measures : pandas.DataFrame
-        One row per participant and cell (see :func:`rhi.stats.participant_measures`).
+        One row per participant and cell (see ``rhi.stats.participant_measures``).
     columns : sequence of str, optional
-        The measures (default those of :data:`rhi.stats.MEASURES` present).
+        The measures (default those of ``rhi.stats.MEASURES`` present).
     factors : sequence of str, optional
         The cells (default ``distance_cm`` and, if present, ``synchrony``).
     popmean : float
@@ -322,7 +322,7 @@ def contrast_tests(
     measures : pandas.DataFrame
         One row per participant and cell.
     columns : sequence of str, optional
-        The measures (default those of :data:`rhi.stats.MEASURES` present).
+        The measures (default those of ``rhi.stats.MEASURES`` present).
     factor : str
         The factor whose two levels are compared.
     levels : (a, b), optional
@@ -355,7 +355,7 @@ def contrast_tests(
     -----
     Where the factor varies within participants: a paired t-test
     (``scipy.stats.ttest_rel``) over the participants with both values in that cell
-    (the others are left out, with an :class:`IncompleteDataWarning`); where it varies
+    (the others are left out, with an ``IncompleteDataWarning``); where it varies
     between participants: Welch's t-test (``scipy.stats.ttest_ind(equal_var=False)``).
     d_z = mean difference / SD of the differences; d_av = mean difference /
     √((SD_a² + SD_b²)/2) (Cumming 2012, pingouin's paired d); d_s = difference / pooled
@@ -510,11 +510,11 @@ def rm_anova(
 
     ``within``/``between``: the factors by role; by default each of ``factors`` (default
     ``distance_cm`` and, if present, ``synchrony``) is ``within`` when it varies within
-    participants (see :func:`design`). Supported, as pingouin computes them: one or two
+    participants (see ``design``). Supported, as pingouin computes them: one or two
     within factors (``pingouin.rm_anova``), one within and one between factor
     (``pingouin.mixed_anova``), between factors only (``pingouin.anova``). Participants
     without a value in every within cell (e.g. after exclusion) are left out, with an
-    :class:`IncompleteDataWarning` naming them.
+    ``IncompleteDataWarning`` naming them.
 
     Columns: ``measure``, ``source`` (a factor, or ``a * b`` for the interaction),
     ``df1``, ``df2``, ``F``, ``p`` (uncorrected), ``eps`` (Greenhouse–Geisser ε),
@@ -665,6 +665,6 @@ def rm_correlations(
     *,
     subject: str = "participant",
 ) -> pd.DataFrame:
-    """:func:`rm_correlation` of each pair of ``columns``, one row per pair."""
+    """``rm_correlation`` of each pair of ``columns``, one row per pair."""
     rows = [rm_correlation(measures, a, b, subject=subject) for a, b in itertools.combinations(columns, 2)]
     return pd.concat(rows, ignore_index=True)

@@ -1,11 +1,11 @@
 """Inference: t-tests, Bonferroni correction and partial Pearson correlations.
 
-The paper's analysis (SPEC.md §6): one-sample t-tests of the proprioceptive drift, the
+The paper's analysis: one-sample t-tests of the proprioceptive drift, the
 visual drift and the illusion index against zero in each distance condition, Bonferroni
 correction over the conditions, and partial Pearson correlations between the three
 measures. The statistics are written out from their textbook formulas; only the
 Student-t distribution function comes from SciPy, so the tests can compare every number
-with :func:`scipy.stats.ttest_1samp` and :func:`pingouin.partial_corr`.
+with ``scipy.stats.ttest_1samp`` and ``pingouin.partial_corr``.
 All p-values are two-sided.
 """
 
@@ -33,7 +33,7 @@ __all__ = [
     "welch_ttest",
 ]
 
-#: Columns of :func:`ttest_by_condition`: the paper's Table I names, then the corrected
+#: Columns of ``ttest_by_condition``: the paper's Table I names, then the corrected
 #: p-value and the sample size.
 TTEST_COLUMNS: Tuple[str, ...] = (
     "Condition",
@@ -171,14 +171,14 @@ def ttest_by_condition(
     """One-sample t-test of ``column`` against ``popmean`` in each ``condition``.
 
     Missing values (e.g. excluded outliers) are dropped per condition. Returns one row per
-    condition, sorted, with the paper's Table I columns (:data:`TTEST_COLUMNS`):
+    condition, sorted, with the paper's Table I columns (``TTEST_COLUMNS``):
     ``Condition`` (the condition value, e.g. the distance in cm), ``mean``, ``std``
     (sample SD), ``df`` (n − 1), ``t-value``, ``p-value`` (two-sided), ``p_bonferroni``
     (corrected over the conditions tested, or ``n_comparisons``) and ``n``. A condition
     with fewer than two values gets NaN statistics. With several condition columns
     (``condition=["distance_cm", "synchrony"]``) they replace ``Condition``, one row per
     cell, and the correction runs over all cells. For CIs, effect sizes and Bayes factors
-    see :func:`rhi.stats.one_sample_tests`.
+    see ``rhi.stats.one_sample_tests``.
     """
     conds = [condition] if isinstance(condition, str) else list(condition)
     for c in (column, *conds):
@@ -269,7 +269,7 @@ def partial_correlations(
     ``by="distance_cm"`` for one set per condition, in a ``Condition`` column).
 
     Returns columns ``x``, ``y``, ``covar`` (comma-separated), ``n``, ``r``, ``df``,
-    ``p-value``, ``method``. Beside it, :func:`rhi.stats.rm_correlations` treats the
+    ``p-value``, ``method``. Beside it, ``rhi.stats.rm_correlations`` treats the
     cells of one participant as repeated measures.
     """
     columns = list(columns)

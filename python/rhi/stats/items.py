@@ -1,7 +1,7 @@
 """Non-parametric tests of questionnaire items (ordinal scores, e.g. a Likert scale).
 
 A questionnaire statement is answered on an ordinal scale; its scores are not interval
-data and are often tied. :func:`item_tests` therefore tests every statement with rank
+data and are often tied. ``item_tests`` therefore tests every statement with rank
 tests, each computed by pingouin (on scipy):
 
 - against the scale's midpoint (neither agree nor disagree), in each cell of the design:
@@ -42,7 +42,7 @@ from .hypothesis import (
 
 __all__ = ["ITEM_TEST_COLUMNS", "item_tests"]
 
-#: The columns of :func:`item_tests`, the design's factors inserted after ``statement``.
+#: The columns of ``item_tests``, the design's factors inserted after ``statement``.
 ITEM_TEST_COLUMNS: Tuple[str, ...] = (
     "statement",
     "test",
@@ -92,7 +92,7 @@ def item_tests(
     ----------
     questionnaire : pandas.DataFrame
         The long questionnaire (``participant``, the factors, ``statement``,
-        ``score``), e.g. :attr:`rhi.stats.HumanExperiment.questionnaire`.
+        ``score``), e.g. ``rhi.stats.HumanExperiment.questionnaire``.
     factors : sequence of str, optional
         The design (default ``distance_cm`` and, if present, ``synchrony``); each
         factor's role (within or between participants) is found from the data.

@@ -2,7 +2,7 @@
 
 Two tables describe one experiment, each a CSV file or a pandas DataFrame. Both carry
 the participant and the design's *factors* (condition columns named by ``factors=``;
-default ``distance_cm`` and, where present, ``synchrony``; see :mod:`rhi.stats.factors`).
+default ``distance_cm`` and, where present, ``synchrony``; see ``rhi.stats.factors``).
 Either table may be absent: a study that only localised the hands, or only asked the
 questionnaire, is analysed as far as its data go.
 
@@ -38,15 +38,15 @@ columns to rhi's (the keys are the file's names), in both tables.
 
 The questionnaire's scale (``score_range``) should be given, e.g. ``(1, 7)`` for a
 7-point Likert scale or ``(-100, 100)`` for the paper's; without it the scale is
-inferred from the scores, with a :class:`ScoreRangeWarning` naming the scale chosen.
+inferred from the scores, with a ``ScoreRangeWarning`` naming the scale chosen.
 
-Missing responses follow one policy, ``missing=`` (see :mod:`rhi.stats.missing`):
+Missing responses follow one policy, ``missing=`` (see ``rhi.stats.missing``):
 ``"error"`` (default), ``"drop-response"`` or ``"drop-participant"``.
 
 The loaders find the format themselves and say which in the table's
-``attrs["format"]`` (and :attr:`HumanExperiment.formats`); wide tables are turned into
+``attrs["format"]`` (and ``HumanExperiment.formats``); wide tables are turned into
 the long form. Extra columns are kept and ignored by the analysis (e.g. ``synthetic``).
-Every problem is reported as a :class:`HumanDataError` that names the file, the column
+Every problem is reported as a ``HumanDataError`` that names the file, the column
 and the row.
 """
 
@@ -108,7 +108,7 @@ PHASES: Tuple[str, ...] = ("pre", "post")
 HANDS: Tuple[str, ...] = ("real", "rubber")
 #: The paper's continuous agreement scale: −100 (strong disagreement) to 100.
 PAPER_SCORE_RANGE: Tuple[float, float] = (-100.0, 100.0)
-#: The questionnaire scales :func:`infer_score_range` chooses from, narrowest first:
+#: The questionnaire scales ``infer_score_range`` chooses from, narrowest first:
 #: Likert scales (−3..3, 1..5, 1..7, 0..10, 1..10), percentages (0..100) and the paper's
 #: −100..100.
 SCORE_SCALES: Tuple[Tuple[float, float], ...] = (
@@ -133,7 +133,7 @@ class HumanDataError(RhiError, ValueError):
     is on line *r* + 1. ``column`` or ``row`` is ``None`` where the problem is not tied
     to one (a missing column, an empty file). A DataFrame is named ``<DataFrame>`` (or
     ``<localisations DataFrame>``/``<questionnaire DataFrame>`` when given to
-    :func:`load_experiment`).
+    ``load_experiment``).
     """
 
     def __init__(
@@ -168,15 +168,15 @@ class HumanExperiment:
     Attributes
     ----------
     localisations : pandas.DataFrame
-        One row per pointing response (columns :data:`LOCALISATION_COLUMNS` with the
+        One row per pointing response (columns ``LOCALISATION_COLUMNS`` with the
         design's factors, plus any extra columns); empty when the study has none.
     questionnaire : pandas.DataFrame
-        One row per answer (columns :data:`QUESTIONNAIRE_COLUMNS` with the factors);
+        One row per answer (columns ``QUESTIONNAIRE_COLUMNS`` with the factors);
         empty when the study has none.
     score_range : tuple of float
         The questionnaire scale (lowest, highest) the scores were checked against.
     synthetic : bool
-        True for data made by :func:`rhi.stats.synthetic_experiment` (or read back from
+        True for data made by ``rhi.stats.synthetic_experiment`` (or read back from
         its CSV files, which carry a ``synthetic`` column).
     description : str
         What the data are and where they came from.
@@ -188,7 +188,7 @@ class HumanExperiment:
         The format found per table: ``long``, ``wide`` or ``absent``.
     missing : pandas.DataFrame
         The missing values found and what was done with them (columns
-        :data:`rhi.stats.missing.MISSING_COLUMNS` with the factors after
+        ``rhi.stats.missing.MISSING_COLUMNS`` with the factors after
         ``participant``); empty when nothing was missing.
     missing_policy : str
         The policy the tables were loaded with (``error``, ``drop-response``,
@@ -218,7 +218,7 @@ class HumanExperiment:
         questionnaire_name: str = "questionnaire.csv",
     ) -> Tuple[Path, Path]:
         """Write the two long CSV files into ``folder`` (created if needed); see
-        :func:`write_experiment`."""
+        ``write_experiment``."""
         return write_experiment(
             self,
             folder,
@@ -240,7 +240,7 @@ def write_experiment(
     -------
     tuple of pathlib.Path
         The paths of the localisations and the questionnaire file;
-        :func:`load_experiment` reads them back to equal tables.
+        ``load_experiment`` reads them back to equal tables.
     """
     out = Path(folder)
     out.mkdir(parents=True, exist_ok=True)
@@ -270,7 +270,7 @@ def read_localisations(
     columns : mapping, optional
         The file's column names → rhi's, e.g. ``{"subject": "participant"}``.
     missing : {"error", "drop-response", "drop-participant"}
-        What to do with blank responses (see :mod:`rhi.stats.missing`).
+        What to do with blank responses (see ``rhi.stats.missing``).
 
     Returns
     -------
@@ -303,8 +303,8 @@ def read_questionnaire(
         The CSV file.
     score_range : (float, float), optional
         The scale, inclusive (e.g. ``(1, 7)``); scores outside it are errors. Without
-        it the scale is inferred (:func:`infer_score_range`) with a
-        :class:`ScoreRangeWarning`.
+        it the scale is inferred (``infer_score_range``) with a
+        ``ScoreRangeWarning``.
     factors : sequence of str, optional
         The design's condition columns (``conditions`` is their old name).
     illusion, control : sequence of str, optional
@@ -412,14 +412,14 @@ def load_experiment(
         kept for the analysis and used to find the statement columns of a wide file.
     score_range : (float, float), optional
         The questionnaire's scale, e.g. ``(1, 7)``. Without it the scale is inferred
-        from the scores with a :class:`ScoreRangeWarning`: give it.
+        from the scores with a ``ScoreRangeWarning``: give it.
     columns : mapping, optional
         The tables' column names → rhi's, e.g. ``{"subject": "participant",
         "x_mm": "position_mm"}``; every key must be a column of some table.
     missing : {"error", "drop-response", "drop-participant"}
-        What to do with missing responses (see :mod:`rhi.stats.missing`); what was
-        dropped is in :attr:`HumanExperiment.missing`, announced in a
-        :class:`rhi.stats.MissingDataWarning`.
+        What to do with missing responses (see ``rhi.stats.missing``); what was
+        dropped is in ``HumanExperiment.missing``, announced in a
+        ``rhi.stats.MissingDataWarning``.
     description : str, optional
         Free text; by default where the tables came from.
 
@@ -435,7 +435,7 @@ def load_experiment(
     Notes
     -----
     The experiment is marked synthetic when both files carry a ``synthetic`` column
-    that is true on every row (as written by :meth:`HumanExperiment.to_csv` for
+    that is true on every row (as written by ``HumanExperiment.to_csv`` for
     synthetic data).
     """
     check_policy(missing)
@@ -581,7 +581,7 @@ def validate_localisations(
         where every value is one (else text), ``phase``/``hand`` str, ``trial`` int,
         ``position_mm`` float. ``attrs["format"]`` is the format found,
         ``attrs["missing"]`` the missing values and what was done with them (one dict each,
-        the columns of :data:`rhi.stats.missing.MISSING_COLUMNS`).
+        the columns of ``rhi.stats.missing.MISSING_COLUMNS``).
 
     Raises
     ------
@@ -743,7 +743,7 @@ def _blank(values: pd.Series) -> np.ndarray:
 
 def _cells_finite(out: pd.DataFrame, column: str, given: np.ndarray, source: str) -> pd.Series:
     """The given cells as floats (NaN where blank); a cell that is not a finite number is
-    a :class:`HumanDataError` naming the file's own column and row."""
+    a ``HumanDataError`` naming the file's own column and row."""
     raw = out[column]
     if pd.api.types.is_numeric_dtype(raw) and not pd.api.types.is_bool_dtype(raw):
         values = raw.astype(float).to_numpy()
@@ -802,7 +802,7 @@ def _raise_missing(out: pd.DataFrame, blank: np.ndarray, source: str, what: str)
 
 
 def infer_score_range(scores: ArrayLike) -> Tuple[float, float]:
-    """The narrowest scale of :data:`SCORE_SCALES` that holds every score.
+    """The narrowest scale of ``SCORE_SCALES`` that holds every score.
 
     Parameters
     ----------
@@ -860,8 +860,8 @@ def validate_questionnaire(
     df : pandas.DataFrame
         The table as read.
     score_range : (float, float), optional
-        The scale, inclusive; without it inferred (:func:`infer_score_range`) with a
-        :class:`ScoreRangeWarning`.
+        The scale, inclusive; without it inferred (``infer_score_range``) with a
+        ``ScoreRangeWarning``.
     factors : sequence of str, optional
         The design's condition columns (default ``distance_cm`` and, if present,
         ``synchrony``; ``conditions`` is their old name).
@@ -885,7 +885,7 @@ def validate_questionnaire(
     HumanDataError
         A required column absent; a score that is not a finite number or lies outside
         the scale; a repeated (participant, factors…, statement); a blank answer under
-        ``missing="error"``. Factors are checked as in :func:`validate_localisations`.
+        ``missing="error"``. Factors are checked as in ``validate_localisations``.
     """
     out, found, _, scale = _questionnaire(
         df,

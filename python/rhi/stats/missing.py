@@ -3,11 +3,11 @@
 A *missing value* is a pointing response or a questionnaire answer that was not given:
 a blank cell of a wide file, a blank ``position_mm``/``score`` of a long file, or NaN in
 a DataFrame. What happens to it is the ``missing=`` argument of
-:func:`rhi.stats.load_experiment`, the ``read_*``/``validate_*`` functions and
-:func:`rhi.stats.analyse_experiment`:
+``rhi.stats.load_experiment``, the ``read_*``/``validate_*`` functions and
+``rhi.stats.analyse_experiment``:
 
 ``"error"`` (the default)
-    The first missing value is a :class:`rhi.stats.HumanDataError` that names the file,
+    The first missing value is a ``rhi.stats.HumanDataError`` that names the file,
     the column and the row, counts all of them, and says how to choose another policy.
 ``"drop-response"``
     The missing response alone is left out: a drift is the mean of the pointing
@@ -18,9 +18,9 @@ a DataFrame. What happens to it is the ``missing=`` argument of
     Every participant with a missing value is left out of the whole experiment, both
     tables.
 
-Whatever the policy, what was dropped is listed (:attr:`rhi.stats.HumanExperiment.missing`,
-:attr:`rhi.stats.HumanAnalysis.missing`) and announced once in a
-:class:`MissingDataWarning` with the count and the participants affected. Blank
+Whatever the policy, what was dropped is listed (``rhi.stats.HumanExperiment.missing``,
+``rhi.stats.HumanAnalysis.missing``) and announced once in a
+``MissingDataWarning`` with the count and the participants affected. Blank
 participant, factor, phase or hand cells are always errors: the value cannot be placed.
 """
 
@@ -57,7 +57,7 @@ class MissingDataWarning(UserWarning):
 
 
 def check_policy(missing: str) -> str:
-    """``missing`` if it is one of :data:`MISSING_POLICIES`, else a ``ValueError`` that
+    """``missing`` if it is one of ``MISSING_POLICIES``, else a ``ValueError`` that
     lists them."""
     if missing not in MISSING_POLICIES:
         raise ValueError(
@@ -103,6 +103,6 @@ def describe_missing(missing: pd.DataFrame, policy: str) -> str:
 
 
 def warn_missing(missing: pd.DataFrame, policy: str, where: str, stacklevel: int = 3) -> None:
-    """The one :class:`MissingDataWarning` of a load or an analysis (nothing when none)."""
+    """The one ``MissingDataWarning`` of a load or an analysis (nothing when none)."""
     if not missing.empty and policy != "error":
         warnings.warn(f"{where}: {describe_missing(missing, policy)}", MissingDataWarning, stacklevel=stacklevel)

@@ -7,13 +7,13 @@ asynchronous stroking, six statements on a Likert scale −3..3 (Q1–Q3 illusio
 control). The raw file is wide: one row per participant, columns ``ID``, ``Gr``, ``age``,
 ``sex``, ``Q1_syn`` … ``Q6_syn``, ``Q1_asyn`` … ``Q6_asyn``.
 
-:func:`read_motyka2019_questionnaire` turns it into the tidy questionnaire form of
-:mod:`rhi.stats.load` with a second factor, ``synchrony``
+``read_motyka2019_questionnaire`` turns it into the tidy questionnaire form of
+``rhi.stats.load`` with a second factor, ``synchrony``
 (``synchronous`` or ``asynchronous``, the words of the rest of rhi), so that
-:func:`rhi.stats.illusion_index` computes the study's illusion strength with
+``rhi.stats.illusion_index`` computes the study's illusion strength with
 ``illusion=MOTYKA2019_ILLUSION, control=MOTYKA2019_CONTROL,
 factors=MOTYKA2019_CONDITIONS``; distance varies between participants, synchrony within
-(a mixed design: :func:`rhi.stats.rm_anova` runs ``pingouin.mixed_anova`` on it).
+(a mixed design: ``rhi.stats.rm_anova`` runs ``pingouin.mixed_anova`` on it).
 """
 
 from __future__ import annotations
@@ -55,7 +55,7 @@ def read_motyka2019_questionnaire(path: PathLike) -> pd.DataFrame:
     Returns columns ``participant`` (the ``ID``, as text), ``distance_cm`` (8 or 24),
     ``synchrony`` (``synchronous``/``asynchronous``), ``statement`` (``Q1`` … ``Q6``),
     ``score`` (−3..3) and ``group`` (``C``/``F``), sorted by participant (numerically),
-    synchrony (synchronous first) and statement. Errors (:class:`HumanDataError`) name the file, the wide column and the
+    synchrony (synchronous first) and statement. Errors (``HumanDataError``) name the file, the wide column and the
     row.
     """
     name = os.fspath(path)

@@ -1,16 +1,16 @@
 """The robot's trials in the shape of the human measures, so that the analyses written for
-participants (:func:`rhi.stats.partial_correlations`, :func:`rhi.stats.rm_correlations`)
+participants (``rhi.stats.partial_correlations``, ``rhi.stats.rm_correlations``)
 run on the robot unchanged.
 
-The robot's illusion index is the trial row's ``illusion_index`` (computed in Rust, SPEC.md
-§4): the mean, over the stimulation's steps with a felt touch, of the visuo-tactile
+The robot's illusion index is the trial row's ``illusion_index`` (computed in Rust): the
+mean, over the stimulation's steps with a felt touch, of the visuo-tactile
 likelihood g_t / (a1·a2) — how plausible the model finds it that the touch it feels is the
 one it sees. It is on [0, 1], not the questionnaire's −100…100; correlations do not mind.
 The visual drift is the trial's ``visual_drift_cm`` when the model estimates the rubber
-hand's position (the rubber hand's latent, SPEC.md §1, off by default: the paper's model
-has none); without it the column is NaN and only the illusion index × proprioceptive
+hand's position (an extension of the model, off by default: the paper's model has
+none); without it the column is NaN and only the illusion index × proprioceptive
 drift correlation can be computed. The robot's ``visual_drift_cm`` is positive toward the
-real hand; :mod:`rhi.stats.load` orients the humans' line from the real toward the
+real hand; ``rhi.stats.load`` orients the humans' line from the real toward the
 rubber hand (a visual drift toward the real hand is negative), so ``visual_drift_mm`` is
 −10 × ``visual_drift_cm``.
 """
@@ -59,7 +59,7 @@ def robot_measures(trials: pd.DataFrame, *, modality: Optional[str] = "both") ->
 def robot_partial_correlations(trials: pd.DataFrame, *, by: Optional[str] = None) -> pd.DataFrame:
     """The paper's correlation analysis on the robot's trials (pooled by default, as the
     paper's): partial Pearson correlations of illusion index, proprioceptive and visual
-    drift, each pair controlling for the third — by :func:`rhi.stats.partial_correlations`,
+    drift, each pair controlling for the third — by ``rhi.stats.partial_correlations``,
     the function the human analysis uses. Without a visual drift (all NaN or constant,
     as in the paper's model, which has no estimate of the rubber hand) the visual column
     is left out and the one pair left is a plain Pearson correlation."""

@@ -1,11 +1,11 @@
 """A SYNTHETIC human data set in the paper's design — not measured on anyone.
 
-The paper's human data are not public. So that the analysis of :mod:`rhi.stats` runs end
-to end, :func:`synthetic_experiment` draws a data set with the design of the paper's
+The paper's human data are not public. So that the analysis of ``rhi.stats`` runs end
+to end, ``synthetic_experiment`` draws a data set with the design of the paper's
 experiment: participants × distances (15, 20, …, 40 cm) × ten localisations of the real
 and of the rubber index finger before and after stimulation, and the ten-statement
 questionnaire on −100..100. Every table it makes carries a ``synthetic`` column (True)
-and the :class:`~rhi.stats.HumanExperiment` has ``synthetic=True``; nothing drawn here
+and the ``rhi.stats.HumanExperiment`` has ``synthetic=True``; nothing drawn here
 is evidence about people.
 
 Generative model (all in mm on the localisation line, oriented from the real toward the
@@ -101,13 +101,13 @@ def synthetic_experiment(
 ) -> HumanExperiment:
     """Draw a synthetic human experiment in the paper's design (see the module docstring).
 
-    ``seed`` seeds a :func:`numpy.random.default_rng`; the same arguments give the same
+    ``seed`` seeds a ``numpy.random.default_rng``; the same arguments give the same
     tables. Per-distance parameters take one number for all distances or a mapping
     distance → value; ``None`` takes the defaults: proprioceptive drift mean and SD from
     Table I (mm), visual drift 0 ± 25 mm except 14.01 ± 29.72 mm at 30 cm, illusion index
     mean 35 at 15 cm falling linearly to 20 at 40 cm. ``localisation_sd_mm`` is the trial
     noise of one pointing response, ``bias_sd_mm`` the SD of a participant's constant
-    localisation error. Write the result with :meth:`HumanExperiment.to_csv`.
+    localisation error. Write the result with ``HumanExperiment.to_csv``.
 
     ``synchrony``: None (the paper's design: synchronous stroking only, no synchrony
     column) or the levels to draw, e.g. ``("synchronous", "asynchronous")``: then every

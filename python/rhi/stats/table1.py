@@ -8,9 +8,9 @@ through the bindings and recomputes t and p from the printed summary figures wit
 n = df + 1.
 
 One CSV layout serves Table I and a lab's own summary: Rust's, ``distance_cm, mean_mm,
-std_mm, df, t, p`` (:data:`TABLE1_LAYOUT`), which ``rhi calibrate --human FILE`` and
+std_mm, df, t, p`` (``TABLE1_LAYOUT``), which ``rhi calibrate --human FILE`` and
 ``rhi.profile(human=FILE)`` read (extra columns after these are ignored there).
-:func:`table1_layout` writes either table in it.
+``table1_layout`` writes either table in it.
 """
 
 from __future__ import annotations
@@ -43,12 +43,12 @@ def table1_layout(
     measure: str = "proprioceptive_drift_mm",
     synchrony: Optional[str] = "synchronous",
 ) -> pd.DataFrame:
-    """A drift summary per distance in Table I's CSV layout (:data:`TABLE1_LAYOUT`).
+    """A drift summary per distance in Table I's CSV layout (``TABLE1_LAYOUT``).
 
     Parameters
     ----------
     table : pandas.DataFrame
-        Either :func:`table1` (the paper's) or :func:`rhi.stats.one_sample_tests` of a
+        Either ``table1`` (the paper's) or ``rhi.stats.one_sample_tests`` of a
         lab's data (one row per measure and cell).
     measure : str
         The measure of a ``one_sample_tests`` table to keep (mm).
@@ -124,7 +124,7 @@ def table1() -> pd.DataFrame:
     Columns: ``Condition`` (distance, cm), ``mean`` and ``std`` (proprioceptive drift, mm,
     as printed), ``df`` (as printed), ``t-value`` and ``p-value`` (as printed), ``n``
     (= df + 1), ``t_recomputed`` and ``p_recomputed`` (two-sided, from mean, std and n via
-    :func:`rhi.stats.ttest_from_summary`) and ``p_bonferroni`` (the recomputed p times
+    ``rhi.stats.ttest_from_summary``) and ``p_bonferroni`` (the recomputed p times
     the six conditions, at most 1). The recomputation starts from the printed, rounded
     mean and SD, so it can differ from the printed t and p in their last digit.
     """

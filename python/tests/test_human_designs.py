@@ -153,3 +153,53 @@ def test_sweep_carries_an_id_column():
     ref = rhi.sweep(rows.drop(columns="participant"), lab=lab)
     assert list(out["participant"]) == ["A", "A", "B"]
     pd.testing.assert_frame_equal(out.drop(columns="participant"), ref)
+
+
+def test_one_table1_layout_rusts():
+    from rhi import _rhi
+
+    header = _rhi.table1_csv().splitlines()[0].split(",")
+    assert list(rs.TABLE1_LAYOUT) == header
+    paper = rs.table1_layout(rs.table1())
+    assert list(paper.columns[: len(header)]) == header
+    rust = pd.read_csv(__import__("io").StringIO(_rhi.table1_csv()))
+    pd.testing.assert_frame_equal(paper[header], rust, check_dtype=False)
+    # A lab's own synchronous drift in the same layout, every number scipy's.
+    loc, q = _lab_study(n=8)
+    a = rs.analyse_experiment(rs.load_experiment(loc, q, columns=COLUMNS, score_range=LIKERT))
+    own = rs.table1_layout(a.tests)
+    assert list(own.columns[: len(header)]) == header and list(own["distance_cm"]) == [15.0, 30.0]
+    data = a.exclusion.data
+    for row in own.itertuples():
+        v = data[(data.distance_cm == row.distance_cm) & (data.synchrony == "synchronous")]["proprioceptive_drift_mm"].dropna()
+        ref = stats.ttest_1samp(v, 0.0)
+        assert (row.mean_mm, row.std_mm, row.df) == (pytest.approx(v.mean()), pytest.approx(v.std(ddof=1)), len(v) - 1)
+        assert row.t == pytest.approx(ref.statistic, rel=1e-12) and row.p == pytest.approx(ref.pvalue, rel=1e-12)
+    with pytest.raises(ValueError, match="one row per distance"):
+        rs.table1_layout(a.tests, synchrony=None)
+
+
+def test_the_report_of_a_real_hand_only_study_fails_before_the_robot_or_not_at_all(tmp_path):
+    from rhi import report
+
+    loc, q = _lab_study(n=6, distances=(15, 25))
+    loc = loc.rename(columns=COLUMNS)
+    q = q.rename(columns=COLUMNS)
+    loc.to_csv(tmp_path / "loc.csv", index=False)
+    q.to_csv(tmp_path / "q.csv", index=False)
+    out = report.run_report(tmp_path / "out", seeds=1, verbose=False, localisations=tmp_path / "loc.csv",
+                            questionnaire=tmp_path / "q.csv", score_range=LIKERT,
+                            config={"trial": {"duration_s": 6.0}, "grid": {"distances_cm": [15.0, 25.0]}})
+    skipped = pd.read_csv(out.out / "human_skipped.csv")
+    assert "visual_drift_mm" in set(skipped["measure"].dropna())
+    table1 = pd.read_csv(out.out / "table1.csv")
+    assert list(table1.columns[:6]) == list(rs.TABLE1_LAYOUT)
+    own = pd.read_csv(out.out / "human_table1.csv")
+    assert list(own["distance_cm"]) == [15.0, 25.0]
+    # A blank in the data fails at once, naming it, before any robot trial is run.
+    loc.loc[3, "position_mm"] = np.nan
+    loc.to_csv(tmp_path / "bad.csv", index=False)
+    with pytest.raises(rs.HumanDataError, match="row 4"):
+        report.run_report(tmp_path / "out2", seeds=1, verbose=False, localisations=tmp_path / "bad.csv",
+                          questionnaire=tmp_path / "q.csv", score_range=LIKERT)
+    assert not (tmp_path / "out2" / "trials.csv").exists()

@@ -42,6 +42,9 @@ VIRTUAL_ENV="$PWD/.venv" PATH="$PWD/.venv/bin:$PATH" .venv/bin/maturin develop -
 step "stub check (mypy.stubtest)"
 .venv/bin/python -m mypy.stubtest rhi._rhi --mypy-config-file pyproject.toml
 
+step "docs: the API reference and the guides (mkdocs build --strict: a warning fails)"
+.venv/bin/python -m mkdocs build --strict --quiet
+
 step "pytest"
 set +e
 # -rs lists every skipped test and its reason; under CI=true a skip fails instead

@@ -184,7 +184,8 @@ def test_item_tests_equal_scipys_rank_tests():
     vs = out[(out.test == "signed-rank vs midpoint") & (out.statement == "S1")]
     for row in vs.itertuples():
         v = q[(q.statement == "S1") & (q.distance_cm == row.distance_cm) & (q.synchrony == row.synchrony)]["score"].to_numpy()
-        ref = stats.wilcoxon(v - mid, correction=True)
+        # Ties and zeros (a Likert scale): the normal approximation, as SPSS and R report.
+        ref = stats.wilcoxon(v - mid, correction=True, method="approx")
         assert row.statistic == ref.statistic and row.p == pytest.approx(ref.pvalue, rel=1e-12)
         d = (v - mid)[v != mid]
         r = stats.rankdata(np.abs(d))
@@ -194,7 +195,7 @@ def test_item_tests_equal_scipys_rank_tests():
     for row in paired.itertuples():
         w = q[(q.statement == "S1") & (q.distance_cm == row.distance_cm)].pivot(
             index="participant", columns="synchrony", values="score")
-        ref = stats.wilcoxon(w["synchronous"], w["asynchronous"], correction=True)
+        ref = stats.wilcoxon(w["synchronous"], w["asynchronous"], correction=True, method="approx")
         assert row.p == pytest.approx(ref.pvalue, rel=1e-12)
     fried = out[(out.test == "Friedman") & (out.statement == "S4")]
     assert len(fried) == 2 and set(fried["factor"]) == {"distance_cm"}
@@ -210,6 +211,15 @@ def test_item_tests_equal_scipys_rank_tests():
         out.loc[out.test == "Friedman", "p_corrected"], rs.correct_pvalues(out.loc[out.test == "Friedman", "p"], "holm"))
     with pytest.raises(ValueError, match="score_range"):
         rs.item_tests(q)
+
+
+def test_signed_rank_is_exact_without_ties():
+    rng = np.random.default_rng(11)
+    v = rng.normal(0.4, 1.0, 12)  # continuous: no ties, no zeros
+    q = pd.DataFrame({"participant": [f"P{i}" for i in range(12)], "distance_cm": 15, "statement": "S1",
+                      "score": v})
+    row = rs.item_tests(q, score_range=(-3, 3)).iloc[0]
+    assert row.p == pytest.approx(stats.wilcoxon(v, method="exact").pvalue, rel=1e-12)
 
 
 def test_mann_whitney_for_a_between_factor():

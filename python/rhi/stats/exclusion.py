@@ -56,11 +56,30 @@ def exclude_outliers(
 ) -> Exclusion:
     """Exclude values beyond ``k`` (default 2) SD of their cell's mean.
 
-    ``factors``: the columns whose combinations are the cells (default ``distance_cm``
-    and, if present, ``synchrony``; ``condition`` is the old name). ``columns`` defaults
-    to those of ``MEASURES`` present in ``measures``. Values exactly k SD from the
-    mean are kept ("exceeding" the range excludes). Missing values are ignored. Cells
-    with fewer than two values of a measure exclude nothing.
+    Parameters
+    ----------
+    measures : pandas.DataFrame
+        One row per participant and cell.
+    columns : sequence of str, optional
+        The measures examined (default those of ``MEASURES`` present).
+    factors : sequence of str, optional
+        The columns whose combinations are the cells (default ``distance_cm`` and, if
+        present, ``synchrony``; ``condition`` is the old name).
+    condition : str or sequence of str, optional
+        The old name of ``factors``.
+    k : float
+        The criterion, in SD of the cell (ddof = 1).
+
+    Returns
+    -------
+    Exclusion
+        ``.data`` with the excluded values set to NaN, ``.excluded`` listing them.
+
+    Notes
+    -----
+    Values exactly k SD from the mean are kept ("exceeding" the range excludes).
+    Missing values are ignored. Cells with fewer than two values of a measure exclude
+    nothing.
     """
     if not (np.isfinite(k) and k > 0):
         raise ValueError(f"k must be a positive number of standard deviations; got {k!r}")

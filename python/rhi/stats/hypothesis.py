@@ -97,11 +97,23 @@ def correct_pvalues(
 ) -> np.ndarray:
     """p-values corrected for multiple comparisons; NaN stays NaN (and is not counted).
 
-    ``method``: ``bonferroni`` (min(p · m, 1)), ``holm`` (step-down), ``fdr_bh``
-    (Benjamini–Hochberg false discovery rate; also ``fdr``) or ``none``; computed by
-    ``statsmodels.stats.multitest.multipletests``. ``n_comparisons`` (m) may exceed the
-    number of p-values given, for a family tested in parts: the tests not given count as
-    p = 1, which for Holm and FDR is the most conservative assumption about them.
+    Parameters
+    ----------
+    pvalues : array_like
+        The uncorrected p-values.
+    method : {"bonferroni", "holm", "fdr_bh", "fdr", "none"}
+        Bonferroni (min(p · m, 1)), Holm (step-down), Benjamini–Hochberg false
+        discovery rate, or none; computed by
+        ``statsmodels.stats.multitest.multipletests``.
+    n_comparisons : int, optional
+        The family's size m, which may exceed the number of p-values given (a family
+        tested in parts): the tests not given count as p = 1, for Holm and FDR the most
+        conservative assumption about them.
+
+    Returns
+    -------
+    numpy.ndarray
+        The corrected p-values, in the order given.
     """
     if method not in CORRECTIONS:
         raise ValueError(f"unknown correction {method!r}; one of {', '.join(CORRECTIONS)}")
@@ -508,24 +520,49 @@ def rm_anova(
 ) -> pd.DataFrame:
     """Repeated-measures (or mixed) ANOVA of each measure over the design's factors.
 
-    ``within``/``between``: the factors by role; by default each of ``factors`` (default
-    ``distance_cm`` and, if present, ``synchrony``) is ``within`` when it varies within
-    participants (see ``design``). Supported, as pingouin computes them: one or two
-    within factors (``pingouin.rm_anova``), one within and one between factor
-    (``pingouin.mixed_anova``), between factors only (``pingouin.anova``). Participants
-    without a value in every within cell (e.g. after exclusion) are left out, with an
-    ``IncompleteDataWarning`` naming them.
+    Parameters
+    ----------
+    measures : pandas.DataFrame
+        One row per participant and cell.
+    columns : sequence of str, optional
+        The measures (default those of ``rhi.stats.MEASURES`` present).
+    within, between : sequence of str, optional
+        The factors by role. By default each of ``factors`` is ``within`` when it varies
+        within participants (see ``design``).
+    factors : sequence of str, optional
+        The design when the roles are not given (default ``distance_cm`` and, if
+        present, ``synchrony``).
+    subject : str
+        The participant column.
 
-    Columns: ``measure``, ``source`` (a factor, or ``a * b`` for the interaction),
-    ``df1``, ``df2``, ``F``, ``p`` (uncorrected), ``eps`` (Greenhouse–Geisser ε),
-    ``p_gg`` (the sphericity-corrected p: F on ε·df1, ε·df2; equal to p for one degree
-    of freedom), ``sphericity_W``, ``sphericity_p`` (Mauchly's test),
-    ``eta2_partial`` (partial η² = SS_effect / (SS_effect + SS_error of that effect)),
-    ``eta2_generalised`` (generalised η², Olejnik & Algina 2003, Bakeman 2005: comparable
-    across within and between designs; between-only designs, all factors manipulated:
-    equal to the partial), ``effect_size`` and ``effect_size_kind`` (pingouin's default
-    of the design: ``ng2`` within, ``np2`` mixed and between; kept for older code),
-    ``n_participants``, ``method``.
+    Returns
+    -------
+    pandas.DataFrame
+        One row per measure and effect: ``measure``, ``source`` (a factor, or
+        ``a * b`` for the interaction), ``df1``, ``df2``, ``F``, ``p`` (uncorrected),
+        ``eps`` (Greenhouse–Geisser ε), ``p_gg`` (the sphericity-corrected p: F on
+        ε·df1, ε·df2; equal to p for one degree of freedom), ``sphericity_W``,
+        ``sphericity_p`` (Mauchly's test), ``eta2_partial`` (partial η² =
+        SS_effect / (SS_effect + SS_error of that effect)), ``eta2_generalised``
+        (generalised η², Olejnik & Algina 2003, Bakeman 2005: comparable across within
+        and between designs; in a between-only design of manipulated factors equal to
+        the partial), ``effect_size`` and ``effect_size_kind`` (pingouin's default of
+        the design: ``ng2`` within, ``np2`` mixed and between), ``n_participants``,
+        ``method``.
+
+    Raises
+    ------
+    ValueError
+        A design pingouin does not analyse (more than two within factors, or more than
+        one between factor beside a within one).
+
+    Notes
+    -----
+    Supported, as pingouin computes them: one or two within factors
+    (``pingouin.rm_anova``), one within and one between factor
+    (``pingouin.mixed_anova``), between factors only (``pingouin.anova``).
+    Participants without a value in every within cell (e.g. after exclusion) are left
+    out, with an ``IncompleteDataWarning`` naming them.
     """
     pg = _pingouin()
     columns = _measure_columns(measures, columns)

@@ -16,8 +16,10 @@ tests, each computed by pingouin (on scipy):
   groups, ``pingouin.mwu``, rank-biserial r) or the Kruskal–Wallis H test (three or more,
   ``pingouin.kruskal``).
 
-Zero differences are dropped (Wilcoxon's method) and ties make the p-value the normal
-approximation's with continuity correction, as scipy does. The correction for multiple
+Zero differences are dropped (Wilcoxon's method). The signed-rank p-value is exact for
+up to 50 differences without ties or zeros, else the normal approximation with tie and
+continuity correction (as SPSS and R's ``wilcox.test`` do; scipy's default would run a
+permutation test there, minutes for a questionnaire). The correction for multiple
 comparisons runs over all statements and cells of one kind of test.
 """
 
@@ -146,7 +148,7 @@ def item_tests(
             row = _row(st, key, "signed-rank vs midpoint", None, f"midpoint {mid:g}", len(v))
             row["median"] = float(np.median(v)) if len(v) else nan
             if len(v) >= 2 and np.any(v != mid):
-                r = pg.wilcoxon(v - mid)
+                r = pg.wilcoxon(v - mid, method=_signed_rank_method(v - mid))
                 row.update(statistic=float(r["W_val"].iloc[0]), statistic_name="W",
                            p=float(r["p_val"].iloc[0]), effect_size=float(r["RBC"].iloc[0]),
                            effect_size_kind="rank-biserial r (matched pairs)")
@@ -194,6 +196,13 @@ def item_tests(
     return out[cols]
 
 
+def _signed_rank_method(d: np.ndarray) -> str:
+    """``exact`` for up to 50 differences without zeros or ties, else ``approx``."""
+    nonzero = np.abs(d[d != 0])
+    exact = nonzero.size == d.size and d.size <= 50 and np.unique(nonzero).size == nonzero.size
+    return "exact" if exact else "approx"
+
+
 def _row(statement: str, key: Dict[str, object], test: str, factor: Optional[str], levels: str,
          n: int) -> Dict[str, object]:
     nan = float("nan")
@@ -212,7 +221,7 @@ def _within(pg, st: str, key: Dict[str, object], f: str, levels: list, wide: pd.
                    median_a=float(np.median(a)) if n else float("nan"),
                    median_b=float(np.median(b)) if n else float("nan"))
         if n >= 2 and np.any(a != b):
-            r = pg.wilcoxon(a, b)
+            r = pg.wilcoxon(a, b, method=_signed_rank_method(a - b))
             row.update(statistic=float(r["W_val"].iloc[0]), statistic_name="W",
                        p=float(r["p_val"].iloc[0]), effect_size=float(r["RBC"].iloc[0]),
                        effect_size_kind="rank-biserial r (matched pairs)")

@@ -114,6 +114,10 @@ def test_power_and_n_for_80_percent_power():
         assert row.achieved_power == pytest.approx(
             pingouin.power_ttest(d=abs(row.d_z), n=int(row.n_a), contrast="paired"), rel=1e-6)
     assert rs.n_for_power(0.5, kind="one-sample") == 34  # the textbook figure for d = 0.5
+    # A large effect, where scipy's noncentral t is NaN in its far lower tail: the power
+    # is 1 − P(T' < t_crit), to the last digits.
+    crit = stats.t.ppf(0.975, 22)
+    assert rs.t_power(1.83, 23) == pytest.approx(stats.nct.sf(crit, 22, 1.83 * np.sqrt(23)), rel=1e-12)
 
 
 def _ss_oneway_rm(wide):

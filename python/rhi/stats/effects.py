@@ -116,9 +116,22 @@ def t_power(
         return float("nan")
     power = _power_class(kind)
     if kind == "two-sample":
-        ratio = (n if n2 is None else n2) / n
-        return float(power.power(effect_size=abs(d), nobs1=n, alpha=alpha, ratio=ratio))
-    return float(power.power(effect_size=abs(d), nobs=n, alpha=alpha))
+        m = float(n if n2 is None else n2)
+        value = float(power.power(effect_size=abs(d), nobs1=n, alpha=alpha, ratio=m / n))
+        df, lam = n + m - 2.0, abs(d) * np.sqrt(n * m / (n + m))
+    else:
+        value = float(power.power(effect_size=abs(d), nobs=n, alpha=alpha))
+        df, lam = n - 1.0, abs(d) * np.sqrt(n)
+    if np.isfinite(value):
+        return value
+    # scipy's noncentral t returns NaN far in its lower tail (a large effect): there the
+    # far tail P(T' < −t_crit) is below P(T' < t_crit), itself tiny; take it as 0.
+    crit = float(sps.t.ppf(1.0 - alpha / 2.0, df))
+    upper = float(sps.nct.sf(crit, df, lam))
+    lower = float(sps.nct.cdf(-crit, df, lam))
+    if not np.isfinite(lower) and float(sps.nct.cdf(crit, df, lam)) < 1e-6:
+        lower = 0.0
+    return upper + lower
 
 
 def n_for_power(

@@ -203,3 +203,21 @@ def test_the_report_of_a_real_hand_only_study_fails_before_the_robot_or_not_at_a
         report.run_report(tmp_path / "out2", seeds=1, verbose=False, localisations=tmp_path / "bad.csv",
                           questionnaire=tmp_path / "q.csv", score_range=LIKERT)
     assert not (tmp_path / "out2" / "trials.csv").exists()
+
+
+def test_rust_reads_a_labs_table1_layout(tmp_path):
+    """`rhi calibrate --human` parses the lab's own table (its extra columns too): with one
+    SD set to 0 it stops at Rust's row check of that value, past the parsing."""
+    import subprocess
+
+    from conftest import rhi_binary
+
+    loc, q = _lab_study(n=8)
+    a = rs.analyse_experiment(rs.load_experiment(loc, q, columns=COLUMNS, score_range=LIKERT))
+    own = rs.table1_layout(a.tests)
+    own.loc[1, "std_mm"] = 0.0
+    path = tmp_path / "human_table1.csv"
+    own.to_csv(path, index=False)
+    done = subprocess.run([str(rhi_binary()), "calibrate", "--human", str(path)], capture_output=True,
+                          text=True, timeout=600, check=False)
+    assert "row 3, column std_mm` = 0: must be finite and > 0" in done.stderr, done.stderr

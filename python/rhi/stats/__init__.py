@@ -7,10 +7,13 @@ On numpy, scipy, pandas, pingouin and statsmodels; it never touches the native m
   ``distance_cm`` and, where present, ``synchrony``, whose values may be spelled
   sync/async as everywhere in rhi; ``rhi.stats.factors``). They run through loading,
   validation, measures, exclusion (per cell), tests, correction and the report.
-- Load: ``load_experiment`` reads the two CSV files (localisations and
-  questionnaire; long or wide, found and stated in ``HumanExperiment.formats``) into
-  a validated ``HumanExperiment``; bad input raises ``HumanDataError`` (a
-  ``ValueError``) naming file, column and row.
+- Load: ``load_experiment`` reads the two tables (localisations and questionnaire;
+  CSV files or DataFrames, long or wide, found and stated in
+  ``HumanExperiment.formats``; either may be absent) into a validated
+  ``HumanExperiment``, with a lab's own column names (``columns=``), the questionnaire's
+  scale (``score_range=``, else inferred with a ``ScoreRangeWarning``) and one policy
+  for missing values (``missing=``, ``rhi.stats.missing``); bad input raises
+  ``HumanDataError`` (a ``ValueError``) naming file, column and row.
 - Measures: ``proprioceptive_drift``, ``visual_drift`` (mean post − mean pre, mm)
   and ``illusion_index`` (mean S1–S3 − mean S4–S10, groups ``illusion=``/
   ``control=``), together in ``participant_measures``.
@@ -20,7 +23,10 @@ On numpy, scipy, pandas, pingouin and statsmodels; it never touches the native m
   (CI, Cohen's d, BF10, corrected p), ``contrast_tests`` (synchronous vs
   asynchronous), ``rm_anova`` (with sphericity correction), ``rm_correlations``
   beside the paper's pooled ``partial_correlations``, ``correct_pvalues``
-  (Bonferroni, Holm, FDR); all of it in ``analyse_experiment``.
+  (Bonferroni, Holm, FDR), rank tests of questionnaire items (``item_tests``), effect
+  sizes' CIs and power (``rhi.stats.effects``); all of it in ``analyse_experiment``,
+  which runs every test the design allows and lists the others in
+  ``HumanAnalysis.skipped`` with the reason.
 - The paper's Table I: ``table1``, with t and p recomputed by
   ``ttest_from_summary``.
 - Data without people: ``synthetic_experiment`` (SYNTHETIC, seeded) and the real

@@ -67,7 +67,6 @@ def test_real_hand_only_lab_columns_and_dataframes(tmp_path):
                   & (a.tests.synchrony == "synchronous")].iloc[0]
     ref = stats.ttest_1samp(drift, 0.0)
     assert row.t == pytest.approx(ref.statistic, rel=1e-10) and row.p == pytest.approx(ref.pvalue, rel=1e-10)
-    assert "real" not in a.summary().split("skipped all of visual_drift_mm")[0] or True
     assert "skipped all of visual_drift_mm: no localisations of the rubber hand" in a.summary()
 
 

@@ -1,17 +1,17 @@
-"""Trials and sweeps of the robot experiment (SPEC.md §4) as pandas tables.
+"""Trials and sweeps of the robot experiment as pandas tables.
 
-Thin layer over :class:`rhi.Lab` (rhi_sim::experiment): Rust runs the trials (in
+Thin layer over ``rhi.Lab`` (rhi_sim::experiment): Rust runs the trials (in
 parallel, without the GIL) and returns columns; this module only builds DataFrames.
 
 A configuration is a dict nested like the project's TOML file, laid over a preset by
-serde, so every default comes from Rust (see :func:`rhi.experiment_config`)::
+serde, so every default comes from Rust (see ``rhi.experiment_config``)::
 
     {"preset": "calibrated",
      "estimator": {"b1": 20.0, ...}, "world": {...}, "learn": {...},
      "trial": {"duration_s": 12.0, "settle_s": 5.0, ...},
      "grid": {"distances_cm": [...], "modalities": [...], "seeds": 10, ...}}
 
-Building a :class:`rhi.Lab` learns g_v in the simulated world; the functions here keep
+Building a ``rhi.Lab`` learns g_v in the simulated world; the functions here keep
 the labs of the last few configurations, or take one as ``lab=``.
 """
 
@@ -21,7 +21,7 @@ import json
 import os
 import warnings
 from functools import lru_cache
-from typing import Any, Dict, Mapping, Optional, Tuple, Union
+from typing import Any, Dict, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import pandas as pd
@@ -46,7 +46,7 @@ def _cached_lab(key: str, preset: str) -> Lab:
 
 
 def lab_for(config: Config = None, *, preset: str = "calibrated") -> Lab:
-    """The :class:`rhi.Lab` of ``config`` over ``preset``, built once per configuration
+    """The ``rhi.Lab`` of ``config`` over ``preset``, built once per configuration
     (the last four are kept)."""
     key = json.dumps(dict(config or {}), sort_keys=True, default=_jsonable)
     return _cached_lab(key, preset)
@@ -79,8 +79,8 @@ def run_trial(
     speed: float = 1.0,
     image_rate_hz: Optional[float] = None,
 ) -> Tuple[Dict[str, Any], pd.DataFrame]:
-    """One trial of SPEC.md §4: the belief starts off, settles with proprioception only,
-    then the stimulation of the condition runs until the end of the trial.
+    """One trial: the belief starts off, settles with proprioception only, then the
+    stimulation of the condition runs until the end of the trial.
 
     ``modality``: "proprioception", "visuotactile" or "both"; ``synchrony``: "sync" or
     "async" (or "synchronous"/"asynchronous"); ``variant``: "likelihood" or
@@ -93,7 +93,7 @@ def run_trial(
     time (default 10; 0: none; a negative or non-finite rate is a ``ConfigError``).
 
     Returns (row, trace): the trial's row of the trial table as a dict, and its steps as
-    a DataFrame (see :func:`steps_table`).
+    a DataFrame (see ``steps_table``).
     """
     lab = lab if lab is not None else lab_for(config, preset=preset)
     row, steps = lab.run_trial(
@@ -127,10 +127,11 @@ def sweep(
     chunk_trials: Optional[int] = None,
     retries: int = 2,
     progress: bool = True,
+    id_columns: Optional[Sequence[str]] = None,
 ) -> pd.DataFrame:
     """Every condition of ``grid``, run in Rust; locally in parallel (rayon, without the
     GIL), or on a Dask cluster with ``client=``. Returns the trial table
-    (:func:`trial_table`), one row per condition in the grid's order.
+    (``trial_table``), one row per condition in the grid's order.
 
     ``grid`` is one of:
 
@@ -141,18 +142,51 @@ def sweep(
       values become columns of the table. Every combination is run;
     - a DataFrame of conditions, one row per trial: "distance_cm" and any of "side",
       "modality", "synchrony", "variant", "seed", and estimator-parameter columns
-      (NaN = the configuration's value);
+      (NaN = the configuration's value); columns named in ``id_columns`` (e.g. a
+      ``participant``) are not conditions: they are carried through to the result,
+      first, row for row;
     - the path of a study file (TOML, as ``rhi sweep --config FILE``), whose
       configuration and grid are used (``config`` must then be None), so the same file
       gives the same table from the command line and from here.
 
     ``client``: a ``dask.distributed.Client``. The conditions are run in chunks of about
-    ``chunk_trials`` trials (default :data:`rhi.distributed.DEFAULT_CHUNK_TRIALS`), one
+    ``chunk_trials`` trials (default ``rhi.distributed.DEFAULT_CHUNK_TRIALS``), one
     Dask task each, retried up to ``retries`` times; a chunk that keeps failing raises
-    :class:`rhi.distributed.ChunkError` naming its conditions. The result equals the local
+    ``rhi.distributed.ChunkError`` naming its conditions. The result equals the local
     one row for row and bit for bit. ``progress``: a tqdm bar (if tqdm is installed) on
     a cluster. ``df.attrs`` holds ``trials_requested`` and ``trials_returned``.
     """
+    ids = None
+    if id_columns is not None:
+        if not isinstance(grid, pd.DataFrame):
+            raise TypeError("id_columns= goes with a DataFrame of conditions")
+        names = [id_columns] if isinstance(id_columns, str) else list(id_columns)
+        absent = [c for c in names if c not in grid.columns]
+        if absent:
+            raise KeyError(f"id_columns {absent} are not columns of the conditions: {list(grid.columns)}")
+        ids = grid[names].reset_index(drop=True)
+        grid = grid.drop(columns=names)
+    table = _sweep(grid, config=config, preset=preset, lab=lab, client=client,
+                   chunk_trials=chunk_trials, retries=retries, progress=progress)
+    if ids is None:
+        return table
+    attrs = dict(table.attrs)
+    out = pd.concat([ids, table.drop(columns=[c for c in ids.columns if c in table.columns])], axis=1)
+    out.attrs.update(attrs)
+    return out
+
+
+def _sweep(
+    grid: Grid,
+    *,
+    config: Config,
+    preset: str,
+    lab: Optional[Lab],
+    client: Any,
+    chunk_trials: Optional[int],
+    retries: int,
+    progress: bool,
+) -> pd.DataFrame:
     if isinstance(grid, (str, os.PathLike)):
         if config is not None:
             raise TypeError("give either a study file as `grid` or `config`, not both")

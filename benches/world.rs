@@ -10,7 +10,6 @@
 //!
 //! `cargo bench --bench world`; results in benches/README.md ("World tick", "Active
 //! inference").
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use std::hint::black_box;
 

@@ -3,17 +3,16 @@
 //! belief, over 60 s. Prints; asserts nothing (the invariant is in
 //! tests/active_inference.rs). `cargo run --example reaching`.
 
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::print_stdout)]
+#![allow(clippy::print_stdout)]
 
 use rhi::experiment::{ActionStep, ActionTrialConfig, ReachOptions};
 use rhi::experiment::{Cancel, ExperimentConfig, Lab};
 use rhi::sim::experimenter::Synchrony;
 
-fn main() {
-    let lab = Lab::new(ExperimentConfig::default()).unwrap();
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let lab = Lab::new(ExperimentConfig::default())?;
     let home = lab
-        .world(lab.stream_config(0, Synchrony::Synchronous))
-        .unwrap()
+        .world(lab.stream_config(0, Synchrony::Synchronous))?
         .home_x();
     for (gain, err) in [(2.0, 0.2), (2.0, 0.0), (8.0, 0.2), (8.0, 0.0)] {
         for joint in [false, true] {
@@ -34,10 +33,8 @@ fn main() {
                 record: true,
                 ..ReachOptions::default()
             };
-            let o = lab
-                .run_reaching(&options, &action, &Cancel::never())
-                .unwrap();
-            let record = o.record.as_ref().unwrap();
+            let o = lab.run_reaching(&options, &action, &Cancel::never())?;
+            let record = o.record.as_deref().unwrap_or_default();
             let cm = |p: [f64; 3]| {
                 100.0
                     * (0..3)
@@ -63,4 +60,5 @@ fn main() {
             println!();
         }
     }
+    Ok(())
 }

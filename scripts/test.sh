@@ -12,7 +12,13 @@ step "cargo fmt --check"
 cargo fmt --all --check
 
 step "cargo clippy (warnings are errors)"
-cargo clippy --workspace --all-targets --quiet -- -D warnings
+# Library code, the command and the examples may not unwrap, expect or panic (the workspace
+# lints); tests and benches may: a failing test is the report. Clippy's own
+# allow-*-in-tests settings reach only #[test] functions, not a test file's helpers, so the
+# two kinds of target are checked in two passes (together they are --all-targets).
+cargo clippy --workspace --lib --bins --examples --quiet -- -D warnings
+cargo clippy --workspace --tests --benches --quiet -- -D warnings \
+    -A clippy::unwrap_used -A clippy::expect_used -A clippy::panic
 
 step "cargo test"
 cargo test --workspace

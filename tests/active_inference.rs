@@ -4,8 +4,6 @@
 //! Thresholds are the issue's; the bounds are measured over seeds and stated where they
 //! are asserted.
 
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
-
 use rhi::core::fe::{Modality, VisuoTactile};
 use rhi::experiment::{ActionRow, ActionTrialConfig};
 use rhi::experiment::{Cancel, Condition, ExperimentConfig, Lab, TrialOptions};

@@ -15,8 +15,6 @@
 //!   fail when anything upstream of the fit changes (the skin, the world, the estimator),
 //!   whether or not the change is a bug, and then say that the preset must be refitted.
 
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
-
 use rhi::core::fe::{
     CALIBRATED_A1, CALIBRATED_B1, CALIBRATED_GATED_FUSION_A1, CALIBRATED_GATED_FUSION_B1,
     CYCLE_MEAN_A1, CYCLE_MEAN_B1, CYCLE_MEAN_GATED_FUSION_A1, CYCLE_MEAN_GATED_FUSION_B1,

@@ -12,8 +12,6 @@
 //! the shape of the distributions alone (another skin threshold, another seed range) then
 //! cannot flip the judgement by moving a point estimate across 5/9.
 
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
-
 use rhi::core::bci::Readout;
 use rhi::core::fe::{Modality, VisuoTactile};
 use rhi::experiment::bimodality_coefficient;

@@ -4,8 +4,6 @@
 //! likelihood: asynchronous touch (δ ≥ 0.5 s) bounds it by exp(−b2·0.5²), and a fake arm
 //! far outside the spatial window gives less than one inside it.
 
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
-
 use rhi::core::fe::{Modality, VisuoTactile};
 use rhi::experiment::{Condition, ExperimentConfig, Lab, TrialOptions};
 use rhi::sim::experimenter::Synchrony;

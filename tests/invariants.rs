@@ -5,7 +5,6 @@
 //! Each expectation comes from SPEC.md §5 or from the paper's human data, never from an
 //! earlier run of this code.
 
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 #![allow(clippy::needless_range_loop)]
 
 #[path = "../crates/rhi-core/tests/fe_support/root.rs"]

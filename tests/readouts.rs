@@ -6,8 +6,6 @@
 //! model, two measured facts of its time course (saturation, the ~2 s decay; issue 15
 //! item 6), written as the measurements they are.
 
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
-
 use rhi::core::fe::{Modality, VisuoTactile};
 use rhi::experiment::ExperimentError;
 use rhi::experiment::{

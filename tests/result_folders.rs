@@ -7,7 +7,6 @@
 //! Each test drives the real binary (`CARGO_BIN_EXE_rhi`) in its own temporary folder.
 //! Signals are sent with the system's `kill` command (Unix only).
 
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 #![cfg(unix)]
 
 use std::path::{Path, PathBuf};

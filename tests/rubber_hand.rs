@@ -8,8 +8,6 @@
 //! Preset `calibrated` with `[estimator.rubber_hand]` at its defaults, 15 cm, modality
 //! both, read-out `end`, seeds 1–5, both visuo-tactile readings.
 
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
-
 use rhi::core::fe::{Modality, RubberHandConfig, VisuoTactile};
 use rhi::experiment::{Condition, ExperimentConfig, Lab, TrialRow, sweep};
 use rhi::sim::experimenter::Synchrony;

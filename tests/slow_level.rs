@@ -11,8 +11,6 @@
 //! Drift is that of preset `slow` at 15 cm, synchronous unless said, modality both,
 //! averaged over seeds 1–3; "T s" is the length of the stimulation.
 
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
-
 use rhi::core::fe::{EstimatorConfig, Modality, SlowLevel, VisuoTactile};
 use rhi::experiment::calibrate::{CalibrationWorlds, chi2, evaluate};
 use rhi::experiment::{Condition, ExperimentConfig, Lab, Readout, sweep, table1};

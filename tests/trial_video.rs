@@ -4,7 +4,6 @@
 //! camera image, each frame delayed 1/fps; `.mp4` and `--video` with `--action` fail
 //! with a typed error before any trial runs. Also: the `camera_view` figure embeds the
 //! rendered view as a bitmap in its SVG.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use std::path::Path;
 use std::process::Command;

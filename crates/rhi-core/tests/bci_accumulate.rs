@@ -1,7 +1,6 @@
 //! Evidence accumulation over strokes: the accumulator's posterior against a brute-force
 //! integration over the raw per-stroke cues, monotone movement under repeated cues, and
 //! the all-or-none drift of model selection against the graded drift of averaging.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use rhi_core::CoreError;
 use rhi_core::bci::{

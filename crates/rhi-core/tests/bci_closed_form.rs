@@ -1,7 +1,6 @@
 //! The closed forms of rhi_core::bci against independent truths: brute-force
 //! integration of the generative model over grids of source positions and times, the
 //! precision-weighted fusion formula written out by hand, and the limits of p_common.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;

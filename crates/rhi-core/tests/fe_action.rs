@@ -3,7 +3,6 @@
 //! the unchanged estimator bit for bit, the URDF limit, and the stability bound checked by
 //! simulating the closed loop with the real estimator.
 
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 #![allow(clippy::needless_range_loop)]
 
 mod fe_support;

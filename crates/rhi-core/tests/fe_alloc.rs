@@ -1,6 +1,5 @@
 //! The estimator's inner loop does not allocate: counted with a global allocator.
 
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 // A counting global allocator needs `unsafe impl GlobalAlloc`; it only forwards to System.
 #![allow(unsafe_code)]
 

@@ -1,8 +1,6 @@
 //! The estimator's configuration: presets as printed in the paper (SPEC.md §1) and the
 //! rejection of invalid values.
 
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
-
 use rhi_core::CoreError;
 use rhi_core::fe::{EstimatorConfig, Modality, VisuoTactile};
 

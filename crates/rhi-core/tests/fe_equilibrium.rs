@@ -10,7 +10,6 @@
 //! from each other, so a term weighted by the wrong variance, or a likelihood gradient off
 //! by a factor, moves the estimator's rest point away from the root.
 
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 #![allow(clippy::needless_range_loop)]
 
 mod fe_support;

@@ -2,7 +2,6 @@
 //! the exact solution of the linear recursion, the equilibria and gradients of the free
 //! energy as SPEC.md writes it.
 
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 // Index loops over joints and image coordinates read like the equations they check.
 #![allow(clippy::needless_range_loop)]
 

@@ -3,7 +3,6 @@
 //! reaching the image goal under the real estimator, `step_driven` with no drive being
 //! `step`, and typed errors naming the field.
 
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 #![allow(clippy::needless_range_loop)]
 
 mod fe_support;

@@ -4,7 +4,6 @@
 //! term, plus −(r̂ − μ_r)²/2σ_r − (o_v − r̂)²/2σ_o); off is the paper's model; the coupling
 //! moves both estimates toward each other only under a synchronous touch; validation.
 
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 // Index loops over joints read like the equations they check.
 #![allow(clippy::needless_range_loop)]
 

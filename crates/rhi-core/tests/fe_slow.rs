@@ -2,7 +2,6 @@
 //! against finite differences of the free energy it descends, written here from SPEC.md;
 //! the paper's model as its κ = 0 limit; the closed-form decay of the offset; validation.
 
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 // Index loops over joints read like the equations they check.
 #![allow(clippy::needless_range_loop)]
 

@@ -1,7 +1,6 @@
 //! Analytic derivatives of the GP against finite differences: the Jacobian of the mean, the
 //! gradient of the latent variance (one shared checker over seeds, sizes, dimensions and
 //! length scales) and the gradient of the log marginal likelihood.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 mod gp_support;
 

@@ -1,5 +1,4 @@
 //! Every bad-input path of the GP returns its typed error, never a NaN or a panic.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use faer::Mat;
 use rhi_core::gp::{FitOptions, GaussianProcess, Hyper, Hyperparameters, Mean};

@@ -1,7 +1,6 @@
 //! Training and prediction of the GP against independent truths: the Cholesky residual, a
 //! dense reference solve, closed forms for one and two training points, the noise bound at
 //! the training inputs and the prior far from the data.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 mod gp_support;
 

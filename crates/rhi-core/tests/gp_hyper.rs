@@ -1,7 +1,6 @@
 //! Hyperparameter fitting by maximum marginal likelihood: it raises the likelihood, reaches
 //! at least the likelihood of the true hyperparameters, recovers a known length scale from
 //! data drawn from a GP, and holds fixed what it is told to.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 mod gp_support;
 

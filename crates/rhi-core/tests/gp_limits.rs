@@ -3,7 +3,6 @@
 //! (issue 13, items 3 and 10). Before these checks, a fit on 100 000 points aborted the
 //! process ("memory allocation failed": K alone is 74.5 GiB) and a length scale of 1e-155
 //! gave a NaN Jacobian without an error.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use faer::Mat;
 use rhi_core::gp::{GaussianProcess, Hyper, Hyperparameters, Mean};

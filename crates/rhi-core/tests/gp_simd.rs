@@ -4,7 +4,6 @@
 //! Sizes cover the tails of the four-wide blocks and of the 64-point chunks, and D above the
 //! fused limit (8) takes the per-sum path. The Jacobian is also checked against central
 //! finite differences of the dispatched mean, an independent check of both.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 mod gp_support;
 

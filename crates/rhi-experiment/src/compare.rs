@@ -403,7 +403,6 @@ pub fn summarise_compare(rows: &[CompareRow]) -> Vec<CompareSummary> {
 
 #[cfg(test)]
 mod tests {
-    #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
     use super::*;
     use rhi_core::bci::BciConfig;
 

@@ -4,8 +4,6 @@
 //! files name the row and column, and a b1 known to the simulation lies inside its
 //! bootstrap interval.
 
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
-
 use rhi_core::fe::Param;
 use rhi_experiment::bootstrap::{
     BootstrapOptions, HumanData, ParticipantDrift, bootstrap, parse_participants, quantile,

@@ -1,7 +1,6 @@
 //! Model-parameter sweeps (`[grid.params]`): the study file's keys are checked and named in
 //! errors, an override gives the same trial as a lab configured with that value, and the
 //! sweep's world replay still equals lone trials.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use rhi_core::fe::Param;
 use rhi_experiment::ExperimentError;

@@ -6,8 +6,6 @@
 //! the file or the `world.` prefix, and a negative `world.physics.dt_s` was blamed on
 //! `sensor_rate_hz`.
 
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
-
 use rhi_core::limits::{MAX_GP_TRAINING_POINTS, MAX_TRIALS};
 use rhi_experiment::ExperimentConfig;
 use rhi_experiment::ExperimentError;

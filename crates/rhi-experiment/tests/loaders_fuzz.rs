@@ -9,8 +9,6 @@
 //! - bolero: the fuzz target `fuzz_study_loader`, a bounded random run under `cargo test`
 //!   (about one second) and coverage-guided under `cargo bolero test` (see the README).
 
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
-
 #[path = "../../rhi-sim/tests/fuzz_support/mod.rs"]
 mod fuzz_support;
 

@@ -4,8 +4,6 @@
 //! interval contain the true value; a profile through the truth has χ² = 0 there, as the
 //! data were made without noise.
 
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
-
 use rhi_core::fe::Param;
 use rhi_experiment::calibrate::{CalibrationOptions, CalibrationWorlds, evaluate};
 use rhi_experiment::profile::{ProfileOptions, profile};

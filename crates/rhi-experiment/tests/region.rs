@@ -3,8 +3,6 @@
 //! independently), and with the paper's own values the free-energy drift is all-or-none
 //! near 20 cm (the band `rhi compare --preset paper` shows).
 
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
-
 use rhi_experiment::calibrate::{CalibrationOptions, CalibrationWorlds, chi2, evaluate};
 use rhi_experiment::region::{RegionOptions, Shape, fe_shapes, region};
 use rhi_experiment::{Account, Cancel, ExperimentConfig, Lab, table1};

@@ -3,8 +3,6 @@
 //! figures. The command-level behaviour (Ctrl-C, kill -9, --resume) is in the workspace's
 //! `tests/result_folders.rs`.
 
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
-
 use rhi_core::fe::{Modality, VisuoTactile};
 use rhi_experiment::ExperimentError;
 use rhi_experiment::results::{JOURNAL_FILE, MANIFEST_FILE, read_manifest};

@@ -2,8 +2,6 @@
 //! independently through `Lab::run_trial` with that read-out and stimulation length, and
 //! the summary is the mean and SD of its rows.
 
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
-
 use rhi_core::fe::Modality;
 use rhi_experiment::config::{Condition, Readout};
 use rhi_experiment::timecourse::{TimecourseOptions, timecourse};

@@ -2,8 +2,6 @@
 //! running sweeps over new seeds after the file is deleted. Before, every world of a sweep
 //! read the file again, so deleting it mid-sweep aborted the sweep.
 
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
-
 use rhi_experiment::{ExperimentConfig, Lab, sweep};
 use std::path::PathBuf;
 

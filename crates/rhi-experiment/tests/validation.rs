@@ -2,8 +2,6 @@
 //! with exit 0 and printed nonsense, or keys that were accepted and then ignored, are
 //! rejected with the key and the value.
 
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
-
 use rhi_core::fe::{Modality, VisuoTactile};
 use rhi_experiment::ExperimentError;
 use rhi_experiment::human::parse_table;

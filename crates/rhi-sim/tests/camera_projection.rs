@@ -1,5 +1,4 @@
 //! The head camera against hand computations and finite differences.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use nalgebra::{Isometry3, Matrix2x3, Point3, Translation3, UnitQuaternion, Vector3};
 use rand::SeedableRng;

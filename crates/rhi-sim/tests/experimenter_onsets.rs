@@ -2,7 +2,6 @@
 //! skin's activation onsets (rapier ray casts against the kinematic brush) and the seen
 //! brush's velocity onsets, over many seeds, against the configured uniform delay
 //! distributions plus the detection lag (measured with a zero delay, not assumed).
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;

@@ -2,7 +2,6 @@
 //! horizontal trajectory predicts the camera projection of the forward kinematics (the
 //! independent truth: kinematics + pinhole, no GP) within 2 px RMS on held-out
 //! configurations from other trajectories of the same distribution.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;

@@ -7,7 +7,6 @@
 //! `base_link_from_tool0(q)` with `Rz(π) · A1(q1) ⋯ A6(q6)`, the A_i written out here
 //! from the textbook formula, independent of the library's DH code. Intermediate link i
 //! is DH frame i−1 · Rz(θ_i) Tz(d_i), i.e. DH frame i before its Tx(a_i) Rx(α_i).
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
 use std::path::PathBuf;

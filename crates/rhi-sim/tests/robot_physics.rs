@@ -1,7 +1,6 @@
 //! The rapier multibody of the UR5 against the kinematics: link poses after teleporting
 //! and after the motors settle, motor tracking with and without gravity, no
 //! self-collision, and the scene queries the skin relies on.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use std::f64::consts::PI;
 

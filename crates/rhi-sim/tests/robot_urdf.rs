@@ -1,6 +1,5 @@
 //! The URDF loader on bad and unusual files: every failure is a typed error naming the
 //! file and the element; meshes fall back to primitives with warnings.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use std::path::{Path, PathBuf};
 

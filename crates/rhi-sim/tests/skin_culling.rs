@@ -3,7 +3,6 @@
 //! for bit, for a ball brush at many positions around and inside the forearm's range
 //! (grazing ones included) with a second obstacle in the scene, and over a stroking world
 //! trial; and the culling really skips the rays (none when nothing is near).
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;

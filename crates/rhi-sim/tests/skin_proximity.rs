@@ -1,7 +1,6 @@
 //! The skin against geometry computed by hand: a brush at a known distance above a cell,
 //! the arm's own collider ignored, and the filter's step response against the analytic
 //! first-order response 1 − exp(−t/τ).
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use rapier3d::prelude::*;
 use rhi_sim::skin::{

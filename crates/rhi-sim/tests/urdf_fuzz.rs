@@ -7,8 +7,6 @@
 //! - bolero: the fuzz target `fuzz_urdf_loader`, a bounded random run under `cargo test`
 //!   (about one second) and coverage-guided under `cargo bolero test` (see the README).
 
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
-
 mod fuzz_support;
 
 use proptest::prelude::*;

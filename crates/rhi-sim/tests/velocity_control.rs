@@ -3,7 +3,6 @@
 //! physical law q(t) = q(t0) + v·(t − t0)), commands are clamped to the URDF limits,
 //! holding turns itself off while the arm moves, and clamped the arm stays put while the
 //! controller's torque points along the push the clamp resists.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 #![allow(clippy::needless_range_loop)]
 
 use std::f64::consts::PI;

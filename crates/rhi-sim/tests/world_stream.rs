@@ -1,6 +1,5 @@
 //! The sensation stream of the world: determinism, independent noise streams, what each
 //! sensation holds against the ground truth, the fake arm's geometry, and touch.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use rhi_sim::experimenter::{ExperimenterConfig, Synchrony};
 use rhi_sim::fake_arm::{FakeArmConfig, Side};

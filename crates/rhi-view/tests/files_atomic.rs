@@ -1,5 +1,4 @@
 //! An atomic file appears whole or not at all, and a dropped one leaves no trace.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use std::io::Write;
 use std::path::PathBuf;

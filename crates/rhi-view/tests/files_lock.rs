@@ -1,6 +1,5 @@
 //! A path lock excludes a second writer, in another thread or another process, and dies
 //! with its process.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use std::io::Write;
 use std::path::{Path, PathBuf};

@@ -1,5 +1,4 @@
 //! A trial that fails midway still leaves a finished, readable MCAP file.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use std::path::{Path, PathBuf};
 

@@ -1,5 +1,4 @@
 //! A trial log appears at its path only when finished, and one path has one writer.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use std::path::PathBuf;
 use std::time::{Duration, Instant};

@@ -3,7 +3,6 @@
 //! The expectations come from the complete file through the mcap crate's indexed reader
 //! (its summary's chunk and metadata indexes) and from walking the MCAP record framing
 //! (opcode u8, length u64 LE) by hand: never from `log::read` itself.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;

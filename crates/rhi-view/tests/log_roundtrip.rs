@@ -1,5 +1,4 @@
 //! A trial log read back with the mcap crate's own reader.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use std::collections::{BTreeMap, HashMap};
 use std::path::PathBuf;

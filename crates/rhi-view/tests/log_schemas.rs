@@ -1,6 +1,5 @@
 //! Every hand-written JSON Schema describes exactly what serde writes for its message.
 //! (The Python test validates the same messages with the `jsonschema` package.)
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use std::collections::BTreeSet;
 

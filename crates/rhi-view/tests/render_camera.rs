@@ -2,7 +2,6 @@
 //! geometry: where a small sphere and the fake hand land, what the board hides, the
 //! image size of a box of known size and depth (f·w/z), and near-plane clipping checked by
 //! casting the ray of every pixel at the triangle.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use nalgebra::{Isometry3, Point3, Translation3, Vector3};
 use rhi_sim::camera::Camera;

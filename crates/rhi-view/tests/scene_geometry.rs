@@ -1,7 +1,6 @@
 //! The scene's geometry against independent facts: the skin lies on the forearm's surface,
 //! the fake arm is the real one translated by its distance, the brushes sit at the ground
 //! truth's centres, and the board is up by the estimator's own rule for the seen own hand.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use nalgebra::{Point3, Vector3};
 use rhi_core::fe::{EstimatorConfig, Modality};

@@ -376,7 +376,6 @@ pub fn urdf_with_visuals(text: &str) -> String {
 }
 
 #[cfg(test)]
-#[allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 mod tests {
     use super::urdf_with_visuals;
 

@@ -304,7 +304,6 @@ fn solid_from_inertia(inertial: &Inertial) -> Option<(Isometry3<f64>, Shape)> {
 
 #[cfg(test)]
 mod tests {
-    #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
     use super::*;
 
     #[test]

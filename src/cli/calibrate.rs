@@ -1,8 +1,6 @@
 //! `rhi calibrate`: fit the visuo-tactile likelihood to the human drift of Table I.
 
-use super::common::{
-    CliError, ConfigArgs, readout_line, readout_name, result_dir, spinner, trials_bar,
-};
+use super::common::{CliError, ConfigArgs, readout_line, result_dir, spinner, trials_bar};
 use rhi::core::fe::{Param, VisuoTactile};
 use rhi::experiment::bootstrap::{BootstrapOptions, HumanData, bootstrap, read_participants};
 use rhi::experiment::calibrate::{
@@ -231,7 +229,7 @@ fn run_evaluate(
 /// `value` as JSON with a `readout` key naming the configuration's read-out.
 fn with_readout<T: serde::Serialize>(value: &T, config: &ExperimentConfig) -> serde_json::Value {
     let mut v = serde_json::to_value(value).unwrap_or_default();
-    let readout = serde_json::Value::from(readout_name(config.trial.readout));
+    let readout = serde_json::Value::from(config.trial.readout.name());
     match v.as_object_mut() {
         Some(o) => {
             o.insert("readout".to_owned(), readout);

@@ -82,9 +82,10 @@ pub struct ConfigArgs {
     /// `trial.cycle_window_s`) or `localisation` (the human protocol: mean of the
     /// localisations after the stimulation − mean of those before, with the stroking
     /// stopped and the fake arm covered; `[trial.localisation]` sets count, spacing and
-    /// delay). Default: the configuration's (`end`).
-    #[arg(long, value_enum)]
-    pub readout: Option<ReadoutArg>,
+    /// delay). Default: the configuration's (`end`). Its name as in a study file
+    /// (`cycle_mean`) or with a dash (`cycle-mean`).
+    #[arg(long, value_parser = clap::builder::ValueParser::new(str::parse::<Readout>), value_name = "end|cycle-mean|localisation")]
+    pub readout: Option<Readout>,
     /// First seed of the trials (`grid.first_seed`): the seed of a trial's world stream,
     /// as `seed` in Python's `run_trial`. Learning g_v keeps its own seed, `learn.seed`
     /// (set it in the TOML file).
@@ -120,7 +121,7 @@ impl ConfigArgs {
                 .map_err(|e| CliError::config(format!("--preset: {e}")))?,
         };
         if let Some(readout) = self.readout {
-            config.trial.readout = readout.into();
+            config.trial.readout = readout;
         }
         // One seed, one meaning (CLI, TOML, Python): the trials' seed only; g_v's
         // learning is the lab's, seeded by `learn.seed`.
@@ -289,51 +290,11 @@ pub fn out_dir(path: &Path) -> Result<(), CliError> {
     })
 }
 
-/// The `--readout` values.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum ReadoutArg {
-    End,
-    CycleMean,
-    Localisation,
-}
-
-impl From<ReadoutArg> for Readout {
-    fn from(r: ReadoutArg) -> Self {
-        match r {
-            ReadoutArg::End => Readout::End,
-            ReadoutArg::CycleMean => Readout::CycleMean,
-            ReadoutArg::Localisation => Readout::Localisation,
-        }
-    }
-}
-
-/// The read-out's name as in the configuration file (`end`, `cycle_mean`, `localisation`).
-pub fn readout_name(r: Readout) -> &'static str {
-    match r {
-        Readout::End => "end",
-        Readout::CycleMean => "cycle_mean",
-        Readout::Localisation => "localisation",
-    }
-}
-
-/// One line saying how the drift was read, for the printed tables.
+/// One line saying how the drift was read, for the printed tables
+/// ([`rhi::experiment::readout::Timing::describe`]).
 pub fn readout_line(config: &ExperimentConfig) -> String {
-    let t = &config.trial;
-    match t.readout {
-        Readout::End => format!(
-            "read-out: end (the drift at the trial's last step, {} s)",
-            t.duration_s
-        ),
-        Readout::CycleMean => format!(
-            "read-out: cycle_mean (mean drift over the last {} s of the stimulation)",
-            t.cycle_window(config.world.experimenter.stroke.period_s)
-        ),
-        Readout::Localisation => format!(
-            "read-out: localisation (mean of {n} localisations {sp} s apart from {d} s after the \
-             stroking stops − mean of {n} before the stimulation; fake arm covered outside it)",
-            n = t.localisation.count,
-            sp = t.localisation.spacing_s,
-            d = t.localisation.delay_s
-        ),
-    }
+    config
+        .trial
+        .timing()
+        .describe(config.world.experimenter.stroke.period_s)
 }

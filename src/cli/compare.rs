@@ -1,7 +1,8 @@
 //! `rhi compare`: prediction-error fusion (the free-energy estimator) against hypothesis
 //! selection (Bayesian causal inference) on the same simulated trials.
 
-use super::common::{CliError, ConfigArgs, ReadoutArg, result_dir, spinner, trials_bar};
+use super::common::{CliError, ConfigArgs, result_dir, spinner, trials_bar};
+use rhi::experiment::Readout;
 use rhi::experiment::region::{RegionOptions, region};
 use rhi::experiment::{compare_with, human, summarise_compare, table1};
 use rhi::report::{figures, tables};
@@ -60,12 +61,12 @@ pub fn run(args: Args) -> Result<(), CliError> {
     // The localisation protocol has no stimulation times to read at: rejected, naming it.
     if let Some(r) = args.config.readout {
         config.compare.fe_window_s = match r {
-            ReadoutArg::End => 0.0,
-            ReadoutArg::CycleMean => config
+            Readout::End => 0.0,
+            Readout::CycleMean => config
                 .trial
                 .cycle_window_s
                 .unwrap_or(config.world.experimenter.stroke.period_s),
-            ReadoutArg::Localisation => {
+            Readout::Localisation => {
                 return Err(CliError::config(
                     "--readout localisation: rhi compare reads the drift at stimulation times \
                      during the stroking; use end or cycle-mean",

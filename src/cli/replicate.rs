@@ -1,8 +1,7 @@
 //! `rhi replicate`: the README's main job.
 
 use super::common::{
-    CliError, ConfigArgs, readout_line, readout_name, result_dir, run_journaled, spinner,
-    trials_bar,
+    CliError, ConfigArgs, readout_line, result_dir, run_journaled, spinner, trials_bar,
 };
 use rhi::experiment::tables::ComparisonRow;
 use rhi::experiment::{Condition, Lab, Replication, TrialOptions, near_distances, table1};
@@ -98,7 +97,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
 
     if args.json {
         let doc = serde_json::json!({
-            "readout": readout_name(lab.config().trial.readout),
+            "readout": lab.config().trial.readout.name(),
             "comparison": comparison,
             "summary": summaries,
             "near_distances": near,

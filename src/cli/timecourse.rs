@@ -1,6 +1,6 @@
 //! `rhi timecourse`: drift against stimulation length, per read-out and synchrony.
 
-use super::common::{CliError, ConfigArgs, readout_name, result_dir, spinner, trials_bar};
+use super::common::{CliError, ConfigArgs, result_dir, spinner, trials_bar};
 use rhi::experiment::serde_name;
 use rhi::experiment::timecourse::{TimecourseOptions, timecourse};
 use std::fmt::Write as _;
@@ -92,11 +92,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
     );
     let _ = write!(out, "{:>8} |", "stim. s");
     for (r, s) in &columns {
-        let _ = write!(
-            out,
-            " {:>25} |",
-            format!("{} {}", readout_name(*r), serde_name(s))
-        );
+        let _ = write!(out, " {:>25} |", format!("{} {}", r.name(), serde_name(s)));
     }
     let _ = writeln!(out);
     let _ = writeln!(out, "{}", "-".repeat(10 + 28 * columns.len()));

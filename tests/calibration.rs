@@ -10,17 +10,12 @@
 //!   records against the χ² distribution.
 //! - **Regression checks** (`regression_*`): re-running the calibration lands on the
 //!   numbers presets `calibrated`, `calibrated-cycle-mean` and `calibrated-localisation`
-//!   hold (`CALIBRATED_*`, `CYCLE_MEAN_*`, `LOCALISATION_*`, copied from an earlier run of
-//!   the same command, as SPEC.md §1 asks). These are change detectors, not evidence: they
+//!   hold (their b1, a1 and χ² per reading in `crates/rhi-experiment/data/presets.toml`,
+//!   copied from an earlier run of the same command, as SPEC.md §1 asks). These are change detectors, not evidence: they
 //!   fail when anything upstream of the fit changes (the skin, the world, the estimator),
 //!   whether or not the change is a bug, and then say that the preset must be refitted.
 
-use rhi::core::fe::{
-    CALIBRATED_A1, CALIBRATED_B1, CALIBRATED_GATED_FUSION_A1, CALIBRATED_GATED_FUSION_B1,
-    CYCLE_MEAN_A1, CYCLE_MEAN_B1, CYCLE_MEAN_GATED_FUSION_A1, CYCLE_MEAN_GATED_FUSION_B1,
-    EstimatorConfig, LOCALISATION_A1, LOCALISATION_B1, LOCALISATION_GATED_FUSION_A1,
-    LOCALISATION_GATED_FUSION_B1, VisuoTactile,
-};
+use rhi::core::fe::VisuoTactile;
 use rhi::experiment::calibrate::{Calibration, CalibrationOptions, calibrate};
 use rhi::experiment::{ExperimentConfig, Lab, Readout, table1};
 use std::collections::HashMap;
@@ -63,10 +58,16 @@ fn check_against_table_1(reading: VisuoTactile, readout: Readout) {
     }
 }
 
-/// The fitted (b1, a1) equal the preset's within 0.1 %, and the preset reads out with
-/// `readout` by default.
-fn check_against_preset(preset: &str, reading: VisuoTactile, readout: Readout, b1: f64, a1: f64) {
-    let held = EstimatorConfig::preset_for(preset, reading).unwrap();
+/// The fitted (b1, a1) equal the preset's within 0.1 % and its χ² the preset's to the
+/// printed digits, the preset's estimator for the reading holds them, and the preset reads
+/// out with `readout` by default.
+fn check_against_preset(preset: &str, reading: VisuoTactile, readout: Readout) {
+    let fit = *rhi::experiment::presets::get(preset)
+        .unwrap()
+        .fit(reading)
+        .unwrap();
+    let (b1, a1) = (fit.b1, fit.a1);
+    let held = rhi::experiment::presets::estimator(preset, reading).unwrap();
     assert_eq!((held.b1, held.a1), (b1, a1), "{preset} {reading:?}");
     let config = ExperimentConfig::with_preset(preset).unwrap();
     assert_eq!(config.trial.readout, readout, "{preset}'s read-out");
@@ -77,6 +78,12 @@ fn check_against_preset(preset: &str, reading: VisuoTactile, readout: Readout, b
         .map(|(n, v)| (n.as_str(), *v))
         .collect();
     assert_eq!(got.len(), 2);
+    assert!(
+        (result.chi2 - fit.chi2).abs() < 1e-4,
+        "{preset} {reading:?}: χ² {} vs the preset's {}",
+        result.chi2,
+        fit.chi2
+    );
     for ((name, value), expected) in got.iter().zip([b1, a1]) {
         assert!(
             (value / expected - 1.0).abs() < 1e-3,
@@ -121,58 +128,28 @@ fn localisation_fits_table_1_worse_than_the_other_read_outs() {
 
 #[test]
 fn regression_likelihood_calibration_reproduces_the_preset() {
-    check_against_preset(
-        "calibrated",
-        VisuoTactile::Likelihood,
-        Readout::End,
-        CALIBRATED_B1,
-        CALIBRATED_A1,
-    );
+    check_against_preset("calibrated", VisuoTactile::Likelihood, Readout::End);
 }
 
 #[test]
 fn regression_gated_fusion_calibration_reproduces_the_preset() {
-    check_against_preset(
-        "calibrated",
-        VisuoTactile::GatedFusion,
-        Readout::End,
-        CALIBRATED_GATED_FUSION_B1,
-        CALIBRATED_GATED_FUSION_A1,
-    );
+    check_against_preset("calibrated", VisuoTactile::GatedFusion, Readout::End);
 }
 
 #[test]
 fn regression_cycle_mean_calibrations_reproduce_the_preset() {
     let preset = "calibrated-cycle-mean";
     let (l, g) = (VisuoTactile::Likelihood, VisuoTactile::GatedFusion);
-    check_against_preset(preset, l, Readout::CycleMean, CYCLE_MEAN_B1, CYCLE_MEAN_A1);
-    check_against_preset(
-        preset,
-        g,
-        Readout::CycleMean,
-        CYCLE_MEAN_GATED_FUSION_B1,
-        CYCLE_MEAN_GATED_FUSION_A1,
-    );
+    check_against_preset(preset, l, Readout::CycleMean);
+    check_against_preset(preset, g, Readout::CycleMean);
 }
 
 #[test]
 fn regression_localisation_calibrations_reproduce_the_preset() {
     let preset = "calibrated-localisation";
     let (l, g) = (VisuoTactile::Likelihood, VisuoTactile::GatedFusion);
-    check_against_preset(
-        preset,
-        l,
-        Readout::Localisation,
-        LOCALISATION_B1,
-        LOCALISATION_A1,
-    );
-    check_against_preset(
-        preset,
-        g,
-        Readout::Localisation,
-        LOCALISATION_GATED_FUSION_B1,
-        LOCALISATION_GATED_FUSION_A1,
-    );
+    check_against_preset(preset, l, Readout::Localisation);
+    check_against_preset(preset, g, Readout::Localisation);
 }
 
 /// `rhi calibrate --evaluate` fits nothing: its χ² is Σ z² of the points it prints, each z
@@ -201,8 +178,12 @@ fn calibrate_evaluate_prints_the_chi2_of_the_configured_estimator() {
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["readout"], "cycle_mean");
     let result = &v;
-    assert_eq!(result["b1"], CYCLE_MEAN_GATED_FUSION_B1);
-    assert_eq!(result["a1"], CYCLE_MEAN_GATED_FUSION_A1);
+    let fit = *rhi::experiment::presets::get("calibrated-cycle-mean")
+        .unwrap()
+        .fit(VisuoTactile::GatedFusion)
+        .unwrap();
+    assert_eq!(result["b1"], fit.b1);
+    assert_eq!(result["a1"], fit.a1);
     assert_eq!(result["visuo_tactile"], "gated_fusion");
     let points = result["points"].as_array().unwrap();
     let table = table1();

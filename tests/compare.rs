@@ -12,7 +12,7 @@
 //! the shape of the distributions alone (another skin threshold, another seed range) then
 //! cannot flip the judgement by moving a point estimate across 5/9.
 
-use rhi::core::bci::Readout;
+use rhi::core::bci::DecisionRule;
 use rhi::core::fe::{Modality, VisuoTactile};
 use rhi::experiment::bimodality_coefficient;
 use rhi::experiment::{
@@ -126,7 +126,7 @@ fn selection_is_bimodal_where_undecided_and_fusion_stays_unimodal() {
             s.intermediate_fraction
         );
     }
-    let selection = Account::CausalInference(Readout::Selection);
+    let selection = Account::CausalInference(DecisionRule::Selection);
     let undecided: Vec<_> = summaries
         .iter()
         .filter(|s| s.account == selection && (0.25..=0.75).contains(&s.posterior_mean))
@@ -243,7 +243,7 @@ fn both_accounts_see_the_same_trials() {
         stimulation_s: vec![7.0],
         fe_window_s: 0.0,
         variants: vec![VisuoTactile::Likelihood],
-        readouts: vec![Readout::Selection],
+        readouts: vec![DecisionRule::Selection],
         ..CompareConfig::default()
     };
     let rows = compare(lab(), &config, &|| {}).unwrap();
@@ -253,7 +253,7 @@ fn both_accounts_see_the_same_trials() {
         .unwrap();
     let bci = rows
         .iter()
-        .find(|r| r.account == Account::CausalInference(Readout::Selection))
+        .find(|r| r.account == Account::CausalInference(DecisionRule::Selection))
         .unwrap();
     let mut long = lab().config().clone();
     long.trial.duration_s = long.trial.settle_s + 7.0;

@@ -11,7 +11,7 @@
 //! Drift is that of preset `slow` at 15 cm, synchronous unless said, modality both,
 //! averaged over seeds 1–3; "T s" is the length of the stimulation.
 
-use rhi::core::fe::{EstimatorConfig, Modality, SlowLevel, VisuoTactile};
+use rhi::core::fe::{Modality, SlowLevel, VisuoTactile};
 use rhi::experiment::calibrate::{CalibrationWorlds, chi2, evaluate};
 use rhi::experiment::{Condition, ExperimentConfig, Lab, Readout, sweep, table1};
 use rhi::sim::experimenter::Synchrony;
@@ -193,7 +193,7 @@ fn preset_slow_is_within_chi2_6_of_table_1_under_the_localisation_read_out() {
     let lab = lab_for(60.0, Readout::Localisation, true);
     let worlds = CalibrationWorlds::new(&lab, 4, 1).unwrap();
     for reading in [VisuoTactile::Likelihood, VisuoTactile::GatedFusion] {
-        let estimator = EstimatorConfig::slow_for(reading);
+        let estimator = rhi::experiment::presets::estimator("slow", reading).unwrap();
         let points = evaluate(&lab, &worlds, &estimator, &table1()).unwrap();
         assert_eq!(points.len(), 6);
         let c2 = chi2(&points);
@@ -218,7 +218,11 @@ fn the_slow_level_is_an_option_of_the_estimator_table() {
         })
     );
     let preset = ExperimentConfig::from_toml_str("preset = \"slow\"\n", "calibrated", "t").unwrap();
-    assert_eq!(preset.estimator, EstimatorConfig::slow());
+    assert_eq!(
+        preset.estimator,
+        rhi::experiment::presets::estimator("slow", VisuoTactile::Likelihood).unwrap()
+    );
+    assert_eq!(preset.estimator.slow, Some(SlowLevel::default()));
     for (text, key) in [
         ("[estimator.slow]\ntau_s = 1.0\n", "tau_s"),
         ("[estimator.slow]\nkappa = -1.0\n", "slow.kappa"),

@@ -23,7 +23,7 @@ use std::io::{Read, Write};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rhi_core::bci::{
-    BciConfig, CausalInference, Cues, Readout, SpaceParams, Stimulus, TimeParams, TouchTimes,
+    BciConfig, CausalInference, Cues, DecisionRule, SpaceParams, Stimulus, TimeParams, TouchTimes,
 };
 
 struct Row<'a> {
@@ -89,9 +89,9 @@ fn eval(row: &Row<'_>) -> Result<String, Box<dyn Error>> {
     };
     let ll = model.log_likelihoods(&cues)?;
     let e = model.estimates(&cues)?;
-    let sel = e.expected(Readout::Selection);
-    let avg = e.expected(Readout::Averaging);
-    let mexp = e.expected(Readout::Matching);
+    let sel = e.expected(DecisionRule::Selection);
+    let avg = e.expected(DecisionRule::Averaging);
+    let mexp = e.expected(DecisionRule::Matching);
     let (m_real, m_rubber) = match row.opt("u")? {
         Some(u) => {
             let m = e.matched(u)?;
@@ -147,7 +147,7 @@ fn simulate(row: &Row<'_>) -> Result<String, Box<dyn Error>> {
             e.separate_real,
             e.separate_rubber,
         ];
-        for readout in Readout::ALL {
+        for readout in DecisionRule::ALL {
             let r = e.sample(readout, &mut rng);
             values.push(r.real_cm);
             values.push(r.rubber_cm);

@@ -78,14 +78,6 @@ pub enum CoreError {
         /// The integration step in seconds.
         dt_s: f64,
     },
-    /// An unknown preset name.
-    #[error("unknown preset `{name}`; known presets: {known}")]
-    UnknownPreset {
-        /// The requested name.
-        name: String,
-        /// The known names, comma-separated.
-        known: String,
-    },
     /// A request larger than a limit of [`crate::limits`]: refused before allocating.
     #[error("{what}: {size} is more than rhi's limit of {limit}")]
     TooLarge {

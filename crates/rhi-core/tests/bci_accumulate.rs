@@ -4,7 +4,7 @@
 
 use rhi_core::CoreError;
 use rhi_core::bci::{
-    Accumulator, BciConfig, CausalInference, Cues, HandLayout, Readout, SpaceParams, Stimulus,
+    Accumulator, BciConfig, CausalInference, Cues, DecisionRule, HandLayout, SpaceParams, Stimulus,
     TimeParams, TouchTimes, simulate_trial,
 };
 
@@ -131,7 +131,7 @@ fn accumulated_posterior_matches_brute_force_over_raw_strokes() {
             felt_s: tf,
         }),
     });
-    let mut acc = Accumulator::new(model.clone(), Readout::Averaging, layout(9.0), 1).unwrap();
+    let mut acc = Accumulator::new(model.clone(), DecisionRule::Averaging, layout(9.0), 1).unwrap();
     assert_eq!(acc.posterior_common(), config.p_common);
     for k in 1..=strokes.len() {
         let r = acc.push(&strokes[k - 1]).unwrap();
@@ -158,7 +158,7 @@ fn accumulated_posterior_matches_brute_force_over_raw_strokes() {
 
 fn push_same(config: BciConfig, d: f64, delta_s: f64, n: usize) -> Vec<f64> {
     let model = CausalInference::new(config).unwrap();
-    let mut acc = Accumulator::new(model, Readout::Selection, layout(d), 0).unwrap();
+    let mut acc = Accumulator::new(model, DecisionRule::Selection, layout(d), 0).unwrap();
     let c = Cues {
         felt_cm: 0.0,
         seen_cm: d,
@@ -217,9 +217,9 @@ fn selection_is_all_or_none_averaging_graded() {
     let mut intermediate_avg = 0usize;
     let mut both_modes = (0usize, 0usize);
     for seed in 0..200 {
-        let sel = simulate_trial(&model, Readout::Selection, &stimuli, seed).unwrap();
-        let avg = simulate_trial(&model, Readout::Averaging, &stimuli, seed).unwrap();
-        let mat = simulate_trial(&model, Readout::Matching, &stimuli, seed).unwrap();
+        let sel = simulate_trial(&model, DecisionRule::Selection, &stimuli, seed).unwrap();
+        let avg = simulate_trial(&model, DecisionRule::Averaging, &stimuli, seed).unwrap();
+        let mat = simulate_trial(&model, DecisionRule::Matching, &stimuli, seed).unwrap();
         for ((s, a), m) in sel.iter().zip(&avg).zip(&mat) {
             // The same seed gives the same cues to every read-out.
             assert_eq!(s.estimates, a.estimates);
@@ -267,12 +267,13 @@ fn drift_is_positive_toward_the_rubber_hand_on_either_side() {
             })
             .collect()
     };
-    let right = simulate_trial(&model, Readout::Averaging, &stimuli(15.0), 5).unwrap();
+    let right = simulate_trial(&model, DecisionRule::Averaging, &stimuli(15.0), 5).unwrap();
     assert!(right.iter().all(|r| r.drift_cm > 0.0));
     // Mirrored world with mirrored noise: the prior is centred on the real hand, so the
     // mirror image has the same drift. The noise draws are the same, their sign is not,
     // so compare with the cues mirrored by hand.
-    let mut acc = Accumulator::new(model.clone(), Readout::Averaging, layout(-15.0), 5).unwrap();
+    let mut acc =
+        Accumulator::new(model.clone(), DecisionRule::Averaging, layout(-15.0), 5).unwrap();
     let mut noise = {
         use rand::SeedableRng;
         rand_chacha::ChaCha8Rng::seed_from_u64(5)
@@ -305,13 +306,13 @@ fn trials_are_deterministic_and_validated() {
             felt_s: 0.03,
         }),
     };
-    let a = simulate_trial(&model, Readout::Matching, &[stim; 8], 42).unwrap();
-    let b = simulate_trial(&model, Readout::Matching, &[stim; 8], 42).unwrap();
-    let c = simulate_trial(&model, Readout::Matching, &[stim; 8], 43).unwrap();
+    let a = simulate_trial(&model, DecisionRule::Matching, &[stim; 8], 42).unwrap();
+    let b = simulate_trial(&model, DecisionRule::Matching, &[stim; 8], 42).unwrap();
+    let c = simulate_trial(&model, DecisionRule::Matching, &[stim; 8], 43).unwrap();
     assert_eq!(a, b);
     assert_ne!(a, c);
     assert!(
-        simulate_trial(&model, Readout::Matching, &[], 1)
+        simulate_trial(&model, DecisionRule::Matching, &[], 1)
             .unwrap()
             .is_empty()
     );
@@ -320,10 +321,10 @@ fn trials_are_deterministic_and_validated() {
         ..stim
     };
     assert!(matches!(
-        simulate_trial(&model, Readout::Selection, &[stim, moved], 1),
+        simulate_trial(&model, DecisionRule::Selection, &[stim, moved], 1),
         Err(CoreError::Inconsistent { .. })
     ));
-    let mut acc = Accumulator::new(model, Readout::Selection, layout(20.0), 0).unwrap();
+    let mut acc = Accumulator::new(model, DecisionRule::Selection, layout(20.0), 0).unwrap();
     let bad = Cues {
         felt_cm: f64::NAN,
         seen_cm: 20.0,

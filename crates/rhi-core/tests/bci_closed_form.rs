@@ -6,7 +6,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rhi_core::CoreError;
 use rhi_core::bci::{
-    BciConfig, CausalInference, Cues, Estimates, Readout, SpaceParams, TimeParams, TouchTimes,
+    BciConfig, CausalInference, Cues, DecisionRule, Estimates, SpaceParams, TimeParams, TouchTimes,
 };
 
 fn normal_pdf(x: f64, mean: f64, sd: f64) -> f64 {
@@ -200,7 +200,7 @@ fn p_common_to_zero_gives_the_separate_estimates() {
             if pc == 0.0 {
                 assert_eq!(p, 0.0);
             }
-            for readout in Readout::ALL {
+            for readout in DecisionRule::ALL {
                 let r = model.expected_readout(readout, &c).unwrap();
                 let tol = 1e-9 * (1.0 + x1.abs() + x2.abs() + mu.abs());
                 assert!(
@@ -234,7 +234,7 @@ fn p_common_to_one_gives_precision_weighted_fusion() {
             let tol = 1e-9 * (1.0 + x1.abs() + x2.abs() + mu.abs());
             assert!((model.estimates(&c).unwrap().fused - fusion).abs() < tol);
             let mut rng = ChaCha8Rng::seed_from_u64(3);
-            for readout in Readout::ALL {
+            for readout in DecisionRule::ALL {
                 let r = model.readout(readout, &c, &mut rng).unwrap();
                 assert!(
                     (r.real_cm - fusion).abs() < tol,
@@ -272,13 +272,13 @@ fn readouts_follow_their_definitions() {
         let c = cues(x1, x2);
         let e = model.estimates(&c).unwrap();
         let p = e.p_common_posterior;
-        let sel = e.expected(Readout::Selection);
+        let sel = e.expected(DecisionRule::Selection);
         let want = if p > 0.5 { e.fused } else { e.separate_real };
         assert_eq!(sel.real_cm, want);
-        let avg = e.expected(Readout::Averaging);
+        let avg = e.expected(DecisionRule::Averaging);
         assert!((avg.real_cm - (p * e.fused + (1.0 - p) * e.separate_real)).abs() < 1e-12);
         assert!((avg.rubber_cm - (p * e.fused + (1.0 - p) * e.separate_rubber)).abs() < 1e-12);
-        assert_eq!(e.expected(Readout::Matching), avg);
+        assert_eq!(e.expected(DecisionRule::Matching), avg);
         assert_eq!(
             e.matched(0.0).unwrap().real_cm,
             if p > 0.0 { e.fused } else { e.separate_real }
@@ -290,7 +290,7 @@ fn readouts_follow_their_definitions() {
         let fused = (0..n)
             .filter(|_| {
                 model
-                    .readout(Readout::Matching, &c, &mut rng)
+                    .readout(DecisionRule::Matching, &c, &mut rng)
                     .unwrap()
                     .real_cm
                     == e.fused
@@ -315,9 +315,12 @@ fn selection_threshold_is_strict() {
         separate_rubber: 20.0,
         p_common_posterior: p,
     };
-    assert_eq!(at(0.5).expected(Readout::Selection).real_cm, 0.0);
-    assert_eq!(at(0.5).expected(Readout::Selection).rubber_cm, 20.0);
-    assert_eq!(at(0.5 + 1e-12).expected(Readout::Selection).real_cm, 10.0);
+    assert_eq!(at(0.5).expected(DecisionRule::Selection).real_cm, 0.0);
+    assert_eq!(at(0.5).expected(DecisionRule::Selection).rubber_cm, 20.0);
+    assert_eq!(
+        at(0.5 + 1e-12).expected(DecisionRule::Selection).real_cm,
+        10.0
+    );
     assert_eq!(at(0.5).matched(0.5).unwrap().real_cm, 0.0);
     assert_eq!(at(0.5).matched(0.4999).unwrap().real_cm, 10.0);
 }
@@ -331,7 +334,7 @@ fn defaults_have_the_documented_spatial_extent() {
     let posterior = |d: f64, delta: f64, k: usize| {
         let mut acc = rhi_core::bci::Accumulator::new(
             model.clone(),
-            Readout::Averaging,
+            DecisionRule::Averaging,
             rhi_core::bci::HandLayout {
                 real_hand_cm: 0.0,
                 rubber_hand_cm: d,

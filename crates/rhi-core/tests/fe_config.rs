@@ -1,12 +1,12 @@
-//! The estimator's configuration: presets as printed in the paper (SPEC.md §1) and the
+//! The estimator's configuration: the values printed in the paper (SPEC.md §1) and the
 //! rejection of invalid values.
 
 use rhi_core::CoreError;
 use rhi_core::fe::{EstimatorConfig, Modality, VisuoTactile};
 
 #[test]
-fn paper_preset_has_the_printed_values() {
-    let c = EstimatorConfig::preset("paper").unwrap();
+fn the_paper_s_estimator_has_the_printed_values() {
+    let c = EstimatorConfig::paper();
     assert_eq!(c.dt_s, 0.05);
     assert_eq!(c.n_joints, 3);
     assert_eq!(c.sigma_x, [1.0, 1.0, 1.0]);
@@ -23,38 +23,9 @@ fn paper_preset_has_the_printed_values() {
 }
 
 #[test]
-fn calibrated_is_the_default_and_every_preset_is_valid() {
-    assert_eq!(
-        EstimatorConfig::default(),
-        EstimatorConfig::preset("calibrated").unwrap()
-    );
-    assert_eq!(
-        EstimatorConfig::presets(),
-        [
-            "paper",
-            "calibrated",
-            "calibrated-cycle-mean",
-            "calibrated-localisation",
-            "slow"
-        ]
-    );
-    for name in EstimatorConfig::presets() {
-        EstimatorConfig::preset(name).unwrap().validate().unwrap();
-    }
-}
-
-#[test]
-fn unknown_preset_names_the_known_ones() {
-    match EstimatorConfig::preset("papr") {
-        Err(CoreError::UnknownPreset { name, known }) => {
-            assert_eq!(name, "papr");
-            assert_eq!(
-                known,
-                "paper, calibrated, calibrated-cycle-mean, calibrated-localisation, slow"
-            );
-        }
-        other => panic!("{other:?}"),
-    }
+fn the_default_is_the_paper_s_estimator() {
+    // This crate holds no fitted values: the presets are rhi-experiment's data.
+    assert_eq!(EstimatorConfig::default(), EstimatorConfig::paper());
 }
 
 #[test]

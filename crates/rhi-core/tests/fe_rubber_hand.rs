@@ -252,12 +252,7 @@ fn synchronous_touch_draws_both_estimates_together_and_asynchronous_does_not() {
 /// bit for bit that of the estimator without it.
 #[test]
 fn off_or_never_seen_is_the_paper_model() {
-    for config in [
-        EstimatorConfig::paper(),
-        EstimatorConfig::calibrated(),
-        EstimatorConfig::slow(),
-        EstimatorConfig::default(),
-    ] {
+    for config in [EstimatorConfig::paper(), EstimatorConfig::default()] {
         assert!(config.rubber_hand.is_none());
     }
     let arm = PlanarArmCamera::default();

@@ -11,10 +11,7 @@ use fe_support::{
     PlanarArmCamera, Q_TRUE, assert_close_rel, central_gradient, g_t, negative_free_energy,
 };
 use rhi_core::CoreError;
-use rhi_core::fe::{
-    Estimator, EstimatorConfig, Modality, SLOW_A1, SLOW_B1, SLOW_GATED_FUSION_A1,
-    SLOW_GATED_FUSION_B1, Sensations, SlowLevel, VisuoTactile,
-};
+use rhi_core::fe::{Estimator, EstimatorConfig, Modality, Sensations, SlowLevel, VisuoTactile};
 
 fn offset(q: &[f64], by: f64) -> Vec<f64> {
     q.iter().map(|v| v + by).collect()
@@ -219,7 +216,18 @@ fn converges_within_5_s_with_the_slow_level() {
     let start = offset(&Q_TRUE, 0.2);
     let s = Sensations::proprioceptive(&Q_TRUE);
     for visuo_tactile in [VisuoTactile::Likelihood, VisuoTactile::GatedFusion] {
-        let config = EstimatorConfig::slow_for(visuo_tactile);
+        // A fitted width and amplitude of the slow level's order (preset `slow`'s).
+        let config = EstimatorConfig {
+            slow: Some(SlowLevel::default()),
+            visuo_tactile,
+            b1: 70.0,
+            a1: if visuo_tactile == VisuoTactile::Likelihood {
+                0.06
+            } else {
+                4.0
+            },
+            ..EstimatorConfig::paper()
+        };
         let mut est = Estimator::new(config, PlanarArmCamera::default(), &start).unwrap();
         est.equilibrate_error_units(&s).unwrap();
         let trace = est.run(&vec![s.clone(); 100]).unwrap();
@@ -235,31 +243,7 @@ fn converges_within_5_s_with_the_slow_level() {
 }
 
 #[test]
-fn preset_slow_is_calibrated_with_the_slow_level_and_its_own_fit() {
-    for reading in [VisuoTactile::Likelihood, VisuoTactile::GatedFusion] {
-        let c = EstimatorConfig::preset_for("slow", reading).unwrap();
-        c.validate().unwrap();
-        assert_eq!(c.slow, Some(SlowLevel::default()));
-        let (b1, a1) = match reading {
-            VisuoTactile::Likelihood => (SLOW_B1, SLOW_A1),
-            VisuoTactile::GatedFusion => (SLOW_GATED_FUSION_B1, SLOW_GATED_FUSION_A1),
-        };
-        assert_eq!((c.b1, c.a1, c.visuo_tactile), (b1, a1, reading));
-        // Everything else is the paper's.
-        let paper = EstimatorConfig {
-            a1,
-            b1,
-            visuo_tactile: reading,
-            slow: c.slow.clone(),
-            ..EstimatorConfig::paper()
-        };
-        assert_eq!(c, paper);
-    }
-    assert_eq!(
-        EstimatorConfig::preset("slow").unwrap(),
-        EstimatorConfig::slow()
-    );
-    // The paper's model stays the default.
+fn the_paper_s_model_has_no_slow_level() {
     assert_eq!(EstimatorConfig::default().slow, None);
     assert_eq!(EstimatorConfig::paper().slow, None);
 }

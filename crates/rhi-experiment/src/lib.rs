@@ -19,6 +19,7 @@ pub mod human;
 mod lab;
 pub mod output;
 pub mod params;
+pub mod presets;
 pub mod profile;
 pub mod protocol;
 pub mod readout;

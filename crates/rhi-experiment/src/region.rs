@@ -37,7 +37,9 @@ use crate::sweep::mean_sd;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
-use rhi_core::bci::{BciConfig, CausalInference, Readout, Stimulus, TouchTimes, simulate_trial};
+use rhi_core::bci::{
+    BciConfig, CausalInference, DecisionRule, Stimulus, TouchTimes, simulate_trial,
+};
 use rhi_core::fe::{EstimatorConfig, Modality, Param};
 use rhi_sim::cancel::Cancel;
 use rhi_sim::experimenter::Synchrony;
@@ -76,7 +78,7 @@ pub struct RegionOptions {
     /// The observer's other parameters. Default [`BciConfig::default`].
     pub bci: BciConfig,
     /// The causal-inference read-outs. Default all three.
-    pub bci_readouts: Vec<Readout>,
+    pub bci_readouts: Vec<DecisionRule>,
     /// The calibration whose Δχ² region is sampled.
     pub calibration: CalibrationOptions,
 }
@@ -97,7 +99,7 @@ impl Default for RegionOptions {
             sigma_seen_cm: [0.5, 4.0],
             p_common: [0.2, 0.8],
             bci: BciConfig::default(),
-            bci_readouts: Readout::ALL.to_vec(),
+            bci_readouts: DecisionRule::ALL.to_vec(),
             calibration: CalibrationOptions::default(),
         }
     }

@@ -7,7 +7,7 @@
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 use rhi_core::bci::{
-    BciConfig, CausalInference, Cues, Estimates, Readout, Stimulus, TouchTimes, simulate_trial,
+    BciConfig, CausalInference, Cues, DecisionRule, Estimates, Stimulus, TouchTimes, simulate_trial,
 };
 
 use crate::conv;
@@ -195,17 +195,17 @@ impl PyCausalInference {
         touch: Option<&Bound<'py, PyAny>>,
         u: Option<&Bound<'py, PyAny>>,
     ) -> RhiResult<Bound<'py, PyDict>> {
-        let kind: Readout = conv::enum_from_name(readout, "readout")?;
+        let kind: DecisionRule = conv::enum_from_name(readout, "readout")?;
         let (cues, len) = cues(felt_cm, seen_cm, touch)?;
         let u = match (kind, u.filter(|u| !u.is_none())) {
-            (Readout::Matching, None) => {
+            (DecisionRule::Matching, None) => {
                 return Err(errors::error(
                     Kind::Config,
                     "readout \"matching\" needs the uniform draw(s) `u` (its expectation is readout \"averaging\")",
                 )
                 .into());
             }
-            (Readout::Matching, Some(u)) => {
+            (DecisionRule::Matching, Some(u)) => {
                 let (mut v, ulen) = conv::broadcast(&[("u", u)])?;
                 let v = v.remove(0);
                 match ulen {
@@ -240,7 +240,7 @@ impl PyCausalInference {
         for (i, c) in cues.iter().enumerate() {
             let e = self.inner.estimates(c)?;
             let h = match kind {
-                Readout::Matching => e.matched(u[i])?,
+                DecisionRule::Matching => e.matched(u[i])?,
                 _ => e.expected(kind),
             };
             real.push(h.real_cm);
@@ -272,7 +272,7 @@ impl PyCausalInference {
         touch: Option<&Bound<'py, PyAny>>,
         #[pyo3(from_py_with = conv::seed)] seed: u64,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let kind: Readout = conv::enum_from_name(readout, "readout")?;
+        let kind: DecisionRule = conv::enum_from_name(readout, "readout")?;
         conv::check_finite("real_hand_cm", &[1], &[real_hand_cm])?;
         conv::check_finite("rubber_hand_cm", &[1], &[rubber_hand_cm])?;
         let touch = match touch_parts(touch)? {
@@ -350,5 +350,5 @@ impl PyCausalInference {
 /// The read-out names ("selection", "averaging", "matching").
 #[pyfunction]
 pub fn readouts<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
-    PyTuple::new(py, Readout::ALL.iter().map(|r| r.name()))
+    PyTuple::new(py, DecisionRule::ALL.iter().map(|r| r.name()))
 }

@@ -212,7 +212,6 @@ fn core_kind(e: &CoreError) -> Kind {
         CoreError::NonFinite { .. } => Kind::NotFinite,
         CoreError::InvalidParameter { .. }
         | CoreError::UnstableStep { .. }
-        | CoreError::UnknownPreset { .. }
         | CoreError::Inconsistent { .. } => Kind::Config,
         CoreError::NotPositiveDefinite { .. }
         | CoreError::Optimisation { .. }

@@ -5,7 +5,9 @@ use std::time::Instant;
 
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use rhi_core::fe::{Estimator, EstimatorConfig, Modality, Param, Sensations, State, Trace};
+use rhi_core::fe::{
+    Estimator, EstimatorConfig, Modality, Param, Sensations, State, Trace, VisuoTactile,
+};
 use rhi_core::gp::GaussianProcess;
 
 use crate::conv;
@@ -16,16 +18,26 @@ use crate::sync::Shared;
 /// The preset's configuration with `overrides` laid over it: a number for a parameter of
 /// the registry (`rhi_core::fe::Param`: a1, b1, …, and the variances, which then take that
 /// value on every component) is set through the registry; every other key is laid over by
-/// serde (so every default comes from Rust and unknown keys are rejected).
+/// serde (so every default comes from Rust and unknown keys are rejected). A
+/// `visuo_tactile` override starts from the preset's fit for that reading.
 pub fn estimator_config(
     preset: &str,
     overrides: Option<&Bound<'_, PyDict>>,
 ) -> RhiResult<EstimatorConfig> {
-    let base = EstimatorConfig::preset(preset)?;
     let mut over = match overrides {
         Some(d) => conv::to_json(d.as_any(), "")?,
         None => serde_json::Value::Object(serde_json::Map::new()),
     };
+    let reading = match over.get("visuo_tactile") {
+        Some(v) => serde_json::from_value::<VisuoTactile>(v.clone()).map_err(|e| {
+            errors::error(
+                Kind::Config,
+                format!("estimator config: visuo_tactile = {v}: {e}"),
+            )
+        })?,
+        None => VisuoTactile::Likelihood,
+    };
+    let base = rhi_experiment::presets::estimator(preset, reading)?;
     let mut scalars = Vec::new();
     if let Some(map) = over.as_object_mut() {
         let keys: Vec<String> = map.keys().cloned().collect();
@@ -47,16 +59,16 @@ pub fn estimator_config(
     Ok(config)
 }
 
-/// The names of the estimator presets (`EstimatorConfig::presets`).
+/// The names of the estimator presets (rhi_experiment's `data/presets.toml`).
 #[pyfunction]
-pub fn presets() -> Vec<&'static str> {
-    EstimatorConfig::presets().to_vec()
+pub fn presets() -> RhiResult<Vec<&'static str>> {
+    Ok(rhi_experiment::presets::names()?)
 }
 
 /// The estimator configuration of a preset as a dict (every field of EstimatorConfig).
 #[pyfunction]
 pub fn preset_config<'py>(py: Python<'py>, name: &str) -> RhiResult<Bound<'py, PyAny>> {
-    let config = EstimatorConfig::preset(name)?;
+    let config = rhi_experiment::presets::estimator(name, VisuoTactile::Likelihood)?;
     Ok(conv::to_py(py, &config)?)
 }
 

@@ -5,8 +5,8 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use super::CausalInference;
+use super::decision::DecisionRule;
 use super::model::{Cues, Estimates, Stimulus, check_finite, posterior_from_ratio};
-use super::readout::Readout;
 use crate::CoreError;
 
 /// ChaCha stream of the probability-matching draws; [`simulate_trial`] draws the cue
@@ -56,7 +56,7 @@ pub struct StrokeReadout {
 #[derive(Debug, Clone)]
 pub struct Accumulator {
     model: CausalInference,
-    readout: Readout,
+    readout: DecisionRule,
     layout: HandLayout,
     rng: ChaCha8Rng,
     strokes: usize,
@@ -71,7 +71,7 @@ impl Accumulator {
     /// selection and averaging never draw.
     pub fn new(
         model: CausalInference,
-        readout: Readout,
+        readout: DecisionRule,
         layout: HandLayout,
         seed: u64,
     ) -> Result<Self, CoreError> {
@@ -96,7 +96,7 @@ impl Accumulator {
     }
 
     /// The read-out.
-    pub fn readout(&self) -> Readout {
+    pub fn readout(&self) -> DecisionRule {
         self.readout
     }
 
@@ -173,7 +173,7 @@ impl Accumulator {
 /// share it (the hands do not move within a trial).
 pub fn simulate_trial(
     model: &CausalInference,
-    readout: Readout,
+    readout: DecisionRule,
     stimuli: &[Stimulus],
     seed: u64,
 ) -> Result<Vec<StrokeReadout>, CoreError> {

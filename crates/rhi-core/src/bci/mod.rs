@@ -45,7 +45,7 @@
 //! the real hand, ŝ_{2,C=2} likewise with x₂, σ₂ for the rubber hand.
 //! [`CausalInference::estimates`].
 //!
-//! Read-outs ([`Readout`]), for the real hand (the rubber hand likewise with ŝ_{2,C=2}):
+//! Decision rules ([`DecisionRule`]), for the real hand (the rubber hand likewise with ŝ_{2,C=2}):
 //! selection ŝ = ŝ_{C=1} if P(C=1 | cues) > 0.5 else ŝ_{1,C=2}; averaging
 //! ŝ = P ŝ_{C=1} + (1 − P) ŝ_{1,C=2}; matching ŝ = ŝ_{C=1} with probability P, else
 //! ŝ_{1,C=2} (sampled with a seeded RNG; its expectation is the averaging value).
@@ -84,12 +84,12 @@
 //! · sign, positive toward the rubber hand ([`HandLayout`]).
 
 mod accumulate;
+mod decision;
 mod model;
-mod readout;
 
 pub use accumulate::{Accumulator, HandLayout, StrokeReadout, simulate_trial};
+pub use decision::{DecisionRule, HandEstimates};
 pub use model::{
     BciConfig, CausalInference, Cues, Estimates, LogLikelihoods, SpaceParams, Stimulus, TimeParams,
     TouchTimes,
 };
-pub use readout::{HandEstimates, Readout};

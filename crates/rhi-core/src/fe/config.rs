@@ -1,4 +1,4 @@
-//! The estimator's parameters (SPEC.md §1) and its named presets.
+//! The estimator's parameters (SPEC.md §1), the paper's values as the default.
 
 use serde::{Deserialize, Serialize};
 
@@ -68,115 +68,16 @@ impl VisuoTactile {
 /// The paper's spatial width b1 = σ_t/d_max² = 0.001/0.0016² (SPEC.md §1, "Units of b1").
 pub const PAPER_B1: f64 = 390.625;
 
-// The values preset `calibrated` takes from the calibration (SPEC.md §1: "the fitted numbers
-// in the preset are what that command prints"). This block is the ONLY place the
-// calibration issue edits: each fitted parameter has its constant here, and
-// `EstimatorConfig::calibrated` copies them over `paper`. The numbers are exactly what
-// `rhi calibrate` (defaults: start from preset `paper`, fit b1 and a1, 4 seeds per distance
-// from seed 1, the default world and g_v) prints; its residual there is χ² = 1.7041 over
-// the six distances of Table I.
-/// b1 of preset `calibrated`, 1/(normalised image unit)², fitted by `rhi calibrate`.
-pub const CALIBRATED_B1: f64 = 64.520132;
-/// a1 of preset `calibrated`, dimensionless, fitted by `rhi calibrate`.
-pub const CALIBRATED_A1: f64 = 0.039060;
-// The two readings need their own fit: one (a1, b1) cannot serve both, because the
-// likelihood reading pulls with g_t' = g_t·2·b1·(g_v − o_v)·g_v', the gated reading with
-// g_t·(o_v − g_v)·g_v' — about 2·b1 ≈ 130 times less for the same a1. The gated fit
-// (`rhi calibrate` with estimator.visuo_tactile = "gated_fusion") finds the same spatial
-// width and an amplitude 2·b1·(1 − g_t) times larger: χ² = 1.6917.
-/// b1 of preset `calibrated` for [`VisuoTactile::GatedFusion`], fitted by `rhi calibrate`.
-pub const CALIBRATED_GATED_FUSION_B1: f64 = 64.134906;
-/// a1 of preset `calibrated` for [`VisuoTactile::GatedFusion`], fitted by `rhi calibrate`.
-pub const CALIBRATED_GATED_FUSION_A1: f64 = 3.542070;
-
-// Preset `slow` (SPEC.md §1, "The slow level"): preset `calibrated` with the slow level
-// on and b1, a1 refitted for it by `rhi calibrate` under the localisation read-out after
-// 60 s of stimulation (a TOML file with `[trial] readout = "localisation"`,
-// `duration_s = 65.0` and `[estimator.slow]`; the other options the defaults: start from
-// preset `paper`, 4 seeds per distance from seed 1). Its residual: χ² = 1.7687 (likelihood),
-// 1.7267 (gated fusion, with `estimator.visuo_tactile = "gated_fusion"`).
-/// b1 of preset `slow`, 1/(normalised image unit)², fitted by `rhi calibrate`.
-pub const SLOW_B1: f64 = 71.820617;
-/// a1 of preset `slow`, dimensionless, fitted by `rhi calibrate`.
-pub const SLOW_A1: f64 = 0.059462;
-/// b1 of preset `slow` for [`VisuoTactile::GatedFusion`], fitted by `rhi calibrate`.
-pub const SLOW_GATED_FUSION_B1: f64 = 68.516581;
-/// a1 of preset `slow` for [`VisuoTactile::GatedFusion`], fitted by `rhi calibrate`.
-pub const SLOW_GATED_FUSION_A1: f64 = 3.990918;
-
-// Presets `calibrated-cycle-mean` and `calibrated-localisation` (issue 15 item 4): preset
-// `calibrated`'s fit, rerun under the other two read-outs of rhi-experiment (SPEC.md §4
-// "Read-outs"), exactly as `rhi calibrate --readout cycle-mean` and `rhi calibrate
-// --readout localisation` print them (the same defaults as above; gated fusion with
-// estimator.visuo_tactile = "gated_fusion"). Residuals: cycle mean χ² = 1.8022
-// (likelihood), 1.7454 (gated fusion); localisation χ² = 16.4256 (likelihood) and 11.5584
-// (gated fusion): the paper's model keeps almost nothing after the stroking stops, so no
-// (b1, a1) fits Table I under the human protocol. The gated fit under localisation ends at
-// b1 ≈ 0, a likelihood flat over the image: a constant pull, Table I's best constant drift.
-// rhi-experiment gives these presets their read-out (`ExperimentConfig::with_preset`).
-/// b1 of preset `calibrated-cycle-mean`, fitted by `rhi calibrate --readout cycle-mean`.
-pub const CYCLE_MEAN_B1: f64 = 64.376062;
-/// a1 of preset `calibrated-cycle-mean`, fitted by `rhi calibrate --readout cycle-mean`.
-pub const CYCLE_MEAN_A1: f64 = 0.070319;
-/// b1 of preset `calibrated-cycle-mean` for [`VisuoTactile::GatedFusion`].
-pub const CYCLE_MEAN_GATED_FUSION_B1: f64 = 61.979510;
-/// a1 of preset `calibrated-cycle-mean` for [`VisuoTactile::GatedFusion`].
-pub const CYCLE_MEAN_GATED_FUSION_A1: f64 = 4.309998;
-/// b1 of preset `calibrated-localisation`, fitted by `rhi calibrate --readout localisation`.
-pub const LOCALISATION_B1: f64 = 97.357435;
-/// a1 of preset `calibrated-localisation`, fitted by `rhi calibrate --readout localisation`.
-pub const LOCALISATION_A1: f64 = 1.384511;
-/// b1 of preset `calibrated-localisation` for [`VisuoTactile::GatedFusion`].
-pub const LOCALISATION_GATED_FUSION_B1: f64 = 0.004631;
-/// a1 of preset `calibrated-localisation` for [`VisuoTactile::GatedFusion`].
-pub const LOCALISATION_GATED_FUSION_A1: f64 = 95.822737;
-
-/// The names [`EstimatorConfig::preset`] accepts.
-const PRESETS: &[&str] = &[
-    "paper",
-    "calibrated",
-    "calibrated-cycle-mean",
-    "calibrated-localisation",
-    "slow",
-];
-
-/// A fit of b1 and a1: `(b1, a1)` for [`VisuoTactile::Likelihood`], then for
-/// [`VisuoTactile::GatedFusion`].
-type Fit = [(f64, f64); 2];
-
-/// `calibrated`'s fit.
-const CALIBRATED_FIT: Fit = [
-    (CALIBRATED_B1, CALIBRATED_A1),
-    (CALIBRATED_GATED_FUSION_B1, CALIBRATED_GATED_FUSION_A1),
-];
-
-/// The presets that are `paper` with b1 and a1 fitted (and nothing else), by name.
-const FITTED: [(&str, Fit); 3] = [
-    ("calibrated", CALIBRATED_FIT),
-    (
-        "calibrated-cycle-mean",
-        [
-            (CYCLE_MEAN_B1, CYCLE_MEAN_A1),
-            (CYCLE_MEAN_GATED_FUSION_B1, CYCLE_MEAN_GATED_FUSION_A1),
-        ],
-    ),
-    (
-        "calibrated-localisation",
-        [
-            (LOCALISATION_B1, LOCALISATION_A1),
-            (LOCALISATION_GATED_FUSION_B1, LOCALISATION_GATED_FUSION_A1),
-        ],
-    ),
-];
-
 /// Every parameter of the free-energy body estimator (SPEC.md §1).
 ///
 /// Variances σ are variances (not standard deviations), as in the paper's
 /// −(s − g)²/2σ. The dynamics take every time constant as 1 s, as the paper does, so
 /// dt·σ must stay below 2 for the explicit Euler step of an error unit to be stable.
 ///
-/// `Default` is preset `calibrated`. Deserialising (e.g. from TOML) starts from the default
-/// and overrides the fields present; unknown fields are rejected. Build an
+/// `Default` is the paper's estimator ([`EstimatorConfig::paper`]): this crate knows no
+/// fitted values (the presets, with the values fitted to human data, are rhi-experiment's
+/// data). Deserialising (e.g. from TOML) starts from the default and overrides the fields
+/// present; unknown fields are rejected. Build an
 /// [`Estimator`](super::Estimator) to validate, or call [`EstimatorConfig::validate`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -204,10 +105,10 @@ pub struct EstimatorConfig {
     /// prior.
     pub lambda: f64,
     /// Amplitude a1 of the spatial plausibility h_s = a1·exp(−b1·‖g_v(x̂) − o_v‖²),
-    /// dimensionless. Default: preset `calibrated` ([`CALIBRATED_A1`]; the paper: 1).
+    /// dimensionless. Default 1 (the paper).
     pub a1: f64,
-    /// Spatial width b1, 1/(normalised image unit)². Default: preset `calibrated`
-    /// ([`CALIBRATED_B1`]; the paper: 390.625; see SPEC.md §1, "Units of b1").
+    /// Spatial width b1, 1/(normalised image unit)². Default [`PAPER_B1`] = 390.625 (the
+    /// paper; see SPEC.md §1, "Units of b1").
     pub b1: f64,
     /// Amplitude a2 of the temporal plausibility h_t = a2·exp(−b2·δ²), dimensionless.
     /// Default 1 (the paper).
@@ -297,14 +198,14 @@ impl Default for RubberHandConfig {
 }
 
 impl Default for EstimatorConfig {
-    /// Preset `calibrated`.
+    /// The paper's estimator ([`EstimatorConfig::paper`]).
     fn default() -> Self {
-        Self::calibrated()
+        Self::paper()
     }
 }
 
 impl EstimatorConfig {
-    /// Preset `paper`: every value exactly as the paper prints it (SPEC.md §1): Δt = 0.05 s,
+    /// The paper's estimator: every value exactly as the paper prints it (SPEC.md §1): Δt = 0.05 s,
     /// σ_x = σ_p = [1, 1, 1], σ_vt = [2, 2], λ = 1, a1 = a2 = 1, b1 = 390.625, b2 = 25,
     /// n = 3, modality both, the likelihood reading, own-arm vision off; σ_v = [1, 1]
     /// (not printed by the paper).
@@ -328,103 +229,6 @@ impl EstimatorConfig {
             slow: None,
             rubber_hand: None,
         }
-    }
-
-    /// Preset `calibrated` (the default): preset `paper` with the parameters fitted by the
-    /// project's calibration to the human proprioceptive drift of Table I (SPEC.md §1).
-    /// Fitted parameters: b1 ([`CALIBRATED_B1`]) and a1 ([`CALIBRATED_A1`]); everything
-    /// else is the paper's.
-    #[must_use]
-    pub fn calibrated() -> Self {
-        Self::calibrated_for(VisuoTactile::Likelihood)
-    }
-
-    /// Preset `calibrated` with the visuo-tactile reading `reading` and the values fitted
-    /// for it ([`CALIBRATED_B1`], [`CALIBRATED_A1`] for the likelihood;
-    /// [`CALIBRATED_GATED_FUSION_B1`], [`CALIBRATED_GATED_FUSION_A1`] for gated fusion).
-    #[must_use]
-    pub fn calibrated_for(reading: VisuoTactile) -> Self {
-        Self::paper_with_fit(&CALIBRATED_FIT, reading)
-    }
-
-    /// Preset `paper` with `fit`'s b1 and a1 for the reading `reading`.
-    fn paper_with_fit(fit: &Fit, reading: VisuoTactile) -> Self {
-        let (b1, a1) = match reading {
-            VisuoTactile::Likelihood => fit[0],
-            VisuoTactile::GatedFusion => fit[1],
-        };
-        Self {
-            b1,
-            a1,
-            visuo_tactile: reading,
-            ..Self::paper()
-        }
-    }
-
-    /// Preset `slow`, an extension of the paper (SPEC.md §1, "The slow level"): preset
-    /// `calibrated` with the slow level on ([`SlowLevel::default`]) and b1, a1 refitted for
-    /// it under the localisation read-out ([`SLOW_B1`], [`SLOW_A1`]).
-    #[must_use]
-    pub fn slow() -> Self {
-        Self::slow_for(VisuoTactile::Likelihood)
-    }
-
-    /// Preset `slow` with the visuo-tactile reading `reading` and the values fitted for it
-    /// ([`SLOW_B1`], [`SLOW_A1`]; [`SLOW_GATED_FUSION_B1`], [`SLOW_GATED_FUSION_A1`]).
-    #[must_use]
-    pub fn slow_for(reading: VisuoTactile) -> Self {
-        const SLOW_FIT: Fit = [
-            (SLOW_B1, SLOW_A1),
-            (SLOW_GATED_FUSION_B1, SLOW_GATED_FUSION_A1),
-        ];
-        Self {
-            slow: Some(SlowLevel::default()),
-            ..Self::paper_with_fit(&SLOW_FIT, reading)
-        }
-    }
-
-    /// Preset `name` with the visuo-tactile reading `reading` (and, for the fitted presets,
-    /// `calibrated*` and `slow`, the values fitted for that reading).
-    ///
-    /// # Errors
-    /// [`CoreError::UnknownPreset`] for an unknown name.
-    pub fn preset_for(name: &str, reading: VisuoTactile) -> Result<Self, CoreError> {
-        if let Some((_, fit)) = FITTED.iter().find(|(n, _)| *n == name) {
-            return Ok(Self::paper_with_fit(fit, reading));
-        }
-        match name {
-            "slow" => Ok(Self::slow_for(reading)),
-            _ => Ok(Self {
-                visuo_tactile: reading,
-                ..Self::preset(name)?
-            }),
-        }
-    }
-
-    /// The preset of that name, one of [`EstimatorConfig::presets`].
-    ///
-    /// # Errors
-    /// [`CoreError::UnknownPreset`] for any other name.
-    pub fn preset(name: &str) -> Result<Self, CoreError> {
-        match name {
-            "paper" => Ok(Self::paper()),
-            "calibrated" => Ok(Self::calibrated()),
-            "calibrated-cycle-mean" | "calibrated-localisation" => {
-                Self::preset_for(name, VisuoTactile::Likelihood)
-            }
-            "slow" => Ok(Self::slow()),
-            _ => Err(CoreError::UnknownPreset {
-                name: name.to_owned(),
-                known: PRESETS.join(", "),
-            }),
-        }
-    }
-
-    /// The names of the presets: `["paper", "calibrated", "calibrated-cycle-mean",
-    /// "calibrated-localisation", "slow"]`.
-    #[must_use]
-    pub fn presets() -> &'static [&'static str] {
-        PRESETS
     }
 
     /// Checks every parameter.

@@ -6,7 +6,7 @@
 //! synchrony δ. Predictive-coding form with error units (Bogacz's tutorial), integrated
 //! with explicit Euler.
 //!
-//! - [`EstimatorConfig`]: every parameter, presets `paper` and `calibrated`; [`SlowLevel`],
+//! - [`EstimatorConfig`]: every parameter, the paper's values by default; [`SlowLevel`],
 //!   the optional slow proprioceptive recalibration (an extension of the paper);
 //! - [`Param`]: the registry of the scalar parameters that can be swept and fitted;
 //! - [`Sensations`]: what one step receives;
@@ -28,13 +28,7 @@ mod sensations;
 mod trace;
 
 pub use action::{Action, ActionConfig, UR5_MAX_VELOCITY_RAD_S, loop_spectral_radius};
-pub use config::{
-    CALIBRATED_A1, CALIBRATED_B1, CALIBRATED_GATED_FUSION_A1, CALIBRATED_GATED_FUSION_B1,
-    CYCLE_MEAN_A1, CYCLE_MEAN_B1, CYCLE_MEAN_GATED_FUSION_A1, CYCLE_MEAN_GATED_FUSION_B1,
-    EstimatorConfig, LOCALISATION_A1, LOCALISATION_B1, LOCALISATION_GATED_FUSION_A1,
-    LOCALISATION_GATED_FUSION_B1, Modality, PAPER_B1, RubberHandConfig, SLOW_A1, SLOW_B1,
-    SLOW_GATED_FUSION_A1, SLOW_GATED_FUSION_B1, SlowLevel, VisuoTactile,
-};
+pub use config::{EstimatorConfig, Modality, PAPER_B1, RubberHandConfig, SlowLevel, VisuoTactile};
 pub use estimator::{Estimator, RubberHandState, State};
 pub use goal::{Goal, GoalTarget};
 pub use params::Param;

@@ -3,7 +3,7 @@
 
 use crate::ExperimentError;
 use crate::config::grid::ROBOT_DISTANCES_CM;
-use rhi_core::bci::{BciConfig, CausalInference, Readout};
+use rhi_core::bci::{BciConfig, CausalInference, DecisionRule};
 use rhi_core::fe::VisuoTactile;
 use rhi_sim::experimenter::Synchrony;
 use rhi_sim::fake_arm::Side;
@@ -39,7 +39,7 @@ pub struct CompareConfig {
     pub variants: Vec<VisuoTactile>,
     /// The causal-inference read-outs compared. Default all three (`selection`,
     /// `averaging`, `matching`).
-    pub readouts: Vec<Readout>,
+    pub readouts: Vec<DecisionRule>,
     /// The causal-inference observer. Default [`BciConfig::default`] (space and time,
     /// p_common 0.5).
     pub bci: BciConfig,
@@ -56,7 +56,7 @@ impl Default for CompareConfig {
             stimulation_s: vec![7.0, 20.0, 60.0],
             fe_window_s: 2.0,
             variants: vec![VisuoTactile::Likelihood, VisuoTactile::GatedFusion],
-            readouts: Readout::ALL.to_vec(),
+            readouts: DecisionRule::ALL.to_vec(),
             bci: BciConfig::default(),
         }
     }
@@ -156,7 +156,7 @@ pub enum Account {
     /// fusion).
     FreeEnergy(VisuoTactile),
     /// The causal-inference observer with this read-out.
-    CausalInference(Readout),
+    CausalInference(DecisionRule),
 }
 
 impl Account {

@@ -18,6 +18,7 @@ pub use trial::TrialConfig;
 
 use crate::ExperimentError;
 use crate::params::EstimatorParams;
+use crate::presets::DEFAULT_PRESET;
 use rhi_core::fe::{EstimatorConfig, VisuoTactile};
 use rhi_sim::learn::LearnConfig;
 use rhi_sim::world::WorldConfig;
@@ -54,9 +55,13 @@ pub struct ExperimentConfig {
 
 impl Default for ExperimentConfig {
     fn default() -> Self {
+        // The shipped presets parse (a test checks it); were they not to, the paper's
+        // estimator rather than a panic.
+        let estimator = crate::presets::estimator(DEFAULT_PRESET, VisuoTactile::Likelihood)
+            .unwrap_or_else(|_| EstimatorConfig::paper());
         Self {
-            preset: "calibrated".to_owned(),
-            estimator: EstimatorConfig::default(),
+            preset: DEFAULT_PRESET.to_owned(),
+            estimator,
             world: WorldConfig::default(),
             learn: LearnConfig::default(),
             trial: TrialConfig::default(),
@@ -73,15 +78,16 @@ impl ExperimentConfig {
     /// `trial.readout` (a file's `[trial] readout` or `--readout` still sets another).
     ///
     /// # Errors
-    /// [`ExperimentError::Core`] with `UnknownPreset` for an unknown name.
+    /// [`ExperimentError::Config`] naming `preset` for an unknown name.
     pub fn with_preset(preset: &str) -> Result<Self, ExperimentError> {
-        let mut trial = TrialConfig::default();
-        if let Some(readout) = preset_readout(preset) {
-            trial.readout = readout;
-        }
+        let p = crate::presets::get(preset)?;
+        let trial = TrialConfig {
+            readout: p.readout.unwrap_or_default(),
+            ..TrialConfig::default()
+        };
         Ok(Self {
             preset: preset.to_owned(),
-            estimator: EstimatorConfig::preset(preset)?,
+            estimator: p.estimator(VisuoTactile::Likelihood)?,
             trial,
             ..Self::default()
         })
@@ -260,8 +266,8 @@ impl ExperimentConfig {
 
     /// The estimator of a trial with visuo-tactile reading `reading`.
     ///
-    /// The fitted values of preset `calibrated` belong to a reading (see
-    /// `rhi_core::fe::CALIBRATED_GATED_FUSION_A1`): where the configuration still holds the
+    /// The fitted values of a preset belong to a reading (`data/presets.toml`, the
+    /// [`crate::presets`]): where the configuration still holds the
     /// preset's values for its own reading, a trial of the other reading gets the preset's
     /// values for that one. Values set by the user (any a1 or b1 other than the preset's) are
     /// kept as they are.
@@ -270,8 +276,8 @@ impl ExperimentConfig {
         if reading == e.visuo_tactile {
             return e;
         }
-        let own = EstimatorConfig::preset_for(&self.preset, e.visuo_tactile);
-        let other = EstimatorConfig::preset_for(&self.preset, reading);
+        let own = crate::presets::estimator(&self.preset, e.visuo_tactile);
+        let other = crate::presets::estimator(&self.preset, reading);
         if let (Ok(own), Ok(other)) = (own, other)
             && own.a1 == e.a1
             && own.b1 == e.b1
@@ -358,15 +364,5 @@ fn merge(base: &mut toml::Table, over: toml::Table) {
                 base.insert(key, v);
             }
         }
-    }
-}
-
-/// The read-out a preset was fitted under, where it is not the default `end`.
-#[must_use]
-pub fn preset_readout(preset: &str) -> Option<Readout> {
-    match preset {
-        "calibrated-cycle-mean" => Some(Readout::CycleMean),
-        "calibrated-localisation" => Some(Readout::Localisation),
-        _ => None,
     }
 }

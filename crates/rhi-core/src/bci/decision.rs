@@ -1,4 +1,4 @@
-//! The three read-outs of the causal-inference observer (Wozny, Beierholm & Shams 2010
+//! The three decision rules of the causal-inference observer (Wozny, Beierholm & Shams 2010
 //! named them; Körding et al. 2007 used model averaging): how the estimates under the
 //! two causal structures become one reported position per hand.
 
@@ -13,7 +13,7 @@ use crate::bci::model::check_finite;
 /// How the observer turns P(C = 1 | cues) and the two estimates into one report.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
-pub enum Readout {
+pub enum DecisionRule {
     /// Model selection: the fused estimate if P(C = 1 | cues) > 0.5, else the separate
     /// one (hypothesis selection; the threshold is strict, as in scikit-neuromsi).
     Selection,
@@ -25,16 +25,20 @@ pub enum Readout {
     Matching,
 }
 
-impl Readout {
-    /// All read-outs, in a fixed order (selection, averaging, matching).
-    pub const ALL: [Readout; 3] = [Readout::Selection, Readout::Averaging, Readout::Matching];
+impl DecisionRule {
+    /// All decision rules, in a fixed order (selection, averaging, matching).
+    pub const ALL: [DecisionRule; 3] = [
+        DecisionRule::Selection,
+        DecisionRule::Averaging,
+        DecisionRule::Matching,
+    ];
 
     /// The lowercase name used in configs, tables and the CLI.
     pub fn name(self) -> &'static str {
         match self {
-            Readout::Selection => "selection",
-            Readout::Averaging => "averaging",
-            Readout::Matching => "matching",
+            DecisionRule::Selection => "selection",
+            DecisionRule::Averaging => "averaging",
+            DecisionRule::Matching => "matching",
         }
     }
 }
@@ -58,11 +62,11 @@ impl Estimates {
 
     /// The read-out's expected report: selection and averaging are deterministic; for
     /// probability matching the expectation over the draw, P·ŝ_{C=1} + (1 − P)·ŝ_{C=2}.
-    pub fn expected(&self, readout: Readout) -> HandEstimates {
+    pub fn expected(&self, readout: DecisionRule) -> HandEstimates {
         let p = self.p_common_posterior;
         match readout {
-            Readout::Selection => self.mix(if p > 0.5 { 1.0 } else { 0.0 }),
-            Readout::Averaging | Readout::Matching => self.mix(p),
+            DecisionRule::Selection => self.mix(if p > 0.5 { 1.0 } else { 0.0 }),
+            DecisionRule::Averaging | DecisionRule::Matching => self.mix(p),
         }
     }
 
@@ -87,10 +91,10 @@ impl Estimates {
 
     /// The read-out's report, drawing u ~ U[0, 1) from `rng` for probability matching
     /// (selection and averaging do not touch `rng`).
-    pub fn sample<R: Rng + ?Sized>(&self, readout: Readout, rng: &mut R) -> HandEstimates {
+    pub fn sample<R: Rng + ?Sized>(&self, readout: DecisionRule, rng: &mut R) -> HandEstimates {
         match readout {
-            Readout::Selection | Readout::Averaging => self.expected(readout),
-            Readout::Matching => {
+            DecisionRule::Selection | DecisionRule::Averaging => self.expected(readout),
+            DecisionRule::Matching => {
                 let u: f64 = rng.random();
                 self.mix(if u < self.p_common_posterior {
                     1.0
@@ -106,7 +110,7 @@ impl CausalInference {
     /// The read-out's report for one observation; probability matching draws from `rng`.
     pub fn readout<R: Rng + ?Sized>(
         &self,
-        readout: Readout,
+        readout: DecisionRule,
         cues: &Cues,
         rng: &mut R,
     ) -> Result<HandEstimates, CoreError> {
@@ -117,7 +121,7 @@ impl CausalInference {
     /// expectation over the draw).
     pub fn expected_readout(
         &self,
-        readout: Readout,
+        readout: DecisionRule,
         cues: &Cues,
     ) -> Result<HandEstimates, CoreError> {
         Ok(self.estimates(cues)?.expected(readout))

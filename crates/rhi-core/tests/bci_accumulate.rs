@@ -336,3 +336,71 @@ fn trials_are_deterministic_and_validated() {
     ));
     assert_eq!(acc.strokes(), 0, "a rejected stroke leaves the state alone");
 }
+
+/// The read-out from a trial's sufficient statistics equals the accumulator's after
+/// pushing the raw cues, for every rule, at several spatial parameters and distances.
+#[test]
+fn drift_from_evidence_equals_the_accumulator() {
+    use rhi_core::bci::TrialEvidence;
+    let felt_z = [0.3, -1.2, 0.8, 0.05];
+    let seen_z = [-0.4, 0.9, 0.2, -1.1];
+    let onsets = [(0.02, 0.07), (0.0, 0.09), (0.05, 0.03), (0.01, 0.11)];
+    for (sigma_felt, sigma_seen, p_common, d) in [
+        (15.0, 1.0, 0.5, 15.0),
+        (5.0, 2.0, 0.8, 25.0),
+        (30.0, 0.5, 0.2, 40.0),
+    ] {
+        let model = CausalInference::new(BciConfig {
+            space: SpaceParams {
+                sigma_felt_cm: sigma_felt,
+                sigma_seen_cm: sigma_seen,
+                ..SpaceParams::default()
+            },
+            time: Some(TimeParams::default()),
+            p_common,
+        })
+        .unwrap();
+        let cues: Vec<Cues> = (0..4)
+            .map(|j| Cues {
+                felt_cm: sigma_felt * felt_z[j],
+                seen_cm: d + sigma_seen * seen_z[j],
+                touch: Some(TouchTimes {
+                    seen_s: onsets[j].0,
+                    felt_s: onsets[j].1,
+                }),
+            })
+            .collect();
+        let evidence = TrialEvidence {
+            strokes: 4,
+            felt_z_mean: felt_z.iter().sum::<f64>() / 4.0,
+            seen_z_mean: seen_z.iter().sum::<f64>() / 4.0,
+            time_log_ratio: cues
+                .iter()
+                .map(|c| model.time_log_ratio(&c.touch.unwrap()))
+                .sum(),
+            matching_u: 0.37,
+        };
+        for rule in [DecisionRule::Selection, DecisionRule::Averaging] {
+            let mut acc = Accumulator::new(model.clone(), rule, layout(d), 1).unwrap();
+            let last = cues.iter().map(|c| acc.push(c).unwrap()).last().unwrap();
+            let got = model.drift_from_evidence(&layout(d), &evidence, rule);
+            assert!(
+                (got - last.drift_cm).abs() < 1e-9,
+                "{rule:?}: {got} vs {}",
+                last.drift_cm
+            );
+        }
+        // Matching with u: fused iff u < P.
+        let mut acc =
+            Accumulator::new(model.clone(), DecisionRule::Averaging, layout(d), 1).unwrap();
+        let last = cues.iter().map(|c| acc.push(c).unwrap()).last().unwrap();
+        let e = last.estimates;
+        let want = if 0.37 < e.p_common_posterior {
+            e.fused
+        } else {
+            e.separate_real
+        };
+        let got = model.drift_from_evidence(&layout(d), &evidence, DecisionRule::Matching);
+        assert!((got - want).abs() < 1e-9);
+    }
+}

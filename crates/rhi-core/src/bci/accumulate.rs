@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use super::CausalInference;
 use super::decision::DecisionRule;
-use super::model::{Cues, Estimates, Stimulus, check_finite, posterior_from_ratio};
+use super::model::{Cues, Estimates, Stimulus, TouchTimes, check_finite, posterior_from_ratio};
 use crate::CoreError;
 
 /// ChaCha stream of the probability-matching draws; [`simulate_trial`] draws the cue
@@ -202,4 +202,74 @@ pub fn simulate_trial(
             acc.push(&cues)
         })
         .collect()
+}
+
+/// What a trial's strokes leave of their cues, in standardised form: with the hands at
+/// fixed positions the read-out after the last stroke depends on the k cue pairs only
+/// through their means (equation (7)) and the summed temporal log-likelihood ratio
+/// (equation (8)). The felt cues' mean is real hand + σ₁·`felt_z_mean` and the seen
+/// cues' rubber hand + σ₂·`seen_z_mean`, with `felt_z_mean`, `seen_z_mean` ~ N(0, 1/k).
+/// Drawn once, a trial can be read at any spatial parameters, distance and prior of a
+/// common cause ([`CausalInference::drift_from_evidence`]): common random numbers
+/// across the points of a fit.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TrialEvidence {
+    /// Strokes k (0: no evidence, the prior's read-out).
+    pub strokes: usize,
+    /// Mean of the k standard-normal draws of the felt position cues' noise.
+    pub felt_z_mean: f64,
+    /// Mean of the k standard-normal draws of the seen position cues' noise.
+    pub seen_z_mean: f64,
+    /// Σ over the strokes of the temporal log-likelihood ratio of their (noisy) onsets.
+    pub time_log_ratio: f64,
+    /// The uniform draw of probability matching's report after the last stroke (the
+    /// fused estimate iff u < P(C = 1 | strokes)).
+    pub matching_u: f64,
+}
+
+impl CausalInference {
+    /// The temporal log-likelihood ratio ln p(τ_t, τ_v | C = 1) − ln p(τ_t, τ_v | C = 2)
+    /// of one stroke's (observed) onsets; 0 for a model without a temporal dimension.
+    pub fn time_log_ratio(&self, touch: &TouchTimes) -> f64 {
+        match &self.time {
+            Some(t) => {
+                t.ln_common(touch.felt_s, touch.seen_s, 1.0)
+                    - t.ln_separate(touch.felt_s, touch.seen_s, 1.0)
+            }
+            None => 0.0,
+        }
+    }
+
+    /// The drift of the real hand (toward the rubber hand, cm) reported by `rule` after
+    /// the strokes of `evidence` with the hands at `layout`: the same number an
+    /// [`Accumulator`] gives after pushing cues with those means and that temporal
+    /// evidence (equations (7)–(9)); 0 without strokes.
+    pub fn drift_from_evidence(
+        &self,
+        layout: &HandLayout,
+        evidence: &TrialEvidence,
+        rule: DecisionRule,
+    ) -> f64 {
+        if evidence.strokes == 0 {
+            return 0.0;
+        }
+        let k = evidence.strokes as f64;
+        let s = &self.config().space;
+        let m1 = layout.real_hand_cm + s.sigma_felt_cm * evidence.felt_z_mean;
+        let m2 = layout.rubber_hand_cm + s.sigma_seen_cm * evidence.seen_z_mean;
+        let space = self.space.ln_common(m1, m2, k) - self.space.ln_separate(m1, m2, k);
+        let p = posterior_from_ratio(self.config().p_common, space + evidence.time_log_ratio);
+        let estimates = self.spatial_estimates(m1, m2, k, p);
+        let real = match rule {
+            DecisionRule::Matching => {
+                if evidence.matching_u < p {
+                    estimates.fused
+                } else {
+                    estimates.separate_real
+                }
+            }
+            r => estimates.expected(r).real_cm,
+        };
+        (real - layout.real_hand_cm) * layout.toward_rubber()
+    }
 }

@@ -87,7 +87,7 @@ mod accumulate;
 mod decision;
 mod model;
 
-pub use accumulate::{Accumulator, HandLayout, StrokeReadout, simulate_trial};
+pub use accumulate::{Accumulator, HandLayout, StrokeReadout, TrialEvidence, simulate_trial};
 pub use decision::{DecisionRule, HandEstimates};
 pub use model::{
     BciConfig, CausalInference, Cues, Estimates, LogLikelihoods, SpaceParams, Stimulus, TimeParams,

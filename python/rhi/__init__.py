@@ -59,6 +59,7 @@ from ._rhi import (
 )
 from .compare import bimodality_coefficient, compare, compare_region, intermediate_fraction
 from .profile import bootstrap, profile
+from .models import model_comparison
 from .experiment import replicate, run_trial, sweep, timecourse, trial_table
 from .fit import ParticipantFits, fit_participants
 
@@ -89,6 +90,7 @@ __all__ = [
     "intermediate_fraction",
     "io",
     "load_study",
+    "model_comparison",
     "preset_config",
     "presets",
     "replicate",

@@ -295,6 +295,16 @@ def bootstrap(
 def region(
     lab: Lab, options: Optional[dict[str, Any]] = None, *, human: Optional[str] = None
 ) -> tuple[dict[str, Any], dict[str, Any], dict[str, Any]]: ...
+def model_comparison(
+    lab: Lab,
+    options: Optional[dict[str, Any]] = None,
+    *,
+    human: Optional[str] = None,
+    participants: Optional[str] = None,
+    recovery: Optional[dict[str, Any]] = None,
+    checks: int = 0,
+) -> dict[str, Any]: ...
+def summary_log_likelihood(m: float, s: float, mean: float, sd: float, n: int) -> float: ...
 def timecourse(
     lab: Lab, options: Optional[dict[str, Any]] = None
 ) -> tuple[dict[str, Any], dict[str, Any]]: ...

@@ -66,6 +66,21 @@ pub struct Args {
     /// seeds and table as a fit.
     #[arg(long, conflicts_with_all = ["profile", "bootstrap", "fit"])]
     evaluate: bool,
+    /// Do not fit: print the χ² against the human table of the estimator as configured
+    /// (both readings, each its preset's fit) at each trial length of `--lengths` (default
+    /// 11 … 13 s in steps of 0.25 s: one stroke cycle around 12 s), the read-out as
+    /// configured, and how far each lies above the best (Δχ²). A phase-robust fit stays
+    /// within Δχ² ≤ 2.
+    #[arg(long, conflicts_with_all = ["profile", "bootstrap", "fit", "evaluate"])]
+    phase: bool,
+    /// Trial lengths of `--phase`, s, comma-separated.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        value_name = "S,S,...",
+        requires = "phase"
+    )]
+    lengths: Option<Vec<f64>>,
     /// The visuo-tactile reading to fit or evaluate (`estimator.visuo_tactile`), with the
     /// preset's values for that reading where the preset was fitted for both.
     #[arg(long, value_enum)]
@@ -101,9 +116,13 @@ fn parse_param(name: &str) -> Result<Param, String> {
 pub fn run(args: Args) -> Result<(), CliError> {
     // The calibration starts from the paper's values (SPEC.md §1: preset `calibrated` is
     // `paper` except the fitted parameters).
-    let mut config =
-        args.config
-            .load_with_default(if args.evaluate { "calibrated" } else { "paper" })?;
+    let mut config = args
+        .config
+        .load_with_default(if args.evaluate || args.phase {
+            "calibrated"
+        } else {
+            "paper"
+        })?;
     if let Some(reading) = args.reading {
         config.estimator = config.estimator_for(reading.into());
     }
@@ -131,6 +150,9 @@ pub fn run(args: Args) -> Result<(), CliError> {
     let human = data.table()?;
     if args.evaluate {
         return run_evaluate(&args, config, &options, &human);
+    }
+    if args.phase {
+        return run_phase(&args, config, &options, &human);
     }
     if args.profile {
         return run_profile(&args, config, options, &human);
@@ -437,5 +459,79 @@ fn run_bootstrap(
         seconds,
         out.display()
     );
+    Ok(())
+}
+
+/// `--phase`: χ² against the trial's length.
+fn run_phase(
+    args: &Args,
+    config: ExperimentConfig,
+    options: &CalibrationOptions,
+    human: &[HumanDrift],
+) -> Result<(), CliError> {
+    let lengths = args
+        .lengths
+        .clone()
+        .unwrap_or_else(rhi::experiment::phase::default_lengths_s);
+    let readings = match args.reading {
+        Some(r) => vec![r.into()],
+        None => vec![VisuoTactile::Likelihood, VisuoTactile::GatedFusion],
+    };
+    let bar = spinner("learning g_v in the simulated world");
+    let lab = super::common::new_lab(config)?;
+    bar.finish_and_clear();
+    let bar = trials_bar(lengths.len(), "trial lengths");
+    let rows = rhi::experiment::phase::chi2_by_length(
+        &lab,
+        human,
+        &lengths,
+        &readings,
+        options,
+        &|| bar.inc(1),
+        super::common::cancel(),
+    )?;
+    bar.finish_and_clear();
+    if args.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&rows).unwrap_or_default()
+        );
+        return Ok(());
+    }
+    println!(
+        "χ² against the human drift by trial length, preset `{}` ({} seeds per distance, not fitted)\n{}\n",
+        lab.config().preset,
+        options.seeds,
+        readout_line(lab.config())
+    );
+    print!("{:>10}", "length (s)");
+    for r in &readings {
+        print!(" | {:>22}", format!("{r:?} χ² (Δχ²)"));
+    }
+    println!();
+    for &t in &lengths {
+        print!("{t:>10.2}");
+        for &r in &readings {
+            if let Some(row) = rows.iter().find(|x| x.duration_s == t && x.reading == r) {
+                print!(" | {:>13.2} ({:>6.2})", row.chi2, row.delta_chi2);
+            }
+        }
+        println!();
+    }
+    for &r in &readings {
+        let worst = rows
+            .iter()
+            .filter(|x| x.reading == r)
+            .map(|x| x.delta_chi2)
+            .fold(0.0f64, f64::max);
+        println!(
+            "{r:?}: largest Δχ² over the lengths {worst:.2}: {}",
+            if worst <= 2.0 {
+                "within Δχ² ≤ 2 of the best (the fit does not hang on an instant)"
+            } else {
+                "NOT within Δχ² ≤ 2 of the best: the fit holds at an instant of the stroke cycle"
+            }
+        );
+    }
     Ok(())
 }

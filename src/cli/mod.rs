@@ -3,6 +3,7 @@
 mod calibrate;
 mod common;
 mod compare;
+mod models;
 mod reach;
 mod replicate;
 mod sweep;
@@ -34,6 +35,9 @@ enum Command {
     /// Fusion vs hypothesis selection: the free-energy estimator and Bayesian causal
     /// inference on the same simulated trials.
     Compare(compare::Args),
+    /// The fitted rivals (free energy, causal inference, nulls) on one likelihood of the
+    /// human data: AIC, BIC, cross-validation, the verdict, predictive checks, recovery.
+    Models(models::Args),
     /// Drift against the length of the stimulation (2 s … 5 min), per read-out and
     /// synchrony, beside the paper's claim that it rises over minutes.
     Timecourse(timecourse::Args),
@@ -55,6 +59,7 @@ pub fn main() -> ExitCode {
         Command::Calibrate(a) => calibrate::run(a),
         Command::Sweep(a) => sweep::run(a),
         Command::Compare(a) => compare::run(a),
+        Command::Models(a) => models::run(a),
         Command::Timecourse(a) => timecourse::run(a),
     };
     match result {

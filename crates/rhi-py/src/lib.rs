@@ -3,7 +3,7 @@
 //!
 //! Bindings only (STYLE.md): every numpy, shape and dtype check is in [`conv`], every
 //! mapping of a Rust error to a Python exception in [`errors`], and one file wraps each
-//! area: [`action`], [`gp`], [`estimator`], [`world`], [`experiment`], [`bci`], [`compare`], [`profile`], [`studies`], and
+//! area: [`action`], [`gp`], [`estimator`], [`world`], [`experiment`], [`bci`], [`compare`], [`models`], [`profile`], [`studies`], and
 //! [`tables`] (Rust's tables for Python). Long
 //! calls release the GIL (`py.detach`); every wrapped value that a method can change is
 //! shared between threads through [`sync`] (no pyo3 borrow flag, so no `PanicException`
@@ -17,6 +17,7 @@ mod errors;
 mod estimator;
 mod experiment;
 mod gp;
+mod models;
 mod profile;
 mod studies;
 mod sync;
@@ -48,6 +49,8 @@ fn _rhi(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(compare::bimodality, m)?)?;
     m.add_function(wrap_pyfunction!(compare::intermediate, m)?)?;
     m.add_function(wrap_pyfunction!(profile::profile, m)?)?;
+    m.add_function(wrap_pyfunction!(models::model_comparison, m)?)?;
+    m.add_function(wrap_pyfunction!(models::summary_log_likelihood, m)?)?;
     m.add_function(wrap_pyfunction!(studies::bootstrap, m)?)?;
     m.add_function(wrap_pyfunction!(studies::region, m)?)?;
     m.add_function(wrap_pyfunction!(studies::timecourse, m)?)?;

@@ -81,33 +81,44 @@ impl<'a, D: LatentDrift> Population<'a, D> {
     /// The marginal log-likelihood of one participant's measurements `y` (one entry per
     /// condition; `None` = not measured).
     pub fn participant_ln_likelihood(&self, h: &Hyper, y: &[Option<f64>]) -> f64 {
-        let terms: Vec<(f64, f64)> = self
+        self.participants_ln_likelihood(h, std::slice::from_ref(&y.to_vec()))
+    }
+
+    /// Σ over participants of [`Population::participant_ln_likelihood`], the model's
+    /// moments at each node computed once.
+    pub fn participants_ln_likelihood(&self, h: &Hyper, ys: &[Vec<Option<f64>>]) -> f64 {
+        let n = self.drift.conditions();
+        let noise = h.noise_sd * h.noise_sd;
+        // Per node: ln weight and per condition (mean, SD).
+        let nodes: Vec<(f64, Vec<(f64, f64)>)> = self
             .nodes(h)
             .map(|(theta, w)| {
-                let ll: f64 = y
-                    .iter()
-                    .enumerate()
-                    .filter_map(|(c, v)| v.map(|v| (c, v)))
-                    .map(|(c, v)| {
-                        let (f, var) = self.drift.moments(c, &theta);
-                        normal_ln_pdf(v, f, (var + h.noise_sd * h.noise_sd).sqrt())
+                let m = (0..n)
+                    .map(|c| {
+                        let (f, v) = self.drift.moments(c, &theta);
+                        (f, (v + noise).sqrt())
                     })
-                    .sum();
-                (w.ln(), ll)
+                    .collect();
+                (w.ln(), m)
             })
             .collect();
-        let max = terms
-            .iter()
-            .map(|(lw, ll)| lw + ll)
-            .fold(f64::NEG_INFINITY, f64::max);
-        if !max.is_finite() {
-            return max;
+        let mut total = 0.0;
+        let mut terms = vec![0.0; nodes.len()];
+        for y in ys {
+            for (t, (lw, m)) in terms.iter_mut().zip(&nodes) {
+                *t = lw
+                    + y.iter()
+                        .zip(m)
+                        .filter_map(|(v, (f, sd))| v.map(|v| normal_ln_pdf(v, *f, *sd)))
+                        .sum::<f64>();
+            }
+            let max = terms.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            if !max.is_finite() {
+                return f64::NEG_INFINITY;
+            }
+            total += max + terms.iter().map(|t| (t - max).exp()).sum::<f64>().ln();
         }
-        max + terms
-            .iter()
-            .map(|(lw, ll)| (lw + ll - max).exp())
-            .sum::<f64>()
-            .ln()
+        total
     }
 
     /// One simulated participant: θ drawn from N(μ, τ²), then in every condition the

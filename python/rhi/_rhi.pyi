@@ -302,6 +302,7 @@ def model_comparison(
     human: Optional[str] = None,
     participants: Optional[str] = None,
     recovery: Optional[dict[str, Any]] = None,
+    recovery_participants: Optional[int] = None,
     checks: int = 0,
 ) -> dict[str, Any]: ...
 def summary_log_likelihood(m: float, s: float, mean: float, sd: float, n: int) -> float: ...

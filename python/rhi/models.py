@@ -90,14 +90,13 @@ def model_comparison(
     rec: Optional[dict[str, Any]] = None
     if recovery is not None:
         rec = {"datasets": int(recovery), "seed": int(recovery_seed)}
-        if recovery_participants is not None:
-            rec["design"] = {"kind": "participants", "n": int(recovery_participants)}
     out = _rhi.model_comparison(
         lab,
         opts,
         human=None if human is None else os.fspath(human),
         participants=None if participants is None else os.fspath(participants),
         recovery=rec,
+        recovery_participants=None if recovery_participants is None else int(recovery_participants),
         checks=int(checks),
     )
     table = _table(out["rows"])

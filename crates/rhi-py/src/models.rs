@@ -9,8 +9,8 @@ use pyo3::types::PyDict;
 use rhi_core::stats::{SampleSummary, summary_ln_likelihood};
 use rhi_experiment::human;
 use rhi_experiment::models::{
-    CheckOptions, ModelOptions, ModelSet, Observations, RecoveryOptions, compare_models,
-    predictive_checks, read_participants, recovery,
+    CheckOptions, ModelOptions, ModelSet, Observations, RecoveryDesign, RecoveryOptions,
+    compare_models, predictive_checks, read_participants, recovery as run_recovery,
 };
 
 use crate::conv;
@@ -22,12 +22,15 @@ use crate::experiment::columns::columns;
 /// "quadrature_nodes", "repeats", "bci_trials", "bci_seed", "bci", "fit",
 /// "cross_validate") to the human data (Table I, the Table-I-shaped CSV `human` or the
 /// per-participant CSV `participants`) on `lab`, in parallel without the GIL. With
-/// `recovery` (a dict over `RecoveryOptions`: "datasets", "seed", "design", "fit") a
-/// recovery study follows; with `checks` > 0 predictive checks of that many cohorts.
+/// `recovery` (a dict over `RecoveryOptions`: "datasets", "seed", "fit") a recovery study
+/// follows, of the data's own design or, with `recovery_participants`, of that many
+/// participants each at every distance; with `checks` > 0 predictive checks of that many
+/// cohorts.
 /// Returns a dict: "rows", "cv", "checks" (dicts of columns), "fits" (a list), "verdict"
 /// (a dict or None), "recovery" (a dict or None).
 #[pyfunction]
-#[pyo3(signature = (lab, options = None, *, human = None, participants = None, recovery = None, checks = 0))]
+#[allow(clippy::too_many_arguments)] // a Python signature of keyword arguments
+#[pyo3(signature = (lab, options = None, *, human = None, participants = None, recovery = None, recovery_participants = None, checks = 0))]
 pub fn model_comparison<'py>(
     py: Python<'py>,
     lab: &PyLab,
@@ -35,6 +38,7 @@ pub fn model_comparison<'py>(
     human: Option<PathBuf>,
     participants: Option<PathBuf>,
     recovery: Option<&Bound<'py, PyAny>>,
+    recovery_participants: Option<usize>,
     checks: usize,
 ) -> errors::RhiResult<Bound<'py, PyDict>> {
     let lab = lab.lab();
@@ -46,7 +50,15 @@ pub fn model_comparison<'py>(
         "model_comparison",
     )?;
     options.validate()?;
-    let recovery_options: Option<RecoveryOptions> = recovery
+    if recovery.is_none() && recovery_participants.is_some() {
+        return Err(rhi_experiment::ExperimentError::config(
+            "models.recovery.participants",
+            format!("{recovery_participants:?}"),
+            "a recovery design needs a recovery study (recovery = its data sets)",
+        )
+        .into());
+    }
+    let mut recovery_options: Option<RecoveryOptions> = recovery
         .map(|r| {
             conv::dict_over(
                 Some(r),
@@ -57,6 +69,9 @@ pub fn model_comparison<'py>(
             )
         })
         .transpose()?;
+    if let (Some(r), Some(n)) = (recovery_options.as_mut(), recovery_participants) {
+        r.design = RecoveryDesign::Participants { n };
+    }
     if let Some(r) = &recovery_options {
         r.validate()?;
     }
@@ -92,7 +107,7 @@ pub fn model_comparison<'py>(
             };
             let recovered = match &recovery_options {
                 Some(r) => {
-                    let result = recovery(&set, &comparison, &observations, r, &|| {}, cancel)?;
+                    let result = run_recovery(&set, &comparison, &observations, r, &|| {}, cancel)?;
                     if let Some(v) = comparison.verdict.as_mut() {
                         v.recovery_rate = result.family_rate;
                         v.recovery_se = result.family_se;

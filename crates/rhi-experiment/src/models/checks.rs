@@ -134,8 +134,13 @@ pub fn predictive_checks(
         .filter_map(|(g, f)| RivalModel::new(f.rival, set).map(|m| (g, f, m)))
         .map(|(g, f, model)| {
             // Per distance and quantity: the simulated cohorts' values.
-            let mut sims =
-                vec![vec![Vec::with_capacity(options.cohorts); 4]; obs.distances_cm.len()];
+            let mut sims: Vec<Vec<Vec<f64>>> = (0..obs.distances_cm.len())
+                .map(|_| {
+                    (0..4)
+                        .map(|_| Vec::with_capacity(options.cohorts))
+                        .collect()
+                })
+                .collect();
             for c in 0..options.cohorts {
                 let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
                 rng.set_stream((g * 1_000_003 + c) as u64);

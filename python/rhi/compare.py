@@ -84,13 +84,15 @@ def compare_region(
     ``sigma_felt_cm``, ``sigma_seen_cm`` and ``p_common`` ranges. At each point and
     distance the trial drifts are classed graded, all-or-none, neither or no spread.
     Keyword ``options``: ``samples``, ``max_draws``, ``span``, ``delta_chi2``, ``seeds``,
-    ``first_seed``, ``distances_cm``, ``seed``, ``bci_samples``, ``sigma_felt_cm``,
+    ``blocks`` (blocks of ``seeds`` trials each, default 4: the shares' seed-to-seed
+    SE), ``first_seed``, ``distances_cm``, ``seed``, ``bci_samples``, ``sigma_felt_cm``,
     ``sigma_seen_cm``, ``p_common``, ``bci``, ``bci_readouts``, ``calibration``.
 
     Returns ``(points, summary)``: one row per account × point × distance (``shape``,
-    ``bimodality``, ``intermediate_fraction``, ``chi2``, ``params``, …), and per account
-    and distance the fraction of points in each class. ``summary.attrs["fit"]`` holds
-    the calibration.
+    ``bimodality``, ``intermediate_fraction``, ``chi2``, ``params``, ``block``, …), and
+    per account and distance the fraction of points in each class, the mean over the
+    blocks, with ``graded_se`` and ``all_or_none_se`` (SD over blocks / √blocks).
+    ``summary.attrs["fit"]`` holds the calibration.
     """
     lab = lab if lab is not None else lab_for(config, preset=preset)
     points, summary, fit = _rhi.region(lab, options, human=None if human is None else os.fspath(human))

@@ -101,13 +101,14 @@ def test_compare_region_tables_follow_their_definitions() -> None:
     points, summary = rhi.compare_region(
         samples=3,
         seeds=5,
+        blocks=2,
         distances_cm=[15.0, 25.0],
         bci_samples=2,
         bci_readouts=["selection"],
         calibration={"params": ["b1"], "seeds": 1, "b1_scan": [20.0, 60.0, 200.0], "max_iterations": 8},
     )
     fe = points[points["account"] == "fe_likelihood"]
-    assert len(fe) == 3 * 2 and set(fe["n"]) == {5}
+    assert len(fe) == 3 * 2 * 2 and set(fe["n"]) == {5} and set(fe["block"]) == {0, 1}
     assert (fe["chi2"] <= fe["chi2"].min() + 4.0 + 1e-9).all()
     assert set(points["account"]) == {"fe_likelihood", "bci_selection"}
     # The class of each row from its two measures, as documented.
@@ -124,8 +125,13 @@ def test_compare_region_tables_follow_their_definitions() -> None:
         assert r["shape"] == want
     for (account, d), group in points.groupby(["account", "distance_cm"]):
         row = summary[(summary["account"] == account) & (summary["distance_cm"] == d)].iloc[0]
-        assert row["graded"] == pytest.approx((group["shape"] == "graded").mean())
-        assert row["all_or_none"] == pytest.approx((group["shape"] == "all_or_none").mean())
+        # The mean over the blocks of each block's share, and its SE by hand: for two
+        # blocks SD/√2 = |share₀ − share₁| / 2.
+        for shape in ("graded", "all_or_none"):
+            per_block = group.groupby("block")["shape"].apply(lambda s: (s == shape).mean())
+            assert row[shape] == pytest.approx(per_block.mean())
+            assert row[f"{shape}_se"] == pytest.approx(abs(per_block[0] - per_block[1]) / 2, abs=1e-12)
+        assert row["blocks"] == 2
 
 
 def test_timecourse_summary_is_the_mean_of_its_trials() -> None:

@@ -36,6 +36,10 @@ pub struct Args {
     /// Free-energy points of the region (the fit included; `--region`).
     #[arg(long, value_name = "N", requires = "region")]
     region_samples: Option<usize>,
+    /// Blocks of `--seeds` trials the region's shares are averaged over, with their
+    /// seed-to-seed SE (`region.blocks`; `--region`).
+    #[arg(long, value_name = "N", requires = "region")]
+    region_blocks: Option<usize>,
     /// A Table-I-shaped CSV of human drift for the region's χ² (default Table I).
     #[arg(long, value_name = "FILE.csv", requires = "region")]
     human: Option<PathBuf>,
@@ -141,6 +145,9 @@ fn run_region(args: Args) -> Result<(), CliError> {
     if let Some(seeds) = args.seeds {
         options.seeds = seeds;
     }
+    if let Some(blocks) = args.region_blocks {
+        options.blocks = blocks;
+    }
     if let Some(seed) = args.config.seed {
         options.first_seed = seed;
     }
@@ -159,7 +166,7 @@ fn run_region(args: Args) -> Result<(), CliError> {
     let lab = super::common::new_lab(config)?;
     bar.finish_and_clear();
     let bar = trials_bar(
-        options.samples + options.bci_samples * options.bci_readouts.len(),
+        options.blocks * (options.samples + options.bci_samples * options.bci_readouts.len()),
         "region points (after the calibration and the draws)",
     );
     let started = std::time::Instant::now();

@@ -320,14 +320,16 @@ pub fn format_region(
         out,
         "The verdict over a region (Δχ² ≤ {} of the calibration: χ² min {:.3}; {} free-energy \
          points, the fit included; causal inference over σ_felt {:?} cm, σ_seen {:?} cm, \
-         p_common {:?}; {} synchronous trials per point and distance)",
+         p_common {:?}; {} synchronous trials per point and distance in each of {} blocks of \
+         seeds; ± is the seed-to-seed SE of a share over the blocks)",
         options.delta_chi2,
         result.chi2_min,
         fe_points,
         options.sigma_felt_cm,
         options.sigma_seen_cm,
         options.p_common,
-        options.seeds
+        options.seeds,
+        options.blocks
     );
     let _ = writeln!(
         out,
@@ -336,10 +338,10 @@ pub fn format_region(
     );
     let _ = write!(out, "{:>8} |", "distance");
     for a in &accounts {
-        let _ = write!(out, " {:>15} |", a.label());
+        let _ = write!(out, " {:>23} |", a.label());
     }
     let _ = writeln!(out);
-    let _ = writeln!(out, "{}", "-".repeat(10 + 18 * accounts.len()));
+    let _ = writeln!(out, "{}", "-".repeat(10 + 26 * accounts.len()));
     for &d in &options.distances_cm {
         let _ = write!(out, "{d:8.0} |");
         for &a in &accounts {
@@ -349,9 +351,18 @@ pub fn format_region(
                 .find(|s| s.account == a && s.distance_cm == d);
             let text = cell.map_or_else(
                 || "—".to_owned(),
-                |s| format!("{:.2} / {:.2}", s.graded, s.all_or_none),
+                |s| {
+                    if s.blocks > 1 {
+                        format!(
+                            "{:.2}±{:.2} / {:.2}±{:.2}",
+                            s.graded, s.graded_se, s.all_or_none, s.all_or_none_se
+                        )
+                    } else {
+                        format!("{:.2} / {:.2}", s.graded, s.all_or_none)
+                    }
+                },
             );
-            let _ = write!(out, " {text:>15} |");
+            let _ = write!(out, " {text:>23} |");
         }
         let _ = writeln!(out);
     }

@@ -59,8 +59,13 @@ pub struct RegionOptions {
     pub span: f64,
     /// Points within this Δχ² of the smallest χ² are kept. Default 4 (≈ 95 %).
     pub delta_chi2: f64,
-    /// Trials per distance at each point. Default 30.
+    /// Trials per distance at each point, per block. Default 30.
     pub seeds: u64,
+    /// Blocks of trials: block b runs its own `seeds` trials (seeds `first_seed` +
+    /// b·`seeds` …), every point is classified in every block, and each share is the mean
+    /// over the blocks with its seed-to-seed standard error (SD over blocks / √blocks).
+    /// Default 4.
+    pub blocks: usize,
     /// First seed of those trials (the calibration keeps its own). Default 1001.
     pub first_seed: u64,
     /// Distances, cm. Default the robot's 10 … 40.
@@ -91,6 +96,7 @@ impl Default for RegionOptions {
             span: 4.0,
             delta_chi2: 4.0,
             seeds: 30,
+            blocks: 4,
             first_seed: 1001,
             distances_cm: ROBOT_DISTANCES_CM.to_vec(),
             seed: 0,
@@ -154,6 +160,9 @@ impl RegionOptions {
                 "must be in 4 … 100000 (the shape measures need 4 trials)",
             ));
         }
+        if !(1..=100).contains(&self.blocks) {
+            return Err(bad("blocks", self.blocks.to_string(), "must be in 1 … 100"));
+        }
         if self.distances_cm.is_empty() {
             return Err(bad("distances_cm", "[]".to_owned(), "needs a distance"));
         }
@@ -162,6 +171,7 @@ impl RegionOptions {
         }
         let trials = (self.distances_cm.len() as u128)
             .saturating_mul(u128::from(self.seeds))
+            .saturating_mul(self.blocks as u128)
             .saturating_mul(self.samples.max(self.bci_samples) as u128);
         check_trial_count("region.seeds", self.seeds, trials)?;
         for (key, [lo, hi], positive) in [
@@ -229,6 +239,8 @@ pub struct RegionPoint {
     pub account: Account,
     /// The point's number within its account (free energy: 0 is the fit).
     pub sample: usize,
+    /// The block of trials (module documentation of [`RegionOptions::blocks`]).
+    pub block: usize,
     /// The point, `name=value; …`.
     pub params: String,
     /// Its χ² against the human table (free energy; NaN for causal inference).
@@ -258,10 +270,16 @@ pub struct RegionSummary {
     pub distance_cm: f64,
     /// Points of the region.
     pub points: usize,
-    /// Fraction graded.
+    /// Blocks of trials the shares are averaged over.
+    pub blocks: usize,
+    /// Fraction graded (mean over the blocks).
     pub graded: f64,
-    /// Fraction all-or-none.
+    /// Its seed-to-seed standard error (SD over blocks / √blocks; NaN for one block).
+    pub graded_se: f64,
+    /// Fraction all-or-none (mean over the blocks).
     pub all_or_none: f64,
+    /// Its seed-to-seed standard error.
+    pub all_or_none_se: f64,
     /// Fraction neither.
     pub neither: f64,
     /// Fraction without spread.
@@ -286,10 +304,17 @@ pub struct Region {
 }
 
 /// The synchronous streams of the region's trials.
-fn streams(lab: &Lab, options: &RegionOptions) -> Result<Vec<Arc<WorldStream>>, ExperimentError> {
+fn streams(
+    lab: &Lab,
+    options: &RegionOptions,
+    block: usize,
+) -> Result<Vec<Arc<WorldStream>>, ExperimentError> {
+    let first = options
+        .first_seed
+        .wrapping_add(block as u64 * options.seeds);
     (0..options.seeds)
         .into_par_iter()
-        .map(|k| lab.stream(options.first_seed.wrapping_add(k), Synchrony::Synchronous))
+        .map(|k| lab.stream(first.wrapping_add(k), Synchrony::Synchronous))
         .collect()
 }
 
@@ -345,12 +370,12 @@ pub fn fe_shapes(
     cancel: &Cancel,
 ) -> Result<Vec<RegionPoint>, ExperimentError> {
     options.validate()?;
-    let streams = streams(lab, options)?;
+    let streams = streams(lab, options, 0)?;
     let account = Account::FreeEnergy(estimator.visuo_tactile);
     Ok(
         fe_points(lab, &streams, estimator, &options.distances_cm, cancel)?
             .into_iter()
-            .map(|(d, drifts)| point(account, 0, String::new(), f64::NAN, d, &drifts))
+            .map(|(d, drifts)| point(account, 0, 0, String::new(), f64::NAN, d, &drifts))
             .collect(),
     )
 }
@@ -358,6 +383,7 @@ pub fn fe_shapes(
 fn point(
     account: Account,
     sample: usize,
+    block: usize,
     params: String,
     chi2: f64,
     distance_cm: f64,
@@ -369,6 +395,7 @@ fn point(
     RegionPoint {
         account,
         sample,
+        block,
         params,
         chi2,
         distance_cm,
@@ -437,99 +464,103 @@ pub fn region(
         .enumerate()
         .map(|(i, (at, x))| (i, at, *x))
         .collect();
-    // 2. The free-energy shapes at each kept point.
-    let streams = streams(lab, options)?;
     let mut points = Vec::new();
-    for &(sample, at, x) in &kept {
-        let estimator = config_at(&best, &free, at);
-        let params = free
-            .iter()
-            .map(|p| format!("{}={:.6}", p.name(), p.get(&estimator)))
-            .collect::<Vec<_>>()
-            .join("; ");
-        let account = Account::FreeEnergy(estimator.visuo_tactile);
-        for (d, drifts) in fe_points(lab, &streams, &estimator, &options.distances_cm, cancel)? {
-            points.push(point(account, sample, params.clone(), x, d, &drifts));
-        }
-        progress();
-    }
-    // 3. The causal-inference observer over its ranges, on the same trials' strokes.
-    let end_s = lab.config().trial.world_duration_s();
-    let strokes: Vec<(u64, Vec<TouchTimes>)> = streams
-        .iter()
-        .map(|s| {
-            let touch = s.touch_log();
-            let n = touch.pairs_by(end_s + 1e-9);
-            let times = touch.pairs()[..n]
+    for block in 0..options.blocks {
+        // 2. The free-energy shapes at each kept point.
+        let streams = streams(lab, options, block)?;
+        for &(sample, at, x) in &kept {
+            let estimator = config_at(&best, &free, at);
+            let params = free
                 .iter()
-                .map(|p| TouchTimes {
-                    seen_s: p.seen_s - p.start_s,
-                    felt_s: p.felt_s - p.start_s,
-                })
-                .collect();
-            (s.seed(), times)
-        })
-        .collect();
-    let log_uniform = |rng: &mut ChaCha8Rng, [lo, hi]: [f64; 2]| {
-        if hi > lo {
-            rng.random_range(lo.ln()..=hi.ln()).exp()
-        } else {
-            lo
-        }
-    };
-    // Its own stream of draws, so the observer's points do not depend on how many
-    // free-energy points were drawn.
-    let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
-    rng.set_stream(1);
-    for sample in 0..options.bci_samples {
-        cancel.check()?;
-        let mut bci = options.bci;
-        bci.space.sigma_felt_cm = log_uniform(&mut rng, options.sigma_felt_cm);
-        bci.space.sigma_seen_cm = log_uniform(&mut rng, options.sigma_seen_cm);
-        let [lo, hi] = options.p_common;
-        bci.p_common = if hi > lo {
-            rng.random_range(lo..=hi)
-        } else {
-            lo
-        };
-        let observer =
-            CausalInference::new(bci).map_err(|e| bad("bci", String::new(), &e.to_string()))?;
-        let params = format!(
-            "sigma_felt_cm={:.4}; sigma_seen_cm={:.4}; p_common={:.4}",
-            bci.space.sigma_felt_cm, bci.space.sigma_seen_cm, bci.p_common
-        );
-        for &readout in &options.bci_readouts {
-            let rows: Vec<RegionPoint> = options
-                .distances_cm
-                .par_iter()
-                .map(|&d| {
-                    let drifts = strokes
-                        .iter()
-                        .map(|(seed, times)| {
-                            let stimuli: Vec<Stimulus> = times
-                                .iter()
-                                .map(|&touch| Stimulus {
-                                    real_hand_cm: 0.0,
-                                    rubber_hand_cm: d,
-                                    touch: Some(touch),
-                                })
-                                .collect();
-                            let reads = simulate_trial(&observer, readout, &stimuli, *seed)?;
-                            Ok(reads.last().map_or(0.0, |r| r.drift_cm))
-                        })
-                        .collect::<Result<Vec<f64>, rhi_core::CoreError>>()?;
-                    Ok(point(
-                        Account::CausalInference(readout),
-                        sample,
-                        params.clone(),
-                        f64::NAN,
-                        d,
-                        &drifts,
-                    ))
-                })
-                .collect::<Result<_, ExperimentError>>()?;
-            points.extend(rows);
+                .map(|p| format!("{}={:.6}", p.name(), p.get(&estimator)))
+                .collect::<Vec<_>>()
+                .join("; ");
+            let account = Account::FreeEnergy(estimator.visuo_tactile);
+            for (d, drifts) in fe_points(lab, &streams, &estimator, &options.distances_cm, cancel)?
+            {
+                points.push(point(account, sample, block, params.clone(), x, d, &drifts));
+            }
             progress();
+        }
+        // 3. The causal-inference observer over its ranges, on the same trials' strokes.
+        let end_s = lab.config().trial.world_duration_s();
+        let strokes: Vec<(u64, Vec<TouchTimes>)> = streams
+            .iter()
+            .map(|s| {
+                let touch = s.touch_log();
+                let n = touch.pairs_by(end_s + 1e-9);
+                let times = touch.pairs()[..n]
+                    .iter()
+                    .map(|p| TouchTimes {
+                        seen_s: p.seen_s - p.start_s,
+                        felt_s: p.felt_s - p.start_s,
+                    })
+                    .collect();
+                (s.seed(), times)
+            })
+            .collect();
+        let log_uniform = |rng: &mut ChaCha8Rng, [lo, hi]: [f64; 2]| {
+            if hi > lo {
+                rng.random_range(lo.ln()..=hi.ln()).exp()
+            } else {
+                lo
+            }
+        };
+        // Its own stream of draws, so the observer's points do not depend on how many
+        // free-energy points were drawn.
+        let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
+        rng.set_stream(1);
+        for sample in 0..options.bci_samples {
+            cancel.check()?;
+            let mut bci = options.bci;
+            bci.space.sigma_felt_cm = log_uniform(&mut rng, options.sigma_felt_cm);
+            bci.space.sigma_seen_cm = log_uniform(&mut rng, options.sigma_seen_cm);
+            let [lo, hi] = options.p_common;
+            bci.p_common = if hi > lo {
+                rng.random_range(lo..=hi)
+            } else {
+                lo
+            };
+            let observer =
+                CausalInference::new(bci).map_err(|e| bad("bci", String::new(), &e.to_string()))?;
+            let params = format!(
+                "sigma_felt_cm={:.4}; sigma_seen_cm={:.4}; p_common={:.4}",
+                bci.space.sigma_felt_cm, bci.space.sigma_seen_cm, bci.p_common
+            );
+            for &readout in &options.bci_readouts {
+                let rows: Vec<RegionPoint> = options
+                    .distances_cm
+                    .par_iter()
+                    .map(|&d| {
+                        let drifts = strokes
+                            .iter()
+                            .map(|(seed, times)| {
+                                let stimuli: Vec<Stimulus> = times
+                                    .iter()
+                                    .map(|&touch| Stimulus {
+                                        real_hand_cm: 0.0,
+                                        rubber_hand_cm: d,
+                                        touch: Some(touch),
+                                    })
+                                    .collect();
+                                let reads = simulate_trial(&observer, readout, &stimuli, *seed)?;
+                                Ok(reads.last().map_or(0.0, |r| r.drift_cm))
+                            })
+                            .collect::<Result<Vec<f64>, rhi_core::CoreError>>()?;
+                        Ok(point(
+                            Account::CausalInference(readout),
+                            sample,
+                            block,
+                            params.clone(),
+                            f64::NAN,
+                            d,
+                            &drifts,
+                        ))
+                    })
+                    .collect::<Result<_, ExperimentError>>()?;
+                points.extend(rows);
+                progress();
+            }
         }
     }
     let summary = summarise(&points);
@@ -543,7 +574,8 @@ pub fn region(
     })
 }
 
-/// The fraction of each class per account and distance, in order of first appearance.
+/// The fraction of each class per account and distance, in order of first appearance:
+/// per block of trials, then the mean over the blocks with its standard error.
 pub fn summarise(points: &[RegionPoint]) -> Vec<RegionSummary> {
     let mut order: Vec<(Account, u64)> = Vec::new();
     for p in points {
@@ -552,23 +584,61 @@ pub fn summarise(points: &[RegionPoint]) -> Vec<RegionSummary> {
             order.push(k);
         }
     }
+    let mut blocks: Vec<usize> = points.iter().map(|p| p.block).collect();
+    blocks.sort_unstable();
+    blocks.dedup();
+    let mean_se = |v: &[f64]| -> (f64, f64) {
+        let n = v.len() as f64;
+        let m = v.iter().sum::<f64>() / n;
+        let se = if v.len() > 1 {
+            (v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1.0) / n).sqrt()
+        } else {
+            f64::NAN
+        };
+        (m, se)
+    };
     order
         .into_iter()
         .map(|(account, d)| {
-            let group: Vec<&RegionPoint> = points
+            let shares: Vec<[f64; 4]> = blocks
                 .iter()
-                .filter(|p| p.account == account && p.distance_cm.to_bits() == d)
+                .map(|&b| {
+                    let group: Vec<&RegionPoint> = points
+                        .iter()
+                        .filter(|p| {
+                            p.account == account && p.distance_cm.to_bits() == d && p.block == b
+                        })
+                        .collect();
+                    let n = group.len().max(1) as f64;
+                    let share = |s: Shape| group.iter().filter(|p| p.shape == s).count() as f64 / n;
+                    [
+                        share(Shape::Graded),
+                        share(Shape::AllOrNone),
+                        share(Shape::Neither),
+                        share(Shape::NoSpread),
+                    ]
+                })
                 .collect();
-            let n = group.len();
-            let share = |s: Shape| group.iter().filter(|p| p.shape == s).count() as f64 / n as f64;
+            let column = |i: usize| shares.iter().map(|s| s[i]).collect::<Vec<f64>>();
+            let (graded, graded_se) = mean_se(&column(0));
+            let (all_or_none, all_or_none_se) = mean_se(&column(1));
+            let points_per_block = points
+                .iter()
+                .filter(|p| {
+                    p.account == account && p.distance_cm.to_bits() == d && p.block == blocks[0]
+                })
+                .count();
             RegionSummary {
                 account,
                 distance_cm: f64::from_bits(d),
-                points: n,
-                graded: share(Shape::Graded),
-                all_or_none: share(Shape::AllOrNone),
-                neither: share(Shape::Neither),
-                no_spread: share(Shape::NoSpread),
+                points: points_per_block,
+                blocks: blocks.len(),
+                graded,
+                graded_se,
+                all_or_none,
+                all_or_none_se,
+                neither: mean_se(&column(2)).0,
+                no_spread: mean_se(&column(3)).0,
             }
         })
         .collect()

@@ -59,6 +59,7 @@ fn a_region_keeps_only_points_within_delta_chi2_of_the_best() {
     let options = RegionOptions {
         samples: 4,
         seeds: 6,
+        blocks: 2,
         distances_cm: vec![15.0, 30.0],
         bci_samples: 2,
         calibration: calibration.clone(),
@@ -72,7 +73,8 @@ fn a_region_keeps_only_points_within_delta_chi2_of_the_best() {
         .iter()
         .filter(|p| matches!(p.account, Account::FreeEnergy(_)))
         .collect();
-    assert_eq!(fe.len(), 4 * 2);
+    // Every kept point at both distances in both blocks of seeds.
+    assert_eq!(fe.len(), 4 * 2 * 2);
     let worlds = CalibrationWorlds::new(&lab, calibration.seeds, calibration.first_seed).unwrap();
     for p in &fe {
         assert!(p.chi2 <= result.chi2_min + 4.0 + 1e-12, "{p:?}");
@@ -99,9 +101,38 @@ fn a_region_keeps_only_points_within_delta_chi2_of_the_best() {
     );
     // Causal inference: each read-out at each sampled point and distance.
     let bci = result.points.len() - fe.len();
-    assert_eq!(bci, 2 * 3 * 2);
+    assert_eq!(bci, 2 * 3 * 2 * 2);
     for s in &result.summary {
         let total = s.graded + s.all_or_none + s.neither + s.no_spread;
         assert!((total - 1.0).abs() < 1e-12, "{s:?}");
+        assert_eq!(s.blocks, 2);
+        // The share's SE over two blocks is |share₁ − share₂| / 2, by hand.
+        let per_block = |b: usize| {
+            let g: Vec<_> = result
+                .points
+                .iter()
+                .filter(|p| {
+                    p.account == s.account && p.distance_cm == s.distance_cm && p.block == b
+                })
+                .collect();
+            g.iter().filter(|p| p.shape == Shape::Graded).count() as f64 / g.len() as f64
+        };
+        let (g0, g1) = (per_block(0), per_block(1));
+        assert!((s.graded - (g0 + g1) / 2.0).abs() < 1e-12);
+        assert!((s.graded_se - (g0 - g1).abs() / 2.0).abs() < 1e-12, "{s:?}");
+    }
+}
+
+#[test]
+fn a_bad_number_of_blocks_names_its_key() {
+    for blocks in [0, 101] {
+        let err = RegionOptions {
+            blocks,
+            ..RegionOptions::default()
+        }
+        .validate()
+        .unwrap_err()
+        .to_string();
+        assert!(err.contains("region.blocks"), "{err}");
     }
 }

@@ -40,9 +40,17 @@ pub struct Args {
     /// seed-to-seed SE (`region.blocks`; `--region`).
     #[arg(long, value_name = "N", requires = "region")]
     region_blocks: Option<usize>,
-    /// A Table-I-shaped CSV of human drift for the region's χ² (default Table I).
-    #[arg(long, value_name = "FILE.csv", requires = "region")]
+    /// A Table-I-shaped CSV of human drift for the region's χ² and the verdict's model
+    /// comparison (default Table I).
+    #[arg(long, value_name = "FILE.csv")]
     human: Option<PathBuf>,
+    /// Skip the verdict (the model comparison of `rhi models`: the fitted fusion and
+    /// selection rivals on one likelihood of the human data, with its recovery rate).
+    #[arg(long)]
+    no_verdict: bool,
+    /// Recovery data sets per rival behind the verdict's recovery rate.
+    #[arg(long, value_name = "N", default_value_t = 40)]
+    verdict_recovery: usize,
 }
 
 pub fn run(args: Args) -> Result<(), CliError> {
@@ -89,6 +97,19 @@ pub fn run(args: Args) -> Result<(), CliError> {
     let rows = compare_with(&lab, &c, &|| bar.inc(1), super::common::cancel())?;
     bar.finish_and_clear();
     let summaries = summarise_compare(&rows);
+    // The verdict is the model comparison's: fitted against fitted, on the human data,
+    // under the phase-invariant read-out of `rhi models` unless a preset is named.
+    let verdict = if args.no_verdict {
+        None
+    } else {
+        let observations = super::models::observations(args.human.as_ref(), None)?;
+        let config = args.config.load_with_default("calibrated-cycle-mean")?;
+        let (comparison, verdict) =
+            super::models::verdict_study(config, &observations, args.verdict_recovery)?;
+        dir.write_table("verdict_models", &comparison.rows)?;
+        dir.write_json("verdict.json", std::slice::from_ref(&verdict))?;
+        verdict
+    };
     dir.write_table("compare_trials", &rows)?;
     dir.write_table("compare_summary", &summaries)?;
     let staging = dir.staging()?;
@@ -129,6 +150,18 @@ pub fn run(args: Args) -> Result<(), CliError> {
                 .join(", "),
             args.out.display()
         );
+        match &verdict {
+            Some(v) => println!(
+                "\nVerdict (fitted against fitted, `rhi models`; shapes above are at one \
+                 parameter point and decide nothing): {}\n(wrote verdict_models.csv/json and \
+                 verdict.json)",
+                v.describe()
+            ),
+            None if !args.no_verdict => {
+                println!("\nVerdict: none (the comparison needs a fusion and a selection rival)")
+            }
+            None => {}
+        }
     }
     Ok(())
 }

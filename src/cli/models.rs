@@ -161,6 +161,64 @@ pub fn run_study(
     })
 }
 
+/// The fusion-vs-selection verdict of the model comparison on `observations`, with the
+/// recovery rate of that comparison on `datasets` data sets simulated from each of the two
+/// rivals it compares (the best fusion and the best selection rival, both refitted).
+pub fn verdict_study(
+    config: ExperimentConfig,
+    observations: &Observations,
+    datasets: usize,
+) -> Result<(ModelComparison, Option<rhi::experiment::models::Verdict>), CliError> {
+    let cancel = super::common::cancel();
+    let options = ModelOptions::default();
+    let bar = spinner("the verdict: learning g_v");
+    let lab = super::common::new_lab(config)?;
+    bar.set_message("the verdict: free-energy surfaces");
+    let set = ModelSet::build(&lab, &observations.distances_cm, &options, &|| {}, cancel)?;
+    bar.set_message("the verdict: fitting the rivals");
+    let comparison = compare_models(&set, observations, &options, &|| {}, cancel)?;
+    bar.finish_and_clear();
+    let Some(mut verdict) = comparison.verdict.clone() else {
+        return Ok((comparison, None));
+    };
+    if datasets > 0 {
+        let keep = |name: &str| name == verdict.fusion_model || name == verdict.selection_model;
+        let reduced = ModelComparison {
+            rows: comparison
+                .rows
+                .iter()
+                .filter(|r| keep(&r.model))
+                .cloned()
+                .collect(),
+            cv: Vec::new(),
+            fits: comparison
+                .fits
+                .iter()
+                .filter(|f| keep(&f.rival.name()))
+                .cloned()
+                .collect(),
+            verdict: None,
+        };
+        let bar = trials_bar(2 * datasets, "the verdict's recovery data sets");
+        let r = recovery(
+            &set,
+            &reduced,
+            observations,
+            &RecoveryOptions {
+                datasets,
+                ..RecoveryOptions::default()
+            },
+            &|| bar.inc(1),
+            cancel,
+        )?;
+        bar.finish_and_clear();
+        verdict.recovery_rate = r.family_rate;
+        verdict.recovery_se = r.family_se;
+        verdict.recovery_datasets = r.family_datasets;
+    }
+    Ok((comparison, Some(verdict)))
+}
+
 pub fn run(args: Args) -> Result<(), CliError> {
     // The phase-invariant read-out by default (`rhi calibrate --phase`: the end read-out's
     // fit hangs on the instant of the stroke cycle a 12 s trial ends at).

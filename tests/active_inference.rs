@@ -521,7 +521,7 @@ fn the_closed_loop_log_holds_the_action_path_and_force() {
                 .map(|m| &m.data)
                 .collect()
         };
-        for info in topics::ALL.iter().chain(&topics::ACTION) {
+        for info in topics::ALL.iter().chain(topics::ACTION) {
             assert!(!of(info.name).is_empty(), "{} missing", info.name);
         }
         let chain = of("/joints/chain");

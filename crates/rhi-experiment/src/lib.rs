@@ -26,7 +26,7 @@ pub mod readout;
 pub mod region;
 pub mod replicate;
 pub mod results;
-mod rows;
+pub mod rows;
 pub mod sweep;
 pub mod tables;
 pub mod timecourse;

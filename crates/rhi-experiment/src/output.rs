@@ -14,15 +14,39 @@ fn io_error(path: &Path, source: std::io::Error) -> ExperimentError {
     }
 }
 
-/// The bytes of `rows` as CSV with a header (the columns of the row type, enums by serde
-/// name); `path` only names the file in errors.
+/// The bytes of `rows` as CSV with a header: the columns of the row type as serde writes
+/// them ([`crate::rows::cells`]: enums by serde name, flattened parameters inline, a
+/// `None` empty), the values formatted by the `csv` crate; no rows, no bytes. `path` only
+/// names the file in errors.
 ///
 /// # Errors
-/// [`ExperimentError::Io`] naming `path` if a row cannot be serialised.
+/// [`ExperimentError::Io`] naming `path` if a row cannot be laid out as cells or has
+/// other columns than the first.
 pub fn csv_bytes<T: Serialize>(rows: &[T], path: &Path) -> Result<Vec<u8>, ExperimentError> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    for r in rows {
-        w.serialize(r).map_err(|e| io_error(path, e.into()))?;
+    let mut w = csv::WriterBuilder::new()
+        .has_headers(false)
+        .from_writer(Vec::new());
+    let mut header: Option<Vec<String>> = None;
+    for (i, r) in rows.iter().enumerate() {
+        let cells = crate::rows::cells(r).map_err(|e| io_error(path, std::io::Error::other(e)))?;
+        let (names, values): (Vec<String>, Vec<crate::rows::Cell>) = cells.into_iter().unzip();
+        match &header {
+            None => {
+                w.write_record(&names)
+                    .map_err(|e| io_error(path, e.into()))?;
+                header = Some(names);
+            }
+            Some(h) if *h != names => {
+                return Err(io_error(
+                    path,
+                    std::io::Error::other(format!(
+                        "row {i} has the columns {names:?}, the first row {h:?}"
+                    )),
+                ));
+            }
+            Some(_) => {}
+        }
+        w.serialize(&values).map_err(|e| io_error(path, e.into()))?;
     }
     w.into_inner()
         .map_err(|e| io_error(path, std::io::Error::other(e.to_string())))

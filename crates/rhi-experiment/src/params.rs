@@ -13,7 +13,7 @@
 use crate::ExperimentError;
 use rhi_core::fe::{EstimatorConfig, Param};
 use serde::de::{MapAccess, Visitor};
-use serde::ser::{SerializeMap, SerializeStruct};
+use serde::ser::SerializeMap;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 /// The parameters a grid may sweep, in the order of the table's columns: [`Param::ALL`].
@@ -110,20 +110,6 @@ impl EstimatorParams {
             .map(|(n, v)| format!("{n} = {v}"))
             .collect::<Vec<_>>()
             .join(", ")
-    }
-
-    /// Serialises the overrides as further fields of a struct (flat columns of a table).
-    ///
-    /// # Errors
-    /// The serializer's.
-    pub(crate) fn serialize_fields<S: SerializeStruct>(&self, s: &mut S) -> Result<(), S::Error> {
-        for (p, v) in Param::ALL.iter().zip(&self.values) {
-            match v {
-                Some(v) => s.serialize_field(p.name(), v)?,
-                None => s.skip_field(p.name())?,
-            }
-        }
-        Ok(())
     }
 }
 

@@ -190,12 +190,13 @@ pub fn sweep_closed_loop(
 
 /// Mean and standard deviation of the drift over the seeds of one condition.
 ///
-/// Serialised as flat columns in the order of the fields, the overridden estimator
-/// parameters ([`Summary::params`]) as one column each right after `variant`.
+/// Its columns are what serde writes of it ([`crate::rows`]): the fields in order, the
+/// overridden estimator parameters ([`Summary::params`]) as one column each right after
+/// `variant`.
 ///
-/// Equality is field by field, with a NaN equal to a NaN (the visual drift without the
+/// Equality is column by column, with a NaN equal to a NaN (the visual drift without the
 /// rubber hand's latent).
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Summary {
     /// Distance, cm.
     pub distance_cm: f64,
@@ -239,78 +240,9 @@ pub struct Summary {
 }
 
 impl PartialEq for Summary {
+    /// Column by column ([`crate::rows::same_row`]), a NaN equal to a NaN.
     fn eq(&self, other: &Self) -> bool {
-        use crate::rows::same_f64;
-        // Exhaustive on purpose: a new field fails to compile here.
-        let Summary {
-            distance_cm,
-            side,
-            modality,
-            synchrony,
-            variant,
-            params,
-            n,
-            drift_mean_cm,
-            drift_sd_cm,
-            relative_mean,
-            relative_sd,
-            readout,
-            visual_drift_mean_cm,
-            visual_drift_sd_cm,
-        } = self;
-        same_f64(*distance_cm, other.distance_cm)
-            && *side == other.side
-            && *modality == other.modality
-            && *synchrony == other.synchrony
-            && *variant == other.variant
-            && *params == other.params
-            && *n == other.n
-            && same_f64(*drift_mean_cm, other.drift_mean_cm)
-            && same_f64(*drift_sd_cm, other.drift_sd_cm)
-            && same_f64(*relative_mean, other.relative_mean)
-            && same_f64(*relative_sd, other.relative_sd)
-            && *readout == other.readout
-            && same_f64(*visual_drift_mean_cm, other.visual_drift_mean_cm)
-            && same_f64(*visual_drift_sd_cm, other.visual_drift_sd_cm)
-    }
-}
-
-impl Serialize for Summary {
-    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        use serde::ser::SerializeStruct;
-        // Exhaustive on purpose: a new field fails to compile here.
-        let Summary {
-            distance_cm,
-            side,
-            modality,
-            synchrony,
-            variant,
-            params,
-            n,
-            drift_mean_cm,
-            drift_sd_cm,
-            relative_mean,
-            relative_sd,
-            readout,
-            visual_drift_mean_cm,
-            visual_drift_sd_cm,
-        } = self;
-        let mut s = serializer.serialize_struct("Summary", 18)?;
-        s.serialize_field("distance_cm", distance_cm)?;
-        s.serialize_field("side", side)?;
-        s.serialize_field("modality", modality)?;
-        s.serialize_field("synchrony", synchrony)?;
-        s.serialize_field("variant", variant)?;
-        params.serialize_fields(&mut s)?;
-        s.serialize_field("n", n)?;
-        s.serialize_field("drift_mean_cm", drift_mean_cm)?;
-        s.serialize_field("drift_sd_cm", drift_sd_cm)?;
-        s.serialize_field("relative_mean", relative_mean)?;
-        s.serialize_field("relative_sd", relative_sd)?;
-        s.serialize_field("readout", readout)?;
-        s.serialize_field("visual_drift_mean_cm", visual_drift_mean_cm)?;
-        s.serialize_field("visual_drift_sd_cm", visual_drift_sd_cm)?;
-        s.end()
+        crate::rows::same_row(self, other)
     }
 }
 

@@ -193,7 +193,7 @@ fn a_written_log_reads_back_with_topics_schemas_counts_order_and_values() {
             let schema = channel.schema.as_ref().unwrap();
             assert_eq!(schema.name, info.schema_name);
             assert_eq!(schema.encoding, "jsonschema");
-            assert_eq!(&schema.data[..], info.schema.as_bytes());
+            assert_eq!(&schema.data[..], (info.schema)().as_bytes());
         }
 
         let mut per_topic: HashMap<String, Vec<(u64, u32, serde_json::Value)>> = HashMap::new();

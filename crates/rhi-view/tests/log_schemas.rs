@@ -1,4 +1,4 @@
-//! Every hand-written JSON Schema describes exactly what serde writes for its message.
+//! Every JSON Schema, derived from its message type, describes exactly what serde writes.
 //! (The Python test validates the same messages with the `jsonschema` package.)
 
 use std::collections::BTreeSet;
@@ -14,15 +14,15 @@ use rhi_view::log::{
 };
 
 /// Sample messages of a type: every optional field once filled and once null.
-fn samples<M: LogMessage>(messages: &[M]) -> (&'static str, &'static str, Vec<Value>) {
+fn samples<M: LogMessage>(messages: &[M]) -> (&'static str, String, Vec<Value>) {
     let values = messages
         .iter()
         .map(|m| serde_json::to_value(m).unwrap())
         .collect();
-    (M::SCHEMA_NAME, M::SCHEMA, values)
+    (M::SCHEMA_NAME, M::schema(), values)
 }
 
-fn all_samples() -> Vec<(&'static str, &'static str, Vec<Value>)> {
+fn all_samples() -> Vec<(&'static str, String, Vec<Value>)> {
     vec![
         samples(&[Joints {
             angles_rad: vec![0.1, -1.2, 1.5],
@@ -147,8 +147,29 @@ fn type_names(schema: &Value) -> Vec<&str> {
     }
 }
 
-/// Checks `value` against the subset of JSON Schema the schemas use.
+/// Checks `value` against the subset of JSON Schema the schemas use: `type`, `enum`,
+/// `const`, `oneOf` (exactly one alternative matches), `minimum`, `maximum`, `minItems`,
+/// `maxItems`, `items`, `properties`, `required`, `additionalProperties`.
 fn check(schema: &Value, value: &Value, at: &str) {
+    if let Some(alternatives) = schema.get("oneOf") {
+        let matching = alternatives
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|a| {
+                let (a, v) = ((*a).clone(), value.clone());
+                std::panic::catch_unwind(move || check(&a, &v, "")).is_ok()
+            })
+            .count();
+        assert_eq!(
+            matching, 1,
+            "{at}: {value} matches {matching} of {alternatives}"
+        );
+        return;
+    }
+    if let Some(expected) = schema.get("const") {
+        assert_eq!(value, expected, "{at}");
+    }
     let types = type_names(schema);
     let ok = match value {
         Value::Null => types.contains(&"null"),
@@ -221,7 +242,7 @@ fn every_schema_matches_the_keys_and_types_serde_writes() {
     );
     let logged: BTreeSet<&str> = topics::ALL
         .iter()
-        .chain(&topics::ACTION)
+        .chain(topics::ACTION)
         .map(|t| t.schema_name)
         .collect();
     assert_eq!(sampled, logged);
@@ -240,7 +261,7 @@ fn every_schema_matches_the_keys_and_types_serde_writes() {
 fn the_checker_rejects_a_message_that_breaks_its_schema() {
     // A wrong key, a null where a number is required (what NaN serialises to), a wrong
     // enum value: the checker used above must catch each, or the test above proves nothing.
-    let schema: Value = serde_json::from_str(TouchLikelihood::SCHEMA).unwrap();
+    let schema: Value = serde_json::from_str(&TouchLikelihood::schema()).unwrap();
     let nan = serde_json::to_value(TouchLikelihood {
         g_t: f64::NAN,
         s_t: 1.0,
@@ -248,7 +269,7 @@ fn the_checker_rejects_a_message_that_breaks_its_schema() {
     })
     .unwrap();
     assert!(std::panic::catch_unwind(|| check(&schema, &nan, "nan")).is_err());
-    let event: Value = serde_json::from_str(TouchEvent::SCHEMA).unwrap();
+    let event: Value = serde_json::from_str(&TouchEvent::schema()).unwrap();
     let bad = serde_json::json!({"kind": "visual_start", "time_s": 1.0, "stroke": 0});
     assert!(std::panic::catch_unwind(|| check(&event, &bad, "enum")).is_err());
     let extra = serde_json::json!({"kind": "visual_onset", "time_s": 1.0, "stroke": 0, "x": 1});
@@ -278,7 +299,7 @@ fn every_topic_is_listed_once_with_its_schema() {
     ];
     assert_eq!(names, expected.into_iter().collect());
     let schemas: BTreeSet<&str> = all_samples().iter().map(|s| s.0).collect();
-    for topic in topics::ALL.iter().chain(&topics::ACTION) {
+    for topic in topics::ALL.iter().chain(topics::ACTION) {
         assert!(schemas.contains(topic.schema_name), "{}", topic.name);
     }
     let action: BTreeSet<&str> = topics::ACTION.iter().map(|t| t.name).collect();

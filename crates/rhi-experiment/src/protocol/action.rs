@@ -167,12 +167,13 @@ impl ActionLoop {
     }
 }
 
-/// A closed-loop trial's row: the perceptual row and what the action did. Serialised as
-/// the trial table's columns followed by the action's (one flat row, for CSV).
-#[derive(Debug, Clone)]
+/// A closed-loop trial's row: the perceptual row and what the action did. Its columns are
+/// the trial table's followed by the action's (one flat row, for CSV).
+#[derive(Debug, Clone, Serialize)]
 pub struct ActionRow {
     /// The trial's row, as [`crate::Lab::run_trial`] computes it (its drift is the
     /// estimate's, against the true joints of each step).
+    #[serde(flatten)]
     pub row: TrialRow,
     /// Whether the action was on.
     pub action: bool,
@@ -192,51 +193,9 @@ pub struct ActionRow {
 }
 
 impl PartialEq for ActionRow {
-    /// As [`TrialRow`]'s: a NaN equals a NaN (the free arm's force).
+    /// As [`TrialRow`]'s: column by column, a NaN equal to a NaN (the free arm's force).
     fn eq(&self, other: &Self) -> bool {
-        use crate::rows::same_f64;
-        // Exhaustive on purpose: a new field fails to compile here.
-        let ActionRow {
-            row,
-            action,
-            clamped,
-            true_displacement_cm,
-            peak_true_displacement_cm,
-            force_toward_fake_n,
-            max_command_rad_s,
-        } = self;
-        *row == other.row
-            && *action == other.action
-            && *clamped == other.clamped
-            && same_f64(*true_displacement_cm, other.true_displacement_cm)
-            && same_f64(*peak_true_displacement_cm, other.peak_true_displacement_cm)
-            && same_f64(*force_toward_fake_n, other.force_toward_fake_n)
-            && same_f64(*max_command_rad_s, other.max_command_rad_s)
-    }
-}
-
-impl Serialize for ActionRow {
-    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        use serde::ser::SerializeStruct;
-        // Exhaustive on purpose: a new field fails to compile here.
-        let ActionRow {
-            row,
-            action,
-            clamped,
-            true_displacement_cm,
-            peak_true_displacement_cm,
-            force_toward_fake_n,
-            max_command_rad_s,
-        } = self;
-        let mut s = serializer.serialize_struct("ActionRow", 26)?;
-        row.serialize_fields(&mut s)?;
-        s.serialize_field("action", action)?;
-        s.serialize_field("clamped", clamped)?;
-        s.serialize_field("true_displacement_cm", true_displacement_cm)?;
-        s.serialize_field("peak_true_displacement_cm", peak_true_displacement_cm)?;
-        s.serialize_field("force_toward_fake_n", force_toward_fake_n)?;
-        s.serialize_field("max_command_rad_s", max_command_rad_s)?;
-        s.end()
+        crate::rows::same_row(self, other)
     }
 }
 

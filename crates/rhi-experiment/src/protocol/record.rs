@@ -8,9 +8,9 @@ use super::observe::{Observer, Step};
 use crate::ExperimentError;
 
 /// The world's side of one estimator step: what the estimator's [`Trace`] does not know.
-/// Equality is field by field, with a NaN equal to a NaN (`visual_drift_cm` without the
+/// Equality is column by column, with a NaN equal to a NaN (`visual_drift_cm` without the
 /// rubber hand's latent).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize)]
 pub struct StepWorld {
     /// World time of the tick the step used (when the sensors were read), s.
     pub time_s: f64,
@@ -31,24 +31,9 @@ pub struct StepWorld {
 }
 
 impl PartialEq for StepWorld {
+    /// Column by column ([`crate::rows::same_row`]), a NaN equal to a NaN.
     fn eq(&self, other: &Self) -> bool {
-        // Exhaustive on purpose: a new field fails to compile here.
-        let StepWorld {
-            time_s,
-            x_true_rad,
-            touch,
-            seen_touch,
-            synchrony_s,
-            drift_cm,
-            visual_drift_cm,
-        } = self;
-        *time_s == other.time_s
-            && *x_true_rad == other.x_true_rad
-            && *touch == other.touch
-            && *seen_touch == other.seen_touch
-            && *synchrony_s == other.synchrony_s
-            && *drift_cm == other.drift_cm
-            && crate::rows::same_f64(*visual_drift_cm, other.visual_drift_cm)
+        crate::rows::same_row(self, other)
     }
 }
 

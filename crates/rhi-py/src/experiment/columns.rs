@@ -45,93 +45,43 @@ pub(crate) fn columns<'py, T: Serialize>(
     Ok(d)
 }
 
-/// The trial table as columns, in the order of TrialRow's fields.
+/// The trial table as columns, in the order of TrialRow's columns (what serde writes of
+/// it: [`columns`]).
 pub(crate) fn rows_dict<'py>(py: Python<'py>, rows: &[TrialRow]) -> PyResult<Bound<'py, PyDict>> {
     rows_dict_with(py, rows, &[])
 }
 
 /// [`rows_dict`] with a column for each parameter of `always` even where no row overrides
-/// it (all NaN), so that every chunk of the same condition table has the same columns.
+/// it (all NaN), so that every chunk of the same condition table has the same columns: the
+/// parameter columns follow `seed`, in the order of `Param::ALL`.
 pub(crate) fn rows_dict_with<'py>(
     py: Python<'py>,
     rows: &[TrialRow],
     always: &[Param],
 ) -> PyResult<Bound<'py, PyDict>> {
-    let n = rows.len();
-    let mut distance = Vec::with_capacity(n);
-    let mut side = Vec::with_capacity(n);
-    let mut modality = Vec::with_capacity(n);
-    let mut synchrony = Vec::with_capacity(n);
-    let mut variant = Vec::with_capacity(n);
-    let mut seed = Vec::with_capacity(n);
-    let mut drift = Vec::with_capacity(n);
-    let mut relative = Vec::with_capacity(n);
-    let mut settle = Vec::with_capacity(n);
-    let mut tactile = Vec::with_capacity(n);
-    let mut visual = Vec::with_capacity(n);
-    let mut duration = Vec::with_capacity(n);
-    let mut readout = Vec::with_capacity(n);
-    let mut illusion = Vec::with_capacity(n);
-    let mut visual_drift = Vec::with_capacity(n);
-    for r in rows {
-        // Exhaustive on purpose: a new column of TrialRow fails to compile here.
-        let TrialRow {
-            distance_cm,
-            side: s,
-            modality: m,
-            synchrony: y,
-            variant: v,
-            seed: sd,
-            params: _,
-            drift_cm,
-            relative_drift,
-            settle_error_rad,
-            tactile_onsets,
-            visual_onsets,
-            duration_s,
-            readout: ro,
-            illusion_index,
-            visual_drift_cm,
-        } = r;
-        distance.push(*distance_cm);
-        side.push(conv::enum_name(s));
-        modality.push(conv::enum_name(m));
-        synchrony.push(conv::enum_name(y));
-        variant.push(conv::enum_name(v));
-        seed.push(*sd);
-        drift.push(*drift_cm);
-        relative.push(*relative_drift);
-        settle.push(*settle_error_rad);
-        tactile.push(i64::from(*tactile_onsets));
-        visual.push(i64::from(*visual_onsets));
-        duration.push(*duration_s);
-        readout.push(conv::enum_name(ro));
-        illusion.push(*illusion_index);
-        visual_drift.push(*visual_drift_cm);
+    let d = columns(py, rows)?;
+    if always.is_empty() {
+        return Ok(d);
     }
-    let d = PyDict::new(py);
-    d.set_item("distance_cm", conv::array1(py, &distance))?;
-    d.set_item("side", side)?;
-    d.set_item("modality", modality)?;
-    d.set_item("synchrony", synchrony)?;
-    d.set_item("variant", variant)?;
-    d.set_item("seed", numpy::PyArray1::from_vec(py, seed))?;
-    set_param_columns(
-        &d,
-        py,
-        &rows.iter().map(|r| r.params).collect::<Vec<_>>(),
-        always,
-    )?;
-    d.set_item("drift_cm", conv::array1(py, &drift))?;
-    d.set_item("relative_drift", conv::array1(py, &relative))?;
-    d.set_item("settle_error_rad", conv::array1(py, &settle))?;
-    d.set_item("tactile_onsets", numpy::PyArray1::from_vec(py, tactile))?;
-    d.set_item("visual_onsets", numpy::PyArray1::from_vec(py, visual))?;
-    d.set_item("duration_s", conv::array1(py, &duration))?;
-    d.set_item("readout", readout)?;
-    d.set_item("illusion_index", conv::array1(py, &illusion))?;
-    d.set_item("visual_drift_cm", conv::array1(py, &visual_drift))?;
-    Ok(d)
+    let out = PyDict::new(py);
+    let nan = conv::array1(py, &vec![f64::NAN; rows.len()]);
+    for (key, value) in d.iter() {
+        let name: String = key.extract()?;
+        if Param::from_name(&name).is_some() {
+            continue;
+        }
+        out.set_item(&key, value)?;
+        if name == "seed" {
+            for param in Param::ALL {
+                match d.get_item(param.name())? {
+                    Some(column) => out.set_item(param.name(), column)?,
+                    None if always.contains(&param) => out.set_item(param.name(), &nan)?,
+                    None => {}
+                }
+            }
+        }
+    }
+    Ok(out)
 }
 
 /// One float column per estimator parameter that any row overrides (NaN where a row does

@@ -6,27 +6,78 @@
 //! field as required and forbids others. Floats must be finite: serde_json writes NaN
 //! and ±∞ as `null`, which the schemas reject where a number is required.
 //!
-//! The schemas are written by hand (JSON Schema draft-07, which Foxglove reads); the tests
-//! check every schema against the keys serde writes and validate sample messages with the
-//! Python `jsonschema` package.
+//! The schemas are derived from the types ([`schemars`], JSON Schema draft-07 with every
+//! subschema inlined, which Foxglove reads; doc comments become descriptions): every
+//! property required and no other allowed, since serde writes every field. The tests check
+//! every schema against the keys serde writes and validate sample messages with the Python
+//! `jsonschema` package.
 
 use nalgebra::Point3;
+use schemars::JsonSchema;
+use schemars::generate::SchemaSettings;
 use serde::{Deserialize, Serialize};
+use serde_json::Value;
 
 use rhi_sim::camera::{Camera, Visibility};
 
 /// A message type of the trial log: a serde struct with a named JSON Schema.
-pub trait LogMessage: Serialize {
+pub trait LogMessage: Serialize + JsonSchema {
     /// The schema name in the MCAP file, e.g. `rhi.Joints`.
     const SCHEMA_NAME: &'static str;
-    /// The JSON Schema (draft-07) of the serialised message.
-    const SCHEMA: &'static str;
+
+    /// The JSON Schema (draft-07) of the serialised message, derived from the type
+    /// ([`derived_schema`]).
+    #[must_use]
+    fn schema() -> String {
+        derived_schema::<Self>(Self::SCHEMA_NAME)
+    }
+}
+
+/// The JSON Schema (draft-07) of `T` as serde writes it, titled `title`: schemars' schema
+/// with every subschema inlined (Foxglove follows no references), and every object
+/// closed: each of its properties required (serde writes every field, an absent value as
+/// `null`) and no other allowed.
+#[must_use]
+pub fn derived_schema<T: JsonSchema + ?Sized>(title: &str) -> String {
+    let settings = SchemaSettings::draft07().with(|s| s.inline_subschemas = true);
+    let mut schema = settings
+        .into_generator()
+        .into_root_schema_for::<T>()
+        .to_value();
+    close_objects(&mut schema);
+    if let Value::Object(m) = &mut schema {
+        m.insert("title".to_owned(), title.into());
+    }
+    serde_json::to_string_pretty(&schema).unwrap_or_default()
+}
+
+/// Every object schema below `v` requires all its properties and allows no other.
+fn close_objects(v: &mut Value) {
+    match v {
+        Value::Object(m) => {
+            let keys: Option<Vec<Value>> = match m.get("properties") {
+                Some(Value::Object(properties)) => {
+                    Some(properties.keys().cloned().map(Value::from).collect())
+                }
+                _ => None,
+            };
+            if let Some(keys) = keys {
+                m.insert("required".to_owned(), Value::Array(keys));
+                m.insert("additionalProperties".to_owned(), Value::Bool(false));
+            }
+            for child in m.values_mut() {
+                close_objects(child);
+            }
+        }
+        Value::Array(items) => items.iter_mut().for_each(close_objects),
+        _ => {}
+    }
 }
 
 /// Joint angles of the estimated joints, in the order of the robot's estimated joints
 /// (default shoulder_pan, shoulder_lift, elbow). Topics `/joints/true` (ground truth)
 /// and `/joints/measured` (s_p: measured plus noise).
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, JsonSchema)]
 pub struct Joints {
     /// Joint angles, rad.
     pub angles_rad: Vec<f64>,
@@ -34,23 +85,12 @@ pub struct Joints {
 
 impl LogMessage for Joints {
     const SCHEMA_NAME: &'static str = "rhi.Joints";
-    const SCHEMA: &'static str = r#"{
-  "$schema": "http://json-schema.org/draft-07/schema#",
-  "title": "rhi.Joints",
-  "description": "Joint angles of the estimated joints (s_p when measured).",
-  "type": "object",
-  "properties": {
-    "angles_rad": {"type": "array", "items": {"type": "number"}, "description": "joint angles, rad"}
-  },
-  "required": ["angles_rad"],
-  "additionalProperties": false
-}"#;
 }
 
 /// A hand (end-effector) as the head camera sees it. Topics `/hand/own_px` (the own
 /// end-effector; s_v when seen) and `/hand/fake_px` (the other agent's touch point on the
 /// fake arm; o_v when seen).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct HandPixel {
     /// Whether the camera sees the point (its true projection is inside the image).
     pub visible: bool,
@@ -86,26 +126,10 @@ impl HandPixel {
 
 impl LogMessage for HandPixel {
     const SCHEMA_NAME: &'static str = "rhi.HandPixel";
-    const SCHEMA: &'static str = r#"{
-  "$schema": "http://json-schema.org/draft-07/schema#",
-  "title": "rhi.HandPixel",
-  "description": "A hand seen by the head camera (s_v for the own hand, o_v for the fake arm's touch point).",
-  "type": "object",
-  "properties": {
-    "visible": {"type": "boolean", "description": "the camera sees the point"},
-    "visibility": {"type": "string", "enum": ["visible", "behind_camera", "outside_image"]},
-    "pixel_uv": {"type": ["array", "null"], "items": {"type": "number"}, "minItems": 2, "maxItems": 2, "description": "observed location (with pixel noise), px; null when not seen"},
-    "normalised": {"type": ["array", "null"], "items": {"type": "number"}, "minItems": 2, "maxItems": 2, "description": "observed location, px / image width; null when not seen"},
-    "true_pixel_uv": {"type": ["array", "null"], "items": {"type": "number"}, "minItems": 2, "maxItems": 2, "description": "noise-free projection, px; null behind the camera"},
-    "position_m": {"type": ["array", "null"], "items": {"type": "number"}, "minItems": 3, "maxItems": 3, "description": "point in the world (robot base) frame, m"}
-  },
-  "required": ["visible", "visibility", "pixel_uv", "normalised", "true_pixel_uv", "position_m"],
-  "additionalProperties": false
-}"#;
 }
 
 /// The filtered proximity of every skin cell, in cell order. Topic `/skin/proximity`.
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, JsonSchema)]
 pub struct SkinProximity {
     /// Proximity of each cell (117 on the forearm), in (0, 1).
     pub proximity: Vec<f64>,
@@ -115,22 +139,10 @@ pub struct SkinProximity {
 
 impl LogMessage for SkinProximity {
     const SCHEMA_NAME: &'static str = "rhi.SkinProximity";
-    const SCHEMA: &'static str = r#"{
-  "$schema": "http://json-schema.org/draft-07/schema#",
-  "title": "rhi.SkinProximity",
-  "description": "Filtered proximity of every skin cell and the tactile activation s_t.",
-  "type": "object",
-  "properties": {
-    "proximity": {"type": "array", "items": {"type": "number", "minimum": 0, "maximum": 1}, "description": "proximity per cell, in (0, 1)"},
-    "touch": {"type": "number", "minimum": 0, "maximum": 1, "description": "s_t: 1 while any cell reads > 0.7"}
-  },
-  "required": ["proximity", "touch"],
-  "additionalProperties": false
-}"#;
 }
 
 /// What happened at a touch event.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum TouchKind {
     /// The fake brush starts a stroke (from its velocity).
@@ -145,7 +157,7 @@ pub enum TouchKind {
 
 /// A touch event. Topic `/touch/events`; the synchrony δ is the time between the latest
 /// visual and the latest tactile onset.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct TouchEvent {
     /// What happened.
     pub kind: TouchKind,
@@ -158,23 +170,10 @@ pub struct TouchEvent {
 
 impl LogMessage for TouchEvent {
     const SCHEMA_NAME: &'static str = "rhi.TouchEvent";
-    const SCHEMA: &'static str = r#"{
-  "$schema": "http://json-schema.org/draft-07/schema#",
-  "title": "rhi.TouchEvent",
-  "description": "Start or end of a visual (fake brush) or tactile (skin) touch.",
-  "type": "object",
-  "properties": {
-    "kind": {"type": "string", "enum": ["visual_onset", "visual_end", "tactile_onset", "tactile_end"]},
-    "time_s": {"type": "number", "description": "trial time of the event, s"},
-    "stroke": {"type": ["integer", "null"], "minimum": 0, "description": "stroke index from 0; null if unknown"}
-  },
-  "required": ["kind", "time_s", "stroke"],
-  "additionalProperties": false
-}"#;
 }
 
 /// The belief about the joint angles (x̂ in the paper). Topic `/estimator/belief`.
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, JsonSchema)]
 pub struct Belief {
     /// Belief x̂, rad, one per estimated joint.
     pub x_hat_rad: Vec<f64>,
@@ -185,22 +184,10 @@ pub struct Belief {
 
 impl LogMessage for Belief {
     const SCHEMA_NAME: &'static str = "rhi.Belief";
-    const SCHEMA: &'static str = r#"{
-  "$schema": "http://json-schema.org/draft-07/schema#",
-  "title": "rhi.Belief",
-  "description": "Belief x_hat about the joint angles.",
-  "type": "object",
-  "properties": {
-    "x_hat_rad": {"type": "array", "items": {"type": "number"}, "description": "x_hat, rad"},
-    "end_effector_m": {"type": ["array", "null"], "items": {"type": "number"}, "minItems": 3, "maxItems": 3, "description": "forward kinematics of x_hat, world frame, m"}
-  },
-  "required": ["x_hat_rad", "end_effector_m"],
-  "additionalProperties": false
-}"#;
 }
 
 /// The adapted prior belief (μ_x in the paper). Topic `/estimator/prior`.
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, JsonSchema)]
 pub struct Prior {
     /// Prior μ_x, rad, one per estimated joint.
     pub mu_x_rad: Vec<f64>,
@@ -208,21 +195,10 @@ pub struct Prior {
 
 impl LogMessage for Prior {
     const SCHEMA_NAME: &'static str = "rhi.Prior";
-    const SCHEMA: &'static str = r#"{
-  "$schema": "http://json-schema.org/draft-07/schema#",
-  "title": "rhi.Prior",
-  "description": "Adapted prior mu_x about the joint angles.",
-  "type": "object",
-  "properties": {
-    "mu_x_rad": {"type": "array", "items": {"type": "number"}, "description": "mu_x, rad"}
-  },
-  "required": ["mu_x_rad"],
-  "additionalProperties": false
-}"#;
 }
 
 /// The prediction-error units of SPEC.md §1. Topic `/estimator/errors`.
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, JsonSchema)]
 pub struct ErrorUnits {
     /// e_x, prior error, one per joint (rad / σ_x).
     pub e_x: Vec<f64>,
@@ -237,24 +213,10 @@ pub struct ErrorUnits {
 
 impl LogMessage for ErrorUnits {
     const SCHEMA_NAME: &'static str = "rhi.ErrorUnits";
-    const SCHEMA: &'static str = r#"{
-  "$schema": "http://json-schema.org/draft-07/schema#",
-  "title": "rhi.ErrorUnits",
-  "description": "Prediction-error units e_x, e_p, e_v, e_vt.",
-  "type": "object",
-  "properties": {
-    "e_x": {"type": "array", "items": {"type": "number"}, "description": "prior error, per joint"},
-    "e_p": {"type": "array", "items": {"type": "number"}, "description": "proprioceptive error, per joint"},
-    "e_v": {"type": "array", "items": {"type": "number"}, "maxItems": 2, "description": "own-hand visual error; empty while off"},
-    "e_vt": {"type": "array", "items": {"type": "number"}, "maxItems": 2, "description": "visuo-tactile error, 1 (likelihood) or 2 (gated fusion) values"}
-  },
-  "required": ["e_x", "e_p", "e_v", "e_vt"],
-  "additionalProperties": false
-}"#;
 }
 
 /// The visual prediction of the own hand g_v(x̂). Topic `/estimator/g_v`.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, JsonSchema)]
 pub struct VisualPrediction {
     /// g_v(x̂) in normalised image units (px / image width).
     pub normalised: [f64; 2],
@@ -264,23 +226,11 @@ pub struct VisualPrediction {
 
 impl LogMessage for VisualPrediction {
     const SCHEMA_NAME: &'static str = "rhi.VisualPrediction";
-    const SCHEMA: &'static str = r#"{
-  "$schema": "http://json-schema.org/draft-07/schema#",
-  "title": "rhi.VisualPrediction",
-  "description": "Visual forward model g_v at the belief x_hat.",
-  "type": "object",
-  "properties": {
-    "normalised": {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2, "description": "g_v(x_hat), px / image width"},
-    "pixel_uv": {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2, "description": "g_v(x_hat), px"}
-  },
-  "required": ["normalised", "pixel_uv"],
-  "additionalProperties": false
-}"#;
 }
 
 /// The visuo-tactile likelihood g_t(x̂) of SPEC.md §1 and its inputs. Topic
 /// `/estimator/g_t`.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, JsonSchema)]
 pub struct TouchLikelihood {
     /// g_t(x̂) = s_t · a1·exp(−b1‖g_v(x̂) − o_v‖²) · a2·exp(−b2·δ²).
     pub g_t: f64,
@@ -292,24 +242,11 @@ pub struct TouchLikelihood {
 
 impl LogMessage for TouchLikelihood {
     const SCHEMA_NAME: &'static str = "rhi.TouchLikelihood";
-    const SCHEMA: &'static str = r#"{
-  "$schema": "http://json-schema.org/draft-07/schema#",
-  "title": "rhi.TouchLikelihood",
-  "description": "Visuo-tactile likelihood g_t(x_hat) with s_t and the synchrony delta.",
-  "type": "object",
-  "properties": {
-    "g_t": {"type": "number", "description": "g_t(x_hat)"},
-    "s_t": {"type": "number", "minimum": 0, "maximum": 1, "description": "felt touch s_t"},
-    "synchrony_s": {"type": ["number", "null"], "description": "delta, s; null before the first onset pair"}
-  },
-  "required": ["g_t", "s_t", "synchrony_s"],
-  "additionalProperties": false
-}"#;
 }
 
 /// The negative free energy F of SPEC.md §1 (up to its constant). Topic
 /// `/estimator/free_energy`.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, JsonSchema)]
 pub struct FreeEnergy {
     /// F = −(x̂−μ_x)²/2σ_x − (s_p−x̂)²/2σ_p − … (larger is better; ≤ 0 without the
     /// constant).
@@ -318,21 +255,10 @@ pub struct FreeEnergy {
 
 impl LogMessage for FreeEnergy {
     const SCHEMA_NAME: &'static str = "rhi.FreeEnergy";
-    const SCHEMA: &'static str = r#"{
-  "$schema": "http://json-schema.org/draft-07/schema#",
-  "title": "rhi.FreeEnergy",
-  "description": "Negative free energy F (Laplace approximation, without its constant).",
-  "type": "object",
-  "properties": {
-    "f": {"type": "number", "description": "F"}
-  },
-  "required": ["f"],
-  "additionalProperties": false
-}"#;
 }
 
 /// The drift of the trial at a step. Topic `/trial/drift`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Drift {
     /// Proprioceptive drift of the belief toward the fake arm, cm
     /// (`FakeArm::drift_cm`, SPEC.md §4).
@@ -344,23 +270,11 @@ pub struct Drift {
 
 impl LogMessage for Drift {
     const SCHEMA_NAME: &'static str = "rhi.Drift";
-    const SCHEMA: &'static str = r#"{
-  "$schema": "http://json-schema.org/draft-07/schema#",
-  "title": "rhi.Drift",
-  "description": "The drift of the trial at a step.",
-  "type": "object",
-  "properties": {
-    "drift_cm": {"type": "number", "description": "proprioceptive drift toward the fake arm, cm"},
-    "visual_drift_cm": {"type": ["number", "null"], "description": "visual drift of the rubber hand's estimate toward the real arm, cm"}
-  },
-  "required": ["drift_cm", "visual_drift_cm"],
-  "additionalProperties": false
-}"#;
 }
 
 /// The action's joint-velocity command a of the estimated joints (active inference, SPEC.md
 /// "Action (active inference)"), written while the action acts. Topic `/action/command`.
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, JsonSchema)]
 pub struct ActionCommand {
     /// a, rad/s, one per estimated joint (the motors' velocity targets for the next tick).
     pub command_rad_s: Vec<f64>,
@@ -368,23 +282,12 @@ pub struct ActionCommand {
 
 impl LogMessage for ActionCommand {
     const SCHEMA_NAME: &'static str = "rhi.ActionCommand";
-    const SCHEMA: &'static str = r#"{
-  "$schema": "http://json-schema.org/draft-07/schema#",
-  "title": "rhi.ActionCommand",
-  "description": "The action's joint-velocity command of the estimated joints.",
-  "type": "object",
-  "properties": {
-    "command_rad_s": {"type": "array", "items": {"type": "number"}, "description": "a, rad/s"}
-  },
-  "required": ["command_rad_s"],
-  "additionalProperties": false
-}"#;
 }
 
 /// The joint torques the velocity controller asks for to follow the action's command
 /// (SPEC.md §3 "Velocity control and the clamped arm"), of the estimated joints, written
 /// while the action acts. Topic `/action/torques`.
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, JsonSchema)]
 pub struct JointTorques {
     /// τ, N·m, one per estimated joint (capped at the URDF's effort limits).
     pub torques_nm: Vec<f64>,
@@ -392,22 +295,11 @@ pub struct JointTorques {
 
 impl LogMessage for JointTorques {
     const SCHEMA_NAME: &'static str = "rhi.JointTorques";
-    const SCHEMA: &'static str = r#"{
-  "$schema": "http://json-schema.org/draft-07/schema#",
-  "title": "rhi.JointTorques",
-  "description": "Joint torques the velocity controller requests, estimated joints.",
-  "type": "object",
-  "properties": {
-    "torques_nm": {"type": "array", "items": {"type": "number"}, "description": "tau, N m"}
-  },
-  "required": ["torques_nm"],
-  "additionalProperties": false
-}"#;
 }
 
 /// The true end-effector's path in a closed-loop trial, every step. Topic
 /// `/action/end_effector`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct EndEffectorPath {
     /// The true end-effector in the world (robot base) frame, m.
     pub position_m: [f64; 3],
@@ -422,17 +314,4 @@ pub struct EndEffectorPath {
 
 impl LogMessage for EndEffectorPath {
     const SCHEMA_NAME: &'static str = "rhi.EndEffectorPath";
-    const SCHEMA: &'static str = r#"{
-  "$schema": "http://json-schema.org/draft-07/schema#",
-  "title": "rhi.EndEffectorPath",
-  "description": "The true end-effector of a closed-loop trial.",
-  "type": "object",
-  "properties": {
-    "position_m": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3, "description": "world frame, m"},
-    "displacement_toward_fake_cm": {"type": ["number", "null"], "description": "horizontal displacement toward the fake arm since the stimulation's start, cm"},
-    "force_toward_fake_n": {"type": ["number", "null"], "description": "clamped: horizontal force toward the fake arm, N"}
-  },
-  "required": ["position_m", "displacement_toward_fake_cm", "force_toward_fake_n"],
-  "additionalProperties": false
-}"#;
 }

@@ -39,7 +39,7 @@ impl<M: LogMessage> Topic<M> {
         TopicInfo {
             name: self.name,
             schema_name: M::SCHEMA_NAME,
-            schema: M::SCHEMA,
+            schema: M::schema,
         }
     }
 }
@@ -58,82 +58,72 @@ impl<M> fmt::Debug for Topic<M> {
 }
 
 /// A topic's name, schema name and JSON Schema, without its message type.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy)]
 pub struct TopicInfo {
     /// The topic name, e.g. `/joints/true`.
     pub name: &'static str,
     /// The schema name, e.g. `rhi.Joints`.
     pub schema_name: &'static str,
-    /// The JSON Schema text.
-    pub schema: &'static str,
+    /// The JSON Schema text (derived from the message type, [`LogMessage::schema`]).
+    pub schema: fn() -> String,
 }
 
-/// True joint angles of the estimated joints, rad ([`Joints`]).
-pub const JOINTS_TRUE: Topic<Joints> = Topic::new("/joints/true");
-/// Measured joint angles s_p (true plus noise), rad ([`Joints`]).
-pub const JOINTS_MEASURED: Topic<Joints> = Topic::new("/joints/measured");
-/// The own end-effector in the image, s_v ([`HandPixel`]).
-pub const HAND_OWN_PX: Topic<HandPixel> = Topic::new("/hand/own_px");
-/// The touch point on the fake arm in the image, o_v ([`HandPixel`]).
-pub const HAND_FAKE_PX: Topic<HandPixel> = Topic::new("/hand/fake_px");
-/// The 117 proximity values and s_t ([`SkinProximity`]).
-pub const SKIN_PROXIMITY: Topic<SkinProximity> = Topic::new("/skin/proximity");
-/// Visual and tactile onsets and ends ([`TouchEvent`]).
-pub const TOUCH_EVENTS: Topic<TouchEvent> = Topic::new("/touch/events");
-/// The belief x̂ ([`Belief`]).
-pub const ESTIMATOR_BELIEF: Topic<Belief> = Topic::new("/estimator/belief");
-/// The prior μ_x ([`Prior`]).
-pub const ESTIMATOR_PRIOR: Topic<Prior> = Topic::new("/estimator/prior");
-/// The error units e_x, e_p, e_v, e_vt ([`ErrorUnits`]).
-pub const ESTIMATOR_ERRORS: Topic<ErrorUnits> = Topic::new("/estimator/errors");
-/// g_v(x̂) in normalised units and pixels ([`VisualPrediction`]).
-pub const ESTIMATOR_G_V: Topic<VisualPrediction> = Topic::new("/estimator/g_v");
-/// g_t(x̂), s_t and δ ([`TouchLikelihood`]).
-pub const ESTIMATOR_G_T: Topic<TouchLikelihood> = Topic::new("/estimator/g_t");
-/// The negative free energy F ([`FreeEnergy`]).
-pub const ESTIMATOR_FREE_ENERGY: Topic<FreeEnergy> = Topic::new("/estimator/free_energy");
+/// The constants of some topics and the list of them, from one list.
+macro_rules! topics {
+    ($(#[$list_doc:meta])* $list:ident; $($(#[$doc:meta])* $name:ident: $message:ty = $topic:literal;)*) => {
+        $($(#[$doc])* pub const $name: Topic<$message> = Topic::new($topic);)*
+        $(#[$list_doc])*
+        pub const $list: &[TopicInfo] = &[$($name.info()),*];
+    };
+}
 
-/// True angles of every chain joint (the estimated ones and the fixed rest), rad
-/// ([`Joints`]): what `/tf`'s true arm is drawn from.
-pub const JOINTS_CHAIN: Topic<Joints> = Topic::new("/joints/chain");
-/// The URDF with visuals, once at time 0 ([`RobotDescription`]).
-pub const ROBOT_DESCRIPTION: Topic<RobotDescription> = Topic::new("/robot_description");
-/// The drift toward the fake arm at every step ([`Drift`]).
-pub const TRIAL_DRIFT: Topic<Drift> = Topic::new("/trial/drift");
+topics! {
+    /// Every JSON topic of a trial, in the order below.
+    ALL;
+    /// True joint angles of the estimated joints, rad ([`Joints`]).
+    JOINTS_TRUE: Joints = "/joints/true";
+    /// Measured joint angles s_p (true plus noise), rad ([`Joints`]).
+    JOINTS_MEASURED: Joints = "/joints/measured";
+    /// The own end-effector in the image, s_v ([`HandPixel`]).
+    HAND_OWN_PX: HandPixel = "/hand/own_px";
+    /// The touch point on the fake arm in the image, o_v ([`HandPixel`]).
+    HAND_FAKE_PX: HandPixel = "/hand/fake_px";
+    /// The 117 proximity values and s_t ([`SkinProximity`]).
+    SKIN_PROXIMITY: SkinProximity = "/skin/proximity";
+    /// Visual and tactile onsets and ends ([`TouchEvent`]).
+    TOUCH_EVENTS: TouchEvent = "/touch/events";
+    /// The belief x̂ ([`Belief`]).
+    ESTIMATOR_BELIEF: Belief = "/estimator/belief";
+    /// The prior μ_x ([`Prior`]).
+    ESTIMATOR_PRIOR: Prior = "/estimator/prior";
+    /// The error units e_x, e_p, e_v, e_vt ([`ErrorUnits`]).
+    ESTIMATOR_ERRORS: ErrorUnits = "/estimator/errors";
+    /// g_v(x̂) in normalised units and pixels ([`VisualPrediction`]).
+    ESTIMATOR_G_V: VisualPrediction = "/estimator/g_v";
+    /// g_t(x̂), s_t and δ ([`TouchLikelihood`]).
+    ESTIMATOR_G_T: TouchLikelihood = "/estimator/g_t";
+    /// The negative free energy F ([`FreeEnergy`]).
+    ESTIMATOR_FREE_ENERGY: FreeEnergy = "/estimator/free_energy";
+    /// True angles of every chain joint (the estimated ones and the fixed rest), rad
+    /// ([`Joints`]): what `/tf`'s true arm is drawn from.
+    JOINTS_CHAIN: Joints = "/joints/chain";
+    /// The URDF with visuals, once at time 0 ([`RobotDescription`]).
+    ROBOT_DESCRIPTION: RobotDescription = "/robot_description";
+    /// The drift toward the fake arm at every step ([`Drift`]).
+    TRIAL_DRIFT: Drift = "/trial/drift";
+}
 
-/// The action's joint-velocity command, while it acts ([`ActionCommand`]).
-pub const ACTION_COMMAND: Topic<ActionCommand> = Topic::new("/action/command");
-/// The torques the velocity controller requests, while the action acts ([`JointTorques`]).
-pub const ACTION_TORQUES: Topic<JointTorques> = Topic::new("/action/torques");
-/// The true end-effector's path, its displacement and (clamped) force toward the fake arm
-/// ([`EndEffectorPath`]).
-pub const ACTION_END_EFFECTOR: Topic<EndEffectorPath> = Topic::new("/action/end_effector");
-
-/// The JSON topics a closed-loop trial (the action on) writes besides [`ALL`].
-pub const ACTION: [TopicInfo; 3] = [
-    ACTION_COMMAND.info(),
-    ACTION_TORQUES.info(),
-    ACTION_END_EFFECTOR.info(),
-];
-
-/// Every JSON topic of a trial, in the order above.
-pub const ALL: [TopicInfo; 15] = [
-    JOINTS_TRUE.info(),
-    JOINTS_MEASURED.info(),
-    HAND_OWN_PX.info(),
-    HAND_FAKE_PX.info(),
-    SKIN_PROXIMITY.info(),
-    TOUCH_EVENTS.info(),
-    ESTIMATOR_BELIEF.info(),
-    ESTIMATOR_PRIOR.info(),
-    ESTIMATOR_ERRORS.info(),
-    ESTIMATOR_G_V.info(),
-    ESTIMATOR_G_T.info(),
-    ESTIMATOR_FREE_ENERGY.info(),
-    JOINTS_CHAIN.info(),
-    ROBOT_DESCRIPTION.info(),
-    TRIAL_DRIFT.info(),
-];
+topics! {
+    /// The JSON topics a closed-loop trial (the action on) writes besides [`ALL`].
+    ACTION;
+    /// The action's joint-velocity command, while it acts ([`ActionCommand`]).
+    ACTION_COMMAND: ActionCommand = "/action/command";
+    /// The torques the velocity controller requests, while the action acts ([`JointTorques`]).
+    ACTION_TORQUES: JointTorques = "/action/torques";
+    /// The true end-effector's path, its displacement and (clamped) force toward the fake arm
+    /// ([`EndEffectorPath`]).
+    ACTION_END_EFFECTOR: EndEffectorPath = "/action/end_effector";
+}
 
 /// The true and the estimated arm's frames and the camera's ([`FrameTransforms`],
 /// protobuf; [`super::views::frame_transforms`]).

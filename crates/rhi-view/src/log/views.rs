@@ -34,7 +34,7 @@ pub const ESTIMATE_PREFIX: &str = "estimate/";
 /// The URDF text, as a message with one string field `data` (schema `std_msgs/String`
 /// in JSON, the shape Foxglove's URDF layer reads from a topic). Topic
 /// `/robot_description`, written once at time 0.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct RobotDescription {
     /// The URDF XML.
     pub data: String,
@@ -42,17 +42,6 @@ pub struct RobotDescription {
 
 impl LogMessage for RobotDescription {
     const SCHEMA_NAME: &'static str = "std_msgs/String";
-    const SCHEMA: &'static str = r#"{
-  "$schema": "http://json-schema.org/draft-07/schema#",
-  "title": "std_msgs/String",
-  "description": "The robot's URDF (with a <visual> for every <collision>).",
-  "type": "object",
-  "properties": {
-    "data": {"type": "string", "description": "URDF XML"}
-  },
-  "required": ["data"],
-  "additionalProperties": false
-}"#;
 }
 
 /// Trial time in s as a Foxglove timestamp (0 for a negative or non-finite time).

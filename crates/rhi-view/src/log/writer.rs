@@ -338,7 +338,7 @@ impl TrialLog {
                     Some(Schema::new(
                         info.schema_name,
                         SCHEMA_ENCODING,
-                        info.schema.as_bytes(),
+                        (info.schema)().into_bytes(),
                     )),
                     MESSAGE_ENCODING.to_owned(),
                 )

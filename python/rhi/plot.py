@@ -9,8 +9,10 @@ A lab's own data, from the per-participant measures of ``rhi.stats`` (or a
 - ``questionnaire_items``: every statement's scores per condition;
 - ``drift_vs_illusion``: each participant's drift against their illusion index.
 
-The replication: ``drift_vs_distance`` (the comparison table of
-``rhi.report.comparison_table``) and ``time_course`` (one robot trial).
+Beside the robot: ``drift_vs_distance`` (a data set's drift beside the robot's, from the
+comparison table of ``rhi.report.comparison_table``). The robot's own figures (its drift
+beside Table I, a trial's time course, the camera's view) are drawn by Rust, as
+``rhi replicate`` draws them: ``rhi.Lab.replicate(out=..., figures=True)``.
 
 Plotting only: every number comes from Rust (the robot, Table I), ``rhi.stats`` or
 the comparison table. Each function draws a new figure and returns it; the caller saves
@@ -40,7 +42,6 @@ __all__ = [
     "drift_vs_illusion",
     "questionnaire_items",
     "relative_drift",
-    "time_course",
 ]
 
 #: The y label of a proprioceptive drift axis: its unit and sign convention.
@@ -137,72 +138,6 @@ def drift_vs_distance(
                frameon=False, title=caption, title_fontsize=8)
     if title == "auto":
         title = "Proprioceptive drift: humans and robot" if robot else "Proprioceptive drift"
-    if title:
-        fig.suptitle(title)
-    return fig
-
-
-def time_course(
-    trace: pd.DataFrame,
-    *,
-    settle_s: Optional[float] = None,
-    joints: Sequence[int] = (0, 1, 2),
-    title: Optional[str] = None,
-    figsize: Tuple[float, float] = (10, 10),
-):
-    """The time course of one trial (the steps of ``rhi.run_trial``), five panels
-    sharing the time axis: belief x̂ and true angle of each joint (each series its own
-    colour), the drift toward the fake arm (its axis scaled to the stimulation phase;
-    the settling phase shaded), the felt touch s_t, the visuo-tactile likelihood g_t on
-    its own axis, and the free energy. ``settle_s`` marks and labels the stimulation
-    onset. Legends stand right of the axes."""
-    import matplotlib.pyplot as plt
-
-    t = trace["time_s"].to_numpy()
-    fig, axes = plt.subplots(5, 1, figsize=figsize, sharex=True, constrained_layout=True)
-    ax_j, ax_d, ax_s, ax_g, ax_f = axes
-    colours = plt.get_cmap("tab10").colors
-    k = 0
-    for j in joints:
-        if f"belief_rad_{j}" not in trace.columns:
-            continue
-        ax_j.plot(t, trace[f"belief_rad_{j}"], color=colours[k % 10], label=f"belief x̂_{j}")
-        ax_j.plot(t, trace[f"x_true_rad_{j}"], ls="--", lw=0.9, color=colours[(k + 1) % 10],
-                  label=f"true x_{j}")
-        k += 2
-    ax_j.set_ylabel("joint angle (rad)")
-    drift = trace["drift_cm"].to_numpy(dtype=float)
-    ax_d.plot(t, drift, color="C3", label="drift")
-    ax_d.axhline(0.0, color="0.6", lw=0.8)
-    ax_d.set_ylabel("drift (cm)\n+ = toward the fake arm")
-    if settle_s is not None:
-        after = drift[(t >= settle_s) & np.isfinite(drift)]
-        if after.size:
-            lo, hi = float(min(after.min(), 0.0)), float(max(after.max(), 0.0))
-            pad = 0.08 * (hi - lo) if hi > lo else 0.1
-            ax_d.set_ylim(lo - pad, hi + pad)
-    ax_s.step(t, trace["touch"], where="post", color="0.3", label="s_t (felt touch)")
-    ax_s.set_ylabel("felt touch s_t")
-    ax_s.set_ylim(-0.1, 1.1)
-    g = trace["g_t"].to_numpy(dtype=float)
-    ax_g.plot(t, g, color="C2", label="g_t (visuo-tactile likelihood)")
-    top = float(np.nanmax(g)) if np.isfinite(g).any() else 1.0
-    ax_g.set_ylim(0.0, top * 1.15 if top > 0 else 1.0)
-    ax_g.set_ylabel("g_t")
-    ax_f.plot(t, trace["free_energy"], color="C4", label="free energy")
-    ax_f.set_ylabel("free energy")
-    ax_f.set_xlabel("time (s)")
-    for ax in axes:
-        ax.grid(alpha=0.3)
-        if settle_s is not None:
-            ax.axvspan(float(t[0]), settle_s, color="0.9", zorder=0,
-                       label="settling (proprioception only)" if ax is ax_d else None)
-            ax.axvline(settle_s, color="k", lw=0.8, ls=":",
-                       label="stimulation onset" if ax is ax_d else None)
-        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, frameon=False)
-    if settle_s is not None:
-        ax_j.annotate("stimulation onset", xy=(settle_s, 1.0), xycoords=("data", "axes fraction"),
-                      xytext=(3, -3), textcoords="offset points", va="top", fontsize=8)
     if title:
         fig.suptitle(title)
     return fig

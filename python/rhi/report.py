@@ -31,9 +31,11 @@ analysis, as tables and figures in one folder.
   beside it (Table I's t and p recomputed, with Bonferroni p; the data set's drift after
   exclusion with its corrected p; both synchrony levels where the data have them),
   absolute (cm) and relative (drift / distance); printed as a table.
-- Figures (PNG): ``drift_vs_distance.png`` (absolute and relative drift, humans and
-  robot) and ``time_course.png`` (one trial), with the trial's steps in
-  ``time_course.csv``.
+- Figures: the robot's, drawn by Rust exactly as ``rhi replicate`` draws them
+  (``drift`` beside Table I, ``time_course`` of one trial, ``camera_view``; .svg and .png),
+  with the trial's steps in ``time_course.csv``; and what only this report has, the data
+  set's own drift beside the robot's: ``drift_vs_distance.png`` (absolute and relative
+  drift).
 """
 
 from __future__ import annotations
@@ -337,12 +339,16 @@ def run_report(
     # The robot: computed and written by Rust, as `rhi replicate` does.
     lab = experiment.lab_for(config, preset=preset)
     cfg = lab.config
-    trial_cols, summary_cols, comparison_cols = lab.replicate(seeds=seeds, out=str(folder))
+    trial_cols, summary_cols, comparison_cols = lab.replicate(
+        seeds=seeds, out=str(folder), figures=True
+    )
     trials = trial_table(trial_cols)
     summary = table(summary_cols)
     robot = table(comparison_cols)
     for name in ("trials", "summary", "comparison"):
         files.extend([folder / f"{name}.csv", folder / f"{name}.json"])
+    for name in ("drift", "time_course", "camera_view"):
+        files.extend([folder / f"{name}.svg", folder / f"{name}.png"])
     side = cfg["grid"]["sides"][0]
     variant = cfg["estimator"]["visuo_tactile"]
     n_seeds = int(trials["seed"].nunique())
@@ -403,23 +409,17 @@ def run_report(
     files.append(folder / "config.json")
 
     human_label = "SYNTHETIC data set" if human.synthetic else "data set"
+    # The data set beside the robot; the robot beside Table I is Rust's `drift` figure.
+    own = comparison.drop(columns=[c for c in comparison.columns if c.startswith("human_table1")])
     fig = plot.drift_vs_distance(
-        comparison,
-        title="Proprioceptive drift: humans and robot",
+        own,
+        title="Proprioceptive drift: the data set and the robot",
         data_label=human_label,
         robot_seeds=n_seeds,
     )
     fig.savefig(folder / "drift_vs_distance.png", dpi=120)
     plt.close(fig)
     files.append(folder / "drift_vs_distance.png")
-    fig = plot.time_course(
-        trace,
-        settle_s=float(cfg["trial"]["settle_s"]),
-        title=f"One trial: {figure_distance_cm:g} cm, synchronous (drift {row['drift_cm']:.2f} cm)",
-    )
-    fig.savefig(folder / "time_course.png", dpi=120)
-    plt.close(fig)
-    files.append(folder / "time_course.png")
 
     if verbose:
         wanted = [

@@ -44,7 +44,11 @@ def test_report_writes_tables_and_figures(tiny):
         "time_course.csv",
         "config.json",
         "drift_vs_distance.png",
+        "drift.png",
+        "drift.svg",
         "time_course.png",
+        "time_course.svg",
+        "camera_view.png",
     ):
         assert name in names, name
         path = tiny.out / name
@@ -185,7 +189,8 @@ def test_command_line_errors(tmp_path, capsys):
 
 def test_report_writes_the_files_of_rhi_replicate_byte_for_byte(tiny, tmp_path):
     # The same configuration through the command line: Rust writes both, so the tables
-    # must be the same bytes (SPEC: Rust owns every table).
+    # and the robot's figures must be the same bytes (SPEC: Rust owns every table, and
+    # each figure has one implementation).
     study = tmp_path / "tiny.toml"
     study.write_text(
         "[trial]\nduration_s = 6.0\n[grid]\ndistances_cm = [15.0, 25.0, 40.0]\nseeds = 2\n",
@@ -193,11 +198,13 @@ def test_report_writes_the_files_of_rhi_replicate_byte_for_byte(tiny, tmp_path):
     )
     out = tmp_path / "cli"
     done = subprocess.run(
-        [str(rhi_binary()), "replicate", "--config", str(study), "--out", str(out), "--no-figures"],
+        [str(rhi_binary()), "replicate", "--config", str(study), "--out", str(out)],
         capture_output=True, text=True, timeout=600, check=False,
     )
     assert done.returncode == 0, done.stderr
-    for name in ("trials.csv", "trials.json", "summary.csv", "summary.json", "comparison.csv", "comparison.json"):
+    for name in ("trials.csv", "trials.json", "summary.csv", "summary.json", "comparison.csv", "comparison.json",
+                 "drift.svg", "drift.png", "time_course.svg", "time_course.png",
+                 "camera_view.svg", "camera_view.png"):
         assert (out / name).read_bytes() == (tiny.out / name).read_bytes(), name
 
 

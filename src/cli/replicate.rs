@@ -3,12 +3,9 @@
 use super::common::{
     CliError, ConfigArgs, readout_line, result_dir, run_journaled, spinner, trials_bar,
 };
-use rhi::experiment::tables::ComparisonRow;
-use rhi::experiment::{Condition, Lab, Replication, TrialOptions, near_distances, table1};
-use rhi::report::figures::{DriftPoint, camera_view_figure, drift_figure, time_course_figure};
-use rhi::report::{scene, tables};
-use rhi::sim::experimenter::Synchrony;
-use rhi_core::fe::Modality;
+use rhi::experiment::{Replication, near_distances, table1};
+use rhi::report::replication::replication_figures;
+use rhi::report::tables;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -33,9 +30,6 @@ pub struct Args {
     #[arg(long)]
     resume: bool,
 }
-
-/// The distance of the single trials drawn in the time-course and camera figures, cm.
-const FIGURE_DISTANCE_CM: f64 = 15.0;
 
 pub fn run(args: Args) -> Result<(), CliError> {
     let mut config = args.config.load()?;
@@ -89,7 +83,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
     let mut figures = Vec::new();
     if !args.no_figures {
         let staging = dir.staging()?;
-        write_figures(&lab, &staging, &comparison)?;
+        replication_figures(&lab, &staging, &comparison, super::common::cancel())?;
         figures = dir.commit_staged()?;
     }
     dir.finish()?;
@@ -132,97 +126,4 @@ pub fn run(args: Args) -> Result<(), CliError> {
         );
     }
     Ok(())
-}
-
-fn write_figures(
-    lab: &Lab,
-    out: &std::path::Path,
-    comparison: &[ComparisonRow],
-) -> Result<Vec<PathBuf>, CliError> {
-    let point = |d: f64, m: Option<f64>, s: Option<f64>| {
-        m.map(|m| DriftPoint {
-            distance_cm: d,
-            mean_cm: m,
-            sd_cm: s.unwrap_or(0.0),
-        })
-    };
-    let human: Vec<_> = comparison
-        .iter()
-        .filter_map(|r| point(r.distance_cm, r.human_mean_cm, r.human_sd_cm))
-        .collect();
-    let robot: Vec<_> = comparison
-        .iter()
-        .filter_map(|r| point(r.distance_cm, r.robot_mean_cm, r.robot_sd_cm))
-        .collect();
-    let human_visual: Vec<_> = comparison
-        .iter()
-        .filter_map(|r| point(r.distance_cm, r.human_visual_mean_cm, r.human_visual_sd_cm))
-        .collect();
-    let robot_visual: Vec<_> = comparison
-        .iter()
-        .filter_map(|r| point(r.distance_cm, r.robot_visual_mean_cm, r.robot_visual_sd_cm))
-        .collect();
-    let relative = |pts: &[DriftPoint]| -> Vec<DriftPoint> {
-        pts.iter()
-            .map(|p| DriftPoint {
-                distance_cm: p.distance_cm,
-                mean_cm: p.mean_cm / p.distance_cm,
-                sd_cm: p.sd_cm / p.distance_cm,
-            })
-            .collect()
-    };
-    let mut written = drift_figure(
-        &out.join("drift"),
-        &human,
-        &robot,
-        &relative(&human),
-        &relative(&robot),
-        (&human_visual, &robot_visual),
-    )?;
-
-    let grid = &lab.config().grid;
-    let condition = |modality| Condition {
-        distance_cm: FIGURE_DISTANCE_CM,
-        side: grid.sides[0],
-        modality,
-        synchrony: Synchrony::Synchronous,
-        variant: lab.config().estimator.visuo_tactile,
-        seed: grid.first_seed,
-        params: Default::default(),
-    };
-    let record = TrialOptions {
-        record: true,
-        mcap: None,
-        cancel: super::common::cancel().clone(),
-        live: None,
-        image_rate_hz: None,
-    };
-    let both = condition(Modality::Both);
-    let outcome = lab.run_trial(&both, &record)?;
-    let (t, panels) = scene::time_course_panels(&outcome);
-    written.extend(time_course_figure(
-        &out.join("time_course"),
-        &t,
-        // After the pre-stimulation localisations under the localisation read-out.
-        lab.config().trial.stimulation_start_s(),
-        &panels,
-    )?);
-
-    let mut camera_panels = Vec::new();
-    for (modality, title) in [
-        (Modality::Proprioception, "proprioception"),
-        (Modality::VisuoTactile, "visuo-tactile"),
-        (Modality::Both, "proprio. + visuo-tactile"),
-    ] {
-        let c = condition(modality);
-        let outcome = lab.run_trial(&c, &record)?;
-        camera_panels.push(scene::camera_panel(lab, &c, &outcome, title)?);
-    }
-    let camera = &lab.config().world.camera;
-    written.extend(camera_view_figure(
-        &out.join("camera_view"),
-        (camera.width_px, camera.height_px),
-        &camera_panels,
-    )?);
-    Ok(written)
 }

@@ -4,6 +4,7 @@
 
 pub mod action;
 pub mod figures;
+pub mod replication;
 pub mod scene;
 pub mod tables;
 pub mod video;

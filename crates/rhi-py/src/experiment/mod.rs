@@ -331,16 +331,26 @@ impl PyLab {
     /// needed), also writes them there as `rhi replicate` does (trials/summary/comparison
     /// .csv/.json, byte for byte the same files for the same configuration): locked while
     /// writing (a second writer gets `LogError`), each file renamed into place whole, and
-    /// `rhi-manifest.json` saying `complete: true` last. Ctrl-C raises `KeyboardInterrupt`
-    /// within a world tick and writes nothing.
-    #[pyo3(signature = (*, seeds = None, out = None))]
+    /// `rhi-manifest.json` saying `complete: true` last. With `figures` (and `out`) also
+    /// the command's figures, drawn by the same Rust code: `drift`, `time_course` and
+    /// `camera_view` (.svg and .png). Ctrl-C raises `KeyboardInterrupt` within a world
+    /// tick and writes nothing.
+    #[pyo3(signature = (*, seeds = None, out = None, figures = false))]
     #[allow(clippy::type_complexity)]
     fn replicate<'py>(
         &self,
         py: Python<'py>,
         #[pyo3(from_py_with = conv::optional_seeds)] seeds: Option<u64>,
         out: Option<PathBuf>,
+        figures: bool,
     ) -> RhiResult<(Bound<'py, PyDict>, Bound<'py, PyDict>, Bound<'py, PyDict>)> {
+        if figures && out.is_none() {
+            return Err(errors::error(
+                errors::Kind::Config,
+                "Lab.replicate(figures=True) needs out= (the folder the figures go to)",
+            )
+            .into());
+        }
         let lab = match seeds {
             Some(seeds) => {
                 let mut config = self.inner.config().clone();
@@ -356,6 +366,23 @@ impl PyLab {
                 let n = r.rows.len();
                 let mut dir = ResultDir::open(dir, "rhi.Lab.replicate", &hash, n, false)?;
                 r.write_into(&mut dir)?;
+                if figures {
+                    let staging = dir.staging()?;
+                    rhi::report::replication::replication_figures(
+                        &lab,
+                        &staging,
+                        &r.comparison,
+                        cancel,
+                    )
+                    .map_err(|e| match e {
+                        rhi::report::ReportError::Experiment(e) => e,
+                        other => rhi_experiment::ExperimentError::Io {
+                            path: staging.clone(),
+                            source: std::io::Error::other(other.to_string()),
+                        },
+                    })?;
+                    dir.commit_staged()?;
+                }
                 dir.finish()?;
             }
             Ok::<_, rhi_experiment::ExperimentError>(r)

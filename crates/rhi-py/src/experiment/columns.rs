@@ -10,19 +10,27 @@ use serde_json::Value;
 
 use crate::conv;
 
-/// Rows of a table as columns: a column of numbers (JSON null = NaN, as serde writes a
-/// NaN) becomes a float64 array (int64 when every value is an integer), any other
-/// column a list of its values.
+/// Rows of a table as columns: the union of the rows' keys in the order first met (a
+/// row lacking a key, e.g. a parameter it does not override, holds null there); a column
+/// of numbers (JSON null = NaN, as serde writes a NaN) becomes a float64 array (int64
+/// when every value is an integer), any other column a list of its values.
 pub(crate) fn columns<'py, T: Serialize>(
     py: Python<'py>,
     rows: &[T],
 ) -> PyResult<Bound<'py, PyDict>> {
     let values: Vec<Value> = rows.iter().map(conv::json_of).collect::<PyResult<_>>()?;
     let d = PyDict::new(py);
-    let Some(Value::Object(first)) = values.first() else {
-        return Ok(d);
-    };
-    for key in first.keys() {
+    let mut keys: Vec<&String> = Vec::new();
+    for v in &values {
+        if let Value::Object(row) = v {
+            for key in row.keys() {
+                if !keys.contains(&key) {
+                    keys.push(key);
+                }
+            }
+        }
+    }
+    for key in keys {
         let col: Vec<&Value> = values
             .iter()
             .map(|v| v.get(key).unwrap_or(&Value::Null))
@@ -46,7 +54,8 @@ pub(crate) fn columns<'py, T: Serialize>(
 }
 
 /// The trial table as columns, in the order of TrialRow's columns (what serde writes of
-/// it: [`columns`]).
+/// it: [`columns`]), a column for each parameter any row overrides (NaN where a row does
+/// not) after `seed`, in the order of `Param::ALL`.
 pub(crate) fn rows_dict<'py>(py: Python<'py>, rows: &[TrialRow]) -> PyResult<Bound<'py, PyDict>> {
     rows_dict_with(py, rows, &[])
 }
@@ -60,9 +69,6 @@ pub(crate) fn rows_dict_with<'py>(
     always: &[Param],
 ) -> PyResult<Bound<'py, PyDict>> {
     let d = columns(py, rows)?;
-    if always.is_empty() {
-        return Ok(d);
-    }
     let out = PyDict::new(py);
     let nan = conv::array1(py, &vec![f64::NAN; rows.len()]);
     for (key, value) in d.iter() {

@@ -1,7 +1,7 @@
 //! `rhi trial`: one trial, with its MCAP log.
 
 use super::common::{CliError, ConfigArgs, out_dir, readout_line, spinner};
-use rhi::experiment::{Condition, TrialOptions};
+use rhi::experiment::{Condition, Lab, TrialOptions};
 use rhi::sim::experimenter::Synchrony;
 use rhi::sim::fake_arm::Side;
 use rhi::view::log::LiveOptions;
@@ -121,7 +121,38 @@ pub enum VariantArg {
     GatedFusion,
 }
 
+/// `rhi trial`: three kinds of trial behind one command, each its own code path below: a
+/// reaching trial (`--reach`, `super::reach`), a closed-loop trial (`--action`,
+/// [`run_closed_loop`]) and the replayed trial ([`run_replayed`]).
 pub fn run(args: Args) -> Result<(), CliError> {
+    let config = config_of(&args)?;
+    out_dir(&args.out)?;
+    if args.reach {
+        return super::reach::run(
+            config,
+            &super::reach::Goal {
+                px: args.goal_px.as_deref(),
+                offset_cm: args.goal_offset_cm.as_deref(),
+                duration_s: args.reach_duration_s,
+            },
+            &args.out,
+            args.json,
+        );
+    }
+    let condition = condition_of(&args, &config)?;
+    let bar = spinner("learning g_v in the simulated world");
+    let lab = super::common::new_lab(config)?;
+    bar.set_message(format!("trial: {}", condition));
+    if lab.config().action.enabled {
+        run_closed_loop(&args, &lab, &condition, &bar)
+    } else {
+        run_replayed(&args, &lab, &condition, &bar)
+    }
+}
+
+/// The configuration with the trial's flags over it, and the flags' combinations checked
+/// before anything runs.
+fn config_of(args: &Args) -> Result<rhi::experiment::ExperimentConfig, CliError> {
     let mut config = args.config.load()?;
     if args.action {
         config.action.enabled = true;
@@ -152,19 +183,14 @@ pub fn run(args: Args) -> Result<(), CliError> {
         // Before the trial runs: a wrong extension fails at once.
         rhi::report::video::check_video_path(video)?;
     }
-    out_dir(&args.out)?;
-    if args.reach {
-        return super::reach::run(
-            config,
-            &super::reach::Goal {
-                px: args.goal_px.as_deref(),
-                offset_cm: args.goal_offset_cm.as_deref(),
-                duration_s: args.reach_duration_s,
-            },
-            &args.out,
-            args.json,
-        );
-    }
+    Ok(config)
+}
+
+/// The trial's condition, from the flags (the reading defaults to the configuration's).
+fn condition_of(
+    args: &Args,
+    config: &rhi::experiment::ExperimentConfig,
+) -> Result<Condition, CliError> {
     let condition = Condition {
         distance_cm: args.distance_cm,
         side: match args.side {
@@ -192,60 +218,75 @@ pub fn run(args: Args) -> Result<(), CliError> {
     condition
         .validate()
         .map_err(|e| CliError::config(format!("--distance-cm: {e}")))?;
-    let bar = spinner("learning g_v in the simulated world");
-    let lab = super::common::new_lab(config)?;
-    bar.set_message(format!("trial: {}", condition));
-    if lab.config().action.enabled {
-        let action = lab.config().action.clone();
-        let log = args.out.join("trial.mcap");
-        let options = TrialOptions {
-            mcap: Some(log.clone()),
-            image_rate_hz: Some(args.image_rate_hz),
-            cancel: super::common::cancel().clone(),
-            ..TrialOptions::default()
-        };
-        let outcome = match lab.run_closed_loop(&condition, &action, &options) {
-            Err(rhi::experiment::ExperimentError::Cancelled) => {
-                bar.finish_and_clear();
-                return Err(CliError {
-                    message: format!(
-                        "interrupted; the log {} is closed and holds the steps up to the interrupt",
-                        log.display()
-                    ),
-                    code: super::EXIT_INTERRUPTED,
-                });
-            }
-            other => other?,
-        };
-        let row = outcome.row;
-        bar.finish_and_clear();
-        if args.json {
-            println!("{}", serde_json::to_string_pretty(&row).unwrap_or_default());
-        } else {
-            println!(
-                "trial: {} (action on{})",
-                condition,
-                if row.clamped { ", clamped" } else { "" }
-            );
-            println!("{}", readout_line(lab.config()));
-            println!(
-                "drift toward the fake arm: {:.3} cm (relative {:.4}); belief error after settling {:.4} rad",
-                row.row.drift_cm, row.row.relative_drift, row.row.settle_error_rad
-            );
-            println!(
-                "true end-effector displacement toward the fake arm: {:.3} cm (peak {:.3} cm); largest |a| {:.5} rad/s",
-                row.true_displacement_cm, row.peak_true_displacement_cm, row.max_command_rad_s
-            );
-            if row.clamped {
-                println!(
-                    "clamped: mean end-effector force toward the fake arm {:.3} N",
-                    row.force_toward_fake_n
-                );
-            }
-            println!("log: {}", log.display());
+    Ok(condition)
+}
+
+/// The closed-loop trial (`--action`): a live world, its log with the action's topics.
+fn run_closed_loop(
+    args: &Args,
+    lab: &Lab,
+    condition: &Condition,
+    bar: &indicatif::ProgressBar,
+) -> Result<(), CliError> {
+    let action = lab.config().action.clone();
+    let log = args.out.join("trial.mcap");
+    let options = TrialOptions {
+        mcap: Some(log.clone()),
+        image_rate_hz: Some(args.image_rate_hz),
+        cancel: super::common::cancel().clone(),
+        ..TrialOptions::default()
+    };
+    let outcome = match lab.run_closed_loop(condition, &action, &options) {
+        Err(rhi::experiment::ExperimentError::Cancelled) => {
+            bar.finish_and_clear();
+            return Err(CliError {
+                message: format!(
+                    "interrupted; the log {} is closed and holds the steps up to the interrupt",
+                    log.display()
+                ),
+                code: super::EXIT_INTERRUPTED,
+            });
         }
-        return Ok(());
+        other => other?,
+    };
+    let row = outcome.row;
+    bar.finish_and_clear();
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&row).unwrap_or_default());
+    } else {
+        println!(
+            "trial: {} (action on{})",
+            condition,
+            if row.clamped { ", clamped" } else { "" }
+        );
+        println!("{}", readout_line(lab.config()));
+        println!(
+            "drift toward the fake arm: {:.3} cm (relative {:.4}); belief error after settling {:.4} rad",
+            row.row.drift_cm, row.row.relative_drift, row.row.settle_error_rad
+        );
+        println!(
+            "true end-effector displacement toward the fake arm: {:.3} cm (peak {:.3} cm); largest |a| {:.5} rad/s",
+            row.true_displacement_cm, row.peak_true_displacement_cm, row.max_command_rad_s
+        );
+        if row.clamped {
+            println!(
+                "clamped: mean end-effector force toward the fake arm {:.3} N",
+                row.force_toward_fake_n
+            );
+        }
+        println!("log: {}", log.display());
     }
+    Ok(())
+}
+
+/// The replayed trial: the stream of its seed and synchrony, its log (served live with
+/// `--live`) and, with `--video`, its video.
+fn run_replayed(
+    args: &Args,
+    lab: &Lab,
+    condition: &Condition,
+    bar: &indicatif::ProgressBar,
+) -> Result<(), CliError> {
     let options = TrialOptions {
         // The video draws every step.
         record: args.video.is_some(),
@@ -263,7 +304,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
             args.port, args.speed
         ));
     }
-    let outcome = match lab.run_trial(&condition, &options) {
+    let outcome = match lab.run_trial(condition, &options) {
         Err(rhi::experiment::ExperimentError::Cancelled) => {
             bar.finish_and_clear();
             let log = args.out.join("trial.mcap");
@@ -285,7 +326,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
     };
     bar.finish_and_clear();
     let video = match &args.video {
-        Some(path) => Some(write_video(&args, path, &lab, &condition, &outcome)?),
+        Some(path) => Some(write_video(args, path, lab, condition, &outcome)?),
         None => None,
     };
     if args.json {

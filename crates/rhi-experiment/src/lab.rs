@@ -569,33 +569,8 @@ impl Lab {
         action: &ActionTrialConfig,
         cancel: &Cancel,
     ) -> Result<ReachOutcome, ExperimentError> {
-        let bad =
-            |key: &str, value: String, reason: &str| ExperimentError::config(key, value, reason);
-        if !(options.duration_s.is_finite() && options.duration_s > 0.0) {
-            return Err(bad(
-                "reach.duration_s",
-                options.duration_s.to_string(),
-                "must be finite and positive",
-            ));
-        }
-        if !(options.tolerance_cm.is_finite() && options.tolerance_cm > 0.0) {
-            return Err(bad(
-                "reach.tolerance_cm",
-                options.tolerance_cm.to_string(),
-                "must be finite and positive",
-            ));
-        }
         let config = self.config();
-        let initial_error = options
-            .initial_error_rad
-            .unwrap_or(config.trial.initial_error_rad);
-        if !initial_error.is_finite() {
-            return Err(bad(
-                "reach.initial_error_rad",
-                initial_error.to_string(),
-                "must be finite",
-            ));
-        }
+        let initial_error = options.validate(config.trial.initial_error_rad)?;
         let mut est_config = config.estimator_with(
             rhi_core::fe::VisuoTactile::Likelihood,
             &crate::params::EstimatorParams::default(),
@@ -606,6 +581,7 @@ impl Lab {
 
         let mut w = self.stream_config(options.seed, Synchrony::Synchronous);
         w.experimenter.stroking = false;
+        w.fake_arm.present = false;
         let world = self.world(w)?;
         // The default goal's direction is the default fake arm's; the trial has none.
         let direction = FakeArmView::new(&world, &config.world.fake_arm)?
@@ -621,51 +597,11 @@ impl Lab {
         let x_true0 = world.home_x();
         let ee0 = point(&arm.end_effector_x(&x_true0)?);
 
-        let goal = options.goal.clone().or_else(|| {
-            action
-                .goal_px
-                .map(ReachGoal::Pixel)
-                .or_else(|| action.goal_joint_rad.clone().map(ReachGoal::Joints))
-        });
-        let goal = goal.unwrap_or_else(|| {
-            ReachGoal::WorldOffset(direction.map(|d| d * ReachOptions::DEFAULT_OFFSET_M))
-        });
-        let project = |p: [f64; 3]| camera.project(&nalgebra::Point3::new(p[0], p[1], p[2]));
-        let (target, goal_m, goal_px) = match &goal {
-            ReachGoal::Pixel(px) => (
-                GoalTarget::Image(camera.pixel_to_normalised(*px)),
-                [f64::NAN; 3],
-                *px,
-            ),
-            ReachGoal::Joints(x) => {
-                let p = point(&arm.end_effector_x(x).map_err(|_| {
-                    bad(
-                        "reach.goal",
-                        format!("{x:?}"),
-                        "needs one angle per estimated joint",
-                    )
-                })?);
-                (GoalTarget::Joints(x.clone()), p, project(p).pixel_uv)
-            }
-            ReachGoal::WorldOffset(offset) => {
-                let p = [ee0[0] + offset[0], ee0[1] + offset[1], ee0[2] + offset[2]];
-                let projection = project(p);
-                if !projection.visible.is_visible() {
-                    return Err(bad(
-                        "reach.goal",
-                        format!("{offset:?}"),
-                        "the goal's world point is not in the camera image",
-                    ));
-                }
-                (
-                    GoalTarget::Image(projection.normalised),
-                    p,
-                    projection.pixel_uv,
-                )
-            }
-        };
-        let attractor = Goal::new(target, action.goal_gain, &est_config)
-            .map_err(|e| bad("reach.goal", format!("{goal:?}"), &e.to_string()))?;
+        let (goal, target, goal_m, goal_px) =
+            reach_goal(options, action, &arm, &camera, ee0, direction)?;
+        let attractor = Goal::new(target, action.goal_gain, &est_config).map_err(|e| {
+            ExperimentError::config("reach.goal", format!("{goal:?}"), e.to_string())
+        })?;
 
         let act = Action::new(action.action_config(&arm), &est_config)?;
         let x0: Vec<f64> = x_true0.iter().map(|x| x + initial_error).collect();
@@ -705,7 +641,9 @@ impl Lab {
             &mut observers,
             cancel,
         )?;
-        let seen = project(distance.last_ee).pixel_uv;
+        let seen = camera
+            .project(&nalgebra::Point3::from(distance.last_ee))
+            .pixel_uv;
         Ok(ReachOutcome {
             goal_m,
             goal_px,
@@ -723,4 +661,66 @@ impl Lab {
 
 fn point(p: &nalgebra::Point3<f64>) -> [f64; 3] {
     [p.x, p.y, p.z]
+}
+
+/// Reaching's goal: `options.goal`, else `action`'s `goal_px` / `goal_joint_rad`, else
+/// [`ReachOptions::DEFAULT_OFFSET_M`] along `direction` from the initial end-effector
+/// `ee0`; with its attractor's target, its world point (NaN for a pixel goal) and its
+/// pixels.
+///
+/// # Errors
+/// [`ExperimentError::Config`] naming `reach.goal` for a joint goal of the wrong length or
+/// a world point outside the camera image.
+fn reach_goal(
+    options: &ReachOptions,
+    action: &ActionTrialConfig,
+    arm: &Arm,
+    camera: &rhi_sim::camera::Camera,
+    ee0: [f64; 3],
+    direction: [f64; 3],
+) -> Result<(ReachGoal, GoalTarget, [f64; 3], [f64; 2]), ExperimentError> {
+    let goal = options.goal.clone().or_else(|| {
+        action
+            .goal_px
+            .map(ReachGoal::Pixel)
+            .or_else(|| action.goal_joint_rad.clone().map(ReachGoal::Joints))
+    });
+    let goal = goal.unwrap_or_else(|| {
+        ReachGoal::WorldOffset(direction.map(|d| d * ReachOptions::DEFAULT_OFFSET_M))
+    });
+    let project = |p: [f64; 3]| camera.project(&nalgebra::Point3::new(p[0], p[1], p[2]));
+    let (target, goal_m, goal_px) = match &goal {
+        ReachGoal::Pixel(px) => (
+            GoalTarget::Image(camera.pixel_to_normalised(*px)),
+            [f64::NAN; 3],
+            *px,
+        ),
+        ReachGoal::Joints(x) => {
+            let p = point(&arm.end_effector_x(x).map_err(|_| {
+                ExperimentError::config(
+                    "reach.goal",
+                    format!("{x:?}"),
+                    "needs one angle per estimated joint",
+                )
+            })?);
+            (GoalTarget::Joints(x.clone()), p, project(p).pixel_uv)
+        }
+        ReachGoal::WorldOffset(offset) => {
+            let p = [ee0[0] + offset[0], ee0[1] + offset[1], ee0[2] + offset[2]];
+            let projection = project(p);
+            if !projection.visible.is_visible() {
+                return Err(ExperimentError::config(
+                    "reach.goal",
+                    format!("{offset:?}"),
+                    "the goal's world point is not in the camera image",
+                ));
+            }
+            (
+                GoalTarget::Image(projection.normalised),
+                p,
+                projection.pixel_uv,
+            )
+        }
+    };
+    Ok((goal, target, goal_m, goal_px))
 }

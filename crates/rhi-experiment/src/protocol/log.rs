@@ -158,18 +158,14 @@ pub(crate) fn finished<T>(
     }
 }
 
-impl Observer for Logger {
-    fn reads_every_step(&self) -> bool {
-        true
-    }
-
-    fn step(&mut self, s: &Step<'_>) -> Result<(), ExperimentError> {
+impl Logger {
+    /// The world's topics of a step: the joints, the hands, the skin, the touch events, the
+    /// drift and the frames (true and estimated arm).
+    fn write_world(&mut self, s: &Step<'_>, belief: &[f64]) -> Result<(), ExperimentError> {
         let log = &mut self.log;
         let time = s.tick.time_s;
         let truth = &s.tick.truth;
         let camera = s.world.camera();
-        let state = s.state;
-        self.end_effector_m = truth.end_effector_m;
         log.write(
             t::JOINTS_TRUE,
             time,
@@ -229,7 +225,6 @@ impl Observer for Logger {
                 },
             )?;
         }
-        let belief = state.belief().to_vec();
         log.write(
             t::JOINTS_CHAIN,
             time,
@@ -249,14 +244,15 @@ impl Observer for Logger {
         log.write_foxglove(
             t::TF,
             time,
-            &views::frame_transforms(
-                arm,
-                camera,
-                &truth.joints_rad,
-                &arm.q_from_x(&belief)?,
-                time,
-            )?,
+            &views::frame_transforms(arm, camera, &truth.joints_rad, &arm.q_from_x(belief)?, time)?,
         )?;
+        Ok(())
+    }
+
+    /// At the image rate: the scene and the head camera's rendered view.
+    fn write_picture(&mut self, s: &Step<'_>, belief: &[f64]) -> Result<(), ExperimentError> {
+        let time = s.tick.time_s;
+        let log = &mut self.log;
         if let Some(renderer) = self.renderer.as_mut()
             && time + 1e-9 >= self.next_image_s
         {
@@ -266,7 +262,7 @@ impl Observer for Logger {
                 s.world,
                 s.tick,
                 s.view,
-                Some(&belief),
+                Some(belief),
                 self.hide_real_arm,
                 &self.board,
             )?;
@@ -278,6 +274,16 @@ impl Observer for Logger {
             let frame = renderer.render(&scene);
             log.write_foxglove(t::CAMERA_IMAGE, time, &views::raw_image(frame, time))?;
         }
+        Ok(())
+    }
+
+    /// The estimator's topics of a step: belief, prior, error units, g_v, g_t, F.
+    fn write_estimator(&mut self, s: &Step<'_>, belief: Vec<f64>) -> Result<(), ExperimentError> {
+        let log = &mut self.log;
+        let time = s.tick.time_s;
+        let camera = s.world.camera();
+        let state = s.state;
+        let arm = s.world.arm();
         let ee = arm.end_effector_x(&belief).ok().map(|p| [p.x, p.y, p.z]);
         log.write(
             t::ESTIMATOR_BELIEF,
@@ -330,6 +336,21 @@ impl Observer for Logger {
             },
         )?;
         Ok(())
+    }
+}
+
+impl Observer for Logger {
+    fn reads_every_step(&self) -> bool {
+        true
+    }
+
+    fn step(&mut self, s: &Step<'_>) -> Result<(), ExperimentError> {
+        self.end_effector_m = s.tick.truth.end_effector_m;
+        let belief = s.state.belief().to_vec();
+        // The order of the messages is the log's layout: the world, the picture, the estimator.
+        self.write_world(s, &belief)?;
+        self.write_picture(s, &belief)?;
+        self.write_estimator(s, belief)
     }
 
     fn acted(&mut self, time_s: f64, acted: &Acted<'_>) -> Result<(), ExperimentError> {

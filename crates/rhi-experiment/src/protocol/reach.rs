@@ -57,6 +57,37 @@ impl Default for ReachOptions {
 impl ReachOptions {
     /// Length of the default goal offset, m: 10 cm.
     pub const DEFAULT_OFFSET_M: f64 = 0.10;
+
+    /// Checks the length, the tolerance and the initial error (`default_initial_error_rad`
+    /// when not given), and returns the initial error.
+    ///
+    /// # Errors
+    /// [`ExperimentError::Config`] naming `reach.duration_s`, `reach.tolerance_cm` or
+    /// `reach.initial_error_rad`.
+    pub fn validate(&self, default_initial_error_rad: f64) -> Result<f64, ExperimentError> {
+        let positive = |key: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(ExperimentError::config(
+                    key,
+                    v,
+                    "must be finite and positive",
+                ))
+            }
+        };
+        positive("reach.duration_s", self.duration_s)?;
+        positive("reach.tolerance_cm", self.tolerance_cm)?;
+        let initial_error = self.initial_error_rad.unwrap_or(default_initial_error_rad);
+        if !initial_error.is_finite() {
+            return Err(ExperimentError::config(
+                "reach.initial_error_rad",
+                initial_error,
+                "must be finite",
+            ));
+        }
+        Ok(initial_error)
+    }
 }
 
 /// What a reaching trial did.

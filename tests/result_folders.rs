@@ -304,3 +304,35 @@ fn a_new_run_removes_the_files_of_the_old_one() {
         );
     }
 }
+
+#[test]
+fn a_folder_whose_manifest_was_removed_never_resumes_another_study() {
+    // `rm D/*` removes the tables and the manifest but keeps the hidden journal. A sweep
+    // of another configuration without --resume printed "resuming: 6 of 6" and wrote the
+    // old configuration's drifts as its own.
+    let dir = folder("orphan-journal");
+    let old = study(&dir, 2, 1);
+    let out_dir = dir.join("out");
+    assert!(run(sweep(&old, &out_dir, false)).status.success());
+    assert!(journal_lines(&out_dir) > 0);
+    for entry in std::fs::read_dir(&out_dir).unwrap() {
+        let path = entry.unwrap().path();
+        if !path.file_name().unwrap().to_string_lossy().starts_with('.') {
+            std::fs::remove_file(path).unwrap();
+        }
+    }
+    let new = dir.join("new.toml");
+    std::fs::write(
+        &new,
+        std::fs::read_to_string(&old).unwrap() + "[estimator]\nb1 = 45.0\n",
+    )
+    .unwrap();
+    let out = run(sweep(&new, &out_dir, false));
+    let said = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{said}");
+    assert!(!said.contains("resuming"), "{said}");
+    // The truth: the new configuration run into a fresh folder.
+    let fresh = dir.join("fresh");
+    assert!(run(sweep(&new, &fresh, false)).status.success());
+    assert_same_tables(&fresh, &out_dir);
+}

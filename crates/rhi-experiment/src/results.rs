@@ -16,12 +16,23 @@
 //!   A new run into a folder with a manifest first removes the files that manifest lists
 //!   (they are rhi's own outputs), so a folder never holds the tables of one run beside
 //!   the figures of another; files rhi did not write are left alone.
+//!   The manifest names each file *before* it is written, so that across kills, resumes
+//!   and failed writes it always lists every file the folder holds from rhi (a listed
+//!   file that never appeared is harmless: removing it finds nothing).
 //! - **A journal of finished trials**, `DIR/.rhi-journal.jsonl` ([`Journal`]): one JSON
-//!   line per finished trial, written as it finishes. A run that is killed or interrupted
-//!   can be resumed ([`ResultDir::open`] with `resume`): the manifest must name the same
-//!   command and configuration hash, the journal's rows are kept, and only the missing
-//!   trials are run; the tables are then the same, byte for byte, as an uninterrupted
-//!   run's (every trial is deterministic given its condition).
+//!   line per finished trial, written as it finishes, each carrying the configuration
+//!   hash of its study. A run that is killed or interrupted can be resumed
+//!   ([`ResultDir::open`] with `resume`): the manifest must name the same command and
+//!   configuration hash, every journal line must carry that hash and be the trial of its
+//!   condition, and only the missing trials are run; the tables are then the same, byte
+//!   for byte, as an uninterrupted run's (every trial is deterministic given its
+//!   condition). A run without `resume` never reads a journal: it starts a new one. A
+//!   last line cut short (a kill or a full disk in the middle of an append) is cut off
+//!   before the resumed run appends. The journal, like every result file, is never
+//!   written through a symbolic link.
+//! - **No leftovers.** Temporaries of writers that died before their commit
+//!   (`.NAME.tmp-<pid>-<n>`, [`rhi_view::files::remove_stale_temporaries`]) are removed
+//!   when the next run opens the folder.
 
 use crate::ExperimentError;
 use crate::config::Condition;
@@ -30,7 +41,7 @@ use rhi_view::files::{PathLock, write_atomic};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use std::fs::{File, OpenOptions};
-use std::io::{self, BufRead, BufReader, Write};
+use std::io::{self, BufRead, BufReader, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::time::SystemTime;
@@ -163,8 +174,15 @@ impl ResultDir {
             for name in m.files.iter().filter(|n| is_plain_name(n)) {
                 remove_if_present(&dir.join(name))?;
             }
+        }
+        if !resume {
+            // A journal belongs to the run that wrote it: a new run never reuses one, with
+            // or without a manifest beside it.
             remove_if_present(&dir.join(JOURNAL_FILE))?;
         }
+        // Writers of this folder hold its lock, so a temporary here whose writer is gone
+        // was left by a killed run.
+        rhi_view::files::remove_stale_temporaries(dir)?;
         // Leftovers of an interrupted run's figures.
         let staging = dir.join(STAGING_DIR);
         if staging.exists() {
@@ -181,7 +199,18 @@ impl ResultDir {
             },
             finished: None,
             trials,
-            files: Vec::new(),
+            // A resumed run keeps listing what the earlier run left in the folder (its
+            // tables, figures, journal): they are rhi's, whether or not this run rewrites
+            // them, and a later run must find them listed to remove them.
+            files: match (&old, resume) {
+                (Some(m), true) => m
+                    .files
+                    .iter()
+                    .filter(|n| is_plain_name(n) && dir.join(n).symlink_metadata().is_ok())
+                    .cloned()
+                    .collect(),
+                _ => Vec::new(),
+            },
             complete: false,
         };
         let this = Self {
@@ -213,10 +242,21 @@ impl ResultDir {
         Ok(write_atomic(&path, (text + "\n").as_bytes())?)
     }
 
-    fn record(&mut self, name: &str) {
-        if !self.manifest.files.iter().any(|f| f == name) {
-            self.manifest.files.push(name.to_owned());
+    /// Lists `names` in the manifest and writes it, before the files are written: a run
+    /// killed (or failing) while writing them leaves a manifest that still names them.
+    fn record<S: AsRef<str>>(&mut self, names: &[S]) -> Result<(), ExperimentError> {
+        let mut added = false;
+        for name in names {
+            let name = name.as_ref();
+            if !self.manifest.files.iter().any(|f| f == name) {
+                self.manifest.files.push(name.to_owned());
+                added = true;
+            }
         }
+        if added {
+            self.write_manifest()?;
+        }
+        Ok(())
     }
 
     /// Writes `rows` as CSV to `DIR/name`, atomically, and lists it in the manifest.
@@ -229,8 +269,9 @@ impl ResultDir {
         rows: &[T],
     ) -> Result<PathBuf, ExperimentError> {
         let path = self.dir.join(name);
-        write_atomic(&path, &crate::output::csv_bytes(rows, &path)?)?;
-        self.record(name);
+        let bytes = crate::output::csv_bytes(rows, &path)?;
+        self.record(&[name])?;
+        write_atomic(&path, &bytes)?;
         Ok(path)
     }
 
@@ -244,8 +285,9 @@ impl ResultDir {
         rows: &[T],
     ) -> Result<PathBuf, ExperimentError> {
         let path = self.dir.join(name);
-        write_atomic(&path, &crate::output::json_bytes(rows, &path)?)?;
-        self.record(name);
+        let bytes = crate::output::json_bytes(rows, &path)?;
+        self.record(&[name])?;
+        write_atomic(&path, &bytes)?;
         Ok(path)
     }
 
@@ -259,6 +301,7 @@ impl ResultDir {
         stem: &str,
         rows: &[T],
     ) -> Result<(), ExperimentError> {
+        self.record(&[format!("{stem}.csv"), format!("{stem}.json")])?;
         self.write_csv(&format!("{stem}.csv"), rows)?;
         self.write_json(&format!("{stem}.json"), rows)?;
         Ok(())
@@ -291,6 +334,7 @@ impl ResultDir {
             }
         }
         names.sort();
+        self.record(&names)?;
         let mut out = Vec::new();
         for name in names {
             let from = staging.join(&name);
@@ -304,7 +348,6 @@ impl ResultDir {
                 temporary: from.clone(),
                 source,
             })?;
-            self.record(&name);
             out.push(to);
         }
         std::fs::remove_dir(&staging).map_err(io_at(&staging))?;
@@ -313,27 +356,34 @@ impl ResultDir {
 
     /// The run's journal of finished trials over `conditions` (the run's, in order): the
     /// rows a resumed run already has (by index), and the journal to append the others
-    /// to. A fresh run starts an empty journal.
+    /// to. A fresh run (the folder opened without `resume`) starts an empty journal; a
+    /// resumed one reads its lines, cuts off a last line left partial by a kill or a full
+    /// disk, and appends after the last whole line.
     ///
     /// # Errors
-    /// [`ExperimentError::Io`] naming the journal; [`ExperimentError::Config`] with key `resume` if a
-    /// journal row is not the trial of its condition (the journal belongs to another
-    /// study).
+    /// [`ExperimentError::Io`] naming the journal (also when it is a symbolic link);
+    /// [`ExperimentError::Config`] with key `resume` naming the journal's line if a line
+    /// is of another configuration or its row is not the trial of its condition (the
+    /// journal belongs to another study).
     pub fn journal(
         &mut self,
         conditions: &[Condition],
     ) -> Result<(Journal, Vec<Option<TrialRow>>), ExperimentError> {
         let path = self.dir.join(JOURNAL_FILE);
-        let rows = read_journal(&path, conditions)?;
-        let file = OpenOptions::new()
-            .create(true)
-            .append(true)
-            .open(&path)
-            .map_err(io_at(&path))?;
+        self.record(&[JOURNAL_FILE])?;
+        let mut file = open_no_follow(&path)?;
+        let (rows, whole) = read_journal(&mut file, &path, &self.manifest.config_hash, conditions)?;
+        // Cut a partial last line, so that the next line starts on a line of its own.
+        file.set_len(whole).map_err(io_at(&path))?;
+        file.seek(SeekFrom::Start(whole)).map_err(io_at(&path))?;
         Ok((
             Journal {
                 path,
-                file: Mutex::new(file),
+                config_hash: self.manifest.config_hash.clone(),
+                file: Mutex::new(JournalFile {
+                    file: Some(file),
+                    len: whole,
+                }),
             },
             rows,
         ))
@@ -346,9 +396,6 @@ impl ResultDir {
     /// # Errors
     /// [`ExperimentError::Io`] naming the manifest.
     pub fn finish(mut self) -> Result<Manifest, ExperimentError> {
-        if self.dir.join(JOURNAL_FILE).exists() {
-            self.record(JOURNAL_FILE);
-        }
         self.manifest.finished = Some(now());
         self.manifest.complete = true;
         self.write_manifest()?;
@@ -403,29 +450,70 @@ pub fn read_manifest(path: &Path) -> Result<Option<Manifest>, ExperimentError> {
         })
 }
 
+/// Opens (creating it if needed) the journal at `path` for reading and writing, without
+/// following a symbolic link there.
+fn open_no_follow(path: &Path) -> Result<File, ExperimentError> {
+    if path
+        .symlink_metadata()
+        .is_ok_and(|m| m.file_type().is_symlink())
+    {
+        return Err(ExperimentError::Io {
+            path: path.to_path_buf(),
+            source: io::Error::new(
+                io::ErrorKind::InvalidInput,
+                "is a symbolic link: rhi writes no result file through a link (remove it)",
+            ),
+        });
+    }
+    let mut options = OpenOptions::new();
+    options.read(true).write(true).create(true).truncate(false);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        // The check above, without its race: a link put there since fails to open.
+        options.custom_flags(libc::O_NOFOLLOW);
+    }
+    options.open(path).map_err(io_at(path))
+}
+
 /// One line of the journal.
 #[derive(Debug, Serialize, Deserialize)]
 struct JournalLine {
+    /// The configuration hash of the study the trial belongs to ([`config_hash`]).
+    config_hash: String,
     /// Index of the trial in the run's conditions.
     index: usize,
     row: TrialRow,
 }
 
-/// Where a run appends each finished trial (one JSON line, written whole in one write
-/// and flushed at once), so that a killed run keeps every trial that finished.
+/// The journal's file and the length of its whole lines.
+#[derive(Debug)]
+struct JournalFile {
+    /// `None` after a failed append: nothing is appended after a partial line.
+    file: Option<File>,
+    /// Bytes of whole lines.
+    len: u64,
+}
+
+/// Where a run appends each finished trial (one JSON line, written whole in one write),
+/// so that a killed run keeps every trial that finished.
 #[derive(Debug)]
 pub struct Journal {
     path: PathBuf,
-    file: Mutex<File>,
+    config_hash: String,
+    file: Mutex<JournalFile>,
 }
 
 impl Journal {
     /// Appends the finished trial `index` (callable from worker threads).
     ///
     /// # Errors
-    /// [`ExperimentError::Io`] naming the journal.
+    /// [`ExperimentError::Io`] naming the journal. After a failed append (a full disk) the
+    /// partial line is cut off where the file system allows it, and every later append
+    /// fails too: the journal holds only whole lines, and a resumed run cuts what is left.
     pub fn append(&self, index: usize, row: &TrialRow) -> Result<(), ExperimentError> {
         let line = JournalLine {
+            config_hash: self.config_hash.clone(),
             index,
             row: row.clone(),
         };
@@ -434,11 +522,31 @@ impl Journal {
             source: e.into(),
         })?;
         text.push('\n');
-        let mut file = self
+        let mut journal = self
             .file
             .lock()
             .unwrap_or_else(std::sync::PoisonError::into_inner);
-        file.write_all(text.as_bytes()).map_err(io_at(&self.path))
+        let len = journal.len;
+        let Some(file) = journal.file.as_mut() else {
+            return Err(ExperimentError::Io {
+                path: self.path.clone(),
+                source: io::Error::other("an earlier append failed; the journal is closed"),
+            });
+        };
+        match file.write_all(text.as_bytes()) {
+            Ok(()) => {
+                journal.len = len + text.len() as u64;
+                Ok(())
+            }
+            Err(source) => {
+                let _ = file.set_len(len);
+                journal.file = None;
+                Err(ExperimentError::Io {
+                    path: self.path.clone(),
+                    source,
+                })
+            }
+        }
     }
 
     /// The journal's path.
@@ -458,40 +566,46 @@ fn is_trial_of(row: &TrialRow, c: &Condition) -> bool {
         && row.params == c.params
 }
 
+/// The rows of the journal `file` (at `path`) over `conditions`, and the length in bytes
+/// of its whole lines (a last line without its newline is a cut append).
 fn read_journal(
+    file: &mut File,
     path: &Path,
+    hash: &str,
     conditions: &[Condition],
-) -> Result<Vec<Option<TrialRow>>, ExperimentError> {
+) -> Result<(Vec<Option<TrialRow>>, u64), ExperimentError> {
     let mut rows: Vec<Option<TrialRow>> = vec![None; conditions.len()];
-    let file = match File::open(path) {
-        Ok(f) => f,
-        Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(rows),
-        Err(source) => {
-            return Err(ExperimentError::Io {
-                path: path.to_path_buf(),
-                source,
-            });
-        }
-    };
     let mismatch = |line: usize, reason: String| ExperimentError::Config {
         key: "resume".to_owned(),
         value: format!("{} line {line}", path.display()),
         reason,
     };
-    let mut lines = BufReader::new(file).split(b'\n').peekable();
+    let mut reader = BufReader::new(file);
+    let mut bytes = Vec::new();
+    let mut whole = 0_u64;
     let mut number = 0;
-    while let Some(bytes) = lines.next() {
-        number += 1;
-        let bytes = bytes.map_err(io_at(path))?;
-        let last = lines.peek().is_none();
-        let parsed: Result<JournalLine, _> = serde_json::from_slice(&bytes);
-        let line = match parsed {
-            Ok(line) => line,
-            // A run killed while appending leaves a partial last line: that trial is
+    loop {
+        bytes.clear();
+        let n = reader.read_until(b'\n', &mut bytes).map_err(io_at(path))?;
+        if n == 0 || bytes.last() != Some(&b'\n') {
+            // The end, or a last line a kill or a full disk cut short: that trial is
             // simply run again.
-            Err(_) if last => break,
-            Err(e) => return Err(mismatch(number, format!("not a journal line: {e}"))),
-        };
+            break;
+        }
+        number += 1;
+        let line: JournalLine = serde_json::from_slice(&bytes)
+            .map_err(|e| mismatch(number, format!("not a journal line: {e}")))?;
+        if line.config_hash != hash {
+            return Err(mismatch(
+                number,
+                format!(
+                    "a trial of configuration {}, not of this run's {}: the journal belongs \
+                     to another study (run without --resume to start afresh)",
+                    short(&line.config_hash),
+                    short(hash)
+                ),
+            ));
+        }
         let Some(c) = conditions.get(line.index) else {
             return Err(mismatch(
                 number,
@@ -513,6 +627,7 @@ fn read_journal(
             ));
         }
         rows[line.index] = Some(line.row);
+        whole += n as u64;
     }
-    Ok(rows)
+    Ok((rows, whole))
 }

@@ -216,3 +216,208 @@ fn the_visual_drift_reads_back_from_json_off_and_on() {
     let back: TrialRow = serde_json::from_str(&serde_json::to_string(&r).unwrap()).unwrap();
     assert_eq!(back.visual_drift_cm, -0.125);
 }
+
+/// The journal's lines as text (each one whole, ending in a newline).
+fn journal_text(dir: &std::path::Path) -> String {
+    std::fs::read_to_string(dir.join(JOURNAL_FILE)).unwrap()
+}
+
+#[test]
+fn a_run_without_resume_never_reuses_a_journal_even_without_its_manifest() {
+    // `rm D/*` keeps the hidden journal and removes the manifest; a run of another
+    // configuration must start from nothing.
+    let dir = folder("orphan-journal");
+    let conditions: Vec<Condition> = (1..=2).map(condition).collect();
+    {
+        let mut out = ResultDir::open(&dir, "test", "old", 2, false).unwrap();
+        let (journal, _) = out.journal(&conditions).unwrap();
+        journal.append(0, &row(&conditions[0], 0.3)).unwrap();
+        journal.append(1, &row(&conditions[1], 0.4)).unwrap();
+    }
+    std::fs::remove_file(dir.join(MANIFEST_FILE)).unwrap();
+    let mut out = ResultDir::open(&dir, "test", "new", 2, false).unwrap();
+    let (_, rows) = out.journal(&conditions).unwrap();
+    assert_eq!(rows, [None, None]);
+    assert_eq!(journal_text(&dir), "");
+}
+
+#[test]
+fn resume_refuses_a_journal_line_of_another_configuration_naming_the_line() {
+    let dir = folder("other-hash");
+    let conditions: Vec<Condition> = (1..=2).map(condition).collect();
+    {
+        let mut out = ResultDir::open(&dir, "test", "old", 2, false).unwrap();
+        let (journal, _) = out.journal(&conditions).unwrap();
+        journal.append(1, &row(&conditions[1], 0.4)).unwrap();
+    }
+    // A manifest of another configuration put beside the journal (a copied folder, an
+    // edited manifest): the journal's own lines say whose they are.
+    let manifest = dir.join(MANIFEST_FILE);
+    let text = std::fs::read_to_string(&manifest)
+        .unwrap()
+        .replace("\"old\"", "\"new\"");
+    std::fs::write(&manifest, text).unwrap();
+    let mut out = ResultDir::open(&dir, "test", "new", 2, true).unwrap();
+    match out.journal(&conditions) {
+        Err(ExperimentError::Config { key, value, reason }) => {
+            assert_eq!(key, "resume");
+            assert!(
+                value.ends_with(&format!("{JOURNAL_FILE} line 1")),
+                "{value}"
+            );
+            assert!(
+                reason.contains("configuration old") && reason.contains("another study"),
+                "{reason}"
+            );
+        }
+        other => panic!("expected a resume error, got {other:?}"),
+    }
+}
+
+#[test]
+fn a_torn_last_line_is_cut_before_the_resumed_run_appends() {
+    let dir = folder("torn");
+    let conditions: Vec<Condition> = (1..=3).map(condition).collect();
+    {
+        let mut out = ResultDir::open(&dir, "test", "h", 3, false).unwrap();
+        let (journal, _) = out.journal(&conditions).unwrap();
+        journal.append(0, &row(&conditions[0], 0.1)).unwrap();
+    }
+    let whole = journal_text(&dir);
+    // A full disk (or a kill) in the middle of the second append.
+    let mut torn = whole.clone();
+    torn.push_str("{\"config_hash\":\"h\",\"index\":1,\"row\":{\"dist");
+    std::fs::write(dir.join(JOURNAL_FILE), &torn).unwrap();
+    {
+        let mut out = ResultDir::open(&dir, "test", "h", 3, true).unwrap();
+        let (journal, rows) = out.journal(&conditions).unwrap();
+        assert_eq!(rows[0], Some(row(&conditions[0], 0.1)));
+        assert_eq!(rows[1], None);
+        // The partial bytes are gone before anything is appended.
+        assert_eq!(journal_text(&dir), whole);
+        journal.append(1, &row(&conditions[1], 0.2)).unwrap();
+    }
+    // Every line is whole, and a second resume reads all of them (the old code wrote the
+    // new line after the partial one, and every later resume failed on it).
+    let text = journal_text(&dir);
+    assert!(text.ends_with('\n') && text.lines().count() == 2, "{text}");
+    for line in text.lines() {
+        serde_json::from_str::<serde_json::Value>(line).unwrap();
+    }
+    let mut out = ResultDir::open(&dir, "test", "h", 3, true).unwrap();
+    let (_, rows) = out.journal(&conditions).unwrap();
+    assert_eq!(
+        rows,
+        [
+            Some(row(&conditions[0], 0.1)),
+            Some(row(&conditions[1], 0.2)),
+            None
+        ]
+    );
+}
+
+#[cfg(unix)]
+#[test]
+fn the_journal_is_never_written_through_a_symbolic_link() {
+    let dir = folder("symlink");
+    let outside = folder("symlink-outside");
+    std::fs::create_dir_all(&outside).unwrap();
+    let victim = outside.join("victim.txt");
+    std::fs::write(&victim, "untouched\n").unwrap();
+    let conditions: Vec<Condition> = (1..=1).map(condition).collect();
+    ResultDir::open(&dir, "test", "h", 1, false)
+        .unwrap()
+        .finish()
+        .unwrap();
+    std::os::unix::fs::symlink(&victim, dir.join(JOURNAL_FILE)).unwrap();
+    // Resumed: the link is refused, naming the journal.
+    let mut out = ResultDir::open(&dir, "test", "h", 1, true).unwrap();
+    match out.journal(&conditions) {
+        Err(ExperimentError::Io { path, source }) => {
+            assert_eq!(path, dir.join(JOURNAL_FILE));
+            assert!(source.to_string().contains("symbolic link"), "{source}");
+        }
+        other => panic!("expected an Io error, got {other:?}"),
+    }
+    drop(out);
+    // A new run removes the link itself and writes its own journal in the folder.
+    let mut out = ResultDir::open(&dir, "test", "h", 1, false).unwrap();
+    let (journal, _) = out.journal(&conditions).unwrap();
+    journal.append(0, &row(&conditions[0], 0.5)).unwrap();
+    assert_eq!(std::fs::read_to_string(&victim).unwrap(), "untouched\n");
+    assert!(
+        !dir.join(JOURNAL_FILE)
+            .symlink_metadata()
+            .unwrap()
+            .file_type()
+            .is_symlink()
+    );
+}
+
+#[test]
+fn a_killed_resume_still_lists_every_file_so_the_next_run_removes_them() {
+    let dir = folder("killed-resume");
+    let conditions: Vec<Condition> = (1..=1).map(condition).collect();
+    let mut out = ResultDir::open(&dir, "test", "h", 1, false).unwrap();
+    let (journal, _) = out.journal(&conditions).unwrap();
+    journal.append(0, &row(&conditions[0], 0.5)).unwrap();
+    out.write_table("trials", &[row(&conditions[0], 0.5)])
+        .unwrap();
+    let staging = out.staging().unwrap();
+    std::fs::write(staging.join("drift.svg"), "<svg/>").unwrap();
+    out.commit_staged().unwrap();
+    out.finish().unwrap();
+    // A resume (with --no-figures) that is killed before it finishes: its manifest must
+    // still name the earlier run's tables, figure and journal.
+    let mut resumed = ResultDir::open(&dir, "test", "h", 1, true).unwrap();
+    let _ = resumed.journal(&conditions).unwrap();
+    drop(resumed);
+    let m = read_manifest(&dir.join(MANIFEST_FILE)).unwrap().unwrap();
+    assert!(!m.complete);
+    for name in ["trials.csv", "trials.json", "drift.svg", JOURNAL_FILE] {
+        assert!(dir.join(name).exists(), "{name}");
+        assert!(
+            m.files.iter().any(|f| f == name),
+            "{name} not in {:?}",
+            m.files
+        );
+    }
+    // A new run of another configuration removes all of them.
+    drop(ResultDir::open(&dir, "test", "other", 1, false).unwrap());
+    for name in ["trials.csv", "trials.json", "drift.svg", JOURNAL_FILE] {
+        assert!(!dir.join(name).exists(), "{name} left beside the new run");
+    }
+}
+
+#[test]
+fn a_file_is_listed_before_it_is_written() {
+    // A write that fails (here: a folder in the way of the table, as a full disk would
+    // fail it after the earlier tables) leaves a manifest naming every file of the run.
+    let dir = folder("listed-first");
+    let mut out = ResultDir::open(&dir, "test", "h", 0, false).unwrap();
+    out.write_json("first.json", &[1.0_f64]).unwrap();
+    std::fs::create_dir_all(dir.join("second.json")).unwrap();
+    assert!(out.write_json("second.json", &[2.0_f64]).is_err());
+    drop(out);
+    let m = read_manifest(&dir.join(MANIFEST_FILE)).unwrap().unwrap();
+    assert_eq!(m.files, ["first.json", "second.json"]);
+}
+
+#[test]
+fn temporaries_of_dead_writers_are_removed_by_the_next_run() {
+    let dir = folder("stale");
+    std::fs::create_dir_all(&dir).unwrap();
+    // Linux's pids are at most 2^22 (pid_max): 4 000 000 000 is never a running process.
+    let dead = dir.join(".trials.csv.tmp-4000000000-0");
+    let mine = dir.join(format!(".summary.csv.tmp-{}-7", std::process::id()));
+    let log = dir.join(".trial.mcap.tmp-4000000000-0");
+    let user = dir.join("notes.tmp-4000000000-0");
+    for p in [&dead, &mine, &log, &user] {
+        std::fs::write(p, "partial").unwrap();
+    }
+    drop(ResultDir::open(&dir, "test", "h", 0, false).unwrap());
+    assert_eq!(dead.exists(), !cfg!(target_os = "linux"));
+    // A running writer's temporary, a trial log's (still recoverable) and a file that is
+    // not a temporary stay.
+    assert!(mine.exists() && log.exists() && user.exists());
+}

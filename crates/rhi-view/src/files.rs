@@ -5,7 +5,8 @@
 //!   `.NAME.tmp-<pid>-<n>` (`<pid>` the writing process, `<n>` a counter of that process),
 //!   and renames it into place on [`AtomicFile::commit`] after an fsync. Dropped
 //!   uncommitted, it removes its temporary; a process killed outright leaves only the
-//!   temporary, never a half-written final file. [`temporaries`] lists such leftovers.
+//!   temporary, never a half-written final file. [`temporaries`] lists such leftovers;
+//!   [`remove_stale_temporaries`] removes those of dead writers.
 //! - [`PathLock`] holds an exclusive lock ([`File::try_lock`]) on `.NAME.lock` beside a
 //!   file, or `.rhi.lock` inside a folder. A second writer, another thread or another
 //!   process, gets [`ViewError::Locked`]. The lock is released on drop and by the operating
@@ -244,6 +245,71 @@ pub fn temporaries(path: impl AsRef<Path>) -> Result<Vec<PathBuf>, ViewError> {
     }
     found.sort_by(|a, b| b.cmp(a));
     Ok(found.into_iter().map(|(_, p)| p).collect())
+}
+
+/// Removes the temporaries (`.NAME.tmp-<pid>-<n>`, [`AtomicFile`]) in `folder` whose
+/// writer is no longer running, and returns them: what a writer killed before its commit
+/// left behind. A temporary of a running process (another writer of a file there, or
+/// this process) is left alone, and so is one of a trial log (`.mcap`), which
+/// `rhi.io.read_trial_log(recover=True)` can still read. Where a process's liveness cannot
+/// be told (not Linux), nothing is removed. Call it while holding the folder's
+/// [`PathLock`], so that no writer of the folder's own files is running.
+///
+/// # Errors
+/// [`ViewError::Io`] naming the folder when it cannot be listed, or the temporary when it
+/// cannot be removed (a missing folder has none).
+pub fn remove_stale_temporaries(folder: impl AsRef<Path>) -> Result<Vec<PathBuf>, ViewError> {
+    let folder = folder.as_ref();
+    let entries = match std::fs::read_dir(folder) {
+        Ok(entries) => entries,
+        Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(Vec::new()),
+        Err(source) => {
+            return Err(ViewError::Io {
+                path: folder.to_path_buf(),
+                source,
+            });
+        }
+    };
+    let mut removed = Vec::new();
+    for entry in entries {
+        let entry = entry.map_err(|source| ViewError::Io {
+            path: folder.to_path_buf(),
+            source,
+        })?;
+        let name = entry.file_name().to_string_lossy().into_owned();
+        let Some(pid) = temporary_writer(&name) else {
+            continue;
+        };
+        if pid == std::process::id() || !writer_is_gone(pid) {
+            continue;
+        }
+        let path = entry.path();
+        match std::fs::remove_file(&path) {
+            Ok(()) => removed.push(path),
+            Err(e) if e.kind() == io::ErrorKind::NotFound => {}
+            Err(source) => return Err(ViewError::Io { path, source }),
+        }
+    }
+    Ok(removed)
+}
+
+/// The writer's pid of a temporary's file name `.NAME.tmp-<pid>-<n>` (not of a log's).
+fn temporary_writer(name: &str) -> Option<u32> {
+    let rest = name.strip_prefix('.')?;
+    let (target, tail) = rest.rsplit_once(TEMPORARY_MARKER)?;
+    if target.is_empty() || target.ends_with(".mcap") {
+        return None;
+    }
+    let (pid, n) = tail.split_once('-')?;
+    n.parse::<u64>().ok()?;
+    pid.parse().ok()
+}
+
+/// Whether process `pid` is known to be gone.
+fn writer_is_gone(pid: u32) -> bool {
+    cfg!(target_os = "linux")
+        && Path::new("/proc/self").exists()
+        && !Path::new("/proc").join(pid.to_string()).exists()
 }
 
 /// An exclusive lock on a path (a file, or a folder), held until dropped.

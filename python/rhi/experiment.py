@@ -48,7 +48,13 @@ def _cached_lab(key: str, preset: str) -> Lab:
 def lab_for(config: Config = None, *, preset: str = "calibrated") -> Lab:
     """The ``rhi.Lab`` of ``config`` over ``preset``, built once per configuration
     (the last four are kept)."""
-    key = json.dumps(dict(config or {}), sort_keys=True, default=_jsonable)
+    try:
+        key = json.dumps(dict(config or {}), sort_keys=True, default=_jsonable)
+    except (ValueError, RecursionError):
+        # A dict that contains itself or is nested too deep: Rust's bounded conversion
+        # raises the ConfigError naming the path.
+        _rhi.experiment_config(config, preset=preset)
+        raise
     return _cached_lab(key, preset)
 
 

@@ -170,3 +170,30 @@ def test_a_bad_world_value_in_a_study_file_names_the_file_and_the_world_key(
     # Without a file, the key still has its `world.` prefix.
     with pytest.raises(rhi.ConfigError, match=r"world\.physics\.dt_s"):
         rhi.Lab({"world": {"physics": {"dt_s": -0.005}}})
+
+
+def test_a_recursive_or_too_deep_configuration_is_a_config_error_naming_the_path() -> None:
+    # Before: SIGSEGV (the conversion recursed until the stack overflowed).
+    out = _in_capped_child(
+        """
+        d = {}; d["grid"] = d
+        deep = node = {}
+        for _ in range(100_000):
+            node["trial"] = {}; node = node["trial"]
+        calls = (rhi.Lab, rhi.experiment_config, rhi.sweep, lambda c: rhi.sweep({}, config=c))
+        for call in calls:
+            for config in (d, deep):
+                try:
+                    call(config)
+                    print("accepted")
+                except rhi.ConfigError as e:
+                    # The path of a 64-deep key is long: its start and the reason.
+                    print(str(e)[:20], "...", str(e)[-90:])
+        """
+    )
+    lines = out.splitlines()
+    assert len(lines) == 8, out
+    assert sum("contains itself" in line for line in lines) == 4, out
+    assert sum("nested more than 64 levels" in line for line in lines) == 4, out
+    # The path names where: `grid` (the dict under its own key), `trial.trial…`.
+    assert all(line.startswith(("`grid", "`trial.trial")) for line in lines), out

@@ -327,10 +327,54 @@ pub fn array2<'py>(
     Ok(a.to_pyarray(py))
 }
 
+/// The deepest nesting of dicts and lists a configuration may have: 64 levels (rhi's own
+/// configurations have at most 5). Deeper input, and input that contains itself, is
+/// refused before the conversion's recursion could exhaust the stack.
+pub const MAX_CONFIG_DEPTH: usize = 64;
+
 /// A Python value as JSON, for serde. `path` names it in errors (e.g. `estimator.b1`).
 /// Accepts None, bool, int, float (finite), str, os.PathLike (as str), dict with str keys,
-/// list, tuple, numpy arrays and numpy scalars.
+/// list, tuple, numpy arrays and numpy scalars. A dict or list that contains itself, or
+/// nesting deeper than [`MAX_CONFIG_DEPTH`], raises `rhi.ConfigError` naming the path.
 pub fn to_json(obj: &Bound<'_, PyAny>, path: &str) -> PyResult<Value> {
+    to_json_within(obj, path, &mut Vec::new())
+}
+
+/// [`to_json`] with the containers being converted, outermost first (their addresses):
+/// the cycle check and the depth bound.
+fn to_json_within(obj: &Bound<'_, PyAny>, path: &str, open: &mut Vec<usize>) -> PyResult<Value> {
+    let shown = |path: &str| {
+        if path.is_empty() {
+            "the configuration".to_owned()
+        } else {
+            format!("`{path}`")
+        }
+    };
+    let container = |obj: &Bound<'_, PyAny>, open: &mut Vec<usize>| -> PyResult<()> {
+        let address = obj.as_ptr() as usize;
+        if open.contains(&address) {
+            return Err(errors::error(
+                Kind::Config,
+                format!(
+                    "{}: the value contains itself (a recursive dict or list cannot be a \
+                     configuration)",
+                    shown(path)
+                ),
+            ));
+        }
+        if open.len() >= MAX_CONFIG_DEPTH {
+            return Err(errors::error(
+                Kind::Config,
+                format!(
+                    "{}: nested more than {MAX_CONFIG_DEPTH} levels deep (rhi's \
+                     configurations have at most 5)",
+                    shown(path)
+                ),
+            ));
+        }
+        open.push(address);
+        Ok(())
+    };
     if obj.is_none() {
         return Ok(Value::Null);
     }
@@ -361,6 +405,7 @@ pub fn to_json(obj: &Bound<'_, PyAny>, path: &str) -> PyResult<Value> {
         return Ok(Value::String(s.to_cow()?.into_owned()));
     }
     if let Ok(d) = obj.cast::<PyDict>() {
+        container(obj, open)?;
         let mut map = Map::new();
         for (k, v) in d.iter() {
             let key: String = k.extract().map_err(|_| {
@@ -371,24 +416,32 @@ pub fn to_json(obj: &Bound<'_, PyAny>, path: &str) -> PyResult<Value> {
             } else {
                 format!("{path}.{key}")
             };
-            map.insert(key, to_json(&v, &sub)?);
+            map.insert(key, to_json_within(&v, &sub, open)?);
         }
+        open.pop();
         return Ok(Value::Object(map));
     }
     if obj.is_instance_of::<PyList>() || obj.is_instance_of::<PyTuple>() {
+        container(obj, open)?;
         let mut out = Vec::new();
         for (i, item) in obj.try_iter()?.enumerate() {
-            out.push(to_json(&item?, &format!("{path}[{i}]"))?);
+            out.push(to_json_within(&item?, &format!("{path}[{i}]"), open)?);
         }
+        open.pop();
         return Ok(Value::Array(out));
     }
-    // numpy arrays and scalars (np.int64 is not an int): their Python equivalent.
+    // numpy arrays and scalars (np.int64 is not an int): their Python equivalent. The
+    // list `tolist` makes is new each time, so an object array holding itself is caught
+    // by the depth bound, not the address check.
     if obj.hasattr("tolist")? && obj.hasattr("dtype")? {
-        return to_json(&obj.call_method0("tolist")?, path);
+        container(obj, open)?;
+        let value = to_json_within(&obj.call_method0("tolist")?, path, open);
+        open.pop();
+        return value;
     }
     // pathlib.Path and other os.PathLike.
     if obj.hasattr("__fspath__")? {
-        return to_json(&obj.call_method0("__fspath__")?, path);
+        return to_json_within(&obj.call_method0("__fspath__")?, path, open);
     }
     Err(errors::type_error(format!(
         "`{path}`: cannot use a value of type {} in a configuration",

@@ -197,3 +197,52 @@ def test_a_recursive_or_too_deep_configuration_is_a_config_error_naming_the_path
     assert sum("nested more than 64 levels" in line for line in lines) == 4, out
     # The path names where: `grid` (the dict under its own key), `trial.trial…`.
     assert all(line.startswith(("`grid", "`trial.trial")) for line in lines), out
+
+
+def test_huge_arguments_are_refused_before_any_copy_naming_the_argument_and_the_limit() -> None:
+    # Before: SIGABRT on the 24 GB copy of a broadcast view (the GP's point check came
+    # after it), on a 10⁸-row estimator run and on 10¹⁰ values; a 10⁹ s reaching trial
+    # asked for 3 TB; time_run(repeats=10**12), 1 000 001 conditions ran unbounded; a
+    # negative port was a bare OverflowError.
+    out = _in_capped_child(
+        """
+        lab = rhi.Lab({"trial": {"duration_s": 1.0, "settle_s": 0.5}})
+        gp = rhi.GaussianProcess(length_scales=1.0, signal_variance=1.0, noise_variance=0.01)
+        est = rhi.BodyEstimator("calibrated", model=lab.gp)
+        rows = np.broadcast_to(0.0, (10**9, 3))
+        cases = {
+            "fit": lambda: gp.fit(rows, np.broadcast_to(0.0, (10**9, 2))),
+            "predict": lambda: lab.gp.predict(rows),
+            "bimodality": lambda: rhi.bimodality_coefficient(np.broadcast_to(0.0, (10**10,))),
+            "intermediate": lambda: rhi.intermediate_fraction(np.broadcast_to(0.0, (10**10,))),
+            "run": lambda: est.run({"joints": np.broadcast_to(0.0, (10**8, 3))}),
+            "time_run": lambda: est.time_run({"joints": np.zeros((2, 3))}, np.zeros(3), repeats=10**12),
+            "time_trial": lambda: lab.time_trial(repeats=10**12),
+            "reaching": lambda: rhi.run_reaching(lab, duration_s=1e9, record=True),
+            "conditions": lambda: lab.run_conditions({"distance_cm": np.full(1_000_001, 15.0)}),
+            "port": lambda: lab.run_trial(port=-1),
+        }
+        for name, call in cases.items():
+            try:
+                call()
+                print(name, "accepted")
+            except (rhi.ResourceError, rhi.ConfigError) as e:
+                print(name, type(e).__name__, e)
+        """
+    )
+    said = dict(line.split(" ", 1) for line in out.splitlines())
+    expected = {
+        "fit": ("ResourceError", "1000000000 points", "23170"),
+        "predict": ("ResourceError", "`X`", "(1000000000, 3)", "MAX_ARGUMENT_BYTES"),
+        "bimodality": ("ResourceError", "`values`", "MAX_ARGUMENT_BYTES"),
+        "intermediate": ("ResourceError", "`values`", "MAX_ARGUMENT_BYTES"),
+        "run": ("ResourceError", "`sensations['joints']`", "100000000 rows", "MAX_RESULT_BYTES"),
+        "time_run": ("ConfigError", "`repeats` = 1000000000000", "1000000"),
+        "time_trial": ("ConfigError", "`repeats` = 1000000000000", "1000000"),
+        "reaching": ("ConfigError", "reach.duration_s", "MAX_TRIAL_TICKS"),
+        "conditions": ("ConfigError", "`conditions` = 1000001", "MAX_TRIALS"),
+        "port": ("ConfigError", "`port` = -1", "65535"),
+    }
+    assert set(said) == set(expected), out
+    for name, words in expected.items():
+        assert all(w in said[name] for w in words), (name, said[name])

@@ -188,7 +188,12 @@ fn run_evaluate(
     let bar = spinner("learning g_v in the simulated world");
     let lab = super::common::new_lab(config)?;
     bar.set_message("simulating the calibration's worlds");
-    let worlds = CalibrationWorlds::new(&lab, options.seeds, options.first_seed)?;
+    let worlds = CalibrationWorlds::new_with(
+        &lab,
+        options.seeds,
+        options.first_seed,
+        super::common::cancel(),
+    )?;
     bar.set_message("running the trials");
     let estimator = lab.config().estimator.clone();
     let points = evaluate(&lab, &worlds, &estimator, human)?;

@@ -14,7 +14,9 @@
 //! | [`MAX_TRIALS`] | 1 000 000 | the trials of one study (`[grid]`, `[compare]`, `rhi.sweep`) | `SimError::Config` naming the key (`rhi.ConfigError`, exit 2) |
 //! | [`MAX_RESULT_BYTES`] | 2 GiB | a result built in memory whose length is a request (`World.run(n)`, `CausalInference.simulate_trial(strokes=…)`) | `CoreError::TooLarge` |
 //! | [`MAX_PHYSICS_STEPS_PER_TICK`] | 1 000 000 | physics steps per sensor period (`world.sensor_rate_hz`, `world.physics.dt_s`) | `SimError::Config` (`sensor_rate_hz`) |
-//! | [`MAX_TRIAL_TICKS`] | 1 000 000 | sensor ticks of one trial (`trial.duration_s` × `world.sensor_rate_hz`) | `SimError::Config` (`trial.duration_s`) |
+//! | [`MAX_TRIAL_TICKS`] | 1 000 000 | sensor ticks of one trial (`trial.duration_s` × `world.sensor_rate_hz`; a reaching trial's `duration_s`) | `SimError::Config` (`trial.duration_s`) |
+//! | [`MAX_ARGUMENT_BYTES`] | 2 GiB | one array argument from Python, as the f64 values rhi copies it to (its logical size: a broadcast view counts every element it shows) | `rhi.ResourceError` naming the argument |
+//! | [`MAX_REPEATS`] | 1 000 000 | the repeats of a timing call (`BodyEstimator.time_run`, `Lab.time_trial`) | `rhi.ConfigError` naming `repeats` |
 //! | [`GP_BATCH_BLOCK_BYTES`] | 64 MiB | the scratch of a batched GP variance prediction (queries are processed in blocks) | — (not an error) |
 //!
 //! The stream cache of a lab has its own bound, `rhi_experiment::cache::DEFAULT_STREAM_CACHE_BYTES`
@@ -48,6 +50,14 @@ pub const MAX_PHYSICS_STEPS_PER_TICK: u64 = 1_000_000;
 /// and for `rhi compare` its longest trial): one million (the paper's trial has 240); a
 /// recorded trial keeps every tick in memory.
 pub const MAX_TRIAL_TICKS: u64 = 1_000_000;
+
+/// The largest array argument rhi copies from Python: 2 GiB of f64 (268 435 456 values),
+/// counted on the array's logical shape before anything is copied, so that a broadcast
+/// view of 10⁹ rows (a few bytes in numpy) is refused instead of becoming a 24 GB copy.
+pub const MAX_ARGUMENT_BYTES: u64 = 2 << 30;
+
+/// The most repeats of a timing call (`time_run`, `time_trial`): one million.
+pub const MAX_REPEATS: u64 = 1_000_000;
 
 /// The scratch of one block of a batched GP variance prediction: 64 MiB (N × block
 /// columns of f64).

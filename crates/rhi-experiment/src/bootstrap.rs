@@ -406,7 +406,7 @@ pub fn bootstrap(
         }
     }
     let c = &options.calibration;
-    let worlds = CalibrationWorlds::new(lab, c.seeds, c.first_seed)?;
+    let worlds = CalibrationWorlds::new_with(lab, c.seeds, c.first_seed, cancel)?;
     let predicted = predicted_points();
     let at_fit = evaluate(lab, &worlds, &best, &predicted)?;
     let start: Vec<f64> = free.iter().map(|p| p.get(&best).max(1e-12).ln()).collect();

@@ -104,11 +104,54 @@ impl CalibrationWorlds {
     /// # Errors
     /// Errors of the world.
     pub fn new(lab: &Lab, seeds: u64, first_seed: u64) -> Result<Self, ExperimentError> {
-        let streams = (0..seeds)
+        Self::new_with(lab, seeds, first_seed, &Cancel::never())
+    }
+
+    /// [`CalibrationWorlds::new`] that stops once `cancel` is set (polled every world
+    /// tick). The seeds are checked before anything is simulated: at most
+    /// [`rhi_core::limits::MAX_TRIALS`], and all their streams together (estimated from
+    /// the first) within [`rhi_core::limits::MAX_RESULT_BYTES`], since every one is held
+    /// for the whole fit.
+    ///
+    /// # Errors
+    /// [`ExperimentError::Config`] naming `seeds` above a limit;
+    /// [`ExperimentError::Cancelled`]; errors of the world.
+    pub fn new_with(
+        lab: &Lab,
+        seeds: u64,
+        first_seed: u64,
+        cancel: &Cancel,
+    ) -> Result<Self, ExperimentError> {
+        crate::config::check_trial_count("seeds", seeds, u128::from(seeds))?;
+        if seeds == 0 {
+            return Ok(Self {
+                streams: Vec::new(),
+            });
+        }
+        let first = lab.stream_with(first_seed, Synchrony::Synchronous, cancel)?;
+        let bytes = u128::from(seeds) * first.approx_bytes() as u128;
+        let limit = rhi_core::limits::MAX_RESULT_BYTES;
+        if bytes > u128::from(limit) {
+            return Err(ExperimentError::Config {
+                key: "seeds".to_owned(),
+                value: seeds.to_string(),
+                reason: format!(
+                    "the calibration holds one simulated world per seed, {} for {seeds} seeds, \
+                     more than rhi's limit of {} (rhi_core::limits::MAX_RESULT_BYTES: at most \
+                     {} seeds of this trial length)",
+                    rhi_core::limits::bytes_str(bytes),
+                    rhi_core::limits::bytes_str(u128::from(limit)),
+                    u128::from(limit) / (first.approx_bytes().max(1) as u128)
+                ),
+            });
+        }
+        let rest = (1..seeds)
             .into_par_iter()
-            .map(|k| lab.stream(first_seed.wrapping_add(k), Synchrony::Synchronous))
+            .map(|k| lab.stream_with(first_seed.wrapping_add(k), Synchrony::Synchronous, cancel))
             .collect::<Result<Vec<_>, _>>()?;
-        Ok(Self { streams })
+        Ok(Self {
+            streams: std::iter::once(first).chain(rest).collect(),
+        })
     }
 }
 
@@ -281,7 +324,7 @@ pub fn calibrate_with(
     }
     let evaluations = Cell::new(0);
     let mut base = lab.config().estimator.clone();
-    let worlds = CalibrationWorlds::new(lab, options.seeds, options.first_seed)?;
+    let worlds = CalibrationWorlds::new_with(lab, options.seeds, options.first_seed, cancel)?;
     let loss = Loss {
         lab,
         worlds: &worlds,

@@ -578,6 +578,22 @@ impl Lab {
                 "must be finite and positive",
             ));
         }
+        // A trial keeps every tick (its record, its log): refused before the world is
+        // built, as a study's trial.duration_s is.
+        let rate = self.config().world.sensor_rate_hz;
+        let ticks = (options.duration_s * rate).ceil();
+        let most = rhi_core::limits::MAX_TRIAL_TICKS;
+        if ticks > most as f64 {
+            return Err(bad(
+                "reach.duration_s",
+                options.duration_s.to_string(),
+                &format!(
+                    "a trial of {} s at world.sensor_rate_hz = {rate} would have {ticks} \
+                     ticks, more than rhi's limit of {most} (rhi_core::limits::MAX_TRIAL_TICKS)",
+                    options.duration_s
+                ),
+            ));
+        }
         if !(options.tolerance_cm.is_finite() && options.tolerance_cm > 0.0) {
             return Err(bad(
                 "reach.tolerance_cm",

@@ -226,7 +226,7 @@ pub fn profile(
         }
     }
     let c = &options.calibration;
-    let worlds = CalibrationWorlds::new(lab, c.seeds, c.first_seed)?;
+    let worlds = CalibrationWorlds::new_with(lab, c.seeds, c.first_seed, cancel)?;
     let predicted = predicted_points();
     let mut points = Vec::new();
     let mut evaluations = 0;

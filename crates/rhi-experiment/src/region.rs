@@ -404,7 +404,7 @@ pub fn region(
         }
     }
     let c = &options.calibration;
-    let worlds = CalibrationWorlds::new(lab, c.seeds, c.first_seed)?;
+    let worlds = CalibrationWorlds::new_with(lab, c.seeds, c.first_seed, cancel)?;
     // 1. Draws in the log box, each with its χ².
     let centre: Vec<f64> = free.iter().map(|p| p.get(&best).max(1e-12).ln()).collect();
     let half = options.span.ln();

@@ -131,3 +131,57 @@ fn a_negative_physics_step_is_blamed_on_dt_s_by_the_world_too() {
         other => panic!("expected TooLarge, got {:?}", other.map(|t| t.len())),
     }
 }
+
+/// A lab with a short trial (g_v learned once per test that needs one).
+fn short_lab() -> rhi_experiment::Lab {
+    let mut config = ExperimentConfig::default();
+    config.trial.duration_s = 1.0;
+    config.trial.settle_s = 0.5;
+    rhi_experiment::Lab::new(config).unwrap()
+}
+
+#[test]
+fn counts_and_durations_of_a_call_are_refused_before_anything_runs() {
+    let lab = short_lab();
+    // `rhi calibrate --seeds 1e12` (and --evaluate, --profile, --bootstrap): before, memory
+    // grew by 20 MB/s simulating a world per seed. Refused before the first world.
+    let start = std::time::Instant::now();
+    match rhi_experiment::calibrate::CalibrationWorlds::new(&lab, 1_000_000_000_000, 1) {
+        Err(ExperimentError::Config { key, value, reason }) => {
+            assert_eq!((key.as_str(), value.as_str()), ("seeds", "1000000000000"));
+            assert!(
+                reason.contains("1000000") && reason.contains("MAX_TRIALS"),
+                "{reason}"
+            );
+        }
+        other => panic!("expected a seeds error, got {other:?}"),
+    }
+    // Below the trial limit, the worlds held for the whole fit are bounded by memory:
+    // every stream is at least its 240 ticks of sensations.
+    match rhi_experiment::calibrate::CalibrationWorlds::new(&lab, 900_000, 1) {
+        Err(ExperimentError::Config { key, reason, .. }) => {
+            assert_eq!(key, "seeds");
+            assert!(reason.contains("MAX_RESULT_BYTES"), "{reason}");
+        }
+        other => panic!("expected a seeds error, got {other:?}"),
+    }
+    assert!(start.elapsed() < std::time::Duration::from_secs(10));
+    // A reaching trial of 10⁹ s (a 3 TB record): refused, naming the duration and the
+    // ticks against MAX_TRIAL_TICKS.
+    let options = rhi_experiment::protocol::ReachOptions {
+        duration_s: 1e9,
+        record: true,
+        ..Default::default()
+    };
+    let action = lab.config().action.clone();
+    match lab.run_reaching(&options, &action, &rhi_experiment::Cancel::never()) {
+        Err(ExperimentError::Config { key, reason, .. }) => {
+            assert_eq!(key, "reach.duration_s");
+            assert!(
+                reason.contains("20000000000 ticks") && reason.contains("1000000"),
+                "{reason}"
+            );
+        }
+        other => panic!("expected a duration error, got {other:?}"),
+    }
+}

@@ -268,7 +268,7 @@ impl PyCausalInference {
         readout: &str,
         real_hand_cm: f64,
         rubber_hand_cm: f64,
-        strokes: usize,
+        #[pyo3(from_py_with = conv::strokes)] strokes: usize,
         touch: Option<&Bound<'py, PyAny>>,
         #[pyo3(from_py_with = conv::seed)] seed: u64,
     ) -> PyResult<Bound<'py, PyDict>> {

@@ -97,16 +97,12 @@ fn shape_error(name: &str, expected: String, got: &[usize]) -> PyErr {
 }
 
 /// Any array-like as float64, row-major (see the module documentation for the rules).
+/// Its logical size is checked against [`rhi_core::limits::MAX_ARGUMENT_BYTES`] before
+/// anything is copied or converted.
 pub fn float_array(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Float> {
-    let array = if obj.cast::<PyUntypedArray>().is_ok() {
-        obj.clone()
-    } else {
-        let np = numpy::get_array_module(obj.py())?;
-        np.call_method1("asarray", (obj,)).map_err(|e| {
-            errors::type_error(format!("`{name}`: expected an array of real numbers ({e})"))
-        })?
-    };
+    let array = as_array(obj, name)?;
     let untyped = array.cast::<PyUntypedArray>()?;
+    check_argument_size(name, untyped.shape())?;
     let dtype = untyped.dtype();
     if !matches!(dtype.kind(), b'f' | b'i' | b'u' | b'b') {
         return Err(errors::type_error(format!(
@@ -134,6 +130,72 @@ pub fn float_array(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Float> {
         None => a.iter().copied().collect(),
     };
     Ok(Float { shape, data })
+}
+
+/// `obj` as a numpy array (itself if it is one, else `numpy.asarray(obj)`).
+fn as_array<'py>(obj: &Bound<'py, PyAny>, name: &str) -> PyResult<Bound<'py, PyAny>> {
+    if obj.cast::<PyUntypedArray>().is_ok() {
+        return Ok(obj.clone());
+    }
+    let np = numpy::get_array_module(obj.py())?;
+    np.call_method1("asarray", (obj,)).map_err(|e| {
+        if e.is_instance_of::<pyo3::exceptions::PyMemoryError>(obj.py()) {
+            return e;
+        }
+        errors::type_error(format!("`{name}`: expected an array of real numbers ({e})"))
+    })
+}
+
+/// The shape of the array-like `obj` without copying its values (a non-array is made an
+/// array first, as [`float_array`] would).
+pub fn shape_of(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<usize>> {
+    let array = as_array(obj, name)?;
+    Ok(array.cast::<PyUntypedArray>()?.shape().to_vec())
+}
+
+/// `rhi.ResourceError` when an array of `shape` copied as f64 would exceed
+/// [`rhi_core::limits::MAX_ARGUMENT_BYTES`], naming the argument, its shape, the bytes
+/// and the limit.
+pub fn check_argument_size(name: &str, shape: &[usize]) -> PyResult<()> {
+    let limit = rhi_core::limits::MAX_ARGUMENT_BYTES;
+    let elements = shape
+        .iter()
+        .try_fold(1_u128, |n, &d| n.checked_mul(d as u128))
+        .unwrap_or(u128::MAX);
+    let bytes = elements.saturating_mul(8);
+    if bytes <= u128::from(limit) {
+        return Ok(());
+    }
+    Err(errors::error(
+        Kind::Resource,
+        format!(
+            "`{name}`: an array of shape {} ({elements} values, {} as float64) is more than \
+             rhi's limit of {} per array argument (rhi_core::limits::MAX_ARGUMENT_BYTES)",
+            shape_str(shape),
+            rhi_core::limits::bytes_str(bytes),
+            rhi_core::limits::bytes_str(u128::from(limit))
+        ),
+    ))
+}
+
+/// `rhi.ResourceError` when `rows` rows (of an argument `name`) would make a result above
+/// [`rhi_core::limits::MAX_RESULT_BYTES`] at `row_bytes` bytes each.
+pub fn check_rows(name: &str, rows: usize, row_bytes: u64) -> PyResult<()> {
+    let bytes = (rows as u128).saturating_mul(u128::from(row_bytes.max(1)));
+    let limit = rhi_core::limits::MAX_RESULT_BYTES;
+    if bytes <= u128::from(limit) {
+        return Ok(());
+    }
+    Err(errors::error(
+        Kind::Resource,
+        format!(
+            "`{name}`: {rows} rows would make a result of {} ({row_bytes} B per row), more \
+             than rhi's limit of {} (rhi_core::limits::MAX_RESULT_BYTES: at most {} rows)",
+            rhi_core::limits::bytes_str(bytes),
+            rhi_core::limits::bytes_str(u128::from(limit)),
+            limit / row_bytes.max(1)
+        ),
+    ))
 }
 
 /// NotFiniteError for the first non-finite value, with its multi-index.
@@ -271,6 +333,51 @@ pub fn unsigned(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<u64> {
         }
         Err(e) => Err(e),
     }
+}
+
+/// A non-negative integer named `name` of at most `max` (a count: ticks, repeats,
+/// strokes). Where pyo3's own conversion raises a bare `OverflowError` for −1 or 2**64,
+/// this raises `rhi.ConfigError` naming the argument, its value and the range; a value that
+/// is not an integer still raises `TypeError` naming the argument.
+pub fn bounded(obj: &Bound<'_, PyAny>, name: &str, max: u64) -> PyResult<u64> {
+    let shown = || {
+        obj.repr()
+            .map_or_else(|_| "?".to_owned(), |r| r.to_string())
+    };
+    if !obj.is_instance_of::<PyInt>() && !obj.hasattr("__index__")? {
+        return Err(errors::type_error(format!(
+            "`{name}` = {}: expected an integer, got {}",
+            shown(),
+            obj.get_type().name()?
+        )));
+    }
+    match obj.extract::<u64>() {
+        Ok(v) if v <= max => Ok(v),
+        Ok(_) | Err(_) => Err(errors::error(
+            Kind::Config,
+            format!("`{name}` = {}: must be an integer in [0, {max}]", shown()),
+        )),
+    }
+}
+
+/// `n` of `World.run(n)`: a count of ticks (its memory is checked by the world).
+pub fn count_n(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
+    bounded(obj, "n", usize::MAX as u64).map(|v| v as usize)
+}
+
+/// `repeats` of the timing calls: at most [`rhi_core::limits::MAX_REPEATS`].
+pub fn repeats(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
+    bounded(obj, "repeats", rhi_core::limits::MAX_REPEATS).map(|v| v as usize)
+}
+
+/// `strokes` of a simulated causal-inference trial (its memory is checked there).
+pub fn strokes(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
+    bounded(obj, "strokes", usize::MAX as u64).map(|v| v as usize)
+}
+
+/// A TCP port (`port`): an integer in [0, 65535] (0: the system picks one).
+pub fn port(obj: &Bound<'_, PyAny>) -> PyResult<u16> {
+    bounded(obj, "port", u64::from(u16::MAX)).map(|v| v as u16)
 }
 
 /// A seed argument (`#[pyo3(from_py_with = conv::seed)] seed: u64`): [`unsigned`] named

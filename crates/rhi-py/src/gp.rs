@@ -116,7 +116,11 @@ impl PyGaussianProcess {
 }
 
 /// Training data: X (N, D) and Y (N, O) or (N,), finite, with matching rows.
-fn training(x: &Bound<'_, PyAny>, y: &Bound<'_, PyAny>) -> PyResult<(Matrix, Matrix)> {
+fn training(x: &Bound<'_, PyAny>, y: &Bound<'_, PyAny>) -> RhiResult<(Matrix, Matrix)> {
+    // The training set's size is checked on its shape, before anything is copied.
+    if let Some(&n) = conv::shape_of(x, "X")?.first() {
+        rhi_core::limits::check_gp_training_points(n)?;
+    }
     let x = conv::matrix(x, "X", None, None)?;
     let yf = conv::float_array(y, "Y")?;
     let y = if yf.shape.len() == 1 {

@@ -133,6 +133,7 @@ impl PyLab {
             lists.insert(key, v);
         }
         let n = n.unwrap_or(0);
+        rhi_experiment::config::check_trial_count("conditions", n as u64, n as u128)?;
         let Some(distance) = lists.remove("distance_cm") else {
             return Err(
                 errors::type_error("conditions need a `distance_cm` column".to_owned()).into(),
@@ -246,7 +247,7 @@ impl PyLab {
         record: bool,
         mcap: Option<PathBuf>,
         live: bool,
-        port: u16,
+        #[pyo3(from_py_with = conv::port)] port: u16,
         speed: f64,
         image_rate_hz: Option<f64>,
     ) -> PyResult<(Bound<'py, PyDict>, Option<Bound<'py, PyDict>>)> {

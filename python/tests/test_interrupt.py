@@ -160,3 +160,63 @@ def test_an_uncaught_ctrl_c_ends_the_script_like_python_does(tmp_path: Path) -> 
     # Python exits with 1 after an uncaught KeyboardInterrupt traceback (or -SIGINT / 130
     # where it re-raises the signal); never 0, never a crash signal.
     assert child.returncode in (1, 130, -signal.SIGINT), (child.returncode, err)
+
+
+#: Every long call that takes a KeyboardInterrupt: the setup (run before "started") and the
+#: call. Before, each of these ran to its end (15-20 s and more) before Python saw the
+#: signal; a `Lab` with many `learn.samples` and `fit_hyperparameters` spend seconds in one
+#: factorisation, which cannot poll, so they raise at once and let it end in the background.
+LONG_CALLS = {
+    "World.run": ("w = rhi.World()", "w.run(10**6)"),
+    "BodyEstimator.run": (
+        "import numpy as np\n"
+        "gp = rhi.Lab({'trial': {'duration_s': 1.0, 'settle_s': 0.5}}).gp\n"
+        "est = rhi.BodyEstimator('calibrated', model=gp)\n"
+        "joints = np.zeros((400_000, 3))",
+        "est.run({'joints': joints})",
+    ),
+    "BodyEstimator.time_run": (
+        "import numpy as np\n"
+        "gp = rhi.Lab({'trial': {'duration_s': 1.0, 'settle_s': 0.5}}).gp\n"
+        "est = rhi.BodyEstimator('calibrated', model=gp)",
+        "est.time_run({'joints': np.zeros((240, 3))}, np.zeros(3), repeats=10**6)",
+    ),
+    "GaussianProcess.fit_hyperparameters": (
+        "import numpy as np\n"
+        "rng = np.random.default_rng(0); X = rng.normal(size=(2500, 3)); Y = rng.normal(size=(2500, 2))\n"
+        "gp = rhi.GaussianProcess(length_scales=1.0, signal_variance=1.0, noise_variance=0.1)",
+        "gp.fit_hyperparameters(X, Y)",
+    ),
+    "Lab.time_trial": (
+        "lab = rhi.Lab({'trial': {'duration_s': 1.0, 'settle_s': 0.5}})",
+        "lab.time_trial(15.0, repeats=10**6)",
+    ),
+    "Lab() learning g_v": ("pass", "rhi.Lab({'learn': {'samples': 6000}})"),
+}
+
+
+@pytest.mark.parametrize("name", sorted(LONG_CALLS))
+def test_ctrl_c_stops_every_long_call_within_a_fraction_of_a_second(name: str) -> None:
+    setup, call = LONG_CALLS[name]
+    lines, err, code = interrupt_child(
+        f"""
+{setup}
+print("started", flush=True)
+try:
+    {call}
+    report("finished")
+except KeyboardInterrupt:
+    report("interrupted")
+except BaseException as e:
+    report("other"); print(type(e).__name__, e, flush=True)
+""",
+        after_s=0.5,
+    )
+    what, seconds = caught(lines, err)
+    assert what == "interrupted", (name, lines, err)
+    # The calls poll every tick, every 256 estimator steps or every loss evaluation, or
+    # (the factorisations) do not wait at all: measured 1-60 ms on a loaded 2-core
+    # machine; the bound leaves room for the load.
+    assert seconds < 0.5, f"{name}: KeyboardInterrupt {seconds} s after SIGINT"
+    assert "PanicException" not in err
+    assert code == 0, err

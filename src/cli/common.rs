@@ -144,8 +144,30 @@ impl ConfigArgs {
 
 /// Builds the lab of `config` (the world and g_v) and prints what building the world warned
 /// about (the URDF loader's substitutions) on stderr.
+///
+/// Learning g_v polls the stop flag between factorisations, which take seconds each for
+/// thousands of `learn.samples`; the learning runs on its own thread, so that the first
+/// Ctrl-C ends the command at once (an interrupted learning keeps nothing).
 pub fn new_lab(config: ExperimentConfig) -> Result<rhi::experiment::Lab, CliError> {
-    let lab = rhi::experiment::Lab::new(config)?;
+    let (sender, receiver) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = sender.send(rhi::experiment::Lab::new_with(config, cancel()));
+    });
+    let lab = loop {
+        match receiver.recv_timeout(Duration::from_millis(20)) {
+            Ok(lab) => break lab?,
+            Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {
+                if cancel().is_cancelled() {
+                    return Err(ExperimentError::Cancelled.into());
+                }
+            }
+            Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
+                return Err(CliError::run(
+                    "learning g_v ended without a result (an internal error); please report it",
+                ));
+            }
+        }
+    };
     for warning in lab.warnings() {
         eprintln!("rhi: warning: {warning}");
     }

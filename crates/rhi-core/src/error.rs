@@ -104,4 +104,8 @@ pub enum CoreError {
         /// How they contradict one another.
         reason: &'static str,
     },
+    /// The work was stopped by its caller (a stop flag polled between steps: Ctrl-C, a
+    /// `KeyboardInterrupt`) before it finished.
+    #[error("cancelled (interrupted before it finished)")]
+    Cancelled,
 }

@@ -85,7 +85,7 @@ impl From<SimError> for ExperimentError {
         match e {
             SimError::Config { key, value, reason } => Self::Config { key, value, reason },
             SimError::Io { path, source } => Self::Io { path, source },
-            SimError::Cancelled => Self::Cancelled,
+            SimError::Cancelled | SimError::Core(CoreError::Cancelled) => Self::Cancelled,
             SimError::Core(e) => Self::Core(e),
             e => Self::Sim(e),
         }
@@ -105,6 +105,9 @@ impl From<ViewError> for ExperimentError {
 
 impl From<CoreError> for ExperimentError {
     fn from(e: CoreError) -> Self {
-        Self::Core(e)
+        match e {
+            CoreError::Cancelled => Self::Cancelled,
+            e => Self::Core(e),
+        }
     }
 }

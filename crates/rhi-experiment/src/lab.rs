@@ -48,10 +48,19 @@ impl Lab {
     /// # Errors
     /// Any configuration error, naming its key; errors of the world or of the GP fit.
     pub fn new(config: ExperimentConfig) -> Result<Self, ExperimentError> {
+        Self::new_with(config, &Cancel::never())
+    }
+
+    /// [`Lab::new`] that stops once `cancel` is set (while learning g_v: before every
+    /// evaluation of the GP's marginal likelihood).
+    ///
+    /// # Errors
+    /// [`ExperimentError::Cancelled`]; otherwise as [`Lab::new`].
+    pub fn new_with(config: ExperimentConfig, cancel: &Cancel) -> Result<Self, ExperimentError> {
         config.validate()?;
         let arm = World::load_arm(&config.world)?;
         let world = World::with_arm(config.world.clone(), arm.clone())?;
-        let gv = rhi_sim::learn::learn_gv(world.arm(), world.camera(), &config.learn)?;
+        let gv = rhi_sim::learn::learn_gv_with(world.arm(), world.camera(), &config.learn, cancel)?;
         let warnings = world
             .arm()
             .load_warnings()
@@ -129,6 +138,18 @@ impl Lab {
         config: ExperimentConfig,
         data: rhi_sim::learn::TrainingSet,
     ) -> Result<Self, ExperimentError> {
+        Self::with_training_set_with(config, data, &Cancel::never())
+    }
+
+    /// [`Lab::with_training_set`] that stops once `cancel` is set (as [`Lab::new_with`]).
+    ///
+    /// # Errors
+    /// [`ExperimentError::Cancelled`]; otherwise as [`Lab::with_training_set`].
+    pub fn with_training_set_with(
+        config: ExperimentConfig,
+        data: rhi_sim::learn::TrainingSet,
+        cancel: &Cancel,
+    ) -> Result<Self, ExperimentError> {
         config.validate()?;
         let n = data.x_measured.len();
         let width = config.estimator.n_joints;
@@ -154,7 +175,7 @@ impl Lab {
             });
         }
         let arm = World::load_arm(&config.world)?;
-        let (gp, fit) = rhi_sim::learn::fit_gp(&data)?;
+        let (gp, fit) = rhi_sim::learn::fit_gp_with(&data, cancel)?;
         Ok(Self {
             config,
             arm,

@@ -277,6 +277,9 @@ pub enum RhiErr {
     Experiment(ExperimentError),
     /// A Python exception (a conversion, a type error).
     Py(PyErr),
+    /// A Rust panic caught on a worker thread (its message), raised as
+    /// `rhi.SimulationError`.
+    Panic(String),
 }
 
 /// The result of a binding.
@@ -320,6 +323,10 @@ impl From<RhiErr> for PyErr {
             RhiErr::View(e) => error(view_kind(&e), e.to_string()),
             RhiErr::Experiment(e) => experiment(e),
             RhiErr::Py(e) => e,
+            RhiErr::Panic(detail) => error(
+                Kind::Simulation,
+                format!("internal error (a Rust panic: {detail}); please report it"),
+            ),
         }
     }
 }
@@ -427,4 +434,87 @@ where
             }
         }
     })
+}
+
+/// [`interruptible`] for work that owns its data (`'static`), answering Ctrl-C at once
+/// even in the middle of one long step that polls nothing (a factorisation of a large
+/// covariance matrix). `f` runs on its own thread; on a `KeyboardInterrupt` the
+/// [`Cancel`] is set and the handler's exception is raised *without waiting* for the
+/// thread, which ends at its next poll of the flag (its result is dropped). Use it where
+/// nothing the caller sees is changed until the result is returned (building a `Lab`,
+/// fitting a `GaussianProcess`).
+pub fn interruptible_owned<T, E>(
+    py: Python<'_>,
+    what: &str,
+    f: impl FnOnce(&Cancel) -> Result<T, E> + Send + 'static,
+) -> PyResult<T>
+where
+    T: Send + 'static,
+    E: Send + 'static,
+    RhiErr: From<E>,
+{
+    let cancel = Cancel::new();
+    let worker_cancel = cancel.clone();
+    // The worker's result, and the condition the waiting thread sleeps on.
+    type Slot<T> = (
+        std::sync::Mutex<Option<Result<T, RhiErr>>>,
+        std::sync::Condvar,
+    );
+    let slot: std::sync::Arc<Slot<T>> = std::sync::Arc::default();
+    let worker_slot = std::sync::Arc::clone(&slot);
+    let name = what.to_owned();
+    std::thread::Builder::new()
+        .name(format!("rhi: {what}"))
+        .spawn(move || {
+            let out = match catch_unwind(AssertUnwindSafe(|| f(&worker_cancel))) {
+                Ok(result) => result.map_err(RhiErr::from),
+                Err(payload) => Err(RhiErr::Panic(panic_detail(&*payload))),
+            };
+            // After an interrupt nobody waits: the result is dropped with the slot.
+            let (result, condition) = &*worker_slot;
+            *result
+                .lock()
+                .unwrap_or_else(std::sync::PoisonError::into_inner) = Some(out);
+            condition.notify_all();
+        })
+        .map_err(|e| {
+            error(
+                Kind::Simulation,
+                format!("{name}: cannot start its worker thread: {e}"),
+            )
+        })?;
+    let wait = || {
+        let (result, condition) = &*slot;
+        let guard = result
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        let (mut guard, _) = condition
+            .wait_timeout_while(guard, SIGNAL_POLL, |r| r.is_none())
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        guard.take()
+    };
+    loop {
+        if let Some(out) = py.detach(wait) {
+            return out.map_err(|e| match e {
+                RhiErr::Panic(detail) => error(
+                    Kind::Simulation,
+                    format!("internal error in {what} (a Rust panic: {detail}); please report it"),
+                ),
+                e => PyErr::from(e),
+            });
+        }
+        if let Err(interrupt) = py.check_signals() {
+            cancel.cancel();
+            return Err(interrupt);
+        }
+    }
+}
+
+/// The message of a panic's payload.
+fn panic_detail(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| (*s).to_owned())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".to_owned())
 }

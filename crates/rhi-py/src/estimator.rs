@@ -7,6 +7,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rhi_core::fe::{Estimator, EstimatorConfig, Modality, Param, Sensations, State, Trace};
 use rhi_core::gp::GaussianProcess;
+use rhi_sim::cancel::Cancel;
 
 use crate::conv;
 use crate::errors::{self, Kind, RhiResult};
@@ -159,6 +160,10 @@ impl SensationColumns {
         let joints = d.get_item("joints")?.ok_or_else(|| {
             errors::type_error("`sensations` needs \"joints\", an array of shape (T, n_joints)")
         })?;
+        // The trace a run returns is checked on the rows' count before anything is copied.
+        if let Some(&rows) = conv::shape_of(&joints, "sensations['joints']")?.first() {
+            conv::check_rows("sensations['joints']", rows, trace_row_bytes(n))?;
+        }
         let joints = conv::matrix(&joints, "sensations['joints']", None, Some(n))?;
         let t = joints.rows;
         let touch = match d.get_item("touch")?.filter(|o| !o.is_none()) {
@@ -269,15 +274,36 @@ fn trace_dict<'py>(py: Python<'py>, trace: &Trace) -> PyResult<Bound<'py, PyDict
 
 /// `Estimator::run` over columns: one step per row, reusing one `Sensations`. On error
 /// the state is that before the failing step, as `Estimator::run`.
+/// Steps between two polls of the stop flag in [`run_columns`] (a step is microseconds).
+const STEPS_PER_POLL: usize = 256;
+
 fn run_columns(
     inner: &mut Estimator<GaussianProcess>,
     cols: &SensationColumns,
+    cancel: &Cancel,
 ) -> Result<Trace, rhi_core::CoreError> {
     let mut s = Sensations {
         joints_rad: vec![0.0; inner.config().n_joints],
         ..Sensations::default()
     };
-    inner.run_filled(cols.rows(), &mut s, |k, s| cols.fill(k, s))
+    // `Estimator::run_filled`'s loop, polling `cancel` (Ctrl-C) between blocks of steps.
+    let mut trace = inner.empty_trace(cols.rows());
+    for k in 0..cols.rows() {
+        if k % STEPS_PER_POLL == 0 && cancel.is_cancelled() {
+            return Err(rhi_core::CoreError::Cancelled);
+        }
+        cols.fill(k, &mut s);
+        trace.push(inner.step(&s)?);
+    }
+    Ok(trace)
+}
+
+/// Bytes of one row of a run's trace and its numpy copy (n joints, 2 visuo-tactile error
+/// units at most): what [`SensationColumns::from_dict`] checks before converting.
+fn trace_row_bytes(n: usize) -> u64 {
+    // belief, prior, e_x, e_p, offset (n each); e_v, e_vt, g_v, rubber hand (2 each); g_t,
+    // free energy, time: in the trace and again in the returned arrays.
+    2 * 8 * (5 * n as u64 + 4 * 2 + 3)
 }
 
 /// The state as a dict of numpy arrays and floats.
@@ -390,9 +416,11 @@ impl PyBodyEstimator {
         sensations: &Bound<'py, PyAny>,
     ) -> RhiResult<Bound<'py, PyDict>> {
         let cols = SensationColumns::from_dict(sensations, self.n_joints)?;
+        // Ctrl-C raises within a few hundred steps; the estimator is left after the last
+        // step run.
         let trace = self.inner.try_write("run", |inner| {
-            Ok(errors::guard("BodyEstimator.run", || {
-                py.detach(|| run_columns(inner, &cols))
+            Ok(errors::interruptible(py, "BodyEstimator.run", |cancel| {
+                run_columns(inner, &cols, cancel)
             })?)
         })?;
         Ok(trace_dict(py, &trace)?)
@@ -417,24 +445,30 @@ impl PyBodyEstimator {
         py: Python<'_>,
         sensations: &Bound<'_, PyAny>,
         belief: &Bound<'_, PyAny>,
-        repeats: usize,
+        #[pyo3(from_py_with = conv::repeats)] repeats: usize,
     ) -> RhiResult<f64> {
         let n = self.n_joints;
         let series = SensationColumns::from_dict(sensations, n)?.to_series();
         let belief = conv::vector(belief, "belief", Some(n))?;
         let repeats = repeats.max(1);
+        // Ctrl-C raises within one run of the series.
         let seconds = self.inner.try_write("time_run", |inner| {
-            Ok(errors::guard("BodyEstimator.time_run", || {
-                py.detach(|| {
+            Ok(errors::interruptible(
+                py,
+                "BodyEstimator.time_run",
+                |cancel| {
                     let start = Instant::now();
                     for _ in 0..repeats {
+                        if cancel.is_cancelled() {
+                            return Err(rhi_core::CoreError::Cancelled);
+                        }
                         inner.reset(&belief)?;
                         let trace = inner.run(&series)?;
                         std::hint::black_box(&trace);
                     }
                     Ok::<f64, rhi_core::CoreError>(start.elapsed().as_secs_f64())
-                })
-            })?)
+                },
+            )?)
         })?;
         Ok(seconds / repeats as f64)
     }

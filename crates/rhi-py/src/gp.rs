@@ -247,8 +247,10 @@ impl PyGaussianProcess {
         let (x, y) = training(x, y)?;
         let me = slf.get();
         let (hyper, mean) = me.read(py, "fit", |s| (s.hyperparameters(x.cols), s.mean))?;
-        let gp = errors::guard("GaussianProcess.fit", || {
-            py.detach(|| GaussianProcess::fit(mat(&x), mat(&y), hyper, mean))
+        // One factorisation, which cannot poll: Ctrl-C raises at once and the result is
+        // dropped (the model is unchanged).
+        let gp = errors::interruptible_owned(py, "GaussianProcess.fit", move |_| {
+            GaussianProcess::fit(mat(&x), mat(&y), hyper, mean)
         })?;
         me.state.write_wait(py, "fit", |s| s.adopt(gp, None))?;
         Ok(slf)
@@ -277,11 +279,23 @@ impl PyGaussianProcess {
         let (hyper, mean) = me.read(py, "fit_hyperparameters", |s| {
             (s.hyperparameters(x.cols), s.mean)
         })?;
-        let (gp, report) = errors::guard("GaussianProcess.fit_hyperparameters", || {
-            py.detach(|| {
-                GaussianProcess::fit_hyperparameters(mat(&x), mat(&y), hyper, &fixed, mean)
-            })
-        })?;
+        // Ctrl-C raises at once; the search stops before its next factorisation and the
+        // model is unchanged.
+        let (gp, report) = errors::interruptible_owned(
+            py,
+            "GaussianProcess.fit_hyperparameters",
+            move |cancel| {
+                GaussianProcess::fit_hyperparameters_until(
+                    mat(&x),
+                    mat(&y),
+                    hyper,
+                    &fixed,
+                    mean,
+                    &rhi_core::gp::FitOptions::default(),
+                    &|| cancel.is_cancelled(),
+                )
+            },
+        )?;
         me.state
             .write_wait(py, "fit_hyperparameters", |s| s.adopt(gp, Some(report)))?;
         Ok(slf)

@@ -167,9 +167,15 @@ impl PyWorld {
     /// Advances `n` sensor periods without the GIL: {"time_s" (n,), "sensations" (the dict
     /// `BodyEstimator.run` reads), "estimated_joints_rad" (n, n_joints), "end_effector_m"
     /// (n, 3)}. Raises `rhi.BusyError` while another thread's call on this world runs.
-    fn run<'py>(&self, py: Python<'py>, n: usize) -> RhiResult<Bound<'py, PyDict>> {
+    /// Ctrl-C raises `KeyboardInterrupt` within a tick (the ticks run until then stay in
+    /// the world's state).
+    fn run<'py>(
+        &self,
+        py: Python<'py>,
+        #[pyo3(from_py_with = conv::count_n)] n: usize,
+    ) -> RhiResult<Bound<'py, PyDict>> {
         let (ticks, n_est) = self.inner.try_write("run", |inner| {
-            let ticks = errors::guard("World.run", || py.detach(|| inner.run(n)))?;
+            let ticks = errors::interruptible(py, "World.run", |cancel| inner.run_with(n, cancel))?;
             Ok((ticks, inner.world().home_x().len()))
         })?;
         Ok(ticks_dict(py, &ticks, n_est)?)

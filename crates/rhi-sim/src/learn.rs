@@ -24,6 +24,7 @@ use rhi_core::gp::{GaussianProcess, HyperFit};
 
 use crate::SimError;
 use crate::camera::Camera;
+use crate::cancel::Cancel;
 use crate::robot::Arm;
 
 /// The random smooth trajectories. Every field says its default.
@@ -350,8 +351,23 @@ pub fn sample_training_set(
 
 /// Learns g_v: samples the training set and fits the paper's GP to it.
 pub fn learn_gv(arm: &Arm, camera: &Camera, config: &LearnConfig) -> Result<LearnedGv, SimError> {
+    learn_gv_with(arm, camera, config, &Cancel::never())
+}
+
+/// [`learn_gv`] that stops once `cancel` is set (polled between sampled configurations
+/// and before every evaluation of the GP's marginal likelihood).
+///
+/// # Errors
+/// [`SimError::Cancelled`]; otherwise as [`learn_gv`].
+pub fn learn_gv_with(
+    arm: &Arm,
+    camera: &Camera,
+    config: &LearnConfig,
+    cancel: &Cancel,
+) -> Result<LearnedGv, SimError> {
     let data = sample_training_set(arm, camera, config)?;
-    let gp_fit = fit_gp(&data)?;
+    cancel.check()?;
+    let gp_fit = fit_gp_with(&data, cancel)?;
     Ok(LearnedGv {
         gp: gp_fit.0,
         fit: gp_fit.1,
@@ -361,9 +377,25 @@ pub fn learn_gv(arm: &Arm, camera: &Camera, config: &LearnConfig) -> Result<Lear
 
 /// Fits the paper's GP ([`GaussianProcess::fit_paper`]) to measured joints → observed hand.
 pub fn fit_gp(data: &TrainingSet) -> Result<(GaussianProcess, HyperFit), SimError> {
+    fit_gp_with(data, &Cancel::never())
+}
+
+/// [`fit_gp`] that stops once `cancel` is set (before every evaluation of the marginal
+/// likelihood: one factorisation of the N×N covariance).
+///
+/// # Errors
+/// [`SimError::Cancelled`]; otherwise as [`fit_gp`].
+pub fn fit_gp_with(
+    data: &TrainingSet,
+    cancel: &Cancel,
+) -> Result<(GaussianProcess, HyperFit), SimError> {
     let n = data.x_measured.len();
     let d = data.x_measured.first().map_or(0, Vec::len);
     let x = Mat::from_fn(n, d, |i, j| data.x_measured[i][j]);
     let y = Mat::from_fn(n, 2, |i, j| data.y_observed[i][j]);
-    Ok(GaussianProcess::fit_paper(x.as_ref(), y.as_ref())?)
+    match GaussianProcess::fit_paper_until(x.as_ref(), y.as_ref(), &|| cancel.is_cancelled()) {
+        Ok(fit) => Ok(fit),
+        Err(rhi_core::CoreError::Cancelled) => Err(SimError::Cancelled),
+        Err(e) => Err(e.into()),
+    }
 }

@@ -289,8 +289,26 @@ impl LiveWorld {
     /// # Errors
     /// As [`World::run`].
     pub fn run(&mut self, n: usize) -> Result<Vec<Tick>, SimError> {
+        self.run_with(n, &crate::cancel::Cancel::never())
+    }
+
+    /// [`LiveWorld::run`] that stops once `cancel` is set (polled before every tick); the
+    /// ticks run until then are kept in the world's state.
+    ///
+    /// # Errors
+    /// [`SimError::Cancelled`]; otherwise as [`World::run`].
+    pub fn run_with(
+        &mut self,
+        n: usize,
+        cancel: &crate::cancel::Cancel,
+    ) -> Result<Vec<Tick>, SimError> {
         World::check_run(n)?;
-        (0..n).map(|_| self.tick()).collect()
+        (0..n)
+            .map(|_| {
+                cancel.check()?;
+                self.tick()
+            })
+            .collect()
     }
 
     /// The world.

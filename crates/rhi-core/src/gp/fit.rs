@@ -159,6 +159,20 @@ impl GaussianProcess {
         x: MatRef<'_, f64>,
         y: MatRef<'_, f64>,
     ) -> Result<(Self, HyperFit), CoreError> {
+        Self::fit_paper_until(x, y, &|| false)
+    }
+
+    /// [`GaussianProcess::fit_paper`] that stops once `stop()` returns `true` (polled
+    /// before every evaluation of the marginal likelihood; see
+    /// [`GaussianProcess::fit_hyperparameters_until`]).
+    ///
+    /// # Errors
+    /// [`CoreError::Cancelled`] once stopped; otherwise as [`GaussianProcess::fit_paper`].
+    pub fn fit_paper_until(
+        x: MatRef<'_, f64>,
+        y: MatRef<'_, f64>,
+        stop: &(dyn Fn() -> bool + Sync),
+    ) -> Result<(Self, HyperFit), CoreError> {
         let training = Training::new(x, y, Mean::Data)?;
         let (n, o) = (training.inputs.n, training.o);
         let yc = training.y_centred.as_ref();
@@ -170,13 +184,14 @@ impl GaussianProcess {
         let initial_signal_variance = if variance > 0.0 { variance } else { 1.0 };
         let hyper = Hyperparameters::paper(training.inputs.d, initial_signal_variance);
         let fixed = Hyper::paper_fixed(training.inputs.d);
-        Self::fit_hyperparameters_with_options(
+        Self::fit_hyperparameters_until(
             x,
             y,
             hyper,
             &fixed,
             Mean::Data,
             &FitOptions::default(),
+            stop,
         )
     }
 

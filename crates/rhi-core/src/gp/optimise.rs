@@ -39,6 +39,9 @@ struct Objective<'a> {
     /// The last evaluation (free θ, cost, gradient): argmin asks for cost and gradient
     /// separately at the same point.
     cache: RefCell<Option<Evaluation>>,
+    /// Polled before every evaluation: `true` stops the search with
+    /// [`CoreError::Cancelled`].
+    stop: &'a (dyn Fn() -> bool + Sync),
 }
 
 impl Objective<'_> {
@@ -55,6 +58,10 @@ impl Objective<'_> {
             && t.as_slice() == theta
         {
             return Ok((*c, g.clone()));
+        }
+        // Each evaluation is one O(N³) factorisation: the search stops within one.
+        if (self.stop)() {
+            return Err(CoreError::Cancelled);
         }
         let hyper = Hyperparameters::from_log_vector(&self.full(theta))?;
         let f = factorise_and_solve(self.training, &hyper, self.options)?;
@@ -122,6 +129,26 @@ impl GaussianProcess {
         mean: Mean,
         options: &FitOptions,
     ) -> Result<(Self, HyperFit), CoreError> {
+        Self::fit_hyperparameters_until(x, y, initial, fixed, mean, options, &|| false)
+    }
+
+    /// [`GaussianProcess::fit_hyperparameters_with_options`] that stops once `stop()`
+    /// returns `true` (polled before every evaluation of the marginal likelihood, each one
+    /// factorisation of the N×N covariance): Ctrl-C or a `KeyboardInterrupt` ends the
+    /// search within one evaluation.
+    ///
+    /// # Errors
+    /// [`CoreError::Cancelled`] once stopped; otherwise as
+    /// [`GaussianProcess::fit_hyperparameters`].
+    pub fn fit_hyperparameters_until(
+        x: MatRef<'_, f64>,
+        y: MatRef<'_, f64>,
+        initial: Hyperparameters,
+        fixed: &[Hyper],
+        mean: Mean,
+        options: &FitOptions,
+        stop: &(dyn Fn() -> bool + Sync),
+    ) -> Result<(Self, HyperFit), CoreError> {
         options.validate()?;
         let training = Training::new(x, y, mean)?;
         let d = training.inputs.d;
@@ -175,8 +202,13 @@ impl GaussianProcess {
                 free: free.clone(),
                 scale,
                 cache: RefCell::new(None),
+                stop,
             };
-            match run_lbfgs(objective, theta0, options) {
+            let outcome = run_lbfgs(objective, theta0, options);
+            if stop() {
+                return Err(CoreError::Cancelled);
+            }
+            match outcome {
                 Ok((cost, theta, iters)) => {
                     iterations += iters;
                     if best.as_ref().is_none_or(|(c, _)| cost < *c) {

@@ -220,7 +220,10 @@ impl PyLab {
     #[pyo3(signature = (config = None, *, preset = "calibrated"))]
     fn new(py: Python<'_>, config: Option<&Bound<'_, PyAny>>, preset: &str) -> PyResult<Self> {
         let config = experiment_config_of(config, preset)?;
-        let inner = errors::guard("Lab()", || py.detach(|| Lab::new(config)))?;
+        // Learning g_v with many `learn.samples` takes seconds per factorisation: Ctrl-C
+        // raises at once, and the learning stops at its next poll.
+        let inner =
+            errors::interruptible_owned(py, "Lab()", move |cancel| Lab::new_with(config, cancel))?;
         Ok(Self { inner })
     }
 
@@ -424,23 +427,23 @@ impl PyLab {
         synchrony: &str,
         variant: Option<&str>,
         #[pyo3(from_py_with = conv::seed)] seed: u64,
-        repeats: usize,
+        #[pyo3(from_py_with = conv::repeats)] repeats: usize,
     ) -> PyResult<f64> {
         let c = self.condition(distance_cm, side, modality, synchrony, variant, seed)?;
-        let options = TrialOptions {
-            record: true,
-            ..TrialOptions::default()
-        };
         let repeats = repeats.max(1);
         let lab = &self.inner;
-        let seconds = errors::guard("Lab.time_trial", || {
-            py.detach(|| {
-                let start = Instant::now();
-                for _ in 0..repeats {
-                    std::hint::black_box(lab.run_trial(&c, &options)?);
-                }
-                Ok::<_, rhi_experiment::ExperimentError>(start.elapsed().as_secs_f64())
-            })
+        // Ctrl-C raises within a world tick.
+        let seconds = errors::interruptible(py, "Lab.time_trial", |cancel| {
+            let options = TrialOptions {
+                record: true,
+                cancel: cancel.clone(),
+                ..TrialOptions::default()
+            };
+            let start = Instant::now();
+            for _ in 0..repeats {
+                std::hint::black_box(lab.run_trial(&c, &options)?);
+            }
+            Ok::<_, rhi_experiment::ExperimentError>(start.elapsed().as_secs_f64())
         })?;
         Ok(seconds / repeats as f64)
     }

@@ -46,8 +46,8 @@ pub fn lab_from_state(py: Python<'_>, state: &Bound<'_, PyDict>) -> RhiResult<Py
         )?),
         time_s: conv::vector(&item("time_s")?, "time_s", None)?,
     };
-    let inner = errors::guard("Lab unpickling", || {
-        py.detach(|| Lab::with_training_set(config, data))
+    let inner = errors::interruptible_owned(py, "Lab unpickling", move |cancel| {
+        Lab::with_training_set_with(config, data, cancel)
     })?;
     Ok(PyLab { inner })
 }

@@ -276,12 +276,56 @@ pub(crate) fn loss_of(
     Ok(if x.is_finite() { x } else { f64::INFINITY })
 }
 
-impl CostFunction for Loss<'_> {
+/// A loss for argmin's Nelder–Mead that never returns an error. argmin 0.11 unwraps the
+/// costs of the initial simplex (`NelderMead::init`), so an error there (a cancellation
+/// by Ctrl-C, a failed trial) panicked. Here the first error is kept, it and every later
+/// evaluation return +∞ at once (no trial runs, so the search ends within its iteration
+/// limit in microseconds), and [`SafeLoss::outcome`] hands the error back.
+pub(crate) struct SafeLoss<F> {
+    f: F,
+    failure: std::cell::RefCell<Option<ExperimentError>>,
+    /// Evaluations that ran (not those answered +∞ after a failure).
+    pub(crate) count: Cell<usize>,
+}
+
+impl<F: Fn(&[f64]) -> Result<f64, ExperimentError>> SafeLoss<F> {
+    pub(crate) fn new(f: F) -> Self {
+        Self {
+            f,
+            failure: std::cell::RefCell::new(None),
+            count: Cell::new(0),
+        }
+    }
+
+    /// The optimiser's result, or the first error of the loss (which wins: the optimiser's
+    /// own outcome after it is meaningless).
+    pub(crate) fn outcome<T>(
+        &self,
+        result: Result<T, argmin::core::Error>,
+        bad: impl FnOnce(String) -> ExperimentError,
+    ) -> Result<T, ExperimentError> {
+        if let Some(e) = self.failure.borrow_mut().take() {
+            return Err(e);
+        }
+        result.map_err(|e| bad(e.to_string()))
+    }
+}
+
+impl<F: Fn(&[f64]) -> Result<f64, ExperimentError>> CostFunction for &SafeLoss<F> {
     type Param = Vec<f64>;
     type Output = f64;
     fn cost(&self, p: &Self::Param) -> Result<f64, argmin::core::Error> {
-        self.chi2_at(&self.config_at(p))
-            .map_err(|e| argmin::core::Error::msg(e.to_string()))
+        if self.failure.borrow().is_some() {
+            return Ok(f64::INFINITY);
+        }
+        self.count.set(self.count.get() + 1);
+        match (self.f)(p) {
+            Ok(x) => Ok(x),
+            Err(e) => {
+                *self.failure.borrow_mut() = Some(e);
+                Ok(f64::INFINITY)
+            }
+        }
     }
 }
 
@@ -358,16 +402,14 @@ pub fn calibrate_with(
         .with_sd_tolerance(options.tolerance)
         .map_err(|e| bad("tolerance", &e.to_string()))?;
     let loss = Loss { base, ..loss };
-    let fitted_loss = Loss {
-        base: loss.base.clone(),
-        ..loss
-    };
-    let result = Executor::new(loss, solver)
+    let safe = SafeLoss::new(|p: &[f64]| loss.chi2_at(&loss.config_at(p)));
+    let result = Executor::new(&safe, solver)
         .configure(|s| s.max_iters(options.max_iterations))
         .run();
-    // A cancelled loss ends the optimiser with an error: report the cancellation.
+    // A cancelled or failed loss ends the search at once: report that, not the optimiser.
     cancel.check()?;
-    let result = result.map_err(|e| bad("optimiser", &e.to_string()))?;
+    let result = safe.outcome(result, |e| bad("optimiser", &e))?;
+    let fitted_loss = &loss;
     let best = result.state().get_best_param().cloned().unwrap_or(start);
     let fitted = fitted_loss.config_at(&best);
     let points = evaluate(lab, &worlds, &fitted, human)?;
@@ -390,4 +432,75 @@ pub fn calibrate_with(
         points,
         evaluations: evaluations.get() + 1,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A loss that fails from its `fail_from`-th evaluation on, as a trial cancelled by
+    /// Ctrl-C does.
+    fn failing(fail_from: usize) -> impl Fn(&[f64]) -> Result<f64, ExperimentError> {
+        let calls = Cell::new(0);
+        move |p: &[f64]| {
+            calls.set(calls.get() + 1);
+            if calls.get() >= fail_from {
+                Err(ExperimentError::Cancelled)
+            } else {
+                Ok(p.iter().map(|x| x * x).sum())
+            }
+        }
+    }
+
+    fn nelder_mead() -> NelderMead<Vec<f64>, f64> {
+        NelderMead::new(log_simplex(&[0.3, -0.2]))
+            .with_sd_tolerance(1e-6)
+            .unwrap_or_else(|e| unreachable!("{e}"))
+    }
+
+    /// The defect: argmin 0.11 unwraps the costs of its first simplex, so an error there
+    /// is a panic (5 of ~70 Ctrl-Cs of `rhi calibrate` ended with exit 101).
+    #[test]
+    fn argmin_panics_on_an_error_in_its_first_simplex() {
+        struct Raw<F>(F);
+        impl<F: Fn(&[f64]) -> Result<f64, ExperimentError>> CostFunction for Raw<F> {
+            type Param = Vec<f64>;
+            type Output = f64;
+            fn cost(&self, p: &Self::Param) -> Result<f64, argmin::core::Error> {
+                (self.0)(p).map_err(|e| argmin::core::Error::msg(e.to_string()))
+            }
+        }
+        let run = std::panic::catch_unwind(|| {
+            let _ = Executor::new(Raw(failing(2)), nelder_mead())
+                .configure(|s| s.max_iters(50))
+                .run();
+        });
+        assert!(
+            run.is_err(),
+            "argmin no longer unwraps: SafeLoss may be dropped"
+        );
+    }
+
+    /// Wherever the error comes (in the first simplex or any later step), the search ends
+    /// without a panic and the error is handed back, after at most the evaluations up to it.
+    #[test]
+    fn a_failing_loss_ends_the_search_with_its_error_never_a_panic() {
+        for fail_from in [1, 2, 3, 5, 10, 40] {
+            let safe = SafeLoss::new(failing(fail_from));
+            let result = Executor::new(&safe, nelder_mead())
+                .configure(|s| s.max_iters(50))
+                .run();
+            let outcome = safe.outcome(result, |e| ExperimentError::config("optimiser", "", e));
+            assert!(
+                matches!(outcome, Err(ExperimentError::Cancelled)),
+                "failing from evaluation {fail_from}: {:?}",
+                outcome.map(|_| ())
+            );
+            assert_eq!(
+                safe.count.get(),
+                fail_from,
+                "no trial runs after the failure"
+            );
+        }
+    }
 }

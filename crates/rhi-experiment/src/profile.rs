@@ -23,11 +23,11 @@
 use crate::ExperimentError;
 use crate::Lab;
 use crate::calibrate::{
-    Calibration, CalibrationOptions, CalibrationWorlds, calibrate_with, config_at, evaluate,
-    log_simplex, loss_of,
+    Calibration, CalibrationOptions, CalibrationWorlds, SafeLoss, calibrate_with, config_at,
+    evaluate, log_simplex, loss_of,
 };
 use crate::human::HumanDrift;
-use argmin::core::{CostFunction, Executor, State};
+use argmin::core::{Executor, State};
 use argmin::solver::neldermead::NelderMead;
 use rhi_core::fe::{EstimatorConfig, Param};
 use rhi_sim::cancel::Cancel;
@@ -150,15 +150,6 @@ impl Inner<'_> {
     fn chi2_of(&self, c: &EstimatorConfig) -> Result<f64, ExperimentError> {
         self.cancel.check()?;
         loss_of(self.lab, self.worlds, c, self.human)
-    }
-}
-
-impl CostFunction for Inner<'_> {
-    type Param = Vec<f64>;
-    type Output = f64;
-    fn cost(&self, p: &Self::Param) -> Result<f64, argmin::core::Error> {
-        self.chi2_of(&self.config_at(p))
-            .map_err(|e| argmin::core::Error::msg(e.to_string()))
     }
 }
 
@@ -363,33 +354,16 @@ pub(crate) fn minimise(
     let solver = NelderMead::new(log_simplex(&start))
         .with_sd_tolerance(1e-3)
         .map_err(|e| bad("optimiser", String::new(), &e.to_string()))?;
-    let wrapped = Counted {
-        inner,
-        count: std::cell::Cell::new(0),
-    };
+    let wrapped = SafeLoss::new(|p: &[f64]| inner.chi2_of(&inner.config_at(p)));
     let result = Executor::new(&wrapped, solver)
         .configure(|s| s.max_iters(max_iterations))
         .run();
     *evaluations += wrapped.count.get();
     inner.cancel.check()?;
-    let result = result.map_err(|e| bad("optimiser", String::new(), &e.to_string()))?;
+    let result = wrapped.outcome(result, |e| bad("optimiser", String::new(), &e))?;
     let at = result.state().get_best_param().cloned().unwrap_or(start);
     let x = result.state().get_best_cost();
     Ok((x, at))
-}
-
-struct Counted<'a, 'b> {
-    inner: &'a Inner<'b>,
-    count: std::cell::Cell<usize>,
-}
-
-impl CostFunction for &Counted<'_, '_> {
-    type Param = Vec<f64>;
-    type Output = f64;
-    fn cost(&self, p: &Self::Param) -> Result<f64, argmin::core::Error> {
-        self.count.set(self.count.get() + 1);
-        self.inner.cost(p)
-    }
 }
 
 /// The Δχ² ≤ 1 and ≤ 4 intervals of one profile (points in increasing value).

@@ -266,3 +266,143 @@ def test_a_client_subscribing_after_the_start_gets_the_urdf_and_the_calibration(
         if child.poll() is None:
             child.kill()
             child.wait()
+
+
+class StalledClient:
+    """A client of the live view that subscribes to every channel and then never reads:
+    the WebSocket handshake and frames written by hand on a plain socket (RFC 6455: the
+    server's frames unmasked, the client's masked), with a small receive buffer so that
+    the server's writes to it block within a second. The ``websockets`` client cannot
+    stall like this: it reads in a thread of its own."""
+
+    def __init__(self, port: int, child: subprocess.Popen, timeout_s: float = 600.0) -> None:
+        deadline = time.monotonic() + timeout_s
+        while True:
+            if child.poll() is not None:
+                pytest.fail(f"the child exited with {child.returncode} before serving")
+            sock = socket.socket()
+            sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
+            try:
+                sock.connect(("127.0.0.1", port))
+                break
+            except OSError:
+                sock.close()
+                assert time.monotonic() < deadline, "the live view never came up"
+                time.sleep(0.2)
+        self.sock = sock
+        sock.settimeout(30)
+        key = "dGhlIHNhbXBsZSBub25jZQ=="
+        sock.sendall(
+            (
+                f"GET / HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nUpgrade: websocket\r\n"
+                f"Connection: Upgrade\r\nSec-WebSocket-Key: {key}\r\n"
+                f"Sec-WebSocket-Version: 13\r\nSec-WebSocket-Protocol: {SUBPROTOCOL}\r\n\r\n"
+            ).encode()
+        )
+        self.buffer = b""
+        while b"\r\n\r\n" not in self.buffer:
+            self.buffer += sock.recv(4096)
+        head, self.buffer = self.buffer.split(b"\r\n\r\n", 1)
+        assert head.startswith(b"HTTP/1.1 101"), head
+
+    def _exactly(self, n: int) -> bytes:
+        while len(self.buffer) < n:
+            chunk = self.sock.recv(65536)
+            assert chunk, "the server closed the connection during the handshake"
+            self.buffer += chunk
+        out, self.buffer = self.buffer[:n], self.buffer[n:]
+        return out
+
+    def frame(self) -> tuple[int, bytes]:
+        first, second = self._exactly(2)
+        length = second & 0x7F
+        if length == 126:
+            (length,) = struct.unpack(">H", self._exactly(2))
+        elif length == 127:
+            (length,) = struct.unpack(">Q", self._exactly(8))
+        return first & 0x0F, self._exactly(length)
+
+    def send_text(self, text: str) -> None:
+        payload = text.encode()
+        mask = os.urandom(4)
+        header = bytes([0x81])
+        n = len(payload)
+        if n < 126:
+            header += bytes([0x80 | n])
+        elif n < 1 << 16:
+            header += bytes([0x80 | 126]) + struct.pack(">H", n)
+        else:
+            header += bytes([0x80 | 127]) + struct.pack(">Q", n)
+        masked = bytes(b ^ mask[i % 4] for i, b in enumerate(payload))
+        self.sock.sendall(header + mask + masked)
+
+    def subscribe_all_and_stall(self, topics: set[str]) -> None:
+        channels: dict[str, int] = {}
+        while not topics <= set(channels):
+            opcode, payload = self.frame()
+            if opcode == 1:
+                op = json.loads(payload)
+                if op["op"] == "advertise":
+                    channels.update({c["topic"]: c["id"] for c in op["channels"]})
+        self.send_text(json.dumps({"op": "subscribe", "subscriptions": [
+            {"id": k + 1, "channelId": cid} for k, cid in enumerate(channels.values())]}))
+        # From here on nothing is read.
+
+    def close(self) -> None:
+        self.sock.close()
+
+
+def _live_child(port: int, out: Path, speed: float) -> subprocess.Popen:
+    return subprocess.Popen(
+        [str(rhi_binary()), "trial", "--live", "--port", str(port), "--speed", str(speed),
+         "--out", str(out)],
+        cwd=REPO,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
+
+
+def _assert_finished_log(path: Path) -> None:
+    with path.open("rb") as f:
+        assert mcap_reader.make_reader(f).get_summary() is not None, "the log is finished"
+
+
+@pytest.mark.parametrize("stop", ["end", "ctrl-c"])
+def test_a_client_that_never_reads_does_not_hold_up_the_trial(tmp_path: Path, stop: str) -> None:
+    """A local client that subscribes to every channel (the 10 Hz camera images among them)
+    and then never reads: the trial still ends on time, or on Ctrl-C within a fraction of
+    a second, and its log is finished. The server queues at most LIVE_BACKLOG_MESSAGES
+    (256) messages for the client, dropping the oldest, and closing waits at most
+    LIVE_SHUTDOWN_TIMEOUT (0.1 s) for it before its connection is closed; before, both
+    the end of the trial and Ctrl-C waited for ever."""
+    port = free_port()
+    out = tmp_path / "stalled"
+    # 12 s of trial at 4× real time: 3 s of serving.
+    child = _live_child(port, out, speed=4.0)
+    client = None
+    try:
+        client = StalledClient(port, child)
+        client.subscribe_all_and_stall({"/tf", "/camera/image"})
+        if stop == "end":
+            _, err = child.communicate(timeout=60)
+            assert child.returncode == 0, err
+        else:
+            time.sleep(1.0)
+            child.send_signal(signal.SIGINT)
+            sent = time.monotonic()
+            _, err = child.communicate(timeout=60)
+            waited = time.monotonic() - sent
+            assert child.returncode == 130, err
+            # Measured 0.1-0.2 s on a loaded 2-core machine (the shutdown's 0.1 s wait
+            # for the client, then the log's last chunk and summary); never, before.
+            assert waited < 2.0, f"exited {waited:.2f} s after SIGINT"
+        assert "panicked" not in err, err
+    finally:
+        if child.poll() is None:
+            child.kill()
+            child.wait()
+        if client is not None:
+            client.close()
+    _assert_finished_log(out / "trial.mcap")

@@ -131,12 +131,17 @@ pub fn run(args: Args) -> Result<(), CliError> {
             "--live serves replayed trials only; a trial with --action is not served live (its log <out>/trial.mcap is written)".to_owned(),
         ));
     }
-    if args.live && !(args.speed.is_finite() && args.speed > 0.0) {
-        return Err(CliError::config(format!(
-            "--speed {}: must be finite and > 0",
-            args.speed
-        )));
-    }
+    let live = if args.live {
+        let live = LiveOptions {
+            port: free_port(args.port)?,
+            speed: args.speed,
+        };
+        live.validate()
+            .map_err(|e| CliError::config(format!("--speed: {e}")))?;
+        Some(live)
+    } else {
+        None
+    };
     if args.clamped {
         if !config.action.enabled {
             return Err(CliError::config("--clamped needs --action".to_owned()));
@@ -251,16 +256,13 @@ pub fn run(args: Args) -> Result<(), CliError> {
         record: args.video.is_some(),
         mcap: Some(args.out.join("trial.mcap")),
         cancel: super::common::cancel().clone(),
-        live: args.live.then_some(LiveOptions {
-            port: args.port,
-            speed: args.speed,
-        }),
+        live: live.clone(),
         image_rate_hz: Some(args.image_rate_hz),
     };
-    if args.live {
+    if let Some(live) = &live {
         bar.println(format!(
             "live view (after the world is simulated): ws://127.0.0.1:{} at {}× real time; Ctrl-C stops",
-            args.port, args.speed
+            live.port, live.speed
         ));
     }
     let outcome = match lab.run_trial(&condition, &options) {
@@ -357,4 +359,22 @@ fn write_video(
     );
     bar.finish_and_clear();
     Ok(summary?)
+}
+
+/// The live view's port: `port`, or for 0 a free port picked now (the system's choice for
+/// a listener bound and closed here), so that the printed address is the one served. The
+/// server binds it after the world is simulated; another program taking the port in
+/// between makes the bind fail with a message naming it.
+fn free_port(port: u16) -> Result<u16, CliError> {
+    if port != 0 {
+        return Ok(port);
+    }
+    std::net::TcpListener::bind(("127.0.0.1", 0))
+        .and_then(|l| l.local_addr())
+        .map(|a| a.port())
+        .map_err(|e| {
+            CliError::run(format!(
+                "--port 0: cannot find a free port on 127.0.0.1: {e}"
+            ))
+        })
 }

@@ -342,6 +342,14 @@ impl Lab {
         condition: &Condition,
         options: &TrialOptions,
     ) -> Result<TrialOutcome, ExperimentError> {
+        // A log another writer holds, or bad live options, are refused before the world is
+        // simulated (the log itself is opened after it).
+        if let Some(path) = &options.mcap {
+            drop(rhi_view::files::PathLock::acquire(path)?);
+        }
+        if let Some(live) = &options.live {
+            live.validate()?;
+        }
         let stream = self.stream_with(condition.seed, condition.synchrony, &options.cancel)?;
         self.run_on(&stream, condition, options)
     }
@@ -393,6 +401,7 @@ impl Lab {
                     world,
                     options.live.as_ref(),
                     options.image_rate_hz,
+                    &options.cancel,
                 )
             })
             .transpose()

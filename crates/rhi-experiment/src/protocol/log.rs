@@ -50,6 +50,7 @@ impl Logger {
         world: &World,
         live: Option<&LiveOptions>,
         image_rate_hz: Option<f64>,
+        cancel: &rhi_sim::cancel::Cancel,
     ) -> Result<Self, ExperimentError> {
         let rate = image_rate_hz.unwrap_or(DEFAULT_IMAGE_RATE_HZ);
         if !(rate.is_finite() && rate >= 0.0) {
@@ -80,6 +81,8 @@ impl Logger {
                 ..LogOptions::default()
             },
         )?;
+        // Ctrl-C ends a paced (live) write at once; the trial polls the flag itself.
+        log.stop_pacing_on(cancel);
         let mut entries = BTreeMap::new();
         entries.insert("distance_cm".to_owned(), c.distance_cm.to_string());
         entries.insert("side".to_owned(), serde_name(&c.side));

@@ -68,6 +68,6 @@ pub use messages::{
 pub use reader::{LogContents, LogEnd, LoggedMessage, LoggedMetadata, read};
 pub use topics::{Topic, TopicInfo};
 pub use writer::{
-    LATCHED_TOPICS, LiveOptions, LogCompression, LogOptions, MESSAGE_ENCODING, SCHEMA_ENCODING,
-    TrialLog,
+    LATCHED_TOPICS, LIVE_BACKLOG_MESSAGES, LIVE_SHUTDOWN_TIMEOUT, LiveOptions, LogCompression,
+    LogOptions, MESSAGE_ENCODING, SCHEMA_ENCODING, TrialLog,
 };

@@ -86,6 +86,48 @@ impl Default for LiveOptions {
     }
 }
 
+impl LiveOptions {
+    /// The slowest pacing: a thousandth of real time (a 12 s trial then lasts 3⅓ hours);
+    /// slower is a mistake (`1e-300` would never reach its second message).
+    pub const MIN_SPEED: f64 = 1e-3;
+
+    /// Checks the options.
+    ///
+    /// # Errors
+    /// [`ViewError::Config`] naming `log.live.speed` unless it is finite and at least
+    /// [`LiveOptions::MIN_SPEED`].
+    pub fn validate(&self) -> Result<(), ViewError> {
+        if !(self.speed.is_finite() && self.speed >= Self::MIN_SPEED) {
+            return Err(ViewError::Config {
+                key: "log.live.speed".into(),
+                value: self.speed.to_string(),
+                reason: format!(
+                    "trial seconds per wall-clock second must be finite and at least {} \
+                     (1 = real time)",
+                    Self::MIN_SPEED
+                ),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Messages the live server queues for one client before it drops the oldest
+/// (`message_backlog_size` of the SDK; its default is 1024): about a second of a trial's
+/// channels at 20 Hz, so that a client that stops reading holds a few megabytes (its
+/// camera images), not a gigabyte.
+pub const LIVE_BACKLOG_MESSAGES: usize = 256;
+
+/// How long closing a live log waits for its clients to take the server's goodbye: a
+/// client that does not read (its socket full) would otherwise keep the graceful shutdown
+/// waiting for ever. After it, the remaining client tasks are aborted (their connections
+/// closed) and the log is finished.
+pub const LIVE_SHUTDOWN_TIMEOUT: Duration = Duration::from_millis(100);
+
+/// The longest single sleep of the live pacing: the pacing polls its stop flag
+/// ([`TrialLog::stop_pacing_on`]) at least this often.
+const PACE_SLICE: Duration = Duration::from_millis(10);
+
 /// The MCAP log of one trial: one channel per topic, JSON messages, a JSON Schema per
 /// message type (schema encoding `jsonschema`), log and publish time in ns of trial time.
 ///
@@ -188,6 +230,8 @@ struct Live {
     speed: f64,
     /// Wall-clock instant of trial time 0, set by the first write.
     start: Option<Instant>,
+    /// Once set, the pacing stops waiting (the writes go on unpaced).
+    stop: rhi_sim::cancel::Cancel,
 }
 
 impl TrialLog {
@@ -223,14 +267,8 @@ impl TrialLog {
                 reason: "must be ≥ 0 (inf = never)".into(),
             });
         }
-        if let Some(live) = &options.live
-            && !(live.speed.is_finite() && live.speed > 0.0)
-        {
-            return Err(ViewError::Config {
-                key: "log.live.speed".into(),
-                value: live.speed.to_string(),
-                reason: "must be finite and > 0".into(),
-            });
+        if let Some(live) = &options.live {
+            live.validate()?;
         }
         let lock = PathLock::acquire(&path)?;
         let file = AtomicFile::create(&path)?;
@@ -261,6 +299,7 @@ impl TrialLog {
                 let server = context
                     .websocket_server()
                     .name(concat!("rhi ", env!("CARGO_PKG_VERSION")))
+                    .message_backlog_size(LIVE_BACKLOG_MESSAGES)
                     .listener(latched.clone())
                     .bind("127.0.0.1", live.port)
                     .start_blocking()
@@ -276,6 +315,7 @@ impl TrialLog {
                     latched,
                     speed: live.speed,
                     start: None,
+                    stop: rhi_sim::cancel::Cancel::never(),
                 })
             }
         };
@@ -292,6 +332,14 @@ impl TrialLog {
             messages_written: 0,
             _lock: lock,
         })
+    }
+
+    /// Stops the live pacing once `stop` is set (Ctrl-C): a paced write waits at most a
+    /// few milliseconds past it, so that the trial's own poll of the flag comes promptly.
+    pub fn stop_pacing_on(&mut self, stop: &rhi_sim::cancel::Cancel) {
+        if let Some(live) = self.live.as_mut() {
+            live.stop = stop.clone();
+        }
     }
 
     /// The port of the live view on 127.0.0.1, if the log serves one.
@@ -459,8 +507,7 @@ impl TrialLog {
 
     fn close(&mut self) -> Result<(), ViewError> {
         if let Some(server) = self.live.as_mut().and_then(|l| l.server.take()) {
-            // Graceful: every client is told the server stops, then its tasks end.
-            server.stop().wait_blocking();
+            stop_live_server(server);
         }
         let Some(writer) = self.writer.take() else {
             return Ok(());
@@ -480,13 +527,39 @@ impl TrialLog {
     }
 }
 
+/// Stops the live server: every client is told the server stops and its tasks end, for
+/// at most [`LIVE_SHUTDOWN_TIMEOUT`]; then the shutdown handle is dropped, which aborts
+/// the tasks of clients still not done (a client that never reads), closing their
+/// connections. The SDK's `ShutdownHandle::wait_blocking` has no timeout, so the handle's
+/// future is awaited under `tokio::time::timeout` on a small runtime of its own.
+fn stop_live_server(server: foxglove::WebSocketServerHandle) {
+    let handle = server.stop();
+    match tokio::runtime::Builder::new_current_thread()
+        .enable_time()
+        .build()
+    {
+        Ok(runtime) => {
+            // The timer is made inside the runtime (it needs the runtime's clock).
+            runtime.block_on(async {
+                let _ = tokio::time::timeout(LIVE_SHUTDOWN_TIMEOUT, handle.wait()).await;
+            });
+        }
+        // No runtime: abort at once rather than risk waiting for ever.
+        Err(_) => drop(handle),
+    }
+}
+
 impl Live {
-    /// Sleeps until the wall clock reaches trial time `time_s` (at `speed`).
+    /// Sleeps until the wall clock reaches trial time `time_s` (at `speed`), in slices of
+    /// [`PACE_SLICE`], returning early once [`Live::stop`] is set.
     fn pace(&mut self, time_s: f64) {
         let start = *self.start.get_or_insert_with(Instant::now);
         let due = Duration::try_from_secs_f64(time_s / self.speed).unwrap_or(Duration::ZERO);
-        if let Some(wait) = due.checked_sub(start.elapsed()) {
-            std::thread::sleep(wait);
+        while let Some(wait) = due.checked_sub(start.elapsed()) {
+            if self.stop.is_cancelled() || wait.is_zero() {
+                return;
+            }
+            std::thread::sleep(wait.min(PACE_SLICE));
         }
     }
 }

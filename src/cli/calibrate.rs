@@ -1,6 +1,8 @@
 //! `rhi calibrate`: fit the visuo-tactile likelihood to the human drift of Table I.
 
-use super::common::{CliError, ConfigArgs, readout_line, result_dir, spinner, trials_bar};
+use super::common::{
+    CliError, ConfigArgs, input_error, readout_line, result_dir, spinner, trials_bar,
+};
 use rhi::core::fe::{Param, VisuoTactile};
 use rhi::experiment::bootstrap::{BootstrapOptions, HumanData, bootstrap, read_participants};
 use rhi::experiment::calibrate::{
@@ -121,8 +123,10 @@ pub fn run(args: Args) -> Result<(), CliError> {
         options.first_seed = seed;
     }
     let data = match (&args.human, &args.participants) {
-        (Some(path), _) => HumanData::Table(human::read_table(path)?),
-        (None, Some(path)) => HumanData::Participants(read_participants(path)?),
+        (Some(path), _) => HumanData::Table(human::read_table(path).map_err(input_error)?),
+        (None, Some(path)) => {
+            HumanData::Participants(read_participants(path).map_err(input_error)?)
+        }
         (None, None) => HumanData::Table(table1()),
     };
     if let Some(n) = args.bootstrap {

@@ -45,6 +45,17 @@ impl From<ExperimentError> for CliError {
     }
 }
 
+/// An error reading an input file the user named (`--config`, `--human`,
+/// `--participants`): bad input, exit 2, also when the file is missing or unreadable.
+pub fn input_error(e: ExperimentError) -> CliError {
+    match e {
+        ExperimentError::Io { path, source } => {
+            CliError::config(format!("{}: cannot read it: {source}", path.display()))
+        }
+        e => e.into(),
+    }
+}
+
 impl From<rhi::sim::SimError> for CliError {
     fn from(e: rhi::sim::SimError) -> Self {
         ExperimentError::from(e).into()
@@ -116,7 +127,7 @@ impl ConfigArgs {
     pub fn load_with_default(&self, default_preset: &str) -> Result<ExperimentConfig, CliError> {
         let preset = self.preset.as_deref().unwrap_or(default_preset);
         let mut config = match &self.config {
-            Some(path) => ExperimentConfig::from_toml_file(path, preset)?,
+            Some(path) => ExperimentConfig::from_toml_file(path, preset).map_err(input_error)?,
             None => ExperimentConfig::with_preset(preset)
                 .map_err(|e| CliError::config(format!("--preset: {e}")))?,
         };

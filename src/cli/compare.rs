@@ -146,7 +146,7 @@ fn run_region(args: Args) -> Result<(), CliError> {
     }
     options.validate()?;
     let human = match &args.human {
-        Some(path) => human::read_table(path)?,
+        Some(path) => human::read_table(path).map_err(super::common::input_error)?,
         None => table1(),
     };
     let out = if args.out == std::path::Path::new("results/compare") {

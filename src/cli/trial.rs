@@ -78,15 +78,16 @@ pub struct Args {
     /// `<out>/reach.json` (the outcome and its per-step record).
     #[arg(long, conflicts_with_all = ["action", "clamped", "video"])]
     reach: bool,
-    /// With `--reach`: the goal in the camera image, pixels `u,v`.
-    #[arg(long, value_delimiter = ',', num_args = 2, requires = "reach")]
+    /// With `--reach`: the goal in the camera image, pixels `u,v` (or `u v`).
+    #[arg(long, value_delimiter = ',', num_args = 1..=2, requires = "reach", allow_negative_numbers = true)]
     goal_px: Option<Vec<f64>>,
     /// With `--reach`: the goal as an offset from the initial end-effector in the world,
-    /// cm `x,y,z` (projected into the image).
+    /// cm `x,y,z` (or `x y z`; projected into the image).
     #[arg(
         long,
         value_delimiter = ',',
-        num_args = 3,
+        num_args = 1..=3,
+        allow_negative_numbers = true,
         requires = "reach",
         conflicts_with = "goal_px"
     )]

@@ -3,7 +3,6 @@
 
 use crate::ExperimentError;
 use serde::{Deserialize, Serialize};
-use std::path::PathBuf;
 
 /// The paper's Table I as shipped with the project (`data/table1_proprioceptive_drift.csv`).
 pub const TABLE1_CSV: &str = include_str!("../data/table1_proprioceptive_drift.csv");
@@ -133,10 +132,7 @@ pub(crate) fn read_with<T>(
     path: &std::path::Path,
     parse: fn(&str, &str) -> Result<T, ExperimentError>,
 ) -> Result<T, ExperimentError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ExperimentError::Io {
-        path: PathBuf::from(path),
-        source,
-    })?;
+    let text = crate::config::read_text(path)?;
     parse(&text, &path.display().to_string())
 }
 

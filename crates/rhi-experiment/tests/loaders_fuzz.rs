@@ -30,13 +30,71 @@ fn check_study(text: &str) -> bool {
             true
         }
         Err(ExperimentError::Config { key, .. }) => {
+            let Some(rest) = key.strip_prefix(&format!("{ORIGIN}: ")) else {
+                panic!("the key names the file: {key:?}");
+            };
+            // `line N: grid.seeds` for what the schema or the parser refuses, `grid.seeds`
+            // for a value out of range: a key either way, never only the place.
+            let named = match rest.strip_prefix("line ") {
+                Some(after) => after
+                    .split_once(": ")
+                    .filter(|(n, _)| n.parse::<usize>().is_ok())
+                    .map(|(_, k)| k),
+                None => Some(rest),
+            };
             assert!(
-                key.starts_with(&format!("{ORIGIN}: ")),
-                "the key names the file: {key:?}"
+                named.is_some_and(|k| !k.trim().is_empty()),
+                "the refusal names no key: {key:?}\n{text}"
             );
             false
         }
         Err(other) => panic!("expected ExperimentError::Config, got {other:?}"),
+    }
+}
+
+/// Refusals of a study file name the file, the line, the dotted key and the value: a
+/// table of mistakes and the key each must name (the old messages read
+/// `` config `study.toml: line 2` = : unknown field `seedz` `` for most of them).
+#[test]
+fn a_refused_study_file_names_its_line_key_and_value() {
+    for (text, key, value) in [
+        (
+            "[grid]\nseedz = 3\n",
+            "study.toml: line 2: grid.seedz",
+            "seedz",
+        ),
+        (
+            "[grid]\nseeds = \"x\"\n",
+            "study.toml: line 2: grid.seeds",
+            "\"x\"",
+        ),
+        (
+            "[grid]\ndistances_cm = [15.0, \"a\"]\n",
+            "study.toml: line 2: grid.distances_cm[1]",
+            "\"a\"",
+        ),
+        ("preset = 3\n", "study.toml: line 1: preset", "3"),
+        (
+            "[estimator.rubber_hand]\nsigma_r = \"one\"\n",
+            "study.toml: line 2: estimator.rubber_hand.sigma_r",
+            "\"one\"",
+        ),
+        (
+            "[grid]\nseeds = 1\nseeds = 2\n",
+            "study.toml: line 3: grid.seeds",
+            "seeds",
+        ),
+        ("x = = 3\n", "study.toml: line 1: x", "="),
+        ("[grid\nseeds = 1\n", "study.toml: line 1: grid", ""),
+    ] {
+        match ExperimentConfig::from_toml_str(text, "calibrated", ORIGIN) {
+            Err(ExperimentError::Config {
+                key: k, value: v, ..
+            }) => {
+                assert_eq!((k.as_str(), v.as_str()), (key, value), "{text:?}");
+            }
+            other => panic!("{text:?}: expected a configuration error, got {other:?}"),
+        }
     }
 }
 

@@ -87,6 +87,7 @@ impl CompareConfig {
         {
             return Err(bad("distances_cm", d.to_string(), "must be in (0, 200] cm"));
         }
+        crate::config::grid::check_no_duplicates("compare.distances_cm", &self.distances_cm)?;
         if self.synchrony.is_empty() {
             return Err(bad("synchrony", "[]".into(), "needs at least one"));
         }

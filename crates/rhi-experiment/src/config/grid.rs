@@ -57,6 +57,27 @@ pub fn check_trial_count(key: &str, seeds: u64, trials: u128) -> Result<(), Expe
     })
 }
 
+/// Refuses a list of distances that names one twice: its trials would be run twice and
+/// counted twice in every mean of the summaries.
+///
+/// # Errors
+/// [`ExperimentError::Config`] naming `key`, the value and both positions.
+pub fn check_no_duplicates(key: &str, values: &[f64]) -> Result<(), ExperimentError> {
+    for (j, v) in values.iter().enumerate() {
+        if let Some(i) = values[..j].iter().position(|u| u == v) {
+            return Err(ExperimentError::Config {
+                key: key.to_owned(),
+                value: v.to_string(),
+                reason: format!(
+                    "is listed twice (at positions {i} and {j}); each distance once, with \
+                     more seeds for more trials"
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
 /// One condition of the experiment: one trial is run per condition.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Condition {
@@ -200,6 +221,7 @@ impl Grid {
         for &d in &self.distances_cm {
             check_distance_cm("grid.distances_cm", d)?;
         }
+        check_no_duplicates("grid.distances_cm", &self.distances_cm)?;
         check_trial_count("grid.seeds", self.seeds, self.trial_count())?;
         let mut seen: Vec<rhi_core::fe::Param> = Vec::new();
         for (key, values) in &self.params {

@@ -293,10 +293,7 @@ impl ExperimentConfig {
     /// [`ExperimentError::Io`] if the file cannot be read; [`ExperimentError::Config`] naming the file and
     /// the key for anything wrong in it.
     pub fn from_toml_file(path: &Path, preset: &str) -> Result<Self, ExperimentError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ExperimentError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text = read_text(path)?;
         Self::from_toml_str(&text, preset, &path.display().to_string())
     }
 
@@ -310,18 +307,19 @@ impl ExperimentConfig {
             value,
             reason,
         };
-        // 1. The schema: unknown keys and wrong types, with toml's line and column.
-        toml::from_str::<Self>(text).map_err(|e| {
-            let key = e.message().to_owned();
-            let line = e
-                .span()
-                // 1-based: the newlines before the span's start, plus one.
-                .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
-            in_file(
-                line.map_or_else(|| "file".to_owned(), |l| format!("line {l}")),
-                String::new(),
-                key,
-            )
+        // 1. The schema: unknown keys and wrong types, named by their line, their dotted
+        //    key and the text of the value (or key) toml points at.
+        let schema = toml::Deserializer::parse(text)
+            .map_err(|e| (None, e))
+            .and_then(|de| {
+                serde_path_to_error::deserialize::<_, Self>(de).map_err(|e| {
+                    let path = e.path().to_string();
+                    (Some(path).filter(|p| p != "."), e.into_inner())
+                })
+            });
+        schema.map_err(|(path, e)| {
+            let (key, value) = located(text, path, &e);
+            in_file(key, value, e.message().to_owned())
         })?;
         // 2. The values: the file's keys over the preset's.
         let user: toml::Table = toml::from_str(text)
@@ -347,6 +345,87 @@ impl ExperimentConfig {
         })?;
         Ok(config)
     }
+}
+
+/// Where in `text` a TOML error `e` is: `line N: KEY` (`path`, the dotted key serde was
+/// reading, else the key of the line toml points at, under its `[table]`), and the text
+/// toml points at (the value or key, at most 80 characters).
+fn located(text: &str, path: Option<String>, e: &toml::de::Error) -> (String, String) {
+    let span = e
+        .span()
+        .map(|s| s.start.min(text.len())..s.end.min(text.len()));
+    // 1-based: the newlines before the span's start, plus one.
+    let line = span
+        .as_ref()
+        .map(|s| text[..s.start].matches('\n').count() + 1);
+    let key = path
+        .or_else(|| span.as_ref().map(|s| key_of_line(text, s.start)))
+        .filter(|k| !k.is_empty())
+        .unwrap_or_else(|| "(the file's top level)".to_owned());
+    let value = span
+        .and_then(|s| text.get(s))
+        .map(|v| {
+            let v = v.trim();
+            match v.char_indices().nth(80) {
+                Some((cut, _)) => format!("{}…", &v[..cut]),
+                None => v.to_owned(),
+            }
+        })
+        .unwrap_or_default();
+    let key = match line {
+        Some(l) => format!("line {l}: {key}"),
+        None => key,
+    };
+    (key, value)
+}
+
+/// The dotted key of the line holding byte `at` of `text`: its `[table]` header (the last
+/// one above it) and the part of the line before `=`, as written.
+fn key_of_line(text: &str, at: usize) -> String {
+    let start = text[..at].rfind('\n').map_or(0, |i| i + 1);
+    let end = text[at..].find('\n').map_or(text.len(), |i| at + i);
+    let table = text[..start]
+        .lines()
+        .map(str::trim)
+        .rev()
+        .find(|l| l.starts_with('['))
+        .map(|h| h.trim_matches(|c| c == '[' || c == ']').trim().to_owned());
+    let line = text[start..end].trim();
+    let own = if line.starts_with('[') {
+        return line
+            .trim_matches(|c| c == '[' || c == ']')
+            .trim()
+            .to_owned();
+    } else {
+        line.split_once('=').map_or(line, |(k, _)| k).trim()
+    };
+    match table {
+        Some(t) if !t.is_empty() && !own.is_empty() => format!("{t}.{own}"),
+        Some(t) if !t.is_empty() => t,
+        _ => own.to_owned(),
+    }
+}
+
+/// The text of the input file `path` (a study file, a human table).
+///
+/// # Errors
+/// [`ExperimentError::Io`] naming the file when it cannot be read;
+/// [`ExperimentError::Config`] naming the file and the line when it is not UTF-8 text
+/// (the value says at which byte).
+pub fn read_text(path: &Path) -> Result<String, ExperimentError> {
+    let bytes = std::fs::read(path).map_err(|source| ExperimentError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    String::from_utf8(bytes).map_err(|e| {
+        let at = e.utf8_error().valid_up_to();
+        let line = e.as_bytes()[..at].iter().filter(|&&b| b == b'\n').count() + 1;
+        ExperimentError::Config {
+            key: format!("{}: line {line}", path.display()),
+            value: format!("byte {at}"),
+            reason: "is not UTF-8 text (save the file as UTF-8)".to_owned(),
+        }
+    })
 }
 
 /// Lays `over` onto `base`, table by table (arrays and scalars are replaced whole).

@@ -1,0 +1,107 @@
+//! Bad input to the `rhi` command is exit code 2 with a message naming the file, key or
+//! flag and the value, before anything runs; the README's syntax is the command's.
+//! Before: a missing `--config` file and a non-UTF-8 CSV exited 1, a duplicated distance
+//! ran its trials twice, `--speed 1e-300` ran unpaced, and `--goal-px u,v` was rejected.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn rhi(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_rhi"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn folder(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("cli_input-{name}"));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Exit 2 and stderr containing every one of `said`.
+fn refused(out: &Output, said: &[&str]) {
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    for s in said {
+        assert!(err.contains(s), "{s:?} not in: {err}");
+    }
+}
+
+#[test]
+fn input_errors_exit_2_naming_the_file_key_and_value() {
+    let dir = folder("refused");
+    let missing = dir.join("missing.toml");
+    let missing = missing.to_str().unwrap();
+    refused(
+        &rhi(&["sweep", "--config", missing, "--out", "x"]),
+        &[missing, "cannot read it"],
+    );
+
+    let latin1 = dir.join("human.csv");
+    std::fs::write(&latin1, b"distance_cm,mean_mm\n15,1\n20,caf\xe9\n").unwrap();
+    let latin1 = latin1.to_str().unwrap();
+    refused(
+        &rhi(&["calibrate", "--human", latin1]),
+        &[latin1, "line 3", "not UTF-8"],
+    );
+
+    let study = dir.join("twice.toml");
+    std::fs::write(&study, "[grid]\ndistances_cm = [15.0, 30.0, 15.0]\n").unwrap();
+    let out = dir.join("out");
+    refused(
+        &rhi(&[
+            "sweep",
+            "--config",
+            study.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]),
+        &["grid.distances_cm", "= 15", "twice"],
+    );
+    assert!(!out.exists(), "nothing is written for a refused study");
+
+    let misspelt = dir.join("misspelt.toml");
+    std::fs::write(&misspelt, "[grid]\nseedz = 3\n").unwrap();
+    refused(
+        &rhi(&["sweep", "--config", misspelt.to_str().unwrap()]),
+        &["line 2: grid.seedz", "= seedz", "unknown field"],
+    );
+
+    refused(
+        &rhi(&["trial", "--live", "--speed", "1e-300"]),
+        &["--speed", "log.live.speed", "at least 0.001"],
+    );
+}
+
+#[test]
+fn the_goal_in_the_image_is_written_u_comma_v_as_the_readme_says() {
+    let dir = folder("goal");
+    for (args, name) in [(["320,240"].as_slice(), "comma"), (&["320", "240"], "space")] {
+        let out = dir.join(name);
+        let mut all = vec![
+            "trial",
+            "--reach",
+            "--reach-duration-s",
+            "0.2",
+            "--image-rate-hz",
+            "0",
+            "--json",
+            "--out",
+            out.to_str().unwrap(),
+            "--goal-px",
+        ];
+        all.extend_from_slice(args);
+        let run = rhi(&all);
+        assert!(
+            run.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        let reach: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("reach.json")).unwrap())
+                .unwrap();
+        assert_eq!(reach[0]["goal_px"], serde_json::json!([320.0, 240.0]), "{args:?}");
+    }
+}

@@ -27,6 +27,7 @@ import numpy as np
 import pandas as pd
 
 from . import _rhi, distributed
+from ._checks import check_client
 from ._rhi import Lab, load_study
 from ._tables import steps_table, trial_table
 
@@ -193,6 +194,7 @@ def _sweep(
     retries: int,
     progress: bool,
 ) -> pd.DataFrame:
+    check_client(client)
     if isinstance(grid, (str, os.PathLike)):
         if config is not None:
             raise TypeError("give either a study file as `grid` or `config`, not both")

@@ -43,6 +43,7 @@ import numpy as np
 import pandas as pd
 
 from . import _rhi
+from ._checks import check_client, typed_arguments
 from ._rhi import Lab, RhiError
 from .experiment import Config, lab_for
 from .stats.factors import normalise_synchrony
@@ -375,6 +376,7 @@ def _conditions(conditions: Union[pd.DataFrame, Mapping[str, Any], None], info: 
     return cond.reset_index(drop=True)
 
 
+@typed_arguments
 def fit_participants(
     human_df: pd.DataFrame,
     *,
@@ -457,6 +459,7 @@ def fit_participants(
     FitWarning
         Participants whose fit is poor, did not converge, or ended on a bound.
     """
+    check_client(client)
     for column in ("participant", "distance_cm"):
         if column not in human_df.columns:
             raise KeyError(f"human_df needs a `{column}` column; it has {list(human_df.columns)}")

@@ -34,6 +34,8 @@ On numpy, scipy, pandas, pingouin and statsmodels; it never touches the native m
   ``read_motyka2019_questionnaire``.
 """
 
+import inspect
+
 from .analysis import SKIPPED_COLUMNS, HumanAnalysis, analyse_experiment, participant_measures
 from .drift import drift, proprioceptive_drift, visual_drift
 from .exclusion import MEASURES, Exclusion, exclude_outliers
@@ -173,3 +175,19 @@ __all__ = [
     "welch_ttest",
     "write_experiment",
 ]
+
+
+def _check_arguments() -> None:
+    # Every public function checks its DataFrame (and HumanExperiment) arguments at the
+    # call: a list or a dict where a table belongs raises TypeError naming the argument,
+    # not an AttributeError from inside pandas.
+    from .._checks import typed_arguments
+
+    namespace = globals()
+    for name in __all__:
+        value = namespace[name]
+        if inspect.isfunction(value):
+            namespace[name] = typed_arguments(value, extra=(HumanExperiment,))
+
+
+_check_arguments()

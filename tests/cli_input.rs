@@ -78,7 +78,10 @@ fn input_errors_exit_2_naming_the_file_key_and_value() {
 #[test]
 fn the_goal_in_the_image_is_written_u_comma_v_as_the_readme_says() {
     let dir = folder("goal");
-    for (args, name) in [(["320,240"].as_slice(), "comma"), (&["320", "240"], "space")] {
+    for (args, name) in [
+        (["320,240"].as_slice(), "comma"),
+        (&["320", "240"], "space"),
+    ] {
         let out = dir.join(name);
         let mut all = vec![
             "trial",
@@ -102,6 +105,41 @@ fn the_goal_in_the_image_is_written_u_comma_v_as_the_readme_says() {
         let reach: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(out.join("reach.json")).unwrap())
                 .unwrap();
-        assert_eq!(reach[0]["goal_px"], serde_json::json!([320.0, 240.0]), "{args:?}");
+        assert_eq!(
+            reach[0]["goal_px"],
+            serde_json::json!([320.0, 240.0]),
+            "{args:?}"
+        );
     }
+}
+
+/// Under a file size limit (`ulimit -f`) rhi died of SIGXFSZ without a word; a full disk
+/// read "MCAP error: attempted another write after a write method failed". Now both are
+/// the log's error with the system's reason, exit 1, and nothing is left behind.
+#[cfg(unix)]
+#[test]
+fn a_file_size_limit_is_an_error_naming_the_file_and_the_reason() {
+    let dir = folder("fsize");
+    let out = dir.join("trial");
+    // 200 blocks of 512 B: the log's first chunks fit, its images do not.
+    let run = Command::new("sh")
+        .arg("-c")
+        .arg(format!(
+            "ulimit -f 200; exec \"$0\" trial --image-rate-hz 10 --out '{}'",
+            out.display()
+        ))
+        .arg(env!("CARGO_BIN_EXE_rhi"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("trial.mcap") && err.contains("File too large"),
+        "{err}"
+    );
+    let left: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert!(left.is_empty(), "left behind: {left:?}");
 }

@@ -49,6 +49,7 @@ pub(crate) const EXIT_INTERRUPTED: u8 = 130;
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
     common::install_interrupt_handler();
+    ignore_file_size_signal();
     let result = match cli.command {
         Command::Replicate(a) => replicate::run(a),
         Command::Trial(a) => trial::run(a),
@@ -65,3 +66,19 @@ pub fn main() -> ExitCode {
         }
     }
 }
+
+/// A write past the file size limit (`ulimit -f`) fails with `EFBIG` ("File too large"),
+/// reported as the error of the file being written, instead of killing rhi with SIGXFSZ
+/// and no message. Python's interpreter does the same at start-up.
+#[cfg(unix)]
+#[allow(unsafe_code)]
+fn ignore_file_size_signal() {
+    // SAFETY: setting a signal's disposition to SIG_IGN at start-up, before any thread
+    // of rhi exists, touches no memory of the program; libc::signal is the system call.
+    unsafe {
+        libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
+    }
+}
+
+#[cfg(not(unix))]
+fn ignore_file_size_signal() {}

@@ -54,6 +54,36 @@ pub struct AtomicFile {
     temporary: PathBuf,
     /// `None` once committed (or after a failed commit, whose temporary is then removed).
     file: Option<BufWriter<File>>,
+    /// The first error of a write, a flush or a seek, for a writer that reports only its
+    /// own later failure (the MCAP writer: "attempted another write after a write method
+    /// failed").
+    first_error: FirstError,
+}
+
+/// The first I/O error of an [`AtomicFile`] (e.g. "No space left on device"), shared with
+/// whoever wraps the file in a writer that does not pass the error on.
+#[derive(Debug, Clone, Default)]
+pub struct FirstError(std::sync::Arc<std::sync::Mutex<Option<String>>>);
+
+impl FirstError {
+    /// The error, in words, if one happened.
+    pub fn get(&self) -> Option<String> {
+        self.0
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+            .clone()
+    }
+
+    fn record<T>(&self, result: io::Result<T>) -> io::Result<T> {
+        if let Err(e) = &result {
+            let mut first = self
+                .0
+                .lock()
+                .unwrap_or_else(std::sync::PoisonError::into_inner);
+            first.get_or_insert_with(|| e.to_string());
+        }
+        result
+    }
 }
 
 impl AtomicFile {
@@ -84,6 +114,7 @@ impl AtomicFile {
                         path,
                         temporary,
                         file: Some(BufWriter::new(file)),
+                        first_error: FirstError::default(),
                     });
                 }
                 // A leftover of an earlier process with the same pid: take the next number.
@@ -106,6 +137,12 @@ impl AtomicFile {
     /// The temporary being written.
     pub fn temporary_path(&self) -> &Path {
         &self.temporary
+    }
+
+    /// The first error of a write, flush or seek of this file, shared: it stays readable
+    /// after the file is handed to a writer.
+    pub fn first_error(&self) -> FirstError {
+        self.first_error.clone()
     }
 
     /// An I/O error of this file as a [`ViewError::Io`] naming its final path, for callers
@@ -165,25 +202,30 @@ impl AtomicFile {
 
 impl Write for AtomicFile {
     fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
-        self.writer()?.write(buf)
+        let result = self.writer().and_then(|w| w.write(buf));
+        self.first_error.record(result)
     }
 
     fn write_all(&mut self, buf: &[u8]) -> io::Result<()> {
-        self.writer()?.write_all(buf)
+        let result = self.writer().and_then(|w| w.write_all(buf));
+        self.first_error.record(result)
     }
 
     fn flush(&mut self) -> io::Result<()> {
-        self.writer()?.flush()
+        let result = self.writer().and_then(BufWriter::flush);
+        self.first_error.record(result)
     }
 }
 
 impl Seek for AtomicFile {
     fn seek(&mut self, pos: SeekFrom) -> io::Result<u64> {
-        self.writer()?.seek(pos)
+        let result = self.writer().and_then(|w| w.seek(pos));
+        self.first_error.record(result)
     }
 
     fn stream_position(&mut self) -> io::Result<u64> {
-        self.writer()?.stream_position()
+        let result = self.writer().and_then(Seek::stream_position);
+        self.first_error.record(result)
     }
 }
 

@@ -169,6 +169,9 @@ pub struct TrialLog {
     flush_interval_s: f64,
     last_flush_s: f64,
     messages_written: u64,
+    /// The file's first I/O error: the MCAP writer reports only that a later write came
+    /// after a failed one, not why (a full disk, a file size limit).
+    first_error: crate::files::FirstError,
     /// Held until the log is dropped, after the rename on finish. Declared last so it is
     /// released after the writer.
     _lock: PathLock,
@@ -273,6 +276,7 @@ impl TrialLog {
         let lock = PathLock::acquire(&path)?;
         let file = AtomicFile::create(&path)?;
         let temporary = file.temporary_path().to_path_buf();
+        let first_error = file.first_error();
         let compression = match options.compression {
             LogCompression::None => None,
             LogCompression::Zstd => Some(mcap::Compression::Zstd),
@@ -330,6 +334,7 @@ impl TrialLog {
             flush_interval_s: options.flush_interval_s,
             last_flush_s: 0.0,
             messages_written: 0,
+            first_error,
             _lock: lock,
         })
     }
@@ -480,7 +485,7 @@ impl TrialLog {
     ) -> Result<(), ViewError> {
         self.writer_ref()?
             .write_metadata(name, entries)
-            .map_err(|e| log_error(&self.path, format!("metadata {name}: {e}")))
+            .map_err(|e| self.file_error(format!("metadata {name}: {e}")))
     }
 
     /// Closes the open chunk and flushes the temporary to the operating system.
@@ -490,7 +495,7 @@ impl TrialLog {
     pub fn flush(&mut self) -> Result<(), ViewError> {
         self.writer_ref()?
             .flush()
-            .map_err(|e| log_error(&self.path, format!("cannot flush: {e}")))
+            .map_err(|e| self.file_error(format!("cannot flush: {e}")))
     }
 
     /// Finishes the file (last chunk, summary, footer), fsyncs it, renames it to its
@@ -514,9 +519,21 @@ impl TrialLog {
         };
         let file = writer
             .close()
-            .map_err(|e| log_error(&self.path, format!("cannot finish: {e}")))?;
+            .map_err(|e| self.file_error(format!("cannot finish: {e}")))?;
         file.commit()?;
         Ok(())
+    }
+
+    /// [`ViewError::Log`] of this log with `reason`, and the file's first I/O error where
+    /// there was one (what the MCAP writer's own message leaves out).
+    fn file_error(&self, reason: String) -> ViewError {
+        match self.first_error.get() {
+            Some(io) => log_error(
+                &self.path,
+                format!("{reason} (the first failed write: {io})"),
+            ),
+            None => log_error(&self.path, reason),
+        }
     }
 
     fn writer_ref(&self) -> Result<&McapWriterHandle<AtomicFile>, ViewError> {

@@ -100,3 +100,21 @@ __all__ = [
     "timecourse",
     "trial_table",
 ]
+
+
+def _check_arguments() -> None:
+    # The functions written in Python check their table, mapping and Lab arguments at the
+    # call (a TypeError naming the argument, not an AttributeError from inside).
+    import inspect
+
+    from ._checks import typed_arguments
+
+    namespace = globals()
+    for name in ("bimodality_coefficient", "compare", "compare_region", "intermediate_fraction",
+                 "bootstrap", "fit_participants", "profile", "replicate", "run_trial", "sweep",
+                 "timecourse", "trial_table"):
+        if inspect.isfunction(namespace[name]):
+            namespace[name] = typed_arguments(namespace[name], extra=(Lab,))
+
+
+_check_arguments()

@@ -4,8 +4,10 @@
 
 from __future__ import annotations
 
+import collections.abc
 import functools
 import inspect
+import math
 import typing
 from typing import Any, Callable, Dict, Tuple, TypeVar
 
@@ -19,20 +21,48 @@ CHECKED: Tuple[type, ...] = (pd.DataFrame, pd.Series)
 
 
 def _checked_class(hint: Any, extra: Tuple[type, ...]) -> Any:
+    """The class an argument annotated `hint` must be an instance of (a DataFrame, a
+    Series, a class of `extra`, a Mapping, or `int` for which only a non-finite float is
+    refused), or None for an annotation that is not checked."""
     classes = CHECKED + extra
-    if isinstance(hint, type) and issubclass(hint, classes):
-        return hint
     if typing.get_origin(hint) is typing.Union:
         args = [a for a in typing.get_args(hint) if a is not type(None)]
-        if len(args) == 1 and isinstance(args[0], type) and issubclass(args[0], classes):
-            return args[0]
+        if len(args) != 1:
+            return None
+        hint = args[0]
+    if typing.get_origin(hint) is collections.abc.Mapping:
+        return collections.abc.Mapping
+    if hint is int:
+        return int
+    if isinstance(hint, type) and issubclass(hint, classes):
+        return hint
     return None
+
+
+def _refusal(func: Callable[..., Any], name: str, cls: Any, value: Any) -> Exception | None:
+    if cls is int:
+        # Only what int() cannot take: an integer-valued float or a numpy integer works.
+        if isinstance(value, float) and not math.isfinite(value):
+            return ValueError(f"{func.__name__}(): `{name}` must be an integer, got {value}")
+        return None
+    if cls is collections.abc.Mapping:
+        # Anything with items() reads as a mapping (a dict, a DataFrame's columns).
+        if callable(getattr(value, "items", None)):
+            return None
+    elif isinstance(value, cls):
+        return None
+    what = "a mapping (a dict)" if cls is collections.abc.Mapping else (
+        f"a {cls.__module__.split('.')[0]}.{cls.__name__}"
+    )
+    return TypeError(f"{func.__name__}(): `{name}` must be {what}, got {type(value).__name__}")
 
 
 def typed_arguments(func: F, extra: Tuple[type, ...] = ()) -> F:
     """``func`` checking, at each call, that every argument annotated with a DataFrame,
-    a Series (or a class of ``extra``) is one (``None`` passes where the annotation is
-    Optional); a wrong kind raises ``TypeError`` naming the argument."""
+    a Series, a Mapping (or a class of ``extra``) is one (``None`` passes where the
+    annotation is Optional), and that one annotated ``int`` is not a NaN or an infinity; a
+    wrong kind raises ``TypeError``, a non-finite count ``ValueError``, naming the
+    argument."""
     try:
         hints = typing.get_type_hints(func)
     except Exception:  # noqa: BLE001 - an annotation that cannot be resolved is not checked
@@ -58,11 +88,9 @@ def typed_arguments(func: F, extra: Tuple[type, ...] = ()) -> F:
             value = bound.arguments[name]
             if value is None and optional:
                 continue
-            if not isinstance(value, cls):
-                raise TypeError(
-                    f"{func.__name__}(): `{name}` must be a {cls.__module__.split('.')[0]}."
-                    f"{cls.__name__}, got {type(value).__name__}"
-                )
+            refusal = _refusal(func, name, cls, value)
+            if refusal is not None:
+                raise refusal
         return func(*args, **kwargs)
 
     return typing.cast(F, wrapper)

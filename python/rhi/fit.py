@@ -43,7 +43,7 @@ import numpy as np
 import pandas as pd
 
 from . import _rhi
-from ._checks import check_client, typed_arguments
+from ._checks import check_client
 from ._rhi import Lab, RhiError
 from .experiment import Config, lab_for
 from .stats.factors import normalise_synchrony
@@ -376,7 +376,6 @@ def _conditions(conditions: Union[pd.DataFrame, Mapping[str, Any], None], info: 
     return cond.reset_index(drop=True)
 
 
-@typed_arguments
 def fit_participants(
     human_df: pd.DataFrame,
     *,

@@ -21,9 +21,11 @@ import faulthandler
 import inspect
 import json
 import math
+import os
 import resource
 import signal
 import sys
+import tempfile
 import time
 import warnings
 
@@ -114,7 +116,9 @@ def hostile_values():
         ),
         st.integers(),
         st.floats(),
-        st.text(max_size=6),
+        # No path separators, dots or `~`: a string taken as an output path stays a file
+        # or folder of the child's own temporary working folder.
+        st.text(alphabet=st.characters(blacklist_characters="/\\.~"), max_size=6),
     )
 
 
@@ -233,6 +237,8 @@ def hostile_calls(label: str, target, examples: int, problems: list[dict]):
 
 def main() -> None:
     group, examples = sys.argv[1], int(sys.argv[2])
+    # Whatever a call writes (an `out=` folder, an `mcap=` log) goes to a folder of its own.
+    os.chdir(tempfile.mkdtemp(prefix="rhi-hostile-"))
     warnings.simplefilter("ignore")
     problems: list[dict] = []
 

@@ -31,13 +31,15 @@ EXAMPLES = int(os.environ.get("RHI_HOSTILE_EXAMPLES", "5"))
 
 
 @pytest.mark.parametrize("group", ["rhi", "objects", "bci", "io", "stats"])
-def test_hostile_arguments_give_a_typed_error_or_a_result(group: str) -> None:
+def test_hostile_arguments_give_a_typed_error_or_a_result(group: str, tmp_path: Path) -> None:
     try:
         run = subprocess.run(
             [sys.executable, str(CHILD), group, str(EXAMPLES)],
             capture_output=True,
             text=True,
             timeout=600,
+            cwd=tmp_path,
+            env={**os.environ, "TMPDIR": str(tmp_path)},
         )
         out, err, code = run.stdout, run.stderr, run.returncode
     except subprocess.TimeoutExpired as e:

@@ -45,6 +45,17 @@ impl From<ExperimentError> for CliError {
     }
 }
 
+/// An error reading an input file the user named (`--config`, `--human`,
+/// `--participants`): bad input, exit 2, also when the file is missing or unreadable.
+pub fn input_error(e: ExperimentError) -> CliError {
+    match e {
+        ExperimentError::Io { path, source } => {
+            CliError::config(format!("{}: cannot read it: {source}", path.display()))
+        }
+        e => e.into(),
+    }
+}
+
 impl From<rhi::sim::SimError> for CliError {
     fn from(e: rhi::sim::SimError) -> Self {
         ExperimentError::from(e).into()
@@ -116,7 +127,7 @@ impl ConfigArgs {
     pub fn load_with_default(&self, default_preset: &str) -> Result<ExperimentConfig, CliError> {
         let preset = self.preset.as_deref().unwrap_or(default_preset);
         let mut config = match &self.config {
-            Some(path) => ExperimentConfig::from_toml_file(path, preset)?,
+            Some(path) => ExperimentConfig::from_toml_file(path, preset).map_err(input_error)?,
             None => ExperimentConfig::with_preset(preset)
                 .map_err(|e| CliError::config(format!("--preset: {e}")))?,
         };
@@ -144,8 +155,30 @@ impl ConfigArgs {
 
 /// Builds the lab of `config` (the world and g_v) and prints what building the world warned
 /// about (the URDF loader's substitutions) on stderr.
+///
+/// Learning g_v polls the stop flag between factorisations, which take seconds each for
+/// thousands of `learn.samples`; the learning runs on its own thread, so that the first
+/// Ctrl-C ends the command at once (an interrupted learning keeps nothing).
 pub fn new_lab(config: ExperimentConfig) -> Result<rhi::experiment::Lab, CliError> {
-    let lab = rhi::experiment::Lab::new(config)?;
+    let (sender, receiver) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = sender.send(rhi::experiment::Lab::new_with(config, cancel()));
+    });
+    let lab = loop {
+        match receiver.recv_timeout(Duration::from_millis(20)) {
+            Ok(lab) => break lab?,
+            Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {
+                if cancel().is_cancelled() {
+                    return Err(ExperimentError::Cancelled.into());
+                }
+            }
+            Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
+                return Err(CliError::run(
+                    "learning g_v ended without a result (an internal error); please report it",
+                ));
+            }
+        }
+    };
     for warning in lab.warnings() {
         eprintln!("rhi: warning: {warning}");
     }

@@ -78,15 +78,16 @@ pub struct Args {
     /// `<out>/reach.json` (the outcome and its per-step record).
     #[arg(long, conflicts_with_all = ["action", "clamped", "video"])]
     reach: bool,
-    /// With `--reach`: the goal in the camera image, pixels `u,v`.
-    #[arg(long, value_delimiter = ',', num_args = 2, requires = "reach")]
+    /// With `--reach`: the goal in the camera image, pixels `u,v` (or `u v`).
+    #[arg(long, value_delimiter = ',', num_args = 1..=2, requires = "reach", allow_negative_numbers = true)]
     goal_px: Option<Vec<f64>>,
     /// With `--reach`: the goal as an offset from the initial end-effector in the world,
-    /// cm `x,y,z` (projected into the image).
+    /// cm `x,y,z` (or `x y z`; projected into the image).
     #[arg(
         long,
         value_delimiter = ',',
-        num_args = 3,
+        num_args = 1..=3,
+        allow_negative_numbers = true,
         requires = "reach",
         conflicts_with = "goal_px"
     )]
@@ -125,7 +126,7 @@ pub enum VariantArg {
 /// reaching trial (`--reach`, `super::reach`), a closed-loop trial (`--action`,
 /// [`run_closed_loop`]) and the replayed trial ([`run_replayed`]).
 pub fn run(args: Args) -> Result<(), CliError> {
-    let config = config_of(&args)?;
+    let (config, live) = config_of(&args)?;
     out_dir(&args.out)?;
     if args.reach {
         return super::reach::run(
@@ -146,13 +147,15 @@ pub fn run(args: Args) -> Result<(), CliError> {
     if lab.config().action.enabled {
         run_closed_loop(&args, &lab, &condition, &bar)
     } else {
-        run_replayed(&args, &lab, &condition, &bar)
+        run_replayed(&args, &lab, &condition, live, &bar)
     }
 }
 
-/// The configuration with the trial's flags over it, and the flags' combinations checked
-/// before anything runs.
-fn config_of(args: &Args) -> Result<rhi::experiment::ExperimentConfig, CliError> {
+/// The configuration with the trial's flags over it and the live view's options, the
+/// flags' combinations checked before anything runs.
+fn config_of(
+    args: &Args,
+) -> Result<(rhi::experiment::ExperimentConfig, Option<LiveOptions>), CliError> {
     let mut config = args.config.load()?;
     if args.action {
         config.action.enabled = true;
@@ -162,12 +165,17 @@ fn config_of(args: &Args) -> Result<rhi::experiment::ExperimentConfig, CliError>
             "--live serves replayed trials only; a trial with --action is not served live (its log <out>/trial.mcap is written)".to_owned(),
         ));
     }
-    if args.live && !(args.speed.is_finite() && args.speed > 0.0) {
-        return Err(CliError::config(format!(
-            "--speed {}: must be finite and > 0",
-            args.speed
-        )));
-    }
+    let live = if args.live {
+        let live = LiveOptions {
+            port: free_port(args.port)?,
+            speed: args.speed,
+        };
+        live.validate()
+            .map_err(|e| CliError::config(format!("--speed: {e}")))?;
+        Some(live)
+    } else {
+        None
+    };
     if args.clamped {
         if !config.action.enabled {
             return Err(CliError::config("--clamped needs --action".to_owned()));
@@ -183,7 +191,7 @@ fn config_of(args: &Args) -> Result<rhi::experiment::ExperimentConfig, CliError>
         // Before the trial runs: a wrong extension fails at once.
         rhi::report::video::check_video_path(video)?;
     }
-    Ok(config)
+    Ok((config, live))
 }
 
 /// The trial's condition, from the flags (the reading defaults to the configuration's).
@@ -285,6 +293,7 @@ fn run_replayed(
     args: &Args,
     lab: &Lab,
     condition: &Condition,
+    live: Option<LiveOptions>,
     bar: &indicatif::ProgressBar,
 ) -> Result<(), CliError> {
     let options = TrialOptions {
@@ -292,16 +301,13 @@ fn run_replayed(
         record: args.video.is_some(),
         mcap: Some(args.out.join("trial.mcap")),
         cancel: super::common::cancel().clone(),
-        live: args.live.then_some(LiveOptions {
-            port: args.port,
-            speed: args.speed,
-        }),
+        live: live.clone(),
         image_rate_hz: Some(args.image_rate_hz),
     };
-    if args.live {
+    if let Some(live) = &live {
         bar.println(format!(
             "live view (after the world is simulated): ws://127.0.0.1:{} at {}× real time; Ctrl-C stops",
-            args.port, args.speed
+            live.port, live.speed
         ));
     }
     let outcome = match lab.run_trial(condition, &options) {
@@ -398,4 +404,22 @@ fn write_video(
     );
     bar.finish_and_clear();
     Ok(summary?)
+}
+
+/// The live view's port: `port`, or for 0 a free port picked now (the system's choice for
+/// a listener bound and closed here), so that the printed address is the one served. The
+/// server binds it after the world is simulated; another program taking the port in
+/// between makes the bind fail with a message naming it.
+fn free_port(port: u16) -> Result<u16, CliError> {
+    if port != 0 {
+        return Ok(port);
+    }
+    std::net::TcpListener::bind(("127.0.0.1", 0))
+        .and_then(|l| l.local_addr())
+        .map(|a| a.port())
+        .map_err(|e| {
+            CliError::run(format!(
+                "--port 0: cannot find a free port on 127.0.0.1: {e}"
+            ))
+        })
 }

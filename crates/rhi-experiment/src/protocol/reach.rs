@@ -61,10 +61,18 @@ impl ReachOptions {
     /// Checks the length, the tolerance and the initial error (`default_initial_error_rad`
     /// when not given), and returns the initial error.
     ///
+    /// A trial keeps every tick (its record, its log), so its length at `sensor_rate_hz`
+    /// is refused above [`rhi_core::limits::MAX_TRIAL_TICKS`] before the world is built,
+    /// as a study's `trial.duration_s` is.
+    ///
     /// # Errors
     /// [`ExperimentError::Config`] naming `reach.duration_s`, `reach.tolerance_cm` or
     /// `reach.initial_error_rad`.
-    pub fn validate(&self, default_initial_error_rad: f64) -> Result<f64, ExperimentError> {
+    pub fn validate(
+        &self,
+        default_initial_error_rad: f64,
+        sensor_rate_hz: f64,
+    ) -> Result<f64, ExperimentError> {
         let positive = |key: &str, v: f64| {
             if v.is_finite() && v > 0.0 {
                 Ok(())
@@ -77,6 +85,20 @@ impl ReachOptions {
             }
         };
         positive("reach.duration_s", self.duration_s)?;
+        let ticks = (self.duration_s * sensor_rate_hz).ceil();
+        let most = rhi_core::limits::MAX_TRIAL_TICKS;
+        if ticks > most as f64 {
+            return Err(ExperimentError::config(
+                "reach.duration_s",
+                self.duration_s,
+                format!(
+                    "a trial of {} s at world.sensor_rate_hz = {sensor_rate_hz} would have \
+                     {ticks} ticks, more than rhi's limit of {most} \
+                     (rhi_core::limits::MAX_TRIAL_TICKS)",
+                    self.duration_s
+                ),
+            ));
+        }
         positive("reach.tolerance_cm", self.tolerance_cm)?;
         let initial_error = self.initial_error_rad.unwrap_or(default_initial_error_rad);
         if !initial_error.is_finite() {

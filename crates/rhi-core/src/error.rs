@@ -78,6 +78,34 @@ pub enum CoreError {
         /// The integration step in seconds.
         dt_s: f64,
     },
+    /// The estimator's Euler step would be unstable: the Euler map of one of its linear
+    /// loops (SPEC.md §1, "Stability of the Euler step") has a spectral radius ≥ 1, so an
+    /// error in it grows from step to step where the continuous dynamics let it decay.
+    #[error(
+        "`estimator.{name}` = {value} makes the Euler step of {dynamics} unstable at dt = {dt_s} s \
+         (spectral radius {spectral_radius:.6} ≥ 1; the loop's keys: {keys}); it is stable \
+         for {name} {relation} {bound:.6} with the other keys as they are"
+    )]
+    UnstableDynamics {
+        /// The key the bound is about, relative to the estimator's table (`lambda`,
+        /// `dt_s`, `slow.kappa`, `rubber_hand.sigma_r`, …).
+        name: &'static str,
+        /// Its value.
+        value: f64,
+        /// The stable limit of that key with every other key held: stable for values
+        /// `relation` `bound` (to 1e-6 relative).
+        bound: f64,
+        /// `"<"` or `">"`.
+        relation: &'static str,
+        /// Which loop is unstable.
+        dynamics: &'static str,
+        /// Every key the loop's Euler map depends on, comma-separated.
+        keys: &'static str,
+        /// The spectral radius of the loop's Euler map at the configured values.
+        spectral_radius: f64,
+        /// The integration step in seconds.
+        dt_s: f64,
+    },
     /// An unknown preset name.
     #[error("unknown preset `{name}`; known presets: {known}")]
     UnknownPreset {

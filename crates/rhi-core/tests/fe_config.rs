@@ -164,22 +164,24 @@ fn invalid_parameters_are_rejected() {
 #[test]
 fn unstable_steps_are_rejected() {
     let base = EstimatorConfig::paper;
-    // σ_vt = 2: dt = 0.999 gives dt·σ = 1.998 < 2, dt = 1 gives exactly 2.
+    // At dt = 0.05: σ_vt = 39.9 gives dt·σ = 1.995 < 2, σ_vt = 40 exactly 2. (σ_vt is in
+    // no loop with the belief, so only its own decay bounds it; a larger dt would make the
+    // belief's loops unstable first: `fe_stability.rs`.)
     base().validate().unwrap();
     EstimatorConfig {
-        dt_s: 0.999,
+        sigma_vt: [39.9; 2],
         ..base()
     }
     .validate()
     .unwrap();
     match (EstimatorConfig {
-        dt_s: 1.0,
+        sigma_vt: [40.0; 2],
         ..base()
     })
     .validate()
     {
         Err(CoreError::UnstableStep { name, sigma, dt_s }) => {
-            assert_eq!((name, sigma, dt_s), ("sigma_vt", 2.0, 1.0));
+            assert_eq!((name, sigma, dt_s), ("sigma_vt", 40.0, 0.05));
         }
         other => panic!("{other:?}"),
     }

@@ -440,7 +440,14 @@ impl EstimatorConfig {
     ///   `slow.sigma_b` (non-positive or non-finite);
     /// - with the rubber hand's latent: [`CoreError::InvalidParameter`] naming
     ///   `rubber_hand.sigma_r` or `rubber_hand.sigma_o` (non-positive or non-finite), or
-    ///   [`CoreError::UnstableStep`] naming it (dt·σ ≥ 2: its error unit's Euler step).
+    ///   [`CoreError::UnstableStep`] naming it (dt·σ ≥ 2: its error unit's Euler step);
+    /// - [`CoreError::UnstableDynamics`]: the Euler map of one of the estimator's linear
+    ///   loops has a spectral radius ≥ 1 ([`LinearLoop`](super::LinearLoop): the belief,
+    ///   prior and error units of a joint with or without proprioception, with the slow
+    ///   level if on; the rubber hand's latent seen or not), e.g. λ ≥ σ_x/Δt − 1 without
+    ///   proprioception (19 at the paper's Δt = 0.05 s, σ_x = 1). The error names the key
+    ///   that alone makes the loop stable (`lambda`, then `slow.kappa`, a variance, `dt_s`)
+    ///   and its bound.
     pub fn validate(&self) -> Result<(), CoreError> {
         positive("dt_s", self.dt_s)?;
         if self.n_joints == 0 {
@@ -512,7 +519,9 @@ impl EstimatorConfig {
                 }
             }
         }
-        Ok(())
+        // Each error unit's own decay is stable; now the loops they form with the belief,
+        // the prior and the rubber hand's latent (SPEC.md §1, "Stability of the Euler step").
+        super::stability::check(self)
     }
 }
 

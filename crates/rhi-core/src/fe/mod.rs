@@ -8,6 +8,8 @@
 //!
 //! - [`EstimatorConfig`]: every parameter, presets `paper` and `calibrated`; [`SlowLevel`],
 //!   the optional slow proprioceptive recalibration (an extension of the paper);
+//! - [`LinearLoop`], [`euler_map_spectral_radius`]: the estimator's own stability test,
+//!   run by [`EstimatorConfig::validate`] (SPEC.md §1, "Stability of the Euler step");
 //! - [`Param`]: the registry of the scalar parameters that can be swept and fitted;
 //! - [`Sensations`]: what one step receives;
 //! - [`Estimator`]: [`Estimator::step`] and [`Estimator::run`], over any [`ForwardModel`];
@@ -25,6 +27,7 @@ mod estimator;
 mod goal;
 mod params;
 mod sensations;
+mod stability;
 mod trace;
 
 pub use action::{Action, ActionConfig, UR5_MAX_VELOCITY_RAD_S, loop_spectral_radius};
@@ -39,4 +42,5 @@ pub use estimator::{Estimator, RubberHandState, State};
 pub use goal::{Goal, GoalTarget};
 pub use params::Param;
 pub use sensations::Sensations;
+pub use stability::{LinearLoop, euler_map_spectral_radius};
 pub use trace::{Trace, TraceSeries};

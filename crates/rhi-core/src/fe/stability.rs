@@ -1,0 +1,338 @@
+//! The estimator's own stability test (SPEC.md §1, "Stability of the Euler step").
+//!
+//! The estimator's dynamics have linear loops whose coefficients are configuration values
+//! only: the belief, its prior and their error units (with and without proprioception, and
+//! the slow level's offset), and the rubber hand's latent with its error units. One Euler
+//! step of Δt maps such a loop's state z to M·z with M = I + Δt·A (A its linear dynamics);
+//! an error in z decays from step to step iff the spectral radius ρ(M) < 1.
+//! [`EstimatorConfig::validate`](super::EstimatorConfig::validate) computes ρ(M) of every
+//! loop before any step is taken and refuses a configuration where it is ≥ 1, naming the
+//! key whose change alone makes the loop stable and the bound of that key.
+//!
+//! ρ(M) = max |1 + Δt·s| over the eigenvalues s of A (faer's, computed on A rather than on
+//! M, whose eigenvalues crowd at 1 for a small Δt). The tests check it against faer's
+//! eigenvalues of the maps written out independently from SPEC.md, against closed forms of
+//! the two-state loops, and against the Euler recursion itself.
+//!
+//! Not in these loops, because their coefficients depend on the state: own-arm vision and
+//! the visuo-tactile term (g_v′ and g_t at the current belief).
+
+use super::config::EstimatorConfig;
+use crate::CoreError;
+
+/// Largest loop: belief, prior, e_x, e_p and the slow level's offset b.
+const MAX_DIM: usize = 5;
+
+type Matrix = [[f64; MAX_DIM]; MAX_DIM];
+
+/// A linear loop of the estimator whose Euler map [`euler_map_spectral_radius`] measures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LinearLoop {
+    /// Joint `joint` with proprioception: state (x̂, μ_x, e_x, e_p) and, with a slow level,
+    /// b: x̂̇ = −e_x + e_p, μ̇_x = λ·e_x, ė_x = x̂ − μ_x − σ_x·e_x, ė_p = −x̂ − b − σ_p·e_p,
+    /// ḃ = κ·(e_p − b/σ_b) (the sensation s_p is an input). With λ = 0 μ_x is constant, an
+    /// input, and with κ = 0 so is b (their eigenvalue 1 would be neutral, not unstable).
+    WithProprioception {
+        /// The estimated joint, from 0.
+        joint: usize,
+    },
+    /// Joint `joint` without proprioception: state (x̂ − μ_x, e_x), d(x̂ − μ_x)/dt =
+    /// −(1 + λ)·e_x, ė_x = (x̂ − μ_x) − σ_x·e_x. (x̂ and μ_x moving together is a neutral
+    /// mode, eigenvalue 1 of the map, not an instability; b decays by itself, 1 − Δt·κ/σ_b.)
+    WithoutProprioception {
+        /// The estimated joint, from 0.
+        joint: usize,
+    },
+    /// The rubber hand's latent while the fake arm is seen, per image coordinate: state
+    /// (r̂, e_r, e_o), r̂̇ = −e_r + e_o, ė_r = r̂ − σ_r·e_r, ė_o = −r̂ − σ_o·e_o (μ_r and o_v
+    /// are inputs; the visuo-tactile coupling is not linear and not in the loop).
+    RubberHandSeen,
+    /// The rubber hand's latent while the fake arm is not seen: state (r̂, e_r).
+    RubberHandUnseen,
+}
+
+impl LinearLoop {
+    fn dynamics(self) -> &'static str {
+        match self {
+            Self::WithProprioception { .. } => {
+                "the belief, prior and error units with proprioception"
+            }
+            Self::WithoutProprioception { .. } => {
+                "the belief, prior and error unit e_x without proprioception"
+            }
+            Self::RubberHandSeen => "the rubber hand's latent while the fake arm is seen",
+            Self::RubberHandUnseen => "the rubber hand's latent while the fake arm is not seen",
+        }
+    }
+
+    fn keys(self, config: &EstimatorConfig) -> &'static str {
+        match self {
+            Self::WithProprioception { .. } if config.slow.is_some() => {
+                "dt_s, lambda, sigma_x, sigma_p, slow.kappa, slow.sigma_b"
+            }
+            Self::WithProprioception { .. } => "dt_s, lambda, sigma_x, sigma_p",
+            Self::WithoutProprioception { .. } => "dt_s, lambda, sigma_x",
+            Self::RubberHandSeen => "dt_s, rubber_hand.sigma_r, rubber_hand.sigma_o",
+            Self::RubberHandUnseen => "dt_s, rubber_hand.sigma_r",
+        }
+    }
+}
+
+/// The linear dynamics A of `lp` at `config` (ż = A·z + inputs) and its dimension; `None`
+/// if the loop does not exist in this configuration (no such joint, no rubber hand's
+/// latent). The Euler map is M = I + Δt·A.
+fn dynamics(config: &EstimatorConfig, lp: LinearLoop) -> Option<(Matrix, usize)> {
+    let mut a: Matrix = [[0.0; MAX_DIM]; MAX_DIM];
+    let dim = match lp {
+        LinearLoop::WithProprioception { joint } => {
+            let (sx, sp) = (*config.sigma_x.get(joint)?, *config.sigma_p.get(joint)?);
+            // With λ = 0 the prior is frozen: an input of the loop, not a state (its
+            // eigenvalue 1 would be neutral, not unstable).
+            let frozen = config.lambda == 0.0;
+            let (x, ex, ep) = (0, 1, 2);
+            let (mu, b) = if frozen { (None, 3) } else { (Some(4), 3) };
+            a[x][ex] = -1.0;
+            a[x][ep] = 1.0;
+            a[ex][x] = 1.0;
+            a[ex][ex] = -sx;
+            a[ep][x] = -1.0;
+            a[ep][ep] = -sp;
+            if let Some(mu) = mu {
+                a[mu][ex] = config.lambda;
+                a[ex][mu] = -1.0;
+            }
+            // With κ = 0 the offset is frozen too (b = 0, an input).
+            let slow = match config.slow.as_ref().filter(|slow| slow.kappa != 0.0) {
+                Some(slow) => {
+                    a[ep][b] = -1.0;
+                    a[b][ep] = slow.kappa;
+                    a[b][b] = -slow.kappa / slow.sigma_b;
+                    true
+                }
+                None => false,
+            };
+            match (slow, frozen) {
+                // Without a slow level and with μ_x: move μ_x from index 4 to 3.
+                (false, false) => {
+                    for row in &mut a {
+                        row[3] = row[4];
+                        row[4] = 0.0;
+                    }
+                    a[3] = a[4];
+                    a[4] = [0.0; MAX_DIM];
+                    4
+                }
+                (false, true) => 3,
+                (true, false) => 5,
+                (true, true) => 4,
+            }
+        }
+        LinearLoop::WithoutProprioception { joint } => {
+            let sx = *config.sigma_x.get(joint)?;
+            let (w, ex) = (0, 1);
+            a[w][ex] = -(1.0 + config.lambda);
+            a[ex][w] = 1.0;
+            a[ex][ex] = -sx;
+            2
+        }
+        LinearLoop::RubberHandSeen | LinearLoop::RubberHandUnseen => {
+            let rc = config.rubber_hand?;
+            let (r, er, eo) = (0, 1, 2);
+            a[r][er] = -1.0;
+            a[er][r] = 1.0;
+            a[er][er] = -rc.sigma_r;
+            if lp == LinearLoop::RubberHandSeen {
+                a[r][eo] = 1.0;
+                a[eo][r] = -1.0;
+                a[eo][eo] = -rc.sigma_o;
+                3
+            } else {
+                2
+            }
+        }
+    };
+    Some((a, dim))
+}
+
+/// The spectral radius of the Euler map M = I + Δt·A of `lp` (one step of `config.dt_s`),
+/// or `None` if the loop does not exist in this configuration. The configuration is not
+/// validated.
+#[must_use]
+pub fn euler_map_spectral_radius(config: &EstimatorConfig, lp: LinearLoop) -> Option<f64> {
+    let (a, dim) = dynamics(config, lp)?;
+    let h = config.dt_s;
+    let a = faer::Mat::<f64>::from_fn(dim, dim, |i, j| a[i][j]);
+    // The QR algorithm does not fail on a finite matrix; NaN (read as unstable) if it did.
+    Some(a.eigenvalues().map_or(f64::NAN, |eigenvalues| {
+        eigenvalues
+            .iter()
+            .map(|s| (1.0 + h * s.re).hypot(h * s.im))
+            .fold(0.0, f64::max)
+    }))
+}
+
+/// Whether the Euler map of `lp` is stable (every eigenvalue strictly inside the unit
+/// circle); a loop absent from the configuration is.
+fn stable(config: &EstimatorConfig, lp: LinearLoop) -> bool {
+    stable_within(config, lp, 1.0)
+}
+
+/// Whether every eigenvalue of the Euler map of `lp` lies strictly inside radius `r`.
+fn stable_within(config: &EstimatorConfig, lp: LinearLoop, r: f64) -> bool {
+    euler_map_spectral_radius(config, lp).is_none_or(|rho| rho < r)
+}
+
+/// A key that may be blamed for an unstable loop: its name, how to read and set it, the
+/// value at the far end of its range where the loop may be stable, and whether the stable
+/// side is below (`"<"`) or above (`">"`).
+struct Candidate {
+    name: &'static str,
+    get: fn(&EstimatorConfig, usize) -> f64,
+    set: fn(&mut EstimatorConfig, usize, f64),
+    far: fn(&EstimatorConfig) -> f64,
+    relation: &'static str,
+}
+
+fn candidates(lp: LinearLoop) -> &'static [Candidate] {
+    const LAMBDA: Candidate = Candidate {
+        name: "lambda",
+        get: |c, _| c.lambda,
+        set: |c, _, v| c.lambda = v,
+        far: |_| 0.0,
+        relation: "<",
+    };
+    const KAPPA: Candidate = Candidate {
+        name: "slow.kappa",
+        get: |c, _| c.slow.as_ref().map_or(0.0, |s| s.kappa),
+        set: |c, _, v| {
+            if let Some(s) = c.slow.as_mut() {
+                s.kappa = v;
+            }
+        },
+        far: |_| 0.0,
+        relation: "<",
+    };
+    // A variance's far end: dt·σ = 1, where its error unit's own decay is exact in one step.
+    const SIGMA_X: Candidate = Candidate {
+        name: "sigma_x",
+        get: |c, d| c.sigma_x[d],
+        set: |c, d, v| c.sigma_x[d] = v,
+        far: |c| 1.0 / c.dt_s,
+        relation: ">",
+    };
+    const SIGMA_R: Candidate = Candidate {
+        name: "rubber_hand.sigma_r",
+        get: |c, _| c.rubber_hand.map_or(0.0, |r| r.sigma_r),
+        set: |c, _, v| {
+            if let Some(r) = c.rubber_hand.as_mut() {
+                r.sigma_r = v;
+            }
+        },
+        far: |c| 1.0 / c.dt_s,
+        relation: ">",
+    };
+    const SIGMA_O: Candidate = Candidate {
+        name: "rubber_hand.sigma_o",
+        get: |c, _| c.rubber_hand.map_or(0.0, |r| r.sigma_o),
+        set: |c, _, v| {
+            if let Some(r) = c.rubber_hand.as_mut() {
+                r.sigma_o = v;
+            }
+        },
+        far: |c| 1.0 / c.dt_s,
+        relation: ">",
+    };
+    // Δt: every loop here is stable in continuous time, so a small enough step is stable.
+    const DT: Candidate = Candidate {
+        name: "dt_s",
+        get: |c, _| c.dt_s,
+        set: |c, _, v| c.dt_s = v,
+        far: |c| 1e-6 * c.dt_s,
+        relation: "<",
+    };
+    match lp {
+        LinearLoop::WithProprioception { .. } => &[LAMBDA, KAPPA, SIGMA_X, DT],
+        LinearLoop::WithoutProprioception { .. } => &[LAMBDA, SIGMA_X, DT],
+        LinearLoop::RubberHandSeen => &[SIGMA_R, SIGMA_O, DT],
+        LinearLoop::RubberHandUnseen => &[SIGMA_R, DT],
+    }
+}
+
+fn joint_of(lp: LinearLoop) -> usize {
+    match lp {
+        LinearLoop::WithProprioception { joint } | LinearLoop::WithoutProprioception { joint } => {
+            joint
+        }
+        LinearLoop::RubberHandSeen | LinearLoop::RubberHandUnseen => 0,
+    }
+}
+
+/// The error for the unstable loop `lp`: the first candidate key that makes the loop stable
+/// alone (at the far end of its range), with the boundary between its value and that end
+/// found by bisection (to 1e-9 relative, on the stable side).
+fn unstable(config: &EstimatorConfig, lp: LinearLoop) -> CoreError {
+    let joint = joint_of(lp);
+    let spectral_radius = euler_map_spectral_radius(config, lp).unwrap_or(f64::NAN);
+    let error = |name, value, bound, relation| CoreError::UnstableDynamics {
+        name,
+        value,
+        bound,
+        relation,
+        dynamics: lp.dynamics(),
+        keys: lp.keys(config),
+        spectral_radius,
+        dt_s: config.dt_s,
+    };
+    let with_radius = |candidate: &Candidate, value: f64, r: f64| {
+        let mut trial = config.clone();
+        (candidate.set)(&mut trial, joint, value);
+        stable_within(&trial, lp, r)
+    };
+    let with = |candidate: &Candidate, value: f64| with_radius(candidate, value, 1.0);
+    for candidate in candidates(lp) {
+        let value = (candidate.get)(config, joint);
+        let far = (candidate.far)(config);
+        let towards_far = if candidate.relation == "<" {
+            far < value
+        } else {
+            far > value
+        };
+        // The far end must be stable with a margin, or the bound found is the far end
+        // itself (e.g. λ = 0 where the loop is only marginally stable).
+        if !towards_far || !with_radius(candidate, far, 1.0 - 1e-9) {
+            continue;
+        }
+        let (mut good, mut bad) = (far, value);
+        while (good - bad).abs() > 1e-9 * good.abs().max(bad.abs()) {
+            let mid = 0.5 * (good + bad);
+            if with(candidate, mid) {
+                good = mid;
+            } else {
+                bad = mid;
+            }
+        }
+        return error(candidate.name, value, good, candidate.relation);
+    }
+    // Not reached for positive variances (every loop is stable in continuous time, so a
+    // small enough Δt is stable); reported against Δt without a bound.
+    error("dt_s", config.dt_s, 0.0, "<")
+}
+
+/// Checks every linear loop of `config` (already checked for signs and shapes).
+///
+/// # Errors
+/// [`CoreError::UnstableDynamics`] for the first loop whose Euler map has ρ ≥ 1.
+pub(crate) fn check(config: &EstimatorConfig) -> Result<(), CoreError> {
+    let joints = (0..config.n_joints).flat_map(|joint| {
+        [
+            LinearLoop::WithProprioception { joint },
+            LinearLoop::WithoutProprioception { joint },
+        ]
+    });
+    for lp in joints.chain([LinearLoop::RubberHandSeen, LinearLoop::RubberHandUnseen]) {
+        if !stable(config, lp) {
+            return Err(unstable(config, lp));
+        }
+    }
+    Ok(())
+}

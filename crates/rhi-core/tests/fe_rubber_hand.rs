@@ -78,18 +78,24 @@ fn rubber_free_energy(
 
 /// At the error units' equilibrium every update is the gradient of F: x̂̇ = ∂F/∂x̂,
 /// μ̇_x = λ ∂F/∂μ_x and r̂̇ = ∂F/∂r̂; the reported −F is SPEC.md's; ė_r = ė_o = 0 there.
+/// At Δt = 2 ms, where one explicit Euler step resolves this coupling (Δt·ρ ≈ 0.1, ρ the
+/// bound on its Jacobian's spectral radius), so the step is the explicit one; at the
+/// paper's Δt it is stiff and stepped semi-implicitly (`fe_rubber_hand_stiff.rs`).
 #[test]
 fn rubber_hand_updates_are_the_free_energy_gradient_at_equilibrium() {
     let arm = PlanarArmCamera::default();
     let hand = arm.g_v(&Q_TRUE);
     for visuo_tactile in [VisuoTactile::Likelihood, VisuoTactile::GatedFusion] {
-        let config = rubber_config(visuo_tactile);
+        let config = EstimatorConfig {
+            dt_s: 0.002,
+            ..rubber_config(visuo_tactile)
+        };
         let rc = config.rubber_hand.unwrap();
         let belief = [Q_TRUE[0] + 0.01, Q_TRUE[1] - 0.015, Q_TRUE[2] + 0.02];
         let mut est = Estimator::new(config.clone(), arm.clone(), &belief).unwrap();
-        // The prior μ_r is the first o_v; the touch then pulls r̂ away from it.
+        // The prior μ_r is the first o_v; the touch then pulls r̂ away from it (1 s).
         let first = [hand[0] + 0.03, hand[1] + 0.01];
-        est.run(&vec![touch_at(first, 0.05); 20]).unwrap();
+        est.run(&vec![touch_at(first, 0.05); 500]).unwrap();
         let r = *est.state().rubber_hand().unwrap();
         assert_eq!(r.prior, first, "μ_r is the first o_v");
         let moved =

@@ -59,6 +59,24 @@ impl RubberHandState {
 }
 
 impl State {
+    /// Copies `other` (of the same sizes) into `self` without allocating.
+    fn copy_from(&mut self, other: &State) {
+        self.steps = other.steps;
+        self.belief.copy_from_slice(&other.belief);
+        self.prior.copy_from_slice(&other.prior);
+        self.e_x.copy_from_slice(&other.e_x);
+        self.e_p.copy_from_slice(&other.e_p);
+        self.e_v = other.e_v;
+        self.e_vt.copy_from_slice(&other.e_vt);
+        self.offset.copy_from_slice(&other.offset);
+        self.g_v = other.g_v;
+        self.g_v_jacobian.copy_from_slice(&other.g_v_jacobian);
+        self.g_t = other.g_t;
+        self.g_t_gradient.copy_from_slice(&other.g_t_gradient);
+        self.free_energy = other.free_energy;
+        self.rubber_hand = other.rubber_hand;
+    }
+
     fn new(n: usize, n_vt: usize) -> Self {
         Self {
             steps: 0,
@@ -203,8 +221,11 @@ impl Active {
 /// model g_v (the GP of SPEC.md §2, or an analytic model).
 ///
 /// Each [`Estimator::step`] is one explicit Euler step of Δt = `config.dt_s`. Δt is not an
-/// argument of `step`: it is fixed at construction, where dt·σ < 2 is checked, so that no
-/// step can be unstable by its size.
+/// argument of `step`: it is fixed at construction, where the stability of the Euler step
+/// is checked ([`EstimatorConfig::validate`]), so that no step can be unstable by its
+/// size. The one exception is the stiff visuo-tactile coupling of the rubber hand's latent,
+/// whose stiffness depends on the state: where it is stiff, the step takes semi-implicit
+/// sub-steps (SPEC.md §1, "Stability of the Euler step").
 /// A term that is off (by the modality, by own-arm vision, or because the own hand is not
 /// seen) has zero precision: its error unit is 0 and it does not move the belief.
 #[derive(Debug, Clone)]
@@ -216,6 +237,9 @@ pub struct Estimator<M: ForwardModel> {
     // Scratch, reused every step: the candidate next state, and g_t' at the current belief.
     next: State,
     g_t_gradient_now: Vec<f64>,
+    // With the rubber hand's latent: the rates of (x̂, r̂, e_vt) and the matrix of their
+    // semi-implicit step (empty without the latent).
+    coupled: CoupledScratch,
 }
 
 impl<M: ForwardModel> Estimator<M> {
@@ -249,6 +273,7 @@ impl<M: ForwardModel> Estimator<M> {
             });
         }
         let n_vt = config.visuo_tactile.error_units();
+        let config_has_latent = config.rubber_hand.is_some();
         let mut estimator = Self {
             modality: config.modality,
             config,
@@ -256,6 +281,7 @@ impl<M: ForwardModel> Estimator<M> {
             state: State::new(n, n_vt),
             next: State::new(n, n_vt),
             g_t_gradient_now: vec![0.0; n],
+            coupled: CoupledScratch::new(n, n_vt, config_has_latent),
         };
         estimator.reset(initial_belief)?;
         Ok(estimator)
@@ -418,7 +444,10 @@ impl<M: ForwardModel> Estimator<M> {
     /// With the rubber hand's latent ([`EstimatorConfig::rubber_hand`]; SPEC.md §1, "The
     /// rubber hand's estimate") r̂ takes o_v's place in g_t, g_t' and the gated fusion's
     /// drive, and r̂ and its error units step as in `rubber_hand_step`: every update at
-    /// the current state, the same Euler step.
+    /// the current state, the same Euler step; where the coupling of x̂, r̂ and e_vt is stiff
+    /// at the current state, m sub-steps of Δt/m with that coupling linearly implicit
+    /// (`Estimator::integration`, SPEC.md §1, "Stability of the Euler step"). Without the
+    /// latent the step is always the explicit one.
     ///
     /// # Errors
     /// The errors of [`Sensations::validate`] (wrong number of joint angles, non-finite
@@ -451,12 +480,80 @@ impl<M: ForwardModel> Estimator<M> {
     }
 
     fn step_with(&mut self, s: &Sensations, drive: Option<&[f64]>) -> Result<&State, CoreError> {
+        s.validate(self.config.n_joints)?;
+        let step = self.state.steps;
+        match self.integration(s) {
+            Integration::Explicit => self.substep(s, drive, self.config.dt_s, false)?,
+            Integration::SemiImplicit { substeps } => {
+                // Sensations and drive are held over the sub-steps (they arrive once per Δt).
+                let h = self.config.dt_s / substeps as f64;
+                self.coupled.backup.copy_from(&self.state);
+                for _ in 0..substeps {
+                    if let Err(e) = self.substep(s, drive, h, true) {
+                        self.state.copy_from(&self.coupled.backup);
+                        return Err(e);
+                    }
+                }
+            }
+        }
+        self.state.steps = step + 1;
+        Ok(&self.state)
+    }
+
+    /// How this step integrates (SPEC.md §1, "Stability of the Euler step"): the explicit
+    /// Euler step of Δt, unless the rubber hand's latent is on, the visuo-tactile coupling
+    /// acts and is stiff at the current state: Δt·ρ > θ, with ρ a bound on the spectral
+    /// radius of its Jacobian ([`Coupling::stiffness`]) and θ = [`SUBSTEP_STIFFNESS`], or
+    /// the explicit step of its linearisation unstable ([`Coupling::explicit_stable`]).
+    /// Then m = ⌈Δt·ρ/θ⌉ semi-implicit sub-steps of Δt/m (at most [`MAX_SUBSTEPS`]).
+    fn integration(&self, s: &Sensations) -> Integration {
+        if !self.modality.uses_vision() {
+            return Integration::Explicit;
+        }
+        let Some(rubber) = self.current_rubber_hand(s) else {
+            return Integration::Explicit;
+        };
+        let Some(touch) = Touch::of(&self.config, s).map(|t| t.coupled(Some(&rubber))) else {
+            return Integration::Explicit;
+        };
+        let cur = &self.state;
+        let coupling = Coupling {
+            reading: self.config.visuo_tactile,
+            b1: self.config.b1,
+            g_t: touch_likelihood(&self.config, Some(touch), &cur.g_v),
+            d: std::array::from_fn(|o| cur.g_v[o] - touch.o_v[o]),
+            e_vt: &cur.e_vt,
+            jacobian: &cur.g_v_jacobian,
+        };
+        let m = (self.config.dt_s * coupling.stiffness(&self.config.sigma_vt) / SUBSTEP_STIFFNESS)
+            .ceil();
+        // One explicit step resolves a coupling this slow, if it is stable on it.
+        if m <= 1.0 && coupling.explicit_stable(self.config.dt_s, &self.config.sigma_vt) {
+            return Integration::Explicit;
+        }
+        // NaN (a non-finite state fails in the step itself) and m ≤ 1 give one sub-step.
+        let substeps = if m > 1.0 {
+            m.min(MAX_SUBSTEPS as f64) as usize
+        } else {
+            1
+        };
+        Integration::SemiImplicit { substeps }
+    }
+
+    /// One Euler step of `dt` from the current state, with the visuo-tactile coupling of
+    /// the rubber hand's latent semi-implicit if `semi_implicit` (the step index stays;
+    /// `step_with` counts the step once all its sub-steps are done).
+    fn substep(
+        &mut self,
+        s: &Sensations,
+        drive: Option<&[f64]>,
+        dt: f64,
+        semi_implicit: bool,
+    ) -> Result<(), CoreError> {
         let n = self.config.n_joints;
-        s.validate(n)?;
         let rubber = self.current_rubber_hand(s);
         let config = &self.config;
         let active = Active::of(config, self.modality, s);
-        let dt = config.dt_s;
         let cur = &self.state;
         let next = &mut self.next;
         let step = cur.steps;
@@ -497,6 +594,9 @@ impl<M: ForwardModel> Estimator<M> {
                 rate += f[d];
             }
             next.belief[d] = cur.belief[d] + dt * rate;
+            if let Some(rates) = self.coupled.rates.get_mut(d) {
+                *rates = rate;
+            }
             // SPEC.md §1 corrects the paper's μ̇_x = μ_x + λ·e_x, which diverges: the
             // gradient of F with respect to μ_x is e_x, so μ̇_x = λ·e_x.
             next.prior[d] = cur.prior[d] + dt * config.lambda * cur.e_x[d];
@@ -531,11 +631,21 @@ impl<M: ForwardModel> Estimator<M> {
             }),
             _ => [0.0; IMAGE_DIM],
         };
+        // The rates of e_vt go after those of x̂ and r̂ in the coupled scratch.
+        let e_vt_rates = self
+            .coupled
+            .rates
+            .get_mut(n + IMAGE_DIM..)
+            .unwrap_or_default();
         if active.visuo_tactile {
             match config.visuo_tactile {
                 VisuoTactile::Likelihood => {
                     let e = cur.e_vt[0];
-                    next.e_vt[0] = e + dt * (s.touch - g_t - config.sigma_vt[0] * e);
+                    let rate = s.touch - g_t - config.sigma_vt[0] * e;
+                    next.e_vt[0] = e + dt * rate;
+                    if let Some(r) = e_vt_rates.first_mut() {
+                        *r = rate;
+                    }
                 }
                 VisuoTactile::GatedFusion => {
                     let target = seen_target(s, rubber.as_ref());
@@ -543,7 +653,11 @@ impl<M: ForwardModel> Estimator<M> {
                         // Without a seen touch the gate is 0 (g_t = 0) and the unit decays.
                         let drive = target.map_or(0.0, |o_v| g_t * (o_v[o] - cur.g_v[o]));
                         let e = cur.e_vt[o];
-                        next.e_vt[o] = e + dt * (drive - config.sigma_vt[o] * e);
+                        let rate = drive - config.sigma_vt[o] * e;
+                        next.e_vt[o] = e + dt * rate;
+                        if let Some(r) = e_vt_rates.get_mut(o) {
+                            *r = rate;
+                        }
                     }
                 }
             }
@@ -561,7 +675,43 @@ impl<M: ForwardModel> Estimator<M> {
                     g_v: cur.g_v,
                     e_vt: &cur.e_vt,
                 };
-                Some(rubber_hand_step(&rc, dt, s, r, &coupling))
+                let (stepped, rates) = rubber_hand_step(&rc, dt, s, r, &coupling);
+                // The visuo-tactile coupling of x̂, r̂ and e_vt is stiff at the paper's
+                // b1 and a1 (explicit Euler swings r̂ by tens of cm there): where its
+                // explicit step is unstable, those three take the semi-implicit step
+                // (SPEC.md §1, "Stability of the Euler step").
+                match touch {
+                    Some(t) if semi_implicit && active.visuo_tactile => {
+                        self.coupled.rates[n..n + IMAGE_DIM].copy_from_slice(&rates);
+                        let coupling = Coupling {
+                            reading: config.visuo_tactile,
+                            b1: config.b1,
+                            g_t,
+                            d: std::array::from_fn(|o| cur.g_v[o] - t.o_v[o]),
+                            e_vt: &cur.e_vt,
+                            jacobian: jac,
+                        };
+                        self.coupled
+                            .semi_implicit(&coupling, dt)
+                            .ok_or(CoreError::Diverged {
+                                step,
+                                term: "rubber_hand.coupling",
+                            })?;
+                        let rates = &self.coupled.rates;
+                        let mut stepped = stepped;
+                        for ((x, x0), rate) in next.belief.iter_mut().zip(&cur.belief).zip(rates) {
+                            *x = x0 + dt * rate;
+                        }
+                        for o in 0..IMAGE_DIM {
+                            stepped.estimate[o] = r.estimate[o] + dt * rates[n + o];
+                        }
+                        for (k, e) in next.e_vt.iter_mut().enumerate() {
+                            *e = cur.e_vt[k] + dt * rates[n + IMAGE_DIM + k];
+                        }
+                        Some(stepped)
+                    }
+                    _ => Some(stepped),
+                }
             }
             _ => None,
         };
@@ -594,9 +744,9 @@ impl<M: ForwardModel> Estimator<M> {
         self.model
             .value_and_jacobian(&next.belief, &mut next.g_v, &mut next.g_v_jacobian)?;
         finish_state(config, active, touch, s, next, step)?;
-        next.steps = step + 1;
+        next.steps = step;
         std::mem::swap(&mut self.state, &mut self.next);
-        Ok(&self.state)
+        Ok(())
     }
 
     /// Runs [`Estimator::step`] over a series of sensations and records every step. The
@@ -761,15 +911,18 @@ struct RubberCoupling<'a> {
 /// r̂̇  = −e_r + e_o + g_t·2·b1·(g_v(x̂) − r̂)·e_vt         (likelihood)
 ///                  − e_vt                               (gated fusion)
 /// ```
+///
+/// Returns the stepped latent and the rate r̂̇ (for the semi-implicit step of the coupling).
 fn rubber_hand_step(
     rc: &RubberHandConfig,
     dt: f64,
     s: &Sensations,
     r: RubberHandState,
     coupling: &RubberCoupling<'_>,
-) -> RubberHandState {
+) -> (RubberHandState, [f64; IMAGE_DIM]) {
     let seen = s.seen_touch.filter(|_| coupling.active.visuo_tactile);
     let mut next = r;
+    let mut rates = [0.0; IMAGE_DIM];
     for o in 0..IMAGE_DIM {
         let mut rate = -r.e_r[o];
         if seen.is_some() {
@@ -788,13 +941,311 @@ fn rubber_hand_step(
             };
         }
         next.estimate[o] = r.estimate[o] + dt * rate;
+        rates[o] = rate;
         next.e_r[o] = r.e_r[o] + dt * (r.estimate[o] - r.prior[o] - rc.sigma_r * r.e_r[o]);
         next.e_o[o] = match seen {
             Some(o_v) => r.e_o[o] + dt * (o_v[o] - r.estimate[o] - rc.sigma_o * r.e_o[o]),
             None => 0.0,
         };
     }
-    next
+    (next, rates)
+}
+
+/// What the semi-implicit step of the visuo-tactile coupling needs, at the current state:
+/// d = g_v(x̂) − r̂, g_t, e_vt and g_v′(x̂) (row-major 2×n).
+struct Coupling<'a> {
+    reading: VisuoTactile,
+    b1: f64,
+    g_t: f64,
+    d: [f64; IMAGE_DIM],
+    e_vt: &'a [f64],
+    jacobian: &'a [f64],
+}
+
+impl Coupling<'_> {
+    /// The eigenvalues of the coupling's 2×2 curvature along d and across d:
+    /// likelihood K = −e_vt·2·b1·g_t·(I − 2·b1·d·dᵀ), gated fusion H = g_t·(I − 2·b1·d·dᵀ).
+    fn curvature(&self) -> (f64, f64) {
+        let norm2 = self.d[0] * self.d[0] + self.d[1] * self.d[1];
+        let across = match self.reading {
+            VisuoTactile::Likelihood => -self.e_vt[0] * 2.0 * self.b1 * self.g_t,
+            VisuoTactile::GatedFusion => self.g_t,
+        };
+        (across * (1.0 - 2.0 * self.b1 * norm2), across)
+    }
+
+    /// The coupling's metric G = D·Dᵀ = g_v′·g_v′ᵀ + I (2×2): x̂ and r̂ move d = g_v(x̂) − r̂
+    /// through it.
+    fn metric(&self) -> [[f64; IMAGE_DIM]; IMAGE_DIM] {
+        let n = self.jacobian.len() / IMAGE_DIM;
+        std::array::from_fn(|a| {
+            std::array::from_fn(|b| {
+                let pp: f64 = (0..n)
+                    .map(|j| self.jacobian[a * n + j] * self.jacobian[b * n + j])
+                    .sum();
+                pp + if a == b { 1.0 } else { 0.0 }
+            })
+        })
+    }
+
+    /// The coupling's linearisation at the current state on d = g_v(x̂) − r̂ and e_vt, with
+    /// each error unit's decay σ_vt (x̂ and r̂ directions that leave d unchanged are not
+    /// moved by the coupling, eigenvalue 0, left out):
+    ///
+    /// ```text
+    /// likelihood:   [[K·G, −f], [fᵀ·G, −σ_vt]]
+    /// gated fusion: [[0, I], [−H·G, −σ_vt·I]]
+    /// ```
+    ///
+    /// with K, H as in [`CoupledScratch::semi_implicit`]; `damped` replaces them by their
+    /// parts K₋ and H₊ that the semi-implicit step takes implicitly.
+    fn linearisation(
+        &self,
+        sigma_vt: &[f64; IMAGE_DIM],
+        damped: bool,
+    ) -> (super::stability::Matrix, usize) {
+        let g = self.metric();
+        let (along, across) = self.curvature();
+        let mut a = [[0.0; super::stability::MAX_DIM]; super::stability::MAX_DIM];
+        let dim = match self.reading {
+            VisuoTactile::Likelihood => {
+                let k = if damped {
+                    symmetric_along(self.d, along.min(0.0), across.min(0.0))
+                } else {
+                    symmetric_along(self.d, along, across)
+                };
+                for i in 0..IMAGE_DIM {
+                    let f = 2.0 * self.b1 * self.g_t * self.d[i];
+                    for j in 0..IMAGE_DIM {
+                        a[i][j] = (0..IMAGE_DIM).map(|l| k[i][l] * g[l][j]).sum();
+                        a[IMAGE_DIM][j] += f * g[i][j];
+                    }
+                    a[i][IMAGE_DIM] = -f;
+                }
+                a[IMAGE_DIM][IMAGE_DIM] = -sigma_vt[0];
+                IMAGE_DIM + 1
+            }
+            VisuoTactile::GatedFusion => {
+                let h = if damped {
+                    symmetric_along(self.d, along.max(0.0), across.max(0.0))
+                } else {
+                    symmetric_along(self.d, along, across)
+                };
+                for i in 0..IMAGE_DIM {
+                    a[i][IMAGE_DIM + i] = 1.0;
+                    for j in 0..IMAGE_DIM {
+                        a[IMAGE_DIM + i][j] =
+                            -(0..IMAGE_DIM).map(|l| h[i][l] * g[l][j]).sum::<f64>();
+                    }
+                    a[IMAGE_DIM + i][IMAGE_DIM + i] = -sigma_vt[i];
+                }
+                2 * IMAGE_DIM
+            }
+        };
+        (a, dim)
+    }
+
+    /// Whether the explicit Euler step of `dt` is stable on the coupling's damped part
+    /// ([`Coupling::linearisation`]): the spectral radius of its Euler map at most 1.
+    fn explicit_stable(&self, dt: f64, sigma_vt: &[f64; IMAGE_DIM]) -> bool {
+        let (a, dim) = self.linearisation(sigma_vt, true);
+        // Directions of d the coupling does not move (K₋ = 0 where it only pushes apart,
+        // or no touch) are eigenvalues 1 of the map: neutral, not unstable.
+        super::stability::euler_within(&a, dim, dt, 1.0 + 1e-9)
+    }
+
+    /// The coupling's stiffness ρ (1/s): the spectral radius of its whole linearisation
+    /// ([`Coupling::linearisation`], the locally unstable part included: its growth needs
+    /// the sub-steps as much as the damped part does).
+    fn stiffness(&self, sigma_vt: &[f64; IMAGE_DIM]) -> f64 {
+        let (a, dim) = self.linearisation(sigma_vt, false);
+        super::stability::spectral_radius(&a, dim)
+    }
+}
+
+/// How one step of the estimator integrates ([`Estimator::integration`]).
+#[derive(Debug, Clone, Copy)]
+enum Integration {
+    /// One explicit Euler step of Δt (the paper's model, and wherever it is stable).
+    Explicit,
+    /// `substeps` steps of Δt/`substeps`, the rubber hand's coupling semi-implicit.
+    SemiImplicit { substeps: usize },
+}
+
+/// θ of [`Estimator::integration`]: the largest Δt·ρ of the coupling's linearisation in
+/// one sub-step. The semi-implicit step is stable at any Δt·ρ; the sub-steps keep it
+/// accurate where the coupling is fast (a capture of r̂ by the own hand takes about 0.1 s
+/// at the paper's b1 and a1). Chosen by measurement: with θ = ¼ the paper's coupling in
+/// the world follows a world sampled 10 times finer (SPEC.md §1, "Stability of the Euler
+/// step").
+const SUBSTEP_STIFFNESS: f64 = 0.25;
+
+/// The most sub-steps one step takes (Δt·ρ ≤ 64 at θ = ¼; in the world at the paper's
+/// values Δt·ρ reaches 12.4, 50 sub-steps). Beyond it the step stays stable (the stiff,
+/// damped part is semi-implicit), only less accurate.
+const MAX_SUBSTEPS: usize = 256;
+
+/// The rates of y = (x̂, r̂, e_vt) and the matrix of their semi-implicit step, and the state
+/// a failing sub-step restores, reused every step (allocated once with the rubber hand's
+/// latent on; empty without it).
+#[derive(Debug, Clone)]
+struct CoupledScratch {
+    n: usize,
+    /// ẏ at the current state (n + 2 + error units values).
+    rates: Vec<f64>,
+    /// I − Δt·J, row-major, factorised in place.
+    matrix: Vec<f64>,
+    /// The state before the first sub-step.
+    backup: State,
+}
+
+impl CoupledScratch {
+    fn new(n: usize, n_vt: usize, latent: bool) -> Self {
+        let size = if latent { n + IMAGE_DIM + n_vt } else { 0 };
+        Self {
+            n,
+            rates: vec![0.0; size],
+            matrix: vec![0.0; size * size],
+            backup: State::new(n, n_vt),
+        }
+    }
+
+    /// Replaces the rates ẏ by (I − ½Δt·J)⁻¹·ẏ, so that y + Δt·(new rates) is one
+    /// linearly implicit step of the visuo-tactile coupling with the trapezoidal weight ½ (a
+    /// Rosenbrock–W step: on the linearised coupling, ẏ = J·y, it is the trapezoidal rule
+    /// (I − ½Δt·J)⁻¹·(I + ½Δt·J)). J is the coupling's Jacobian with respect to y at the
+    /// current state, with g_v′ held and its locally unstable part left out (SPEC.md §1,
+    /// "Stability of the Euler step"). With z = (x̂, r̂), d = g_v(x̂) − r̂ and
+    /// D = ∂d/∂z = [g_v′, −I]:
+    ///
+    /// ```text
+    /// likelihood:   ż ∋ −Dᵀ·f·e_vt,  ė_vt ∋ −g_t,  f = 2·b1·g_t·d = −∂g_t/∂d
+    ///               J = [[Dᵀ·K₋·D, −Dᵀ·f], [fᵀ·D, 0]],  K = −e_vt·∂f/∂d, K₋ its part ≤ 0
+    /// gated fusion: ż ∋ Dᵀ·e_vt,  ė_vt ∋ −g_t·d
+    ///               J = [[0, Dᵀ], [−H₊·D, 0]],  H = ∂(g_t·d)/∂d, H₊ its part ≥ 0
+    /// ```
+    ///
+    /// with ∂f/∂d = 2·b1·g_t·(I − 2·b1·d·dᵀ) and H = g_t·(I − 2·b1·d·dᵀ), whose eigenvalues
+    /// along d are those times (1 − 2·b1·‖d‖²) and across d those times 1. The symmetric
+    /// part of the likelihood's J is ≤ 0 (its coupling between z and e_vt is
+    /// antisymmetric), and the gated J's eigenvalues are ±i·√η with η ≥ 0 the eigenvalues
+    /// of H₊·D·Dᵀ, so every eigenvalue s of J has Re s ≤ 0: I − ½Δt·J is invertible and
+    /// |1 + ½Δt·s| ≤ |1 − ½Δt·s|, the step does not amplify what the coupling damps, at any
+    /// stiffness (A-stability). The weight ½ is second-order on the coupling; backward
+    /// Euler's weight 1 damps its oscillation artificially (measured with the gated fit of
+    /// preset `calibrated-localisation`: 24 % of r̂'s excursion off the RK4 truth against
+    /// 14 %, `fe_rubber_hand_stiff.rs`). The part left out (beyond the likelihood's
+    /// inflection, 2·b1·‖d‖² > 1, where the coupling itself pushes the estimates apart)
+    /// stays explicit, as does each error unit's own decay (−σ_vt·e_vt; Δt·σ < 2 is
+    /// checked).
+    fn semi_implicit(&mut self, c: &Coupling<'_>, dt: f64) -> Option<()> {
+        let h = 0.5 * dt;
+        let n = self.n;
+        let z = n + IMAGE_DIM;
+        let size = self.rates.len();
+        // D = [g_v′, −I], 2 × z.
+        let big_d = |o: usize, j: usize| -> f64 {
+            if j < n {
+                c.jacobian[o * n + j]
+            } else if j - n == o {
+                -1.0
+            } else {
+                0.0
+            }
+        };
+        let symmetric = |along, across| symmetric_along(c.d, along, across);
+        let (along, across) = c.curvature();
+        let m = &mut self.matrix;
+        m.fill(0.0);
+        match c.reading {
+            VisuoTactile::Likelihood => {
+                let k_minus = symmetric(along.min(0.0), across.min(0.0));
+                let f: [f64; IMAGE_DIM] = std::array::from_fn(|o| 2.0 * c.b1 * c.g_t * c.d[o]);
+                for i in 0..z {
+                    for j in 0..z {
+                        // (Dᵀ·K₋·D)_ij.
+                        let jij: f64 = (0..IMAGE_DIM)
+                            .map(|a| {
+                                (0..IMAGE_DIM)
+                                    .map(|b| big_d(a, i) * k_minus[a][b] * big_d(b, j))
+                                    .sum::<f64>()
+                            })
+                            .sum();
+                        m[i * size + j] = -h * jij;
+                    }
+                    let dtf: f64 = (0..IMAGE_DIM).map(|o| big_d(o, i) * f[o]).sum();
+                    // J[i][e] = −(Dᵀf)_i, J[e][i] = (fᵀD)_i.
+                    m[i * size + z] = h * dtf;
+                    m[z * size + i] = -h * dtf;
+                }
+            }
+            VisuoTactile::GatedFusion => {
+                let h_plus = symmetric(along.max(0.0), across.max(0.0));
+                for i in 0..z {
+                    for o in 0..IMAGE_DIM {
+                        // J[i][e_o] = D[o][i]; J[e_o][i] = −(H₊·D)[o][i].
+                        m[i * size + z + o] = -h * big_d(o, i);
+                        let hd: f64 = (0..IMAGE_DIM).map(|b| h_plus[o][b] * big_d(b, i)).sum();
+                        m[(z + o) * size + i] = h * hd;
+                    }
+                }
+            }
+        }
+        for i in 0..size {
+            m[i * size + i] += 1.0;
+        }
+        solve_in_place(m, &mut self.rates)
+    }
+}
+
+/// The symmetric 2×2 with eigenvalue `along` along d and `across` across d (`across`·I at
+/// d = 0).
+fn symmetric_along(d: [f64; IMAGE_DIM], along: f64, across: f64) -> [[f64; IMAGE_DIM]; IMAGE_DIM] {
+    let norm2 = d[0] * d[0] + d[1] * d[1];
+    std::array::from_fn(|a| {
+        std::array::from_fn(|b| {
+            let identity = if a == b { across } else { 0.0 };
+            if norm2 > 0.0 {
+                identity + (along - across) * d[a] * d[b] / norm2
+            } else {
+                identity
+            }
+        })
+    })
+}
+
+/// Solves A·x = b for a small dense row-major A (destroyed) by Gaussian elimination with
+/// partial pivoting; x replaces b. `None` if a pivot is zero or not finite.
+fn solve_in_place(a: &mut [f64], b: &mut [f64]) -> Option<()> {
+    let size = b.len();
+    for col in 0..size {
+        let pivot_row = (col..size)
+            .max_by(|&i, &j| a[i * size + col].abs().total_cmp(&a[j * size + col].abs()))?;
+        let pivot = a[pivot_row * size + col];
+        if !(pivot.is_finite() && pivot != 0.0) {
+            return None;
+        }
+        if pivot_row != col {
+            for j in 0..size {
+                a.swap(col * size + j, pivot_row * size + j);
+            }
+            b.swap(col, pivot_row);
+        }
+        for row in col + 1..size {
+            let factor = a[row * size + col] / pivot;
+            if factor != 0.0 {
+                for j in col..size {
+                    a[row * size + j] -= factor * a[col * size + j];
+                }
+                b[row] -= factor * b[col];
+            }
+        }
+    }
+    for col in (0..size).rev() {
+        let sum: f64 = (col + 1..size).map(|j| a[col * size + j] * b[j]).sum();
+        b[col] = (b[col] - sum) / a[col * size + col];
+    }
+    Some(())
 }
 
 /// The rubber hand's error units at their equilibrium for `s` at r̂ (see

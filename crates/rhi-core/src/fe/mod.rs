@@ -4,7 +4,7 @@
 //! prediction errors: proprioception s_p, optionally the sight of its own hand s_v, and
 //! the visuo-tactile term built from the felt touch s_t, the seen touch o_v and their
 //! synchrony δ. Predictive-coding form with error units (Bogacz's tutorial), integrated
-//! with explicit Euler.
+//! with explicit Euler (the rubber hand's stiff coupling semi-implicitly).
 //!
 //! - [`EstimatorConfig`]: every parameter, presets `paper` and `calibrated`; [`SlowLevel`],
 //!   the optional slow proprioceptive recalibration (an extension of the paper);

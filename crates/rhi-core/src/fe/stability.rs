@@ -14,16 +14,30 @@
 //! eigenvalues of the maps written out independently from SPEC.md, against closed forms of
 //! the two-state loops, and against the Euler recursion itself.
 //!
+//! The estimator's step also asks, at every step with the rubber hand's latent, whether the
+//! explicit step is stable on the linearised coupling and how stiff it is
+//! ([`euler_within`], [`spectral_radius`]): small matrices, decided without allocating by
+//! the Cayley transform and the Routh–Hurwitz test (less precise near the circle than the
+//! QR algorithm, enough for choosing a step).
+//!
 //! Not in these loops, because their coefficients depend on the state: own-arm vision and
-//! the visuo-tactile term (g_v′ and g_t at the current belief).
+//! the visuo-tactile term (g_v′ and g_t at the current belief). The visuo-tactile coupling of
+//! the rubber hand's latent is integrated semi-implicitly instead (see the estimator's
+//! step), which is stable whatever its stiffness.
 
 use super::config::EstimatorConfig;
 use crate::CoreError;
 
 /// Largest loop: belief, prior, e_x, e_p and the slow level's offset b.
-const MAX_DIM: usize = 5;
+pub(crate) const MAX_DIM: usize = 5;
 
-type Matrix = [[f64; MAX_DIM]; MAX_DIM];
+pub(crate) type Matrix = [[f64; MAX_DIM]; MAX_DIM];
+
+/// Whether every eigenvalue of the Euler map I + h·A of the leading `dim`×`dim` block of
+/// `a` lies strictly inside the circle of radius `r`.
+pub(crate) fn euler_within(a: &Matrix, dim: usize, h: f64, r: f64) -> bool {
+    inside(a, dim, 1.0, h, r)
+}
 
 /// A linear loop of the estimator whose Euler map [`euler_map_spectral_radius`] measures.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -169,6 +183,143 @@ pub fn euler_map_spectral_radius(config: &EstimatorConfig, lp: LinearLoop) -> Op
             .map(|s| (1.0 + h * s.re).hypot(h * s.im))
             .fold(0.0, f64::max)
     }))
+}
+
+/// The spectral radius of the leading `dim`×`dim` block of `a` (1/s for a linear
+/// dynamics), by bisection on the radius of [`inside`] to 1e-9 relative (‖A‖∞ bounds it
+/// from above); allocates nothing.
+pub(crate) fn spectral_radius(a: &Matrix, dim: usize) -> f64 {
+    let norm = (0..dim)
+        .map(|i| (0..dim).map(|j| a[i][j].abs()).sum::<f64>())
+        .fold(0.0, f64::max);
+    let (mut low, mut high) = (0.0, norm * (1.0 + 1e-9) + f64::MIN_POSITIVE);
+    while high - low > 1e-9 * high {
+        let mid = 0.5 * (low + high);
+        if inside(a, dim, 0.0, 1.0, mid) {
+            high = mid;
+        } else {
+            low = mid;
+        }
+    }
+    high
+}
+
+/// Whether every eigenvalue of M = base·I + h·A lies strictly inside the circle of radius
+/// r (base = 1: the Euler map of A; base = 0, h = 1: A itself).
+///
+/// The Cayley transform w = (μ − r)/(μ + r) maps that disk onto the left half-plane, so
+/// the test is that W = (M − r·I)·(M + r·I)⁻¹ is Hurwitz: the Routh–Hurwitz test of its
+/// characteristic polynomial. M − r·I = (base − r)·I + h·A is formed without I + h·A, whose
+/// eigenvalues crowd at 1 for a small h (there the characteristic polynomial of M itself
+/// loses every digit to cancellation; W's eigenvalues crowd at 0 instead, which floating
+/// point keeps).
+fn inside(a: &Matrix, dim: usize, base: f64, h: f64, r: f64) -> bool {
+    let shifted = |shift: f64| -> Matrix {
+        std::array::from_fn(|i| {
+            std::array::from_fn(|j| {
+                let identity = if i == j && i < dim { shift } else { 0.0 };
+                identity + h * a[i][j]
+            })
+        })
+    };
+    let Some(q_inverse) = inverse(&shifted(base + r), dim) else {
+        // M + r·I singular: an eigenvalue of M at −r, on the circle.
+        return false;
+    };
+    let p = shifted(base - r);
+    let mut w: Matrix = [[0.0; MAX_DIM]; MAX_DIM];
+    for i in 0..dim {
+        for j in 0..dim {
+            w[i][j] = (0..dim).map(|l| p[i][l] * q_inverse[l][j]).sum();
+        }
+    }
+    hurwitz(&characteristic_polynomial(&w, dim)[..=dim])
+}
+
+/// The inverse of the leading `dim`×`dim` block by Gauss–Jordan elimination with partial
+/// pivoting; `None` if it is singular (a pivot below 1e-300 or not finite).
+fn inverse(m: &Matrix, dim: usize) -> Option<Matrix> {
+    let mut a = *m;
+    let mut inv: Matrix =
+        std::array::from_fn(|i| std::array::from_fn(|j| f64::from(u8::from(i == j))));
+    for col in 0..dim {
+        let pivot_row = (col..dim).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))?;
+        a.swap(col, pivot_row);
+        inv.swap(col, pivot_row);
+        let pivot = a[col][col];
+        if !(pivot.is_finite() && pivot.abs() > 1e-300) {
+            return None;
+        }
+        for j in 0..dim {
+            a[col][j] /= pivot;
+            inv[col][j] /= pivot;
+        }
+        for row in 0..dim {
+            let factor = a[row][col];
+            if row != col && factor != 0.0 {
+                for j in 0..dim {
+                    a[row][j] -= factor * a[col][j];
+                    inv[row][j] -= factor * inv[col][j];
+                }
+            }
+        }
+    }
+    Some(inv)
+}
+
+/// The coefficients c_0 … c_dim of det(z·I − M) = Σ c_i z^i (c_dim = 1), by the
+/// Faddeev–LeVerrier recursion.
+fn characteristic_polynomial(m: &Matrix, dim: usize) -> [f64; MAX_DIM + 1] {
+    let mut c = [0.0; MAX_DIM + 1];
+    c[dim] = 1.0;
+    // N_k = M·N_{k−1} + c_{dim−k+1}·I, c_{dim−k} = −tr(M·N_k)/k, from N_0 = 0.
+    let mut n: Matrix = [[0.0; MAX_DIM]; MAX_DIM];
+    for k in 1..=dim {
+        let mut next: Matrix = [[0.0; MAX_DIM]; MAX_DIM];
+        for i in 0..dim {
+            for j in 0..dim {
+                next[i][j] = (0..dim).map(|l| m[i][l] * n[l][j]).sum::<f64>();
+            }
+            next[i][i] += c[dim + 1 - k];
+        }
+        n = next;
+        let trace: f64 = (0..dim)
+            .map(|i| (0..dim).map(|l| m[i][l] * n[l][i]).sum::<f64>())
+            .sum();
+        c[dim - k] = -trace / k as f64;
+    }
+    c
+}
+
+/// Whether every root of Σ c_i z^i (c_last > 0) has a negative real part: the Routh
+/// array's first column is positive (a zero there, or any non-positive coefficient, means
+/// a root on or right of the imaginary axis).
+fn hurwitz(c: &[f64]) -> bool {
+    let degree = c.len() - 1;
+    if c.iter().any(|v| !(*v > 0.0 && v.is_finite())) {
+        return false;
+    }
+    // Rows of the Routh array, highest power first: c_n, c_{n−2}, … and c_{n−1}, c_{n−3}, …
+    let mut upper = [0.0; MAX_DIM + 2];
+    let mut lower = [0.0; MAX_DIM + 2];
+    for (k, slot) in upper.iter_mut().enumerate().take(degree / 2 + 1) {
+        *slot = c[degree - 2 * k];
+    }
+    for (k, slot) in lower.iter_mut().enumerate().take(degree.div_ceil(2)) {
+        *slot = c[degree - 1 - 2 * k];
+    }
+    for _ in 0..degree {
+        if lower[0].is_nan() || lower[0] <= 0.0 {
+            return false;
+        }
+        let mut next = [0.0; MAX_DIM + 2];
+        for k in 0..MAX_DIM + 1 {
+            next[k] = upper[k + 1] - upper[0] * lower[k + 1] / lower[0];
+        }
+        upper = lower;
+        lower = next;
+    }
+    true
 }
 
 /// Whether the Euler map of `lp` is stable (every eigenvalue strictly inside the unit

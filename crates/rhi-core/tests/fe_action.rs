@@ -307,3 +307,38 @@ fn closed_loop_growth_by_hand(gain: f64, config: &EstimatorConfig, steps: usize)
     }
     size(&q, est.state().belief(), &a) / first
 }
+
+/// κ_a = 0 is documented as valid ("0 leaves the command at 0"): accepted (the gain must be
+/// ≥ 0, not > 0), and inert, ȧ = κ_a·(…) = 0 however large the errors: the command stays 0
+/// while the estimator's error units are far from 0 (2 rad of proprioceptive error and a
+/// seen own hand 0.05 image units off).
+#[test]
+fn a_zero_gain_is_accepted_and_inert() {
+    for estimator in [EstimatorConfig::paper(), EstimatorConfig::default()] {
+        let estimator = EstimatorConfig {
+            own_arm_vision: true,
+            ..estimator
+        };
+        let config = ActionConfig {
+            gain: 0.0,
+            ..ActionConfig::default()
+        };
+        config.validate(&estimator).unwrap();
+        let mut action = Action::new(config, &estimator).unwrap();
+        let arm = PlanarArmCamera::default();
+        let hand = arm.g_v(&Q_TRUE);
+        let mut est = Estimator::new(estimator, arm, &Q_TRUE).unwrap();
+        let s = Sensations {
+            own_hand: Some([hand[0] + 0.05, hand[1]]),
+            ..Sensations::proprioceptive(&[Q_TRUE[0] + 2.0, Q_TRUE[1] - 2.0, Q_TRUE[2] + 2.0])
+        };
+        let state = est.equilibrate_error_units(&s).unwrap().clone();
+        assert!(state.e_p().iter().all(|e| e.abs() > 1.0));
+        assert!(state.e_v().iter().any(|e| e.abs() > 0.01));
+        for _ in 0..100 {
+            let state = est.step(&s).unwrap();
+            assert_eq!(action.step(state).unwrap(), &[0.0; 3]);
+            assert_eq!(action.rate(), &[0.0; 3]);
+        }
+    }
+}

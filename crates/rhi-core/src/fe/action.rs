@@ -56,8 +56,9 @@ impl ActionConfig {
     ///
     /// # Errors
     /// - [`CoreError::InvalidParameter`] naming `action.gain` (negative or non-finite, or a
-    ///   gain at which the linearised action–perception loop is unstable at the
-    ///   estimator's Δt: [`loop_spectral_radius`] ≥ 1 for some joint) or
+    ///   positive gain at which the linearised action–perception loop is unstable at the
+    ///   estimator's Δt: [`loop_spectral_radius`] ≥ 1 for some joint; a gain of 0 is inert,
+    ///   the command stays 0) or
     ///   `action.max_velocity_rad_s` (a non-positive or non-finite limit);
     /// - [`CoreError::ShapeMismatch`] naming `action.max_velocity_rad_s` if it does not
     ///   have one value per estimated joint;
@@ -90,7 +91,11 @@ impl ActionConfig {
                 reason: "every limit must be finite and positive",
             });
         }
-        for d in 0..n {
+        // With κ_a = 0 the command stays at 0 (a ← a: eigenvalue 1 of the loop, a neutral
+        // mode, not an instability) and the joints do not move: the loop is the estimator's
+        // own, already checked.
+        let acting = self.gain > 0.0;
+        for d in (0..n).filter(|_| acting) {
             let rho = loop_spectral_radius(self.gain, estimator, d)?;
             if rho >= 1.0 {
                 return Err(CoreError::InvalidParameter {

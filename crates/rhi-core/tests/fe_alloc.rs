@@ -1,4 +1,12 @@
-//! The estimator's inner loop does not allocate: counted with a global allocator.
+//! The estimator's inner loop does not allocate: counted with a global allocator, per
+//! thread.
+//!
+//! The count is of the allocations made on the calling thread only: the estimator runs on
+//! the thread that steps it and starts none, while every other thread of the process
+//! (the test harness's, and under load those of other work in the same process) allocates
+//! whenever it likes. Counting every thread made this test fail once under load (10 vs 14
+//! allocations for two runs that allocate the same); a thread that allocates without pause
+//! runs beside the measurement here, so that the test shows it counts only its own.
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 // A counting global allocator needs `unsafe impl GlobalAlloc`; it only forwards to System.
@@ -7,18 +15,33 @@
 mod fe_support;
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use fe_support::{PlanarArmCamera, Q_TRUE};
-use rhi_core::fe::{Estimator, EstimatorConfig, Sensations, VisuoTactile};
+use rhi_core::fe::{Estimator, EstimatorConfig, RubberHandConfig, Sensations, VisuoTactile};
 
 struct Counting;
 
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    // Const-initialised and without a destructor: reading it never allocates, so it may
+    // be used inside the allocator.
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+/// Every allocation of any thread (only to show that the neighbour below allocates).
+static ALL_ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+fn count() {
+    ALL_ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+    // During the thread's teardown the slot may be gone; nothing to count then.
+    let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        count();
         // SAFETY: forwarded unchanged to the system allocator.
         unsafe { System.alloc(layout) }
     }
@@ -27,7 +50,7 @@ unsafe impl GlobalAlloc for Counting {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        count();
         // SAFETY: forwarded unchanged to the system allocator.
         unsafe { System.realloc(ptr, layout, new_size) }
     }
@@ -36,13 +59,49 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
+/// Allocations made so far on this thread.
 fn allocations() -> usize {
-    ALLOCATIONS.load(Ordering::SeqCst)
+    ALLOCATIONS.with(Cell::get)
 }
 
-// One test only: the counter is global and tests run on several threads.
+/// A thread that allocates and frees without pause until dropped: the load under which
+/// the whole-process count went wrong.
+struct Neighbour {
+    stop: Arc<AtomicBool>,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+impl Neighbour {
+    fn start() -> Self {
+        let stop = Arc::new(AtomicBool::new(false));
+        let flag = Arc::clone(&stop);
+        let thread = std::thread::spawn(move || {
+            while !flag.load(Ordering::Relaxed) {
+                std::hint::black_box(vec![0_u8; 64]);
+            }
+        });
+        Self {
+            stop,
+            thread: Some(thread),
+        }
+    }
+}
+
+impl Drop for Neighbour {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(thread) = self.thread.take() {
+            let _ = thread.join();
+        }
+    }
+}
+
+// One test only: the neighbour would slow the other tests of the binary.
 #[test]
 fn steps_allocate_nothing_and_runs_allocate_only_the_trace() {
+    let neighbour = Neighbour::start();
+    let all_before = ALL_ALLOCATIONS.load(Ordering::Relaxed);
+    let own_before = allocations();
     let arm = PlanarArmCamera::default();
     let hand = arm.g_v(&Q_TRUE);
     let s = Sensations {
@@ -53,35 +112,48 @@ fn steps_allocate_nothing_and_runs_allocate_only_the_trace() {
         synchrony_s: Some(0.05),
     };
     for visuo_tactile in [VisuoTactile::Likelihood, VisuoTactile::GatedFusion] {
-        let config = EstimatorConfig {
-            visuo_tactile,
-            own_arm_vision: true,
-            ..EstimatorConfig::paper()
-        };
-        let mut est = Estimator::new(config, arm.clone(), &Q_TRUE).unwrap();
-        let before = allocations();
-        for _ in 0..100 {
-            est.step(&s).unwrap();
-        }
-        est.equilibrate_error_units(&s).unwrap();
-        assert_eq!(
-            allocations() - before,
-            0,
-            "{visuo_tactile:?}: step allocated"
-        );
+        // With the rubber hand's latent at the paper's b1 and a1 the touch is stiff: the
+        // steps take semi-implicit sub-steps (their scratch is allocated with the
+        // estimator).
+        for rubber_hand in [None, Some(RubberHandConfig::default())] {
+            let config = EstimatorConfig {
+                visuo_tactile,
+                own_arm_vision: true,
+                rubber_hand,
+                ..EstimatorConfig::paper()
+            };
+            let what = format!("{visuo_tactile:?}, latent {}", rubber_hand.is_some());
+            let mut est = Estimator::new(config, arm.clone(), &Q_TRUE).unwrap();
+            let before = allocations();
+            for _ in 0..100 {
+                est.step(&s).unwrap();
+            }
+            est.equilibrate_error_units(&s).unwrap();
+            assert_eq!(allocations() - before, 0, "{what}: step allocated");
 
-        let short = vec![s.clone(); 10];
-        let long = vec![s.clone(); 1000];
-        let before = allocations();
-        let trace = est.run(&short).unwrap();
-        let per_short_run = allocations() - before;
-        let before = allocations();
-        let trace_long = est.run(&long).unwrap();
-        let per_long_run = allocations() - before;
-        assert_eq!((trace.len(), trace_long.len()), (10, 1000));
-        // The trace's buffers, once, whatever the length: one per recorded quantity
-        // (belief, prior, e_x, e_p, e_v, e_vt, the slow level's offset, g_v, g_t, −F).
-        assert_eq!(per_short_run, per_long_run);
-        assert!(per_long_run <= 10, "{per_long_run} allocations per run");
+            let short = vec![s.clone(); 10];
+            let long = vec![s.clone(); 1000];
+            let before = allocations();
+            let trace = est.run(&short).unwrap();
+            let per_short_run = allocations() - before;
+            let before = allocations();
+            let trace_long = est.run(&long).unwrap();
+            let per_long_run = allocations() - before;
+            assert_eq!((trace.len(), trace_long.len()), (10, 1000));
+            // The trace's buffers, once, whatever the length: one per recorded quantity
+            // (belief, prior, e_x, e_p, e_v, e_vt, the slow level's offset, g_v, g_t, −F,
+            // and with the latent its estimate and error units).
+            assert_eq!(per_short_run, per_long_run, "{what}");
+            assert!(
+                per_long_run <= 14,
+                "{what}: {per_long_run} allocations per run"
+            );
+        }
     }
+    let own = allocations() - own_before;
+    let all = ALL_ALLOCATIONS.load(Ordering::Relaxed) - all_before;
+    drop(neighbour);
+    // The neighbour did allocate meanwhile, far more than this thread: a whole-process
+    // count would have seen it.
+    assert!(all > own + 1000, "{all} allocations in all, {own} here");
 }

@@ -4,8 +4,8 @@
 //!
 //! - visual touch events from the seen brush's velocity ([`VisualEventDetector`]): a stroke
 //!   starts when the velocity component along the fake forearm (elbow → wrist) rises above a
-//!   threshold and ends when it falls below (the return through the air moves the other way
-//!   and triggers nothing);
+//!   threshold and ends when it falls back to or below it (the return through the air moves
+//!   the other way and triggers nothing);
 //! - tactile events from the skin's activation ([`TactileEventDetector`]);
 //! - the synchrony δ from the latest onset of each ([`SynchronyTracker`]);
 //! - [`TouchLog`]: every event of a stream, its onset counts and the strokes that were both
@@ -71,7 +71,7 @@ impl VisualEventDetector {
 
     /// Feeds the brush position (world, m) at `t_s` and the unit stroke direction; returns
     /// an onset when the velocity component rises above the threshold, an offset when it
-    /// falls back below.
+    /// falls back to or below it.
     pub fn update(
         &mut self,
         t_s: f64,

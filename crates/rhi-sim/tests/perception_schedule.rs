@@ -111,7 +111,9 @@ fn every_pair_is_its_strokes_schedule() {
     for synchrony in [Synchrony::Synchronous, Synchrony::Asynchronous] {
         for seed in 0..4 {
             let (visual, real, period) = schedule(synchrony, seed);
-            let log = TouchLog::new(events(&visual, &real, &[], &[]), &visual, period);
+            let all = events(&visual, &real, &[], &[]);
+            let log = TouchLog::new(all.clone(), &visual, period);
+            assert_eq!(log.events(), all.as_slice());
             assert_eq!(
                 log.pairs(),
                 expected_pairs(&visual, &real, 0..STROKES).as_slice(),
@@ -127,6 +129,31 @@ fn every_pair_is_its_strokes_schedule() {
             }
         }
     }
+}
+
+/// A stream that ends during the last stroke (as a 12 s trial does, 1 s after its start):
+/// its onsets are counted, seen and felt, although their offsets never came.
+#[test]
+fn onsets_are_counted_when_the_stream_ends_mid_touch() {
+    let (visual, real, period) = schedule(Synchrony::Synchronous, 1);
+    let end = visual[STROKES - 1] + 0.5;
+    let cut: Vec<TouchEvent> = events(&visual, &real, &[], &[])
+        .into_iter()
+        .filter(|e| e.time_s <= end)
+        .collect();
+    let offsets = |sense| {
+        cut.iter()
+            .filter(|e| e.sense == sense && e.edge == Edge::Offset)
+            .count()
+    };
+    assert_eq!(
+        (offsets(Sense::Visual), offsets(Sense::Tactile)),
+        (STROKES - 1, STROKES - 1)
+    );
+    let log = TouchLog::new(cut, &visual, period);
+    assert_eq!(log.onsets(Sense::Visual), STROKES as u32);
+    assert_eq!(log.onsets(Sense::Tactile), STROKES as u32);
+    assert_eq!(log.pairs().len(), STROKES);
 }
 
 /// A stroke seen and not felt makes no pair, and the touch of the next stroke is not taken

@@ -23,3 +23,19 @@ def test_presets_per_readout_bring_their_readout():
             k: v for k, v in base.items() if k not in ("b1", "a1")
         }
         assert (cfg["b1"], cfg["a1"]) != (base["b1"], base["a1"])
+
+
+def test_choosing_the_reading_by_its_key_chooses_its_fit():
+    # The same trial whether the gated reading comes from the config dict's key or from
+    # the trial's variant: both run with the preset's fit for that reading.
+    short = {"trial": {"duration_s": 4.0, "settle_s": 0.5}}
+    by_key = rhi.Lab({**short, "estimator": {"visuo_tactile": "gated_fusion"}})
+    by_trial = rhi.Lab(short)
+    cfg = rhi.experiment_config({"estimator": {"visuo_tactile": "gated_fusion"}})
+    gated_b1 = cfg["estimator"]["b1"]
+    assert gated_b1 != rhi.experiment_config()["estimator"]["b1"]
+    for seed, distance in ((3, 20.0), (7, 12.0)):
+        a, _ = by_key.run_trial(distance, seed=seed, record=False)
+        b, _ = by_trial.run_trial(distance, variant="gated_fusion", seed=seed, record=False)
+        assert a["variant"] == b["variant"] == "gated_fusion"
+        assert a["drift_cm"] == b["drift_cm"]

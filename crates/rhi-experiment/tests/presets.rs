@@ -151,3 +151,33 @@ fn a_trial_of_the_other_reading_gets_its_fit() {
     let e = mine.estimator_for(VisuoTactile::GatedFusion);
     assert_eq!(e.b1, 50.0);
 }
+
+/// Choosing the reading by the study file's key gets the same estimator as choosing it for
+/// the trial (`--variant`, a condition's variant): the preset's fit for that reading, for
+/// every preset; a file's own b1 still wins.
+#[test]
+fn the_reading_s_key_in_a_file_gets_its_fit() {
+    for name in presets::names().unwrap() {
+        let base = ExperimentConfig::with_preset(name).unwrap();
+        for reading in READINGS {
+            let key = rhi_experiment::serde_name(&reading);
+            let text = format!("[estimator]\nvisuo_tactile = \"{key}\"\n");
+            let file = ExperimentConfig::from_toml_str(&text, name, "study.toml").unwrap();
+            assert_eq!(file.estimator.visuo_tactile, reading);
+            assert_eq!(
+                file.estimator,
+                base.estimator_for(reading),
+                "{name} {reading:?}"
+            );
+        }
+    }
+    let text = "[estimator]\nvisuo_tactile = \"gated_fusion\"\nb1 = 50.0\n";
+    let mine = ExperimentConfig::from_toml_str(text, "calibrated", "study.toml").unwrap();
+    assert_eq!(mine.estimator.b1, 50.0);
+    let gated = presets::get("calibrated")
+        .unwrap()
+        .fit(VisuoTactile::GatedFusion)
+        .copied()
+        .unwrap();
+    assert_eq!(mine.estimator.a1, gated.a1);
+}

@@ -93,6 +93,25 @@ impl ExperimentConfig {
         })
     }
 
+    /// [`ExperimentConfig::with_preset`], its estimator fitted for `reading` when a file or
+    /// a dict names one (`[estimator] visuo_tactile`): the preset's fit belongs to a
+    /// reading, so choosing the reading by a key chooses its fit, as `--variant` does. The
+    /// file's own `a1` or `b1`, laid over this, still win.
+    ///
+    /// # Errors
+    /// [`ExperimentError::Config`] naming `preset` for an unknown name or a fitted preset
+    /// without a fit for `reading`.
+    pub fn with_preset_for(
+        preset: &str,
+        reading: Option<VisuoTactile>,
+    ) -> Result<Self, ExperimentError> {
+        let mut config = Self::with_preset(preset)?;
+        if let Some(reading) = reading {
+            config.estimator = crate::presets::estimator(preset, reading)?;
+        }
+        Ok(config)
+    }
+
     /// Checks every part.
     ///
     /// # Errors
@@ -334,8 +353,19 @@ impl ExperimentConfig {
             Some(toml::Value::String(p)) => p.clone(),
             _ => preset.to_owned(),
         };
-        let base = Self::with_preset(&preset)
-            .map_err(|e| in_file("preset".to_owned(), preset.clone(), e.to_string()))?;
+        // The schema above has checked the reading's name.
+        let reading = user
+            .get("estimator")
+            .and_then(|e| e.get("visuo_tactile"))
+            .and_then(|v| v.clone().try_into::<VisuoTactile>().ok());
+        let base = Self::with_preset_for(&preset, reading).map_err(|e| {
+            let key = if reading.is_some() {
+                "estimator.visuo_tactile"
+            } else {
+                "preset"
+            };
+            in_file(key.to_owned(), preset.clone(), e.to_string())
+        })?;
         let mut merged = toml::Table::try_from(&base)
             .map_err(|e| in_file("preset".to_owned(), preset.clone(), e.to_string()))?;
         merge(&mut merged, user);

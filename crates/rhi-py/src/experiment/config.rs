@@ -24,7 +24,13 @@ pub fn experiment_config_of(
         Some(Value::String(p)) => p.clone(),
         _ => preset.to_owned(),
     };
-    let base = ExperimentConfig::with_preset(&preset)?;
+    // Choosing the reading by its key chooses the preset's fit for it (as a study file
+    // does: ExperimentConfig::with_preset_for); an a1 or b1 of the dict still wins.
+    let reading = over
+        .get("estimator")
+        .and_then(|e| e.get("visuo_tactile"))
+        .and_then(|v| serde_json::from_value::<rhi_core::fe::VisuoTactile>(v.clone()).ok());
+    let base = ExperimentConfig::with_preset_for(&preset, reading)?;
     let mut over = over;
     // `grid.params` is a map of any sweepable parameter: it replaces the preset's (empty)
     // one whole instead of being merged key by key.

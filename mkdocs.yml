@@ -12,7 +12,14 @@ exclude_docs: |
   tutorial/*.ipynb
 nav:
   - Guides:
+      - The rhi command: guide/commands.md
+      - Read-outs and calibration: guide/readouts.md
+      - Fusion or hypothesis selection?: guide/comparison.md
+      - Extensions of the model: guide/extensions.md
+      - Seeing a trial (Foxglove, video): guide/foxglove.md
+      - From Python: guide/python.md
       - Human data (for psychologists): guide/human-data.md
+      - Guarantees, development, layout: guide/guarantees.md
   - API reference:
       - Overview: api/index.md
       - Loading a study: api/loading.md
@@ -24,7 +31,6 @@ nav:
 not_in_nav: |
   SPEC.md
   dask.md
-  guide/*.md
 validation:
   nav:
     omitted_files: info

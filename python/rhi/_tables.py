@@ -18,7 +18,7 @@ def table(columns: Mapping[str, Any]) -> pd.DataFrame:
 
 def trial_table(columns: Mapping[str, Any]) -> pd.DataFrame:
     """The trial table from Rust's columns: one row per trial, the columns of
-    ``rhi_sim::experiment::TrialRow`` in order (distance_cm, side, modality, synchrony,
+    ``rhi_experiment::TrialRow`` in order (distance_cm, side, modality, synchrony,
     variant, seed, drift_cm, relative_drift, settle_error_rad, tactile_onsets,
     visual_onsets, duration_s, readout, illusion_index, visual_drift_cm; the last NaN
     without the model's estimate of the rubber hand, which is off by default)."""

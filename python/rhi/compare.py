@@ -4,7 +4,7 @@ The free-energy estimator (prediction-error fusion, both visuo-tactile readings)
 Bayesian causal-inference observer (:mod:`rhi.bci`; model selection, model averaging,
 probability matching) run on the very same simulated trials: for each seed and
 synchrony the world is simulated once, and every distance replays it. Rust runs
-everything (``rhi_sim::experiment::compare``, whose documentation defines each read-out
+everything (``rhi_experiment::compare``, whose documentation defines each read-out
 and measure); this module only builds the DataFrames.
 
 The configuration's ``compare`` table (see :func:`rhi.experiment_config`) sets the grid

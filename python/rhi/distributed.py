@@ -3,7 +3,7 @@
 :func:`rhi.sweep` with ``client=`` lands here. The grid's conditions are split into
 chunks of about ``chunk_trials`` trials, keeping the conditions that share a seed and a
 synchrony together (Rust simulates the world once per seed and synchrony and replays it,
-``rhi_sim::experiment::sweep``); each chunk is one Dask task that calls the Rust sweep
+``rhi_experiment::sweep``); each chunk is one Dask task that calls the Rust sweep
 (:meth:`rhi.Lab.run_conditions`, rayon inside the worker, GIL released). The lab is
 shipped to the workers once (``client.scatter``): it pickles as its configuration and
 g_v's training set, and a worker refits g_v to the same data, so every worker runs the

@@ -1,6 +1,6 @@
 """Trials and sweeps of the robot experiment as pandas tables.
 
-Thin layer over ``rhi.Lab`` (rhi_sim::experiment): Rust runs the trials (in
+Thin layer over ``rhi.Lab`` (rhi_experiment::Lab): Rust runs the trials (in
 parallel, without the GIL) and returns columns; this module only builds DataFrames.
 
 A configuration is a dict nested like the project's TOML file, laid over a preset by

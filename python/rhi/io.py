@@ -3,7 +3,7 @@
 ``python -m rhi report``).
 
 The log holds one JSON message per topic and step (topics and schemas:
-``rhi_sim::log::topics``); reading needs the ``mcap`` package (the test extra).
+``rhi_view::log::topics``); reading needs the ``mcap`` package (the test extra).
 
 Logs cut short
 --------------

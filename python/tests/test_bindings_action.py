@@ -82,7 +82,7 @@ def test_reaching_returns_its_outcome_and_record(lab):
 
 
 def test_the_closed_loop_log_read_by_the_official_mcap_reader(lab, tmp_path):
-    """The action's topics in the log (issue 17), read with the official `mcap` reader and
+    """The action's topics in the log (active inference), read with the official `mcap` reader and
     validated with `jsonschema` against the schemas the log carries; the logged clamped
     forces average to the row's force, and the logged commands stay within the UR5's
     velocity limit (π rad/s)."""

@@ -127,7 +127,7 @@ def test_no_panic_exception_type_escapes():
 
 
 def test_a_trial_distance_out_of_range_is_a_config_error():
-    # Shared with the study files and `rhi trial --distance-cm` (issue 13, item 7): a
+    # Shared with the study files and `rhi trial --distance-cm`: a
     # distance of 0 gave relative_drift = -inf with no error.
     lab = rhi.Lab({"trial": {"duration_s": 1.0, "settle_s": 0.5}})
     for d in (0.0, 1e9, 1e-300):

@@ -141,7 +141,7 @@ def test_errors_of_the_gaussian_process():
     with pytest.raises(rhi.ConfigError, match="mean"):
         rhi.GaussianProcess(length_scales=ls, signal_variance=1.0, noise_variance=1e-3, mean="constant")
     # A zero noise variance is not a valid hyperparameter: refused at construction
-    # (issue 13), not at the first fit.
+    # (like every resource limit), not at the first fit.
     with pytest.raises(rhi.ConfigError, match="noise_variance"):
         rhi.GaussianProcess(length_scales=ls, signal_variance=1.0, noise_variance=0.0)
     with pytest.raises(rhi.ShapeError, match="length_scales"):

@@ -1,4 +1,4 @@
-"""One object used from two Python threads (issue 13, item 1).
+"""One object used from two Python threads.
 
 A call that releases the GIL (``GaussianProcess.predict``, ``BodyEstimator.run``,
 ``World.run``) keeps running in its thread while another thread calls a method of the same

@@ -1,7 +1,7 @@
 """A trial log's Foxglove topics read with the official tools and checked against the
 simulation by independent computations.
 
-The log is written by ``Lab.run_trial(mcap=...)`` (rhi_sim::log through the Foxglove SDK);
+The log is written by ``Lab.run_trial(mcap=...)`` (rhi_view::log through the Foxglove SDK);
 it is read with the official ``mcap`` reader, and every ``/tf`` and ``/camera/*`` message
 (and ``/scene`` when present) is decoded with Foxglove's published protobuf schemas
 (``foxglove-schemas-protobuf``). The link poses are checked against forward kinematics

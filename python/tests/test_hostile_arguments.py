@@ -7,8 +7,8 @@ is capped at 6 GiB, with a time limit on each call: every call must return, rais
 rhi's errors or Python's TypeError / ValueError / LookupError / OSError / MemoryError with a
 message, or stop within a second of its time limit (it is interruptible); never die of a
 signal (SIGSEGV on a recursive dict, SIGABRT on a 24 GB copy), raise pyo3's
-PanicException, or hang. Before, 145 such calls failed (issue 13's and the review's
-measurements are in the child's docstring).
+PanicException, or hang. Before, 145 such calls failed (the measurements are in the
+child's docstring).
 
 Hypothesis draws the arguments (derandomized: the same calls every run). The test command
 runs a bounded number of examples per function; ``RHI_HOSTILE_EXAMPLES=200`` runs more.

@@ -1,5 +1,5 @@
-"""Unbounded requests are refused before anything is allocated, and errors say where
-(issue 13, items 3 and 10).
+"""Unbounded requests are refused before anything is allocated, and errors say
+where.
 
 Before: ``rhi.sweep({"seeds": 10**12})``, ``learn.samples = 100000`` and
 ``GaussianProcess().fit`` on 100 000 points ended the interpreter with SIGABRT

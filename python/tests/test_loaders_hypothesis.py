@@ -1,4 +1,4 @@
-"""Property-based tests of the loaders through the bindings (issue 13): a study file
+"""Property-based tests of the loaders through the bindings: a study file
 (``rhi.load_study``, TOML read by Rust), a URDF (``rhi.World(config={"urdf": path})``)
 and the human-data CSV files (``rhi.stats.read_localisations``), on arbitrary and mutated
 input. Whatever the input, the call returns or raises a typed :class:`rhi.RhiError`

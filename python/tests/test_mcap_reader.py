@@ -1,4 +1,4 @@
-"""A trial log written by Rust (rhi_sim::log) read with the official `mcap` Python reader.
+"""A trial log written by Rust (rhi_view::log) read with the official `mcap` Python reader.
 
 The file comes from ``$RHI_SAMPLE_MCAP`` when set; otherwise the test writes it with
 the Rust example ``write_sample_log PATH`` of rhi-sim (built by conftest.cargo_example,

@@ -1,6 +1,6 @@
-"""The presets fitted per read-out (README "Calibration per read-out"): each holds b1, a1
-for both readings, and brings its read-out as the trial's default, which a config dict
-still overrides."""
+"""The presets fitted per read-out (docs/guide/readouts.md, "Calibration per read-out"):
+each holds b1, a1 for both readings, and brings its read-out as the trial's default, which
+a config dict still overrides."""
 
 from __future__ import annotations
 

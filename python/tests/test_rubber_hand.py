@@ -1,5 +1,5 @@
-"""The rubber hand's estimate (docs/SPEC.md §1, "The rubber hand's estimate"; issue 16
-item 3) through the bindings: the config key, the state and trace fields against a numpy
+"""The rubber hand's estimate (docs/SPEC.md §1, "The rubber hand's estimate") through
+the bindings: the config key, the state and trace fields against a numpy
 integration of SPEC.md's equations for r̂ (nothing of rhi's Rust code is reused), and the
 trial row's visual drift."""
 

@@ -38,7 +38,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
     }
     config.validate()?;
     if config.action.enabled {
-        // Not built (issue 17): the replication's comparison with Table I and its figures
+        // Not built: the replication's comparison with Table I and its figures
         // of the closed loop. Said, rather than silently running the perceptual trials.
         return Err(CliError::config(
             "`[action] enabled = true`: `rhi replicate` runs the paper's perceptual trials \
@@ -74,7 +74,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
         replication.write_into(&mut dir)?;
         replication
     };
-    // Issue 15 item 5: the near distances of the paper's claim, measured beside the grid.
+    // The near distances of the paper's claim (10 cm against 15 cm), measured beside the grid.
     let bar = super::common::spinner("near distances (5, 10, 15 cm)");
     let near = near_distances(&lab, super::common::cancel())?;
     bar.finish_and_clear();

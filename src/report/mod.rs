@@ -1,6 +1,6 @@
 //! Tables and figures of the replication: what `rhi replicate` prints and writes.
 //!
-//! Nothing here computes the model: it formats what rhi-sim's experiments return.
+//! Nothing here computes the model: it formats what rhi-experiment returns.
 
 pub mod action;
 pub mod figures;

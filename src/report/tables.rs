@@ -71,7 +71,7 @@ pub fn format_comparison(rows: &[ComparisonRow]) -> String {
     out
 }
 
-/// The near-distance block of `rhi replicate` (issue 15 item 5): the robot's drift at 5, 10
+/// The near-distance block of `rhi replicate`: the robot's drift at 5, 10
 /// and 15 cm, and whether it is larger at 10 cm than at 15 cm (the paper's claim), with
 /// the difference in standard errors.
 pub fn format_near(rows: &[NearDistance]) -> String {

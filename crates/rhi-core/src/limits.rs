@@ -1,4 +1,4 @@
-//! Every resource limit of rhi, in one place (issue 13, item 3).
+//! Every resource limit of rhi, in one place.
 //!
 //! A request whose size is known before any work starts (a GP's training set, the trials
 //! of a study, the ticks of a world run) is checked against these bounds first and

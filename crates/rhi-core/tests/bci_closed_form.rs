@@ -307,7 +307,7 @@ fn readouts_follow_their_definitions() {
 
 #[test]
 fn selection_threshold_is_strict() {
-    // "common cause taken when its posterior exceeds 0.5" (issue 7; scikit-neuromsi's
+    // "common cause taken when its posterior exceeds 0.5" (model selection; scikit-neuromsi's
     // `pc > 0.5`): at exactly 0.5 the separate estimate is reported.
     let at = |p: f64| Estimates {
         fused: 10.0,

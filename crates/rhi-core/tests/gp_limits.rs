@@ -1,6 +1,6 @@
 //! Requests too large for memory are refused before anything is allocated, and
-//! hyperparameters that would make the derivatives NaN are refused at validation
-//! (issue 13, items 3 and 10). Before these checks, a fit on 100 000 points aborted the
+//! hyperparameters that would make the derivatives NaN are refused at validation.
+//! Before these checks, a fit on 100 000 points aborted the
 //! process ("memory allocation failed": K alone is 74.5 GiB) and a length scale of 1e-155
 //! gave a NaN Jacobian without an error.
 

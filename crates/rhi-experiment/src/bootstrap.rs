@@ -1,4 +1,4 @@
-//! Bootstrap intervals of the calibration (issue 16, item 1): the second estimate, beside
+//! Bootstrap intervals of the calibration (`rhi calibrate --bootstrap`): the second estimate, beside
 //! the profile likelihoods of [`crate::profile`], of how well the human data pin the
 //! fitted parameters down.
 //!

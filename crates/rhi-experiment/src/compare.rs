@@ -1,4 +1,4 @@
-//! Fusion against hypothesis selection on the same stimuli (issue 7): the free-energy
+//! Fusion against hypothesis selection on the same stimuli (`rhi compare`): the free-energy
 //! estimator ([`rhi_core::fe`], both visuo-tactile readings) and the Bayesian
 //! causal-inference observer ([`rhi_core::bci`], each read-out) run on the very same
 //! simulated trials, and the per-trial drifts are summarised so that the difference

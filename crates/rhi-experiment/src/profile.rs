@@ -1,4 +1,4 @@
-//! Profile likelihoods of the calibration (issue 16, item 1): how well Table I pins each
+//! Profile likelihoods of the calibration (`rhi calibrate --profile`): how well Table I pins each
 //! parameter down.
 //!
 //! For a parameter θ, the profile is χ²_p(θ) = min over the *other* fitted parameters of

@@ -1,5 +1,5 @@
-//! The fusion-vs-selection verdict over a region of parameters, not one point (issue 16,
-//! item 2).
+//! The fusion-vs-selection verdict over a region of parameters, not one point
+//! (`rhi compare --region`).
 //!
 //! `rhi compare` reads the shape of the per-trial drift distribution at one parameter
 //! point. Here the shape is read at many:

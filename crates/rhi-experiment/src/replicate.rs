@@ -113,7 +113,7 @@ pub fn replicate_with(
     Ok(Replication::of(lab, rows, &table1()))
 }
 
-/// The distances of the paper's near-distance claim (issue 15 item 5), cm: the paper
+/// The distances of the paper's near-distance claim, cm: the paper
 /// reports a larger robot drift at 10 cm than at 15 cm; 5 cm shows the trend below.
 pub const NEAR_DISTANCES_CM: [f64; 3] = [5.0, 10.0, 15.0];
 

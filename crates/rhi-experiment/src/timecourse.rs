@@ -1,4 +1,4 @@
-//! Drift over stimulation time (issue 15, item 2): how the drift of each read-out grows
+//! Drift over stimulation time (`rhi timecourse`): how the drift of each read-out grows
 //! (or not) with the length of the stimulation.
 //!
 //! For every stimulation length T of the grid, every read-out and each synchrony, `seeds`

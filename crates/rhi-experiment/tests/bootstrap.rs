@@ -1,4 +1,4 @@
-//! Bootstrap intervals of the calibration (issue 16, item 1): the resampling follows the
+//! Bootstrap intervals of the calibration (`rhi calibrate --bootstrap`): the resampling follows the
 //! sampling distributions it claims (the normal's mean and variance laws; the empirical
 //! bootstrap's variance of the mean), the percentiles are numpy's, bad per-participant
 //! files name the row and column, and a b1 known to the simulation lies inside its

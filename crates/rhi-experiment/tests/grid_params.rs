@@ -186,8 +186,8 @@ fn rows_without_parameters_keep_the_old_columns() {
     let rows = sweep(lab(), &grid.conditions(), &|| {}).unwrap();
     let json = serde_json::to_value(&rows[0]).unwrap();
     let keys: Vec<&String> = json.as_object().unwrap().keys().collect();
-    // The twelve columns of before, the read-out (issue 15), the illusion index and the
-    // visual drift (issue 16) last.
+    // The twelve columns of before, then the read-out, the illusion index and the visual
+    // drift last.
     assert_eq!(keys.len(), 15);
     assert_eq!(keys[12].as_str(), "readout");
     assert_eq!(keys[13].as_str(), "illusion_index");

@@ -1,6 +1,6 @@
 //! Study files that asked for more than memory can hold, and bad `world.*` values, are
-//! refused by the loader with the file, the key, the size and the limit (issue 13, items
-//! 3 and 10). Before: `[grid] seeds = 1000000000000` and `learn.samples = 100000` were
+//! refused by the loader with the file, the key, the size and the limit.
+//! Before: `[grid] seeds = 1000000000000` and `learn.samples = 100000` were
 //! accepted and then aborted the process ("memory allocation failed") when the conditions
 //! were listed or g_v was fitted; a bad `world.*` value was reported by `Lab::new` without
 //! the file or the `world.` prefix, and a negative `world.physics.dt_s` was blamed on

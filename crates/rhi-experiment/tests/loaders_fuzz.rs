@@ -1,5 +1,5 @@
 //! The study-file (TOML) loader and the human-data (Table I) CSV loader on arbitrary and
-//! mutated input (issue 13): they never panic or abort, every rejection is a
+//! mutated input: they never panic or abort, every rejection is a
 //! `ExperimentError::Config` whose key starts with the name of the input, and whatever they
 //! accept is valid and within rhi's limits.
 //!

@@ -1,4 +1,4 @@
-//! The verdict over a region (issue 16, items 2 and 5): the classes follow their
+//! The verdict over a region (`rhi compare --region`): the classes follow their
 //! definition, the region keeps only points within Δχ² of the best (recomputed
 //! independently), and with the paper's own values the free-energy drift is all-or-none
 //! near 20 cm (the band `rhi compare --preset paper` shows).

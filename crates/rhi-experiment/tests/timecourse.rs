@@ -1,4 +1,4 @@
-//! `rhi timecourse` (issue 15, item 2): each row is the drift of the trial it names, run
+//! `rhi timecourse`: each row is the drift of the trial it names, run
 //! independently through `Lab::run_trial` with that read-out and stimulation length, and
 //! the summary is the mean and SD of its rows.
 

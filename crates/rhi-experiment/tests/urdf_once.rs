@@ -1,4 +1,4 @@
-//! A study reads its URDF once (issue 13, item 9): a lab built from a URDF file keeps
+//! A study reads its URDF once: a lab built from a URDF file keeps
 //! running sweeps over new seeds after the file is deleted. Before, every world of a sweep
 //! read the file again, so deleting it mid-sweep aborted the sweep.
 

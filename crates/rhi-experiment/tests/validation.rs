@@ -1,4 +1,4 @@
-//! One validation for every entry point (issue 13, items 7 and 8): values that today ran
+//! One validation for every entry point: values that today ran
 //! with exit 0 and printed nonsense, or keys that were accepted and then ignored, are
 //! rejected with the key and the value.
 

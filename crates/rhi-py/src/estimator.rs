@@ -77,7 +77,7 @@ pub fn preset_config<'py>(py: Python<'py>, name: &str) -> RhiResult<Bound<'py, P
 /// descends the free energy of its prediction errors, with the visual forward model g_v
 /// a trained `rhi.GaussianProcess` (n joint angles → 2 normalised image coordinates).
 ///
-/// Shared by threads (issue 13): one call changes it at a time. `step`, `run`, `reset`,
+/// Shared by threads: one call changes it at a time. `step`, `run`, `reset`,
 /// `time_run` and setting `modality` raise `rhi.BusyError` while another thread's call on
 /// the same estimator is running (`run` and `time_run` release the GIL); the readers
 /// (`state`, `steps`, `config`, `modality`, `model`) wait for it.

@@ -14,7 +14,7 @@ use crate::sync::Shared;
 /// dimension, several outputs sharing the kernel, and a constant mean per output
 /// (SPEC.md §2). Hyperparameters are given at construction; `fit` trains on data.
 ///
-/// Shared by threads (issue 13): the state is behind an `RwLock`, so predictions run in
+/// Shared by threads: the state is behind an `RwLock`, so predictions run in
 /// parallel and `fit` / `fit_hyperparameters` train without the lock, then wait for the
 /// running predictions before installing the new model.
 #[pyclass(module = "rhi._rhi", name = "GaussianProcess", frozen)]

@@ -1,4 +1,4 @@
-//! One Rust value shared by the Python threads that hold its object (issue 13, item 1).
+//! One Rust value shared by the Python threads that hold its object.
 //!
 //! A pyclass's own borrow flag cannot be used: a call that releases the GIL (`py.detach`)
 //! keeps its borrow, and a `&mut self` call from another thread then fails with pyo3's

@@ -124,7 +124,7 @@ fn ticks_dict<'py>(py: Python<'py>, ticks: &[Tick], n_est: usize) -> PyResult<Bo
 /// The simulated world (SPEC.md §3): the UR5 in rapier, the head camera, the skin, the
 /// experimenter's brushes and the fake arm. `tick()` advances one sensor period.
 ///
-/// Shared by threads (issue 13): `tick` and `run` raise `rhi.BusyError` while another
+/// Shared by threads: `tick` and `run` raise `rhi.BusyError` while another
 /// thread's call on the same world is running (`tick`, `run` and `learn_gv` release the
 /// GIL); the readers (`home_x`, `drift_cm`, `learn_gv`, `time_s`, `sensor_period_s`,
 /// `config`) wait for it.

@@ -1,4 +1,4 @@
-//! The URDF loader on arbitrary and mutated input (issue 13): it never panics, and every
+//! The URDF loader on arbitrary and mutated input: it never panics, and every
 //! rejection is a `SimError::Urdf` naming the source (the file, or `<string>`); a robot it
 //! accepts can be given to `Arm::new`, which accepts it or names an `arm.` key.
 //!

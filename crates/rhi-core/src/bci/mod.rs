@@ -2,8 +2,8 @@
 //!
 //! The observer of Körding et al. 2007 (PLoS ONE 2(9): e943), with the spatial and
 //! temporal dimensions of Samad, Chung & Shams 2015 (PLoS ONE 10(2): e0117178), and
-//! the three read-outs of Wozny, Beierholm & Shams 2010. Issue 7 runs it on the same
-//! stimuli as the free-energy estimator ([`crate::fe`]).
+//! the three read-outs of Wozny, Beierholm & Shams 2010. `rhi compare` runs it on the
+//! same stimuli as the free-energy estimator ([`crate::fe`]).
 //!
 //! # The generative model
 //!

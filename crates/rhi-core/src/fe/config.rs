@@ -127,7 +127,7 @@ pub struct EstimatorConfig {
     /// (the default of every preset): the paper's model, bit for bit. In TOML the table
     /// `[estimator.slow]` switches it on (its keys default to [`SlowLevel::default`]).
     pub slow: Option<SlowLevel>,
-    /// The rubber hand's own estimate (issue 16 item 3; SPEC.md §1, "The rubber hand's
+    /// The rubber hand's own estimate (SPEC.md §1, "The rubber hand's
     /// estimate"): a second latent r̂, the seen hand's image location, with its own prior,
     /// the visual sensation o_v and the coupling through the visuo-tactile term. `None`
     /// (the default of every preset): the paper's model, bit for bit. In TOML the table

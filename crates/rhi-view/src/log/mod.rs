@@ -1,4 +1,4 @@
-//! MCAP logging of trials (SPEC.md §3, issues 4 and 18), written with the official
+//! MCAP logging of trials (SPEC.md §3), written with the official
 //! Foxglove SDK (`foxglove` crate): the time series of a trial as JSON messages with JSON
 //! Schemas, one topic each, plus what Foxglove draws (the arm's frames, its URDF, the scene
 //! and the rendered head camera) in Foxglove's published protobuf schemas. Openable by

@@ -73,7 +73,8 @@ pub fn format_comparison(rows: &[ComparisonRow]) -> String {
 
 /// The near-distance block of `rhi replicate`: the robot's drift at 5, 10
 /// and 15 cm, and whether it is larger at 10 cm than at 15 cm (the paper's claim), with
-/// the difference in standard errors.
+/// the difference's standard error: "undecided" within 2 SE of 0
+/// ([`rhi_experiment::verdict`]).
 pub fn format_near(rows: &[NearDistance]) -> String {
     let mut out = String::new();
     let _ = writeln!(
@@ -92,17 +93,19 @@ pub fn format_near(rows: &[NearDistance]) -> String {
             pm(Some(r.drift_mean_cm), Some(r.drift_sd_cm)),
         );
     }
-    let at = |d: f64| rows.iter().find(|r| r.distance_cm == d);
-    if let (Some(a), Some(b)) = (at(10.0), at(15.0)) {
-        let se = (a.drift_sd_cm.powi(2) / a.n.max(1) as f64
-            + b.drift_sd_cm.powi(2) / b.n.max(1) as f64)
-            .sqrt();
-        let diff = a.drift_mean_cm - b.drift_mean_cm;
+    if let Some(d) = rhi_experiment::replicate::near_difference(rows) {
+        use rhi_experiment::verdict::{DECIDED_SE, Direction};
+        let verdict = match d.direction() {
+            Direction::Larger => "the robot's drift is larger at 10 cm than at 15 cm".to_owned(),
+            Direction::Smaller => "the robot's drift is smaller at 10 cm than at 15 cm".to_owned(),
+            Direction::Undecided => {
+                format!("undecided: the difference is within {DECIDED_SE} SE of 0")
+            }
+        };
         let _ = writeln!(
             out,
-            "10 cm − 15 cm: {diff:+.3} cm ({:+.1} SE): the robot's drift is {} at 10 cm than at 15 cm",
-            if se > 0.0 { diff / se } else { f64::NAN },
-            if diff > 0.0 { "larger" } else { "not larger" },
+            "10 cm − 15 cm: {}: {verdict}",
+            d.describe("cm")
         );
     }
     out

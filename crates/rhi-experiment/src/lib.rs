@@ -30,6 +30,7 @@ pub mod rows;
 pub mod sweep;
 pub mod tables;
 pub mod timecourse;
+pub mod verdict;
 
 pub use cache::{DEFAULT_STREAM_CACHE_BYTES, StreamCache, StreamCacheStats};
 pub use compare::{

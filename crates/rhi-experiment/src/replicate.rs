@@ -138,6 +138,19 @@ pub struct NearDistance {
     pub drift_sd_cm: f64,
 }
 
+/// The paper's near-distance claim on `rows`: the drift at 10 cm minus that at 15 cm with
+/// its Welch standard error ([`crate::verdict::Difference::of_means`]); `None` without both
+/// distances.
+#[must_use]
+pub fn near_difference(rows: &[NearDistance]) -> Option<crate::verdict::Difference> {
+    let at = |d: f64| rows.iter().find(|r| r.distance_cm == d);
+    let (a, b) = (at(10.0)?, at(15.0)?);
+    Some(crate::verdict::Difference::of_means(
+        (a.drift_mean_cm, a.drift_sd_cm, a.n),
+        (b.drift_mean_cm, b.drift_sd_cm, b.n),
+    ))
+}
+
 /// Runs the near-distance trials of `lab` ([`NEAR_DISTANCES_CM`] × the grid's seeds, the
 /// first side, synchronous, modality `both`, the configuration's reading) and returns one
 /// row per distance. Measured, not tuned: nothing here depends on the claim.

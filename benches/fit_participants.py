@@ -1,5 +1,5 @@
 """Seconds per participant of `rhi.fit_participants` (b1 and a1, 4 seeds, the 6 human
-distances) after one warm-up fit, on one Lab: with the stream cache (issue 14) every loss
+distances) after one warm-up fit, on one Lab: with the stream cache every loss
 evaluation after the first reuses the lab's world streams.
 
     .venv/bin/python benches/fit_participants.py --participants 4

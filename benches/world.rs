@@ -183,7 +183,7 @@ fn bench_render(c: &mut Criterion) {
     group.finish();
 }
 
-/// Active inference in the world (issue 17): the same stroking tick with the action off
+/// Active inference in the world: the same stroking tick with the action off
 /// (the arm held under position control: rapier's integration skipped), on (a velocity
 /// command on the estimated joints, the arm moving: the holding cannot skip), and on and
 /// clamped (the motors hold the arm, the requested torques read after every tick). The

@@ -1,4 +1,4 @@
-//! Active inference (issue 17, SPEC.md "Action (active inference)"): the closed-loop trial
+//! Active inference (SPEC.md "Action (active inference)"): the closed-loop trial
 //! with the action off is the perceptual trial, row for row; with the action on, what the
 //! true arm does under synchronous and asynchronous stroking, and the clamped arm's force.
 //! Thresholds are the issue's; the bounds are measured over seeds and stated where they
@@ -244,7 +244,7 @@ fn the_action_table_of_a_study_file() {
     assert!(!json.contains("\"action\""), "{json}");
 }
 
-/// Reaching (issue 17's invariant, SPEC.md "Reaching"): a goal 10 cm from the true
+/// Reaching (the invariant, SPEC.md "Reaching"): a goal 10 cm from the true
 /// end-effector in the world (horizontal, toward the default fake arm's side), projected
 /// into the head camera's image, is the attractor of the belief in image space; the own
 /// hand is visible; the belief starts 0.2 rad off on every estimated joint; the default
@@ -479,7 +479,7 @@ fn the_closed_loop_sweep_extends_the_trial_table() {
     );
 }
 
-/// The closed-loop trial's MCAP log (issue 17: commands, torques, the true end-effector's
+/// The closed-loop trial's MCAP log (commands, torques, the true end-effector's
 /// path): logging changes no number of the row; every step's true end-effector is the
 /// forward kinematics of the logged true joints; the logged displacement is the horizontal
 /// projection of the logged path on the fake arm's direction since the stimulation's start;

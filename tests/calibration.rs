@@ -1,5 +1,5 @@
 //! The calibration of SPEC.md §1 (`rhi calibrate`), for both visuo-tactile readings and
-//! the three read-outs (issue 15 item 4): one run per reading and read-out, shared by two
+//! the three read-outs: one run per reading and read-out, shared by two
 //! kinds of test.
 //!
 //! - **Evidence** (`*_fit_matches_table_1`): the fitted model reproduces every human mean

@@ -1,7 +1,7 @@
 //! `rhi compare` on a small grid: the free-energy estimator and the causal-inference
 //! observer on the same simulated trials.
 //!
-//! The expectations are the two accounts' qualitative predictions (issue 7): hypothesis
+//! The expectations are the two accounts' qualitative predictions: hypothesis
 //! selection gives an all-or-none drift per trial where the observer is undecided
 //! (posterior of a common cause near 0.5 on average), so the per-trial drifts there are
 //! bimodal; prediction-error fusion gives a graded drift whose per-trial distribution

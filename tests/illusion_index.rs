@@ -1,4 +1,4 @@
-//! The robot illusion index (issue 16 item 4, SPEC.md §4): the trial row's value is the
+//! The robot illusion index (SPEC.md §4): the trial row's value is the
 //! mean, over the stimulation's steps with a felt touch in the trial's own record, of
 //! g_t / (a1·a2); it lies in [0, 1]; and it follows the factors of the paper's touch
 //! likelihood: asynchronous touch (δ ≥ 0.5 s) bounds it by exp(−b2·0.5²), and a fake arm

@@ -1,10 +1,10 @@
-//! The read-outs of a trial (issue 15 item 1, SPEC.md §4 "Read-outs") tied to what they
+//! The read-outs of a trial (SPEC.md §4 "Read-outs") tied to what they
 //! are defined as: each is recomputed here from the trial's own per-step record and from
 //! the trial configuration (times computed in this file from the config's keys, not from
 //! the runner's accumulator). Plus the protocol facts the localisation read-out relies on
 //! (the stroking stops, the box is covered: proprioception only) and, for the paper's
-//! model, two measured facts of its time course (saturation, the ~2 s decay; issue 15
-//! item 6), written as the measurements they are.
+//! model, two measured facts of its time course (saturation, the ~2 s decay),
+//! written as the measurements they are.
 
 use rhi::core::fe::{Modality, VisuoTactile};
 use rhi::experiment::ExperimentError;
@@ -326,7 +326,7 @@ fn bad_readout_keys_are_rejected_naming_the_key() {
     }
 }
 
-// ---- Measured facts of the paper's model (issue 15 item 6) -------------------------------
+// ---- Measured facts of the paper's model ---------------------------------------------
 //
 // Not SPEC invariants: what the current estimator does (preset `calibrated`, likelihood
 // reading, 15 cm, synchronous), pinned so that a change of the model that alters them is
@@ -484,7 +484,7 @@ fn the_trial_log_carries_the_readout() {
     assert_eq!(config["trial"]["localisation"]["delay_s"], 2.0);
 }
 
-/// The near-distance block of `rhi replicate` (issue 15 item 5) is the robot of the
+/// The near-distance block of `rhi replicate` is the robot of the
 /// comparison at 5, 10 and 15 cm: at 10 and 15 cm its numbers are those of the sweep's
 /// synchronous, every-modality trials, for every read-out.
 #[test]

@@ -1,4 +1,4 @@
-//! Issue 16 items 3 and 5 on the full simulated world: the rubber hand's estimate (SPEC.md
+//! On the full simulated world: the rubber hand's estimate (SPEC.md
 //! §1, "The rubber hand's estimate"), an extension of the paper, off by default. "With the
 //! common-location latent on, synchronous stroking moves both estimates toward each other
 //! and asynchronous stroking moves neither." Thresholds are the issue's (a sign, a shrinking

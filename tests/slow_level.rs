@@ -1,5 +1,5 @@
-//! Issue 15 item 3 on the full simulated world: the slow level (SPEC.md §1, "The slow
-//! level"; preset `slow`), an extension of the paper, against the bullets the issue sets
+//! On the full simulated world: the slow level (SPEC.md §1, "The slow
+//! level"; preset `slow`), an extension of the paper, against the bullets set
 //! for it. Each threshold is the issue's, never an earlier output of this code. The two
 //! bullets the variant does not meet are tests of what was measured instead, each against
 //! the same estimator without the slow level (an independent baseline run in the same

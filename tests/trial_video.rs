@@ -1,4 +1,4 @@
-//! `rhi trial --video FILE.gif` (issue 18 item 4) checked by the `gif` crate's decoder:
+//! `rhi trial --video FILE.gif` checked by the `gif` crate's decoder:
 //! one frame per 1/fps of trial time (the trial's duration × fps + 1, from t = 0), every
 //! frame the size of the still PNG (read back by the `png` crate) and at least the scaled
 //! camera image, each frame delayed 1/fps; `.mp4` and `--video` with `--action` fail

@@ -102,11 +102,7 @@ pub fn format_near(rows: &[NearDistance]) -> String {
                 format!("undecided: the difference is within {DECIDED_SE} SE of 0")
             }
         };
-        let _ = writeln!(
-            out,
-            "10 cm − 15 cm: {}: {verdict}",
-            d.describe("cm")
-        );
+        let _ = writeln!(out, "10 cm − 15 cm: {}: {verdict}", d.describe("cm"));
     }
     out
 }

@@ -11,6 +11,12 @@ step() { printf '\n==> [%4ds] %s\n' "$((SECONDS - START))" "$*"; }
 step "cargo fmt --check"
 cargo fmt --all --check
 
+step "module cycles (none allowed, in the Rust crates and in python/rhi)"
+# The team's shared tool when it is there (it is the newer), else the copy in scripts/.
+cycles=../shared/tools/cycles.py
+[ -f "$cycles" ] || cycles=scripts/cycles.py
+python3 "$cycles" .
+
 step "cargo clippy (warnings are errors)"
 # Library code, the command and the examples may not unwrap, expect or panic (the workspace
 # lints); tests and benches may: a failing test is the report. Clippy's own

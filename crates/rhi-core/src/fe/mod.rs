@@ -29,6 +29,7 @@ mod params;
 mod sensations;
 mod stability;
 mod trace;
+mod validate;
 
 pub use action::{Action, ActionConfig, UR5_MAX_VELOCITY_RAD_S, loop_spectral_radius};
 pub use config::{EstimatorConfig, Modality, PAPER_B1, RubberHandConfig, SlowLevel, VisuoTactile};

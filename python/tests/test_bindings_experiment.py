@@ -32,6 +32,8 @@ TRIAL_COLUMNS = [
     "readout",
     "illusion_index",
     "visual_drift_cm",
+    "estimator_b1",
+    "estimator_a1",
 ]
 
 

@@ -39,3 +39,12 @@ def test_choosing_the_reading_by_its_key_chooses_its_fit():
         b, _ = by_trial.run_trial(distance, variant="gated_fusion", seed=seed, record=False)
         assert a["variant"] == b["variant"] == "gated_fusion"
         assert a["drift_cm"] == b["drift_cm"]
+        # The row names the values the estimator ran with.
+        assert a["estimator_b1"] == b["estimator_b1"] == gated_b1
+        assert a["estimator_a1"] == cfg["estimator"]["a1"]
+    # A swept b1 is the one the trial ran with; a1 stays the reading's fit.
+    rows = by_trial.run_conditions(
+        {"distance_cm": [20.0], "seed": [3], "variant": ["gated_fusion"], "b1": [50.0]}
+    )
+    assert rows["estimator_b1"][0] == 50.0 and rows["b1"][0] == 50.0
+    assert rows["estimator_a1"][0] == cfg["estimator"]["a1"]

@@ -473,7 +473,12 @@ impl Lab {
         )?;
         let totals = steps.finish(&estimator);
         Ok(TrialOutcome {
-            row: totals.row(c, &source.touch_log(), &self.config.trial),
+            row: totals.row(
+                c,
+                &source.touch_log(),
+                &self.config.trial,
+                estimator.config(),
+            ),
             record,
             x_true_rad: steps.x_true,
             belief_rad: estimator.state().belief().to_vec(),
@@ -568,7 +573,12 @@ impl Lab {
             &options.cancel,
         )?;
         let totals = steps.finish(&estimator);
-        let row = totals.row(c, &source.touch_log(), &self.config.trial);
+        let row = totals.row(
+            c,
+            &source.touch_log(),
+            &self.config.trial,
+            estimator.config(),
+        );
         Ok(ClosedLoopOutcome {
             row: actuator.row(row),
             record: record.map(|r| r.steps),

@@ -48,6 +48,8 @@ fn row(c: &Condition, drift_cm: f64) -> TrialRow {
         readout: rhi_experiment::Readout::End,
         illusion_index: 0.25 + drift_cm * 1e-3,
         visual_drift_cm: f64::NAN,
+        estimator_b1: 64.5,
+        estimator_a1: 0.04,
     }
 }
 
@@ -215,6 +217,21 @@ fn the_visual_drift_reads_back_from_json_off_and_on() {
     r.visual_drift_cm = -0.125;
     let back: TrialRow = serde_json::from_str(&serde_json::to_string(&r).unwrap()).unwrap();
     assert_eq!(back.visual_drift_cm, -0.125);
+}
+
+#[test]
+fn a_journal_row_without_the_estimator_s_values_reads_them_as_nan() {
+    // A line written before the row named the estimator's b1 and a1 (or by hand) lacks
+    // them: they are NaN, not 0 or 1, and the rest of the row is read.
+    let c = condition(3);
+    let r = row(&c, 0.5);
+    let mut value = serde_json::to_value(&r).unwrap();
+    let object = value.as_object_mut().unwrap();
+    assert_eq!(object.remove("estimator_b1").unwrap(), 64.5);
+    assert_eq!(object.remove("estimator_a1").unwrap(), 0.04);
+    let back: TrialRow = serde_json::from_value(value).unwrap();
+    assert!(back.estimator_b1.is_nan() && back.estimator_a1.is_nan());
+    assert_eq!(back.drift_cm, 0.5);
 }
 
 /// The journal's lines as text (each one whole, ending in a newline).

@@ -68,6 +68,19 @@ pub struct TrialRow {
         deserialize_with = "crate::rows::nan_if_null"
     )]
     pub visual_drift_cm: f64,
+    /// The b1 the trial's estimator ran with: the preset's fit for the trial's reading, or
+    /// the value set (a study file, an override), 1/(normalised image unit)².
+    #[serde(
+        default = "crate::rows::nan",
+        deserialize_with = "crate::rows::nan_if_null"
+    )]
+    pub estimator_b1: f64,
+    /// The a1 the trial's estimator ran with (as `estimator_b1`).
+    #[serde(
+        default = "crate::rows::nan",
+        deserialize_with = "crate::rows::nan_if_null"
+    )]
+    pub estimator_a1: f64,
 }
 
 impl PartialEq for TrialRow {

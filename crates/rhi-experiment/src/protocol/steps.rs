@@ -9,7 +9,7 @@ use crate::config::{Condition, TrialConfig};
 use crate::readout::ReadoutAccumulator;
 use crate::rows::max_abs_diff;
 use rhi_core::ForwardModel;
-use rhi_core::fe::{Estimator, Goal, Modality, Sensations, State};
+use rhi_core::fe::{Estimator, EstimatorConfig, Goal, Modality, Sensations, State};
 use rhi_sim::camera::Camera;
 use rhi_sim::perception::{Sense, TouchLog};
 use rhi_sim::robot::Arm;
@@ -71,8 +71,15 @@ pub(crate) struct TrialTotals {
 }
 
 impl TrialTotals {
-    /// The row of the trial of `c` with these totals and the touches of `touch`.
-    pub(crate) fn row(&self, c: &Condition, touch: &TouchLog, trial: &TrialConfig) -> TrialRow {
+    /// The row of the trial of `c` with these totals, the touches of `touch` and the
+    /// estimator it ran with.
+    pub(crate) fn row(
+        &self,
+        c: &Condition,
+        touch: &TouchLog,
+        trial: &TrialConfig,
+        estimator: &EstimatorConfig,
+    ) -> TrialRow {
         TrialRow {
             distance_cm: c.distance_cm,
             side: c.side,
@@ -90,6 +97,8 @@ impl TrialTotals {
             readout: trial.readout,
             illusion_index: self.illusion_index,
             visual_drift_cm: self.visual_drift_cm,
+            estimator_b1: estimator.b1,
+            estimator_a1: estimator.a1,
         }
     }
 }

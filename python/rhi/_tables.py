@@ -20,8 +20,10 @@ def trial_table(columns: Mapping[str, Any]) -> pd.DataFrame:
     """The trial table from Rust's columns: one row per trial, the columns of
     ``rhi_experiment::TrialRow`` in order (distance_cm, side, modality, synchrony,
     variant, seed, drift_cm, relative_drift, settle_error_rad, tactile_onsets,
-    visual_onsets, duration_s, readout, illusion_index, visual_drift_cm; the last NaN
-    without the model's estimate of the rubber hand, which is off by default)."""
+    visual_onsets, duration_s, readout, illusion_index, visual_drift_cm, estimator_b1,
+    estimator_a1; ``visual_drift_cm`` NaN without the model's estimate of the rubber hand,
+    which is off by default; the last two the b1 and a1 the trial's estimator ran with),
+    a column per swept estimator parameter after ``seed``."""
     return pd.DataFrame({k: np.asarray(v) for k, v in columns.items()})
 
 

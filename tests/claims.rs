@@ -221,3 +221,60 @@ fn the_rubber_hand_estimates_meet_only_under_the_paper_s_coupling() {
         assert!(*g > 4.0, "calibrated: the estimates come within {g} cm");
     }
 }
+
+/// Guide, "Active inference": under synchronous stroking the real arm follows its belief
+/// toward the fake arm and, clamped, pushes toward it; asynchronous stroking moves it no
+/// more than no touch does (within the guide's +10 % of the no-touch bound). At 20 cm,
+/// lateral, seeds 301–303.
+#[test]
+fn the_action_follows_the_belief_only_under_synchronous_stroking() {
+    use rhi::experiment::ActionTrialConfig;
+    let lab = lab("calibrated", |_| {});
+    let free = ActionTrialConfig {
+        enabled: true,
+        ..ActionTrialConfig::default()
+    };
+    let clamped = ActionTrialConfig {
+        clamped: true,
+        ..free.clone()
+    };
+    for seed in FIRST_SEED..FIRST_SEED + 3 {
+        let run = |synchrony, modality, action: &ActionTrialConfig| {
+            let c = Condition {
+                modality,
+                ..condition(
+                    20.0,
+                    Side::Lateral,
+                    synchrony,
+                    VisuoTactile::Likelihood,
+                    seed,
+                )
+            };
+            lab.run_closed_loop(&c, action, &TrialOptions::default())
+                .unwrap()
+                .row
+        };
+        let sync = run(Synchrony::Synchronous, Modality::Both, &free);
+        let pushed = run(Synchrony::Synchronous, Modality::Both, &clamped);
+        let asynchronous = run(Synchrony::Asynchronous, Modality::Both, &free);
+        let untouched = run(Synchrony::Synchronous, Modality::Proprioception, &free);
+        eprintln!(
+            "seed {seed}, 20 cm lateral: displacement sync {:.3}, async {:.3}, no touch {:.3} \
+             (peak {:.3}) cm; clamped force {:.3} N",
+            sync.true_displacement_cm,
+            asynchronous.true_displacement_cm,
+            untouched.true_displacement_cm,
+            untouched.peak_true_displacement_cm,
+            pushed.force_toward_fake_n
+        );
+        assert!(sync.true_displacement_cm > 0.0, "seed {seed}: {sync:?}");
+        assert!(pushed.force_toward_fake_n > 0.0, "seed {seed}: {pushed:?}");
+        let bound = 1.1 * untouched.peak_true_displacement_cm.abs();
+        assert!(
+            asynchronous.true_displacement_cm.abs() <= bound.max(1e-9),
+            "seed {seed}: asynchronous {} cm beyond the no-touch bound {bound} cm",
+            asynchronous.true_displacement_cm
+        );
+        assert!(sync.true_displacement_cm > bound, "seed {seed}: {sync:?}");
+    }
+}

@@ -1,6 +1,6 @@
 """Trials and sweeps of the robot experiment as pandas tables.
 
-Thin layer over ``rhi.Lab`` (rhi_sim::experiment): Rust runs the trials (in
+Thin layer over ``rhi.Lab`` (rhi_experiment::Lab): Rust runs the trials (in
 parallel, without the GIL) and returns columns; this module only builds DataFrames.
 
 A configuration is a dict nested like the project's TOML file, laid over a preset by
@@ -27,6 +27,7 @@ import numpy as np
 import pandas as pd
 
 from . import _rhi, distributed
+from ._checks import check_client
 from ._rhi import Lab, load_study
 from ._tables import steps_table, trial_table
 
@@ -48,7 +49,13 @@ def _cached_lab(key: str, preset: str) -> Lab:
 def lab_for(config: Config = None, *, preset: str = "calibrated") -> Lab:
     """The ``rhi.Lab`` of ``config`` over ``preset``, built once per configuration
     (the last four are kept)."""
-    key = json.dumps(dict(config or {}), sort_keys=True, default=_jsonable)
+    try:
+        key = json.dumps(dict(config or {}), sort_keys=True, default=_jsonable)
+    except (ValueError, RecursionError):
+        # A dict that contains itself or is nested too deep: Rust's bounded conversion
+        # raises the ConfigError naming the path.
+        _rhi.experiment_config(config, preset=preset)
+        raise
     return _cached_lab(key, preset)
 
 
@@ -187,6 +194,7 @@ def _sweep(
     retries: int,
     progress: bool,
 ) -> pd.DataFrame:
+    check_client(client)
     if isinstance(grid, (str, os.PathLike)):
         if config is not None:
             raise TypeError("give either a study file as `grid` or `config`, not both")

@@ -1,7 +1,7 @@
 //! `rhi trial`: one trial, with its MCAP log.
 
 use super::common::{CliError, ConfigArgs, out_dir, readout_line, spinner};
-use rhi::experiment::{Condition, TrialOptions};
+use rhi::experiment::{Condition, Lab, TrialOptions};
 use rhi::sim::experimenter::Synchrony;
 use rhi::sim::fake_arm::Side;
 use rhi::view::log::LiveOptions;
@@ -78,15 +78,16 @@ pub struct Args {
     /// `<out>/reach.json` (the outcome and its per-step record).
     #[arg(long, conflicts_with_all = ["action", "clamped", "video"])]
     reach: bool,
-    /// With `--reach`: the goal in the camera image, pixels `u,v`.
-    #[arg(long, value_delimiter = ',', num_args = 2, requires = "reach")]
+    /// With `--reach`: the goal in the camera image, pixels `u,v` (or `u v`).
+    #[arg(long, value_delimiter = ',', num_args = 1..=2, requires = "reach", allow_negative_numbers = true)]
     goal_px: Option<Vec<f64>>,
     /// With `--reach`: the goal as an offset from the initial end-effector in the world,
-    /// cm `x,y,z` (projected into the image).
+    /// cm `x,y,z` (or `x y z`; projected into the image).
     #[arg(
         long,
         value_delimiter = ',',
-        num_args = 3,
+        num_args = 1..=3,
+        allow_negative_numbers = true,
         requires = "reach",
         conflicts_with = "goal_px"
     )]
@@ -121,7 +122,40 @@ pub enum VariantArg {
     GatedFusion,
 }
 
+/// `rhi trial`: three kinds of trial behind one command, each its own code path below: a
+/// reaching trial (`--reach`, `super::reach`), a closed-loop trial (`--action`,
+/// [`run_closed_loop`]) and the replayed trial ([`run_replayed`]).
 pub fn run(args: Args) -> Result<(), CliError> {
+    let (config, live) = config_of(&args)?;
+    out_dir(&args.out)?;
+    if args.reach {
+        return super::reach::run(
+            config,
+            &super::reach::Goal {
+                px: args.goal_px.as_deref(),
+                offset_cm: args.goal_offset_cm.as_deref(),
+                duration_s: args.reach_duration_s,
+            },
+            &args.out,
+            args.json,
+        );
+    }
+    let condition = condition_of(&args, &config)?;
+    let bar = spinner("learning g_v in the simulated world");
+    let lab = super::common::new_lab(config)?;
+    bar.set_message(format!("trial: {}", condition));
+    if lab.config().action.enabled {
+        run_closed_loop(&args, &lab, &condition, &bar)
+    } else {
+        run_replayed(&args, &lab, &condition, live, &bar)
+    }
+}
+
+/// The configuration with the trial's flags over it and the live view's options, the
+/// flags' combinations checked before anything runs.
+fn config_of(
+    args: &Args,
+) -> Result<(rhi::experiment::ExperimentConfig, Option<LiveOptions>), CliError> {
     let mut config = args.config.load()?;
     if args.action {
         config.action.enabled = true;
@@ -131,12 +165,17 @@ pub fn run(args: Args) -> Result<(), CliError> {
             "--live serves replayed trials only; a trial with --action is not served live (its log <out>/trial.mcap is written)".to_owned(),
         ));
     }
-    if args.live && !(args.speed.is_finite() && args.speed > 0.0) {
-        return Err(CliError::config(format!(
-            "--speed {}: must be finite and > 0",
-            args.speed
-        )));
-    }
+    let live = if args.live {
+        let live = LiveOptions {
+            port: free_port(args.port)?,
+            speed: args.speed,
+        };
+        live.validate()
+            .map_err(|e| CliError::config(format!("--speed: {e}")))?;
+        Some(live)
+    } else {
+        None
+    };
     if args.clamped {
         if !config.action.enabled {
             return Err(CliError::config("--clamped needs --action".to_owned()));
@@ -152,19 +191,14 @@ pub fn run(args: Args) -> Result<(), CliError> {
         // Before the trial runs: a wrong extension fails at once.
         rhi::report::video::check_video_path(video)?;
     }
-    out_dir(&args.out)?;
-    if args.reach {
-        return super::reach::run(
-            config,
-            &super::reach::Goal {
-                px: args.goal_px.as_deref(),
-                offset_cm: args.goal_offset_cm.as_deref(),
-                duration_s: args.reach_duration_s,
-            },
-            &args.out,
-            args.json,
-        );
-    }
+    Ok((config, live))
+}
+
+/// The trial's condition, from the flags (the reading defaults to the configuration's).
+fn condition_of(
+    args: &Args,
+    config: &rhi::experiment::ExperimentConfig,
+) -> Result<Condition, CliError> {
     let condition = Condition {
         distance_cm: args.distance_cm,
         side: match args.side {
@@ -192,78 +226,91 @@ pub fn run(args: Args) -> Result<(), CliError> {
     condition
         .validate()
         .map_err(|e| CliError::config(format!("--distance-cm: {e}")))?;
-    let bar = spinner("learning g_v in the simulated world");
-    let lab = super::common::new_lab(config)?;
-    bar.set_message(format!("trial: {}", condition));
-    if lab.config().action.enabled {
-        let action = lab.config().action.clone();
-        let log = args.out.join("trial.mcap");
-        let options = TrialOptions {
-            mcap: Some(log.clone()),
-            image_rate_hz: Some(args.image_rate_hz),
-            cancel: super::common::cancel().clone(),
-            ..TrialOptions::default()
-        };
-        let outcome = match lab.run_closed_loop(&condition, &action, &options) {
-            Err(rhi::experiment::ExperimentError::Cancelled) => {
-                bar.finish_and_clear();
-                return Err(CliError {
-                    message: format!(
-                        "interrupted; the log {} is closed and holds the steps up to the interrupt",
-                        log.display()
-                    ),
-                    code: super::EXIT_INTERRUPTED,
-                });
-            }
-            other => other?,
-        };
-        let row = outcome.row;
-        bar.finish_and_clear();
-        if args.json {
-            println!("{}", serde_json::to_string_pretty(&row).unwrap_or_default());
-        } else {
-            println!(
-                "trial: {} (action on{})",
-                condition,
-                if row.clamped { ", clamped" } else { "" }
-            );
-            println!("{}", readout_line(lab.config()));
-            println!(
-                "drift toward the fake arm: {:.3} cm (relative {:.4}); belief error after settling {:.4} rad",
-                row.row.drift_cm, row.row.relative_drift, row.row.settle_error_rad
-            );
-            println!(
-                "true end-effector displacement toward the fake arm: {:.3} cm (peak {:.3} cm); largest |a| {:.5} rad/s",
-                row.true_displacement_cm, row.peak_true_displacement_cm, row.max_command_rad_s
-            );
-            if row.clamped {
-                println!(
-                    "clamped: mean end-effector force toward the fake arm {:.3} N",
-                    row.force_toward_fake_n
-                );
-            }
-            println!("log: {}", log.display());
+    Ok(condition)
+}
+
+/// The closed-loop trial (`--action`): a live world, its log with the action's topics.
+fn run_closed_loop(
+    args: &Args,
+    lab: &Lab,
+    condition: &Condition,
+    bar: &indicatif::ProgressBar,
+) -> Result<(), CliError> {
+    let action = lab.config().action.clone();
+    let log = args.out.join("trial.mcap");
+    let options = TrialOptions {
+        mcap: Some(log.clone()),
+        image_rate_hz: Some(args.image_rate_hz),
+        cancel: super::common::cancel().clone(),
+        ..TrialOptions::default()
+    };
+    let outcome = match lab.run_closed_loop(condition, &action, &options) {
+        Err(rhi::experiment::ExperimentError::Cancelled) => {
+            bar.finish_and_clear();
+            return Err(CliError {
+                message: format!(
+                    "interrupted; the log {} is closed and holds the steps up to the interrupt",
+                    log.display()
+                ),
+                code: super::EXIT_INTERRUPTED,
+            });
         }
-        return Ok(());
+        other => other?,
+    };
+    let row = outcome.row;
+    bar.finish_and_clear();
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&row).unwrap_or_default());
+    } else {
+        println!(
+            "trial: {} (action on{})",
+            condition,
+            if row.clamped { ", clamped" } else { "" }
+        );
+        println!("{}", readout_line(lab.config()));
+        println!(
+            "drift toward the fake arm: {:.3} cm (relative {:.4}); belief error after settling {:.4} rad",
+            row.row.drift_cm, row.row.relative_drift, row.row.settle_error_rad
+        );
+        println!(
+            "true end-effector displacement toward the fake arm: {:.3} cm (peak {:.3} cm); largest |a| {:.5} rad/s",
+            row.true_displacement_cm, row.peak_true_displacement_cm, row.max_command_rad_s
+        );
+        if row.clamped {
+            println!(
+                "clamped: mean end-effector force toward the fake arm {:.3} N",
+                row.force_toward_fake_n
+            );
+        }
+        println!("log: {}", log.display());
     }
+    Ok(())
+}
+
+/// The replayed trial: the stream of its seed and synchrony, its log (served live with
+/// `--live`) and, with `--video`, its video.
+fn run_replayed(
+    args: &Args,
+    lab: &Lab,
+    condition: &Condition,
+    live: Option<LiveOptions>,
+    bar: &indicatif::ProgressBar,
+) -> Result<(), CliError> {
     let options = TrialOptions {
         // The video draws every step.
         record: args.video.is_some(),
         mcap: Some(args.out.join("trial.mcap")),
         cancel: super::common::cancel().clone(),
-        live: args.live.then_some(LiveOptions {
-            port: args.port,
-            speed: args.speed,
-        }),
+        live: live.clone(),
         image_rate_hz: Some(args.image_rate_hz),
     };
-    if args.live {
+    if let Some(live) = &live {
         bar.println(format!(
             "live view (after the world is simulated): ws://127.0.0.1:{} at {}× real time; Ctrl-C stops",
-            args.port, args.speed
+            live.port, live.speed
         ));
     }
-    let outcome = match lab.run_trial(&condition, &options) {
+    let outcome = match lab.run_trial(condition, &options) {
         Err(rhi::experiment::ExperimentError::Cancelled) => {
             bar.finish_and_clear();
             let log = args.out.join("trial.mcap");
@@ -285,7 +332,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
     };
     bar.finish_and_clear();
     let video = match &args.video {
-        Some(path) => Some(write_video(&args, path, &lab, &condition, &outcome)?),
+        Some(path) => Some(write_video(args, path, lab, condition, &outcome)?),
         None => None,
     };
     if args.json {
@@ -357,4 +404,22 @@ fn write_video(
     );
     bar.finish_and_clear();
     Ok(summary?)
+}
+
+/// The live view's port: `port`, or for 0 a free port picked now (the system's choice for
+/// a listener bound and closed here), so that the printed address is the one served. The
+/// server binds it after the world is simulated; another program taking the port in
+/// between makes the bind fail with a message naming it.
+fn free_port(port: u16) -> Result<u16, CliError> {
+    if port != 0 {
+        return Ok(port);
+    }
+    std::net::TcpListener::bind(("127.0.0.1", 0))
+        .and_then(|l| l.local_addr())
+        .map(|a| a.port())
+        .map_err(|e| {
+            CliError::run(format!(
+                "--port 0: cannot find a free port on 127.0.0.1: {e}"
+            ))
+        })
 }

@@ -48,10 +48,19 @@ impl Lab {
     /// # Errors
     /// Any configuration error, naming its key; errors of the world or of the GP fit.
     pub fn new(config: ExperimentConfig) -> Result<Self, ExperimentError> {
+        Self::new_with(config, &Cancel::never())
+    }
+
+    /// [`Lab::new`] that stops once `cancel` is set (while learning g_v: before every
+    /// evaluation of the GP's marginal likelihood).
+    ///
+    /// # Errors
+    /// [`ExperimentError::Cancelled`]; otherwise as [`Lab::new`].
+    pub fn new_with(config: ExperimentConfig, cancel: &Cancel) -> Result<Self, ExperimentError> {
         config.validate()?;
         let arm = World::load_arm(&config.world)?;
         let world = World::with_arm(config.world.clone(), arm.clone())?;
-        let gv = rhi_sim::learn::learn_gv(world.arm(), world.camera(), &config.learn)?;
+        let gv = rhi_sim::learn::learn_gv_with(world.arm(), world.camera(), &config.learn, cancel)?;
         let warnings = world
             .arm()
             .load_warnings()
@@ -129,6 +138,18 @@ impl Lab {
         config: ExperimentConfig,
         data: rhi_sim::learn::TrainingSet,
     ) -> Result<Self, ExperimentError> {
+        Self::with_training_set_with(config, data, &Cancel::never())
+    }
+
+    /// [`Lab::with_training_set`] that stops once `cancel` is set (as [`Lab::new_with`]).
+    ///
+    /// # Errors
+    /// [`ExperimentError::Cancelled`]; otherwise as [`Lab::with_training_set`].
+    pub fn with_training_set_with(
+        config: ExperimentConfig,
+        data: rhi_sim::learn::TrainingSet,
+        cancel: &Cancel,
+    ) -> Result<Self, ExperimentError> {
         config.validate()?;
         let n = data.x_measured.len();
         let width = config.estimator.n_joints;
@@ -154,7 +175,7 @@ impl Lab {
             });
         }
         let arm = World::load_arm(&config.world)?;
-        let (gp, fit) = rhi_sim::learn::fit_gp(&data)?;
+        let (gp, fit) = rhi_sim::learn::fit_gp_with(&data, cancel)?;
         Ok(Self {
             config,
             arm,
@@ -321,6 +342,14 @@ impl Lab {
         condition: &Condition,
         options: &TrialOptions,
     ) -> Result<TrialOutcome, ExperimentError> {
+        // A log another writer holds, or bad live options, are refused before the world is
+        // simulated (the log itself is opened after it).
+        if let Some(path) = &options.mcap {
+            drop(rhi_view::files::PathLock::acquire(path)?);
+        }
+        if let Some(live) = &options.live {
+            live.validate()?;
+        }
         let stream = self.stream_with(condition.seed, condition.synchrony, &options.cancel)?;
         self.run_on(&stream, condition, options)
     }
@@ -372,6 +401,7 @@ impl Lab {
                     world,
                     options.live.as_ref(),
                     options.image_rate_hz,
+                    &options.cancel,
                 )
             })
             .transpose()
@@ -443,7 +473,12 @@ impl Lab {
         )?;
         let totals = steps.finish(&estimator);
         Ok(TrialOutcome {
-            row: totals.row(c, &source.touch_log(), &self.config.trial),
+            row: totals.row(
+                c,
+                &source.touch_log(),
+                &self.config.trial,
+                estimator.config(),
+            ),
             record,
             x_true_rad: steps.x_true,
             belief_rad: estimator.state().belief().to_vec(),
@@ -538,7 +573,12 @@ impl Lab {
             &options.cancel,
         )?;
         let totals = steps.finish(&estimator);
-        let row = totals.row(c, &source.touch_log(), &self.config.trial);
+        let row = totals.row(
+            c,
+            &source.touch_log(),
+            &self.config.trial,
+            estimator.config(),
+        );
         Ok(ClosedLoopOutcome {
             row: actuator.row(row),
             record: record.map(|r| r.steps),
@@ -569,33 +609,9 @@ impl Lab {
         action: &ActionTrialConfig,
         cancel: &Cancel,
     ) -> Result<ReachOutcome, ExperimentError> {
-        let bad =
-            |key: &str, value: String, reason: &str| ExperimentError::config(key, value, reason);
-        if !(options.duration_s.is_finite() && options.duration_s > 0.0) {
-            return Err(bad(
-                "reach.duration_s",
-                options.duration_s.to_string(),
-                "must be finite and positive",
-            ));
-        }
-        if !(options.tolerance_cm.is_finite() && options.tolerance_cm > 0.0) {
-            return Err(bad(
-                "reach.tolerance_cm",
-                options.tolerance_cm.to_string(),
-                "must be finite and positive",
-            ));
-        }
         let config = self.config();
-        let initial_error = options
-            .initial_error_rad
-            .unwrap_or(config.trial.initial_error_rad);
-        if !initial_error.is_finite() {
-            return Err(bad(
-                "reach.initial_error_rad",
-                initial_error.to_string(),
-                "must be finite",
-            ));
-        }
+        let initial_error =
+            options.validate(config.trial.initial_error_rad, config.world.sensor_rate_hz)?;
         let mut est_config = config.estimator_with(
             rhi_core::fe::VisuoTactile::Likelihood,
             &crate::params::EstimatorParams::default(),
@@ -606,6 +622,7 @@ impl Lab {
 
         let mut w = self.stream_config(options.seed, Synchrony::Synchronous);
         w.experimenter.stroking = false;
+        w.fake_arm.present = false;
         let world = self.world(w)?;
         // The default goal's direction is the default fake arm's; the trial has none.
         let direction = FakeArmView::new(&world, &config.world.fake_arm)?
@@ -621,51 +638,11 @@ impl Lab {
         let x_true0 = world.home_x();
         let ee0 = point(&arm.end_effector_x(&x_true0)?);
 
-        let goal = options.goal.clone().or_else(|| {
-            action
-                .goal_px
-                .map(ReachGoal::Pixel)
-                .or_else(|| action.goal_joint_rad.clone().map(ReachGoal::Joints))
-        });
-        let goal = goal.unwrap_or_else(|| {
-            ReachGoal::WorldOffset(direction.map(|d| d * ReachOptions::DEFAULT_OFFSET_M))
-        });
-        let project = |p: [f64; 3]| camera.project(&nalgebra::Point3::new(p[0], p[1], p[2]));
-        let (target, goal_m, goal_px) = match &goal {
-            ReachGoal::Pixel(px) => (
-                GoalTarget::Image(camera.pixel_to_normalised(*px)),
-                [f64::NAN; 3],
-                *px,
-            ),
-            ReachGoal::Joints(x) => {
-                let p = point(&arm.end_effector_x(x).map_err(|_| {
-                    bad(
-                        "reach.goal",
-                        format!("{x:?}"),
-                        "needs one angle per estimated joint",
-                    )
-                })?);
-                (GoalTarget::Joints(x.clone()), p, project(p).pixel_uv)
-            }
-            ReachGoal::WorldOffset(offset) => {
-                let p = [ee0[0] + offset[0], ee0[1] + offset[1], ee0[2] + offset[2]];
-                let projection = project(p);
-                if !projection.visible.is_visible() {
-                    return Err(bad(
-                        "reach.goal",
-                        format!("{offset:?}"),
-                        "the goal's world point is not in the camera image",
-                    ));
-                }
-                (
-                    GoalTarget::Image(projection.normalised),
-                    p,
-                    projection.pixel_uv,
-                )
-            }
-        };
-        let attractor = Goal::new(target, action.goal_gain, &est_config)
-            .map_err(|e| bad("reach.goal", format!("{goal:?}"), &e.to_string()))?;
+        let (goal, target, goal_m, goal_px) =
+            reach_goal(options, action, &arm, &camera, ee0, direction)?;
+        let attractor = Goal::new(target, action.goal_gain, &est_config).map_err(|e| {
+            ExperimentError::config("reach.goal", format!("{goal:?}"), e.to_string())
+        })?;
 
         let act = Action::new(action.action_config(&arm), &est_config)?;
         let x0: Vec<f64> = x_true0.iter().map(|x| x + initial_error).collect();
@@ -705,7 +682,9 @@ impl Lab {
             &mut observers,
             cancel,
         )?;
-        let seen = project(distance.last_ee).pixel_uv;
+        let seen = camera
+            .project(&nalgebra::Point3::from(distance.last_ee))
+            .pixel_uv;
         Ok(ReachOutcome {
             goal_m,
             goal_px,
@@ -723,4 +702,66 @@ impl Lab {
 
 fn point(p: &nalgebra::Point3<f64>) -> [f64; 3] {
     [p.x, p.y, p.z]
+}
+
+/// Reaching's goal: `options.goal`, else `action`'s `goal_px` / `goal_joint_rad`, else
+/// [`ReachOptions::DEFAULT_OFFSET_M`] along `direction` from the initial end-effector
+/// `ee0`; with its attractor's target, its world point (NaN for a pixel goal) and its
+/// pixels.
+///
+/// # Errors
+/// [`ExperimentError::Config`] naming `reach.goal` for a joint goal of the wrong length or
+/// a world point outside the camera image.
+fn reach_goal(
+    options: &ReachOptions,
+    action: &ActionTrialConfig,
+    arm: &Arm,
+    camera: &rhi_sim::camera::Camera,
+    ee0: [f64; 3],
+    direction: [f64; 3],
+) -> Result<(ReachGoal, GoalTarget, [f64; 3], [f64; 2]), ExperimentError> {
+    let goal = options.goal.clone().or_else(|| {
+        action
+            .goal_px
+            .map(ReachGoal::Pixel)
+            .or_else(|| action.goal_joint_rad.clone().map(ReachGoal::Joints))
+    });
+    let goal = goal.unwrap_or_else(|| {
+        ReachGoal::WorldOffset(direction.map(|d| d * ReachOptions::DEFAULT_OFFSET_M))
+    });
+    let project = |p: [f64; 3]| camera.project(&nalgebra::Point3::new(p[0], p[1], p[2]));
+    let (target, goal_m, goal_px) = match &goal {
+        ReachGoal::Pixel(px) => (
+            GoalTarget::Image(camera.pixel_to_normalised(*px)),
+            [f64::NAN; 3],
+            *px,
+        ),
+        ReachGoal::Joints(x) => {
+            let p = point(&arm.end_effector_x(x).map_err(|_| {
+                ExperimentError::config(
+                    "reach.goal",
+                    format!("{x:?}"),
+                    "needs one angle per estimated joint",
+                )
+            })?);
+            (GoalTarget::Joints(x.clone()), p, project(p).pixel_uv)
+        }
+        ReachGoal::WorldOffset(offset) => {
+            let p = [ee0[0] + offset[0], ee0[1] + offset[1], ee0[2] + offset[2]];
+            let projection = project(p);
+            if !projection.visible.is_visible() {
+                return Err(ExperimentError::config(
+                    "reach.goal",
+                    format!("{offset:?}"),
+                    "the goal's world point is not in the camera image",
+                ));
+            }
+            (
+                GoalTarget::Image(projection.normalised),
+                p,
+                projection.pixel_uv,
+            )
+        }
+    };
+    Ok((goal, target, goal_m, goal_px))
 }

@@ -28,10 +28,11 @@ pub mod readout;
 pub mod region;
 pub mod replicate;
 pub mod results;
-mod rows;
+pub mod rows;
 pub mod sweep;
 pub mod tables;
 pub mod timecourse;
+pub mod verdict;
 
 pub use cache::{DEFAULT_STREAM_CACHE_BYTES, StreamCache, StreamCacheStats};
 pub use compare::{

@@ -113,7 +113,7 @@ pub fn replicate_with(
     Ok(Replication::of(lab, rows, &table1()))
 }
 
-/// The distances of the paper's near-distance claim (issue 15 item 5), cm: the paper
+/// The distances of the paper's near-distance claim, cm: the paper
 /// reports a larger robot drift at 10 cm than at 15 cm; 5 cm shows the trend below.
 pub const NEAR_DISTANCES_CM: [f64; 3] = [5.0, 10.0, 15.0];
 
@@ -136,6 +136,19 @@ pub struct NearDistance {
     pub drift_mean_cm: f64,
     /// Sample standard deviation, cm.
     pub drift_sd_cm: f64,
+}
+
+/// The paper's near-distance claim on `rows`: the drift at 10 cm minus that at 15 cm with
+/// its Welch standard error ([`crate::verdict::Difference::of_means`]); `None` without both
+/// distances.
+#[must_use]
+pub fn near_difference(rows: &[NearDistance]) -> Option<crate::verdict::Difference> {
+    let at = |d: f64| rows.iter().find(|r| r.distance_cm == d);
+    let (a, b) = (at(10.0)?, at(15.0)?);
+    Some(crate::verdict::Difference::of_means(
+        (a.drift_mean_cm, a.drift_sd_cm, a.n),
+        (b.drift_mean_cm, b.drift_sd_cm, b.n),
+    ))
 }
 
 /// Runs the near-distance trials of `lab` ([`NEAR_DISTANCES_CM`] × the grid's seeds, the

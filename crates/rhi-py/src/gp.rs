@@ -14,7 +14,7 @@ use crate::sync::Shared;
 /// dimension, several outputs sharing the kernel, and a constant mean per output
 /// (SPEC.md §2). Hyperparameters are given at construction; `fit` trains on data.
 ///
-/// Shared by threads (issue 13): the state is behind an `RwLock`, so predictions run in
+/// Shared by threads: the state is behind an `RwLock`, so predictions run in
 /// parallel and `fit` / `fit_hyperparameters` train without the lock, then wait for the
 /// running predictions before installing the new model.
 #[pyclass(module = "rhi._rhi", name = "GaussianProcess", frozen)]
@@ -116,7 +116,11 @@ impl PyGaussianProcess {
 }
 
 /// Training data: X (N, D) and Y (N, O) or (N,), finite, with matching rows.
-fn training(x: &Bound<'_, PyAny>, y: &Bound<'_, PyAny>) -> PyResult<(Matrix, Matrix)> {
+fn training(x: &Bound<'_, PyAny>, y: &Bound<'_, PyAny>) -> RhiResult<(Matrix, Matrix)> {
+    // The training set's size is checked on its shape, before anything is copied.
+    if let Some(&n) = conv::shape_of(x, "X")?.first() {
+        rhi_core::limits::check_gp_training_points(n)?;
+    }
     let x = conv::matrix(x, "X", None, None)?;
     let yf = conv::float_array(y, "Y")?;
     let y = if yf.shape.len() == 1 {
@@ -243,8 +247,10 @@ impl PyGaussianProcess {
         let (x, y) = training(x, y)?;
         let me = slf.get();
         let (hyper, mean) = me.read(py, "fit", |s| (s.hyperparameters(x.cols), s.mean))?;
-        let gp = errors::guard("GaussianProcess.fit", || {
-            py.detach(|| GaussianProcess::fit(mat(&x), mat(&y), hyper, mean))
+        // One factorisation, which cannot poll: Ctrl-C raises at once and the result is
+        // dropped (the model is unchanged).
+        let gp = errors::interruptible_owned(py, "GaussianProcess.fit", move |_| {
+            GaussianProcess::fit(mat(&x), mat(&y), hyper, mean)
         })?;
         me.state.write_wait(py, "fit", |s| s.adopt(gp, None))?;
         Ok(slf)
@@ -273,11 +279,23 @@ impl PyGaussianProcess {
         let (hyper, mean) = me.read(py, "fit_hyperparameters", |s| {
             (s.hyperparameters(x.cols), s.mean)
         })?;
-        let (gp, report) = errors::guard("GaussianProcess.fit_hyperparameters", || {
-            py.detach(|| {
-                GaussianProcess::fit_hyperparameters(mat(&x), mat(&y), hyper, &fixed, mean)
-            })
-        })?;
+        // Ctrl-C raises at once; the search stops before its next factorisation and the
+        // model is unchanged.
+        let (gp, report) = errors::interruptible_owned(
+            py,
+            "GaussianProcess.fit_hyperparameters",
+            move |cancel| {
+                GaussianProcess::fit_hyperparameters_until(
+                    mat(&x),
+                    mat(&y),
+                    hyper,
+                    &fixed,
+                    mean,
+                    &rhi_core::gp::FitOptions::default(),
+                    &|| cancel.is_cancelled(),
+                )
+            },
+        )?;
         me.state
             .write_wait(py, "fit_hyperparameters", |s| s.adopt(gp, Some(report)))?;
         Ok(slf)

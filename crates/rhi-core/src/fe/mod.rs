@@ -4,10 +4,12 @@
 //! prediction errors: proprioception s_p, optionally the sight of its own hand s_v, and
 //! the visuo-tactile term built from the felt touch s_t, the seen touch o_v and their
 //! synchrony δ. Predictive-coding form with error units (Bogacz's tutorial), integrated
-//! with explicit Euler.
+//! with explicit Euler (the rubber hand's stiff coupling semi-implicitly).
 //!
 //! - [`EstimatorConfig`]: every parameter, the paper's values by default; [`SlowLevel`],
 //!   the optional slow proprioceptive recalibration (an extension of the paper);
+//! - [`LinearLoop`], [`euler_map_spectral_radius`]: the estimator's own stability test,
+//!   run by [`EstimatorConfig::validate`] (SPEC.md §1, "Stability of the Euler step");
 //! - [`Param`]: the registry of the scalar parameters that can be swept and fitted;
 //! - [`Sensations`]: what one step receives;
 //! - [`Estimator`]: [`Estimator::step`] and [`Estimator::run`], over any [`ForwardModel`];
@@ -25,7 +27,9 @@ mod estimator;
 mod goal;
 mod params;
 mod sensations;
+mod stability;
 mod trace;
+mod validate;
 
 pub use action::{Action, ActionConfig, UR5_MAX_VELOCITY_RAD_S, loop_spectral_radius};
 pub use config::{EstimatorConfig, Modality, PAPER_B1, RubberHandConfig, SlowLevel, VisuoTactile};
@@ -33,4 +37,5 @@ pub use estimator::{Estimator, RubberHandState, State};
 pub use goal::{Goal, GoalTarget};
 pub use params::Param;
 pub use sensations::Sensations;
+pub use stability::{LinearLoop, euler_map_spectral_radius};
 pub use trace::{Trace, TraceSeries};

@@ -133,6 +133,7 @@ impl PyLab {
             lists.insert(key, v);
         }
         let n = n.unwrap_or(0);
+        rhi_experiment::config::check_trial_count("conditions", n as u64, n as u128)?;
         let Some(distance) = lists.remove("distance_cm") else {
             return Err(
                 errors::type_error("conditions need a `distance_cm` column".to_owned()).into(),
@@ -219,7 +220,10 @@ impl PyLab {
     #[pyo3(signature = (config = None, *, preset = "calibrated"))]
     fn new(py: Python<'_>, config: Option<&Bound<'_, PyAny>>, preset: &str) -> PyResult<Self> {
         let config = experiment_config_of(config, preset)?;
-        let inner = errors::guard("Lab()", || py.detach(|| Lab::new(config)))?;
+        // Learning g_v with many `learn.samples` takes seconds per factorisation: Ctrl-C
+        // raises at once, and the learning stops at its next poll.
+        let inner =
+            errors::interruptible_owned(py, "Lab()", move |cancel| Lab::new_with(config, cancel))?;
         Ok(Self { inner })
     }
 
@@ -246,7 +250,7 @@ impl PyLab {
         record: bool,
         mcap: Option<PathBuf>,
         live: bool,
-        port: u16,
+        #[pyo3(from_py_with = conv::port)] port: u16,
         speed: f64,
         image_rate_hz: Option<f64>,
     ) -> PyResult<(Bound<'py, PyDict>, Option<Bound<'py, PyDict>>)> {
@@ -331,16 +335,26 @@ impl PyLab {
     /// needed), also writes them there as `rhi replicate` does (trials/summary/comparison
     /// .csv/.json, byte for byte the same files for the same configuration): locked while
     /// writing (a second writer gets `LogError`), each file renamed into place whole, and
-    /// `rhi-manifest.json` saying `complete: true` last. Ctrl-C raises `KeyboardInterrupt`
-    /// within a world tick and writes nothing.
-    #[pyo3(signature = (*, seeds = None, out = None))]
+    /// `rhi-manifest.json` saying `complete: true` last. With `figures` (and `out`) also
+    /// the command's figures, drawn by the same Rust code: `drift`, `time_course` and
+    /// `camera_view` (.svg and .png). Ctrl-C raises `KeyboardInterrupt` within a world
+    /// tick and writes nothing.
+    #[pyo3(signature = (*, seeds = None, out = None, figures = false))]
     #[allow(clippy::type_complexity)]
     fn replicate<'py>(
         &self,
         py: Python<'py>,
         #[pyo3(from_py_with = conv::optional_seeds)] seeds: Option<u64>,
         out: Option<PathBuf>,
+        figures: bool,
     ) -> RhiResult<(Bound<'py, PyDict>, Bound<'py, PyDict>, Bound<'py, PyDict>)> {
+        if figures && out.is_none() {
+            return Err(errors::error(
+                errors::Kind::Config,
+                "Lab.replicate(figures=True) needs out= (the folder the figures go to)",
+            )
+            .into());
+        }
         let lab = match seeds {
             Some(seeds) => {
                 let mut config = self.inner.config().clone();
@@ -356,6 +370,23 @@ impl PyLab {
                 let n = r.rows.len();
                 let mut dir = ResultDir::open(dir, "rhi.Lab.replicate", &hash, n, false)?;
                 r.write_into(&mut dir)?;
+                if figures {
+                    let staging = dir.staging()?;
+                    rhi::report::replication::replication_figures(
+                        &lab,
+                        &staging,
+                        &r.comparison,
+                        cancel,
+                    )
+                    .map_err(|e| match e {
+                        rhi::report::ReportError::Experiment(e) => e,
+                        other => rhi_experiment::ExperimentError::Io {
+                            path: staging.clone(),
+                            source: std::io::Error::other(other.to_string()),
+                        },
+                    })?;
+                    dir.commit_staged()?;
+                }
                 dir.finish()?;
             }
             Ok::<_, rhi_experiment::ExperimentError>(r)
@@ -423,23 +454,23 @@ impl PyLab {
         synchrony: &str,
         variant: Option<&str>,
         #[pyo3(from_py_with = conv::seed)] seed: u64,
-        repeats: usize,
+        #[pyo3(from_py_with = conv::repeats)] repeats: usize,
     ) -> PyResult<f64> {
         let c = self.condition(distance_cm, side, modality, synchrony, variant, seed)?;
-        let options = TrialOptions {
-            record: true,
-            ..TrialOptions::default()
-        };
         let repeats = repeats.max(1);
         let lab = &self.inner;
-        let seconds = errors::guard("Lab.time_trial", || {
-            py.detach(|| {
-                let start = Instant::now();
-                for _ in 0..repeats {
-                    std::hint::black_box(lab.run_trial(&c, &options)?);
-                }
-                Ok::<_, rhi_experiment::ExperimentError>(start.elapsed().as_secs_f64())
-            })
+        // Ctrl-C raises within a world tick.
+        let seconds = errors::interruptible(py, "Lab.time_trial", |cancel| {
+            let options = TrialOptions {
+                record: true,
+                cancel: cancel.clone(),
+                ..TrialOptions::default()
+            };
+            let start = Instant::now();
+            for _ in 0..repeats {
+                std::hint::black_box(lab.run_trial(&c, &options)?);
+            }
+            Ok::<_, rhi_experiment::ExperimentError>(start.elapsed().as_secs_f64())
         })?;
         Ok(seconds / repeats as f64)
     }

@@ -1,4 +1,4 @@
-//! MCAP logging of trials (SPEC.md §3, issues 4 and 18), written with the official
+//! MCAP logging of trials (SPEC.md §3), written with the official
 //! Foxglove SDK (`foxglove` crate): the time series of a trial as JSON messages with JSON
 //! Schemas, one topic each, plus what Foxglove draws (the arm's frames, its URDF, the scene
 //! and the rendered head camera) in Foxglove's published protobuf schemas. Openable by
@@ -68,6 +68,6 @@ pub use messages::{
 pub use reader::{LogContents, LogEnd, LoggedMessage, LoggedMetadata, read};
 pub use topics::{Topic, TopicInfo};
 pub use writer::{
-    LATCHED_TOPICS, LiveOptions, LogCompression, LogOptions, MESSAGE_ENCODING, SCHEMA_ENCODING,
-    TrialLog,
+    LATCHED_TOPICS, LIVE_BACKLOG_MESSAGES, LIVE_SHUTDOWN_TIMEOUT, LiveOptions, LogCompression,
+    LogOptions, MESSAGE_ENCODING, SCHEMA_ENCODING, TrialLog,
 };

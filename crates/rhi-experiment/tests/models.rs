@@ -14,7 +14,7 @@ use rhi_core::stats::{Hyper, Population, ProductRule};
 use rhi_experiment::models::{
     BciTrials, DriftSurface, FitOptions, ModelOptions, ModelSet, Observations, ParticipantRow,
     RecoveryDesign, RecoveryOptions, Rival, RivalModel, SurfaceOptions, compare_models, fit,
-    parse_participants, recovery,
+    fit_until, parse_participants, recovery,
 };
 use rhi_experiment::{ExperimentError, table1};
 use rhi_sim::cancel::Cancel;
@@ -396,5 +396,33 @@ fn bad_input_is_a_typed_error_naming_the_key() {
             .unwrap_err()
             .to_string()
             .contains("models.recovery.participants")
+    );
+}
+
+#[test]
+fn a_cancelled_fit_stops_and_says_so() {
+    let obs = Observations::from_table(&table1()).unwrap();
+    let set = synthetic_set(&obs.distances_cm);
+    let model = RivalModel::new(Rival::FreeEnergy(VisuoTactile::Likelihood), &set).unwrap();
+    let cancel = Cancel::new();
+    cancel.cancel();
+    let r = fit_until(
+        &model,
+        &obs,
+        &[true; 6],
+        None,
+        &FitOptions::default(),
+        &cancel,
+    );
+    assert!(matches!(r, Err(ExperimentError::Cancelled)), "{r:?}");
+    let options = ModelOptions {
+        rivals: vec!["null_constant".into(), "fe_likelihood".into()],
+        ..ModelOptions::default()
+    };
+    let r = compare_models(&set, &obs, &options, &|| {}, &cancel);
+    assert!(
+        matches!(r, Err(ExperimentError::Cancelled)),
+        "{:?}",
+        r.err()
     );
 }

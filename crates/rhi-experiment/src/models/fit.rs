@@ -3,6 +3,7 @@
 
 use rhi_core::stats::curves::{Curve, weighted_constant};
 use rhi_core::stats::{MinimiseOptions, minimise, summary_ln_likelihood};
+use rhi_sim::cancel::Cancel;
 use serde::{Deserialize, Serialize};
 
 use super::data::Observations;
@@ -175,7 +176,30 @@ pub fn fit(
     start: Option<&[f64]>,
     options: &FitOptions,
 ) -> Result<RivalFit, ExperimentError> {
-    let cost = |u: &[f64]| -ln_likelihood(model, obs, u, mask);
+    fit_until(model, obs, mask, start, options, &Cancel::never())
+}
+
+/// [`fit`] that stops once `cancel` is set: from then on every evaluation of the loss
+/// answers +∞ at once (the optimiser runs out its iterations without computing) and the
+/// fit returns [`ExperimentError::Cancelled`].
+///
+/// # Errors
+/// As [`fit`]; [`ExperimentError::Cancelled`].
+pub fn fit_until(
+    model: &RivalModel,
+    obs: &Observations,
+    mask: &[bool],
+    start: Option<&[f64]>,
+    options: &FitOptions,
+    cancel: &Cancel,
+) -> Result<RivalFit, ExperimentError> {
+    let cost = |u: &[f64]| {
+        if cancel.is_cancelled() {
+            f64::INFINITY
+        } else {
+            -ln_likelihood(model, obs, u, mask)
+        }
+    };
     let candidates: Vec<Vec<f64>> = match start {
         Some(s) => vec![s.to_vec()],
         None => starts(model, obs, mask),
@@ -192,6 +216,7 @@ pub fn fit(
         let mut best: Option<(f64, Vec<f64>)> = None;
         for c in &candidates {
             let m = minimise(&cost, c, &step, &screen)?;
+            cancel.check()?;
             evaluations += m.evaluations;
             if best.as_ref().is_none_or(|(v, _)| m.value < *v) {
                 best = Some((m.value, m.x));
@@ -207,6 +232,7 @@ pub fn fit(
         ..MinimiseOptions::default()
     };
     let m = minimise(&cost, &best_start, &step, &polish)?;
+    cancel.check()?;
     evaluations += m.evaluations;
     Ok(RivalFit {
         rival: model.rival,

@@ -55,7 +55,7 @@ mod surface;
 
 pub use checks::{CheckOptions, CheckRow, predictive_checks};
 pub use data::{Observations, Participant, ParticipantRow, parse_participants, read_participants};
-pub use fit::{FitOptions, RivalFit, fit, held_out_ln_likelihood, ln_likelihood};
+pub use fit::{FitOptions, RivalFit, fit, fit_until, held_out_ln_likelihood, ln_likelihood};
 pub use recovery::{
     ConfusionRow, ParameterRecoveryRow, Recovery, RecoveryDesign, RecoveryOptions, recovery,
 };
@@ -71,6 +71,7 @@ use rhi_sim::cancel::Cancel;
 use rhi_sim::experimenter::Synchrony;
 use serde::{Deserialize, Serialize};
 
+use crate::verdict::{Difference, Direction};
 use crate::{ExperimentError, Lab};
 
 /// How to compare. Every field says its default.
@@ -303,7 +304,8 @@ pub struct Verdict {
     pub delta_cv: f64,
     /// Its standard error over the held-out distances (√K · SD of the K differences).
     pub cv_se: f64,
-    /// `fusion`, `selection` or `undecided` (|delta_cv| < 2 SE).
+    /// `fusion`, `selection` or `undecided` (|delta_cv| below
+    /// [`crate::verdict::DECIDED_SE`] = 2 SE).
     pub decision: String,
     /// The share of recovery data sets simulated from the fusion or the selection rival
     /// in which the AIC comparison of the two families picks the true one (NaN before a
@@ -396,14 +398,14 @@ pub fn compare_models(
             let model = RivalModel::new(rival, set).ok_or_else(|| {
                 ExperimentError::config("models.rivals", rival.name(), "no surface for it")
             })?;
-            let full = fit(&model, obs, &all, None, &options.fit)?;
+            let full = fit_until(&model, obs, &all, None, &options.fit, cancel)?;
             progress();
             let mut held = Vec::new();
             if options.cross_validate && k_d > 1 {
                 for k in 0..k_d {
                     cancel.check()?;
                     let mask: Vec<bool> = (0..k_d).map(|j| j != k).collect();
-                    let fold = fit(&model, obs, &mask, Some(&full.u), &options.fit)?;
+                    let fold = fit_until(&model, obs, &mask, Some(&full.u), &options.fit, cancel)?;
                     held.push(held_out_ln_likelihood(&model, obs, &fold.u, k));
                 }
             }
@@ -498,14 +500,21 @@ fn verdict(rows: &[ModelRow], done: &[(RivalFit, Vec<f64>)]) -> Option<Verdict> 
         };
         (diffs.iter().sum(), (k * var).sqrt())
     };
+    // The project's one rule for a printed verdict (crate::verdict): a direction only
+    // beyond DECIDED_SE standard errors.
     let decision = if !(delta_cv.is_finite() && cv_se.is_finite()) {
         "undecided"
-    } else if delta_cv > 2.0 * cv_se {
-        "fusion"
-    } else if delta_cv < -2.0 * cv_se {
-        "selection"
     } else {
-        "undecided"
+        match (Difference {
+            diff: delta_cv,
+            se: cv_se,
+        })
+        .direction()
+        {
+            Direction::Larger => "fusion",
+            Direction::Smaller => "selection",
+            Direction::Undecided => "undecided",
+        }
     };
     Some(Verdict {
         fusion_model: rows[f].model.clone(),

@@ -24,7 +24,7 @@ use rhi_sim::cancel::Cancel;
 use serde::{Deserialize, Serialize};
 
 use super::data::{Observations, Participant};
-use super::fit::{FitOptions, RivalFit, fit};
+use super::fit::{FitOptions, RivalFit, fit_until};
 use super::rivals::{Family, ModelSet, Rival, RivalModel};
 use super::{ModelComparison, best_of};
 use crate::ExperimentError;
@@ -252,7 +252,7 @@ pub fn recovery(
             let refits = models
                 .iter()
                 .zip(fits)
-                .map(|(m, f)| fit(m, &data, &all, Some(&f.u), &options.fit))
+                .map(|(m, f)| fit_until(m, &data, &all, Some(&f.u), &options.fit, cancel))
                 .collect::<Result<Vec<_>, _>>()?;
             progress();
             Ok((g, refits))

@@ -113,8 +113,8 @@ def _check_arguments() -> None:
 
     namespace = globals()
     for name in ("bimodality_coefficient", "compare", "compare_region", "intermediate_fraction",
-                 "bootstrap", "fit_participants", "profile", "replicate", "run_trial", "sweep",
-                 "timecourse", "trial_table"):
+                 "bootstrap", "fit_participants", "model_comparison", "profile", "replicate",
+                 "run_trial", "sweep", "timecourse", "trial_table"):
         if inspect.isfunction(namespace[name]):
             namespace[name] = typed_arguments(namespace[name], extra=(Lab,))
 

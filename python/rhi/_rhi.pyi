@@ -303,7 +303,7 @@ def model_comparison(
     participants: Optional[str] = None,
     recovery: Optional[dict[str, Any]] = None,
     recovery_participants: Optional[int] = None,
-    checks: int = 0,
+    checks: Optional[int] = None,
 ) -> dict[str, Any]: ...
 def summary_log_likelihood(m: float, s: float, mean: float, sd: float, n: int) -> float: ...
 def timecourse(

@@ -90,3 +90,17 @@ def test_bad_rivals_and_recovery_designs_name_their_key() -> None:
         rhi.model_comparison(rivals=["fe_magic"])
     with pytest.raises(rhi.ConfigError, match="models.recovery.participants"):
         rhi.model_comparison(rivals=["null_constant"], recovery=2, recovery_participants=1)
+
+
+@pytest.mark.parametrize(
+    "kwargs, error, key",
+    [
+        ({"checks": -1}, rhi.ConfigError, "checks"),
+        ({"recovery": 2, "recovery_participants": -3}, rhi.ConfigError, "recovery_participants"),
+        ({"recovery": -1}, rhi.ConfigError, "datasets"),
+        ({"lab": "calibrated"}, TypeError, "lab"),
+    ],
+)
+def test_bad_counts_and_kinds_are_typed_errors_naming_the_argument(kwargs, error, key) -> None:
+    with pytest.raises(error, match=key):
+        rhi.model_comparison(rivals=["null_constant"], cross_validate=False, **kwargs)

@@ -30,7 +30,7 @@ use crate::experiment::columns::columns;
 /// (a dict or None), "recovery" (a dict or None).
 #[pyfunction]
 #[allow(clippy::too_many_arguments)] // a Python signature of keyword arguments
-#[pyo3(signature = (lab, options = None, *, human = None, participants = None, recovery = None, recovery_participants = None, checks = 0))]
+#[pyo3(signature = (lab, options = None, *, human = None, participants = None, recovery = None, recovery_participants = None, checks = None))]
 pub fn model_comparison<'py>(
     py: Python<'py>,
     lab: &PyLab,
@@ -38,10 +38,19 @@ pub fn model_comparison<'py>(
     human: Option<PathBuf>,
     participants: Option<PathBuf>,
     recovery: Option<&Bound<'py, PyAny>>,
-    recovery_participants: Option<usize>,
-    checks: usize,
+    recovery_participants: Option<&Bound<'py, PyAny>>,
+    checks: Option<&Bound<'py, PyAny>>,
 ) -> errors::RhiResult<Bound<'py, PyDict>> {
     let lab = lab.lab();
+    // Counts named in a ConfigError (pyo3's own conversion raises a bare OverflowError for
+    // −1); their ranges are the studies' own, checked again there.
+    let checks = match checks {
+        Some(c) => conv::bounded(c, "checks", 100_000)? as usize,
+        None => 0,
+    };
+    let recovery_participants = recovery_participants
+        .map(|n| conv::bounded(n, "recovery_participants", 100_000).map(|v| v as usize))
+        .transpose()?;
     let options: ModelOptions = conv::dict_over(
         options,
         "options",

@@ -127,6 +127,37 @@ impl StreamCache {
         Ok(stream)
     }
 
+    /// The stream of `key` if the cache holds it (a hit), without simulating or keeping
+    /// anything (a miss is counted).
+    pub(crate) fn get(
+        &self,
+        seed: u64,
+        synchrony: Synchrony,
+        ticks: usize,
+    ) -> Option<Arc<WorldStream>> {
+        let mut inner = self.lock();
+        inner.clock += 1;
+        let now = inner.clock;
+        match inner.streams.get_mut(&(seed, synchrony, ticks)) {
+            Some(entry) => {
+                entry.1 = now;
+                let stream = Arc::clone(&entry.0);
+                inner.hits += 1;
+                Some(stream)
+            }
+            None => {
+                inner.misses += 1;
+                None
+            }
+        }
+    }
+
+    /// The bound, bytes.
+    #[must_use]
+    pub fn limit_bytes(&self) -> usize {
+        self.limit_bytes
+    }
+
     /// Drops every cached stream (the counters are kept).
     pub fn clear(&self) {
         let mut inner = self.lock();

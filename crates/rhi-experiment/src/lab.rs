@@ -270,6 +270,32 @@ impl Lab {
             })
     }
 
+    /// [`Lab::stream`] from the cache if it holds it, else simulated without keeping it:
+    /// for a study whose streams would not fit the cache anyway (each would evict an
+    /// older one before any reuse), so that its memory stays flat.
+    ///
+    /// # Errors
+    /// Errors of the world; [`ExperimentError::Cancelled`].
+    pub fn stream_uncached_with(
+        &self,
+        seed: u64,
+        synchrony: Synchrony,
+        cancel: &Cancel,
+    ) -> Result<Arc<WorldStream>, ExperimentError> {
+        match self.streams.get(seed, synchrony, self.n_ticks()) {
+            Some(stream) => Ok(stream),
+            None => Ok(Arc::new(
+                self.simulate_stream_with(seed, synchrony, cancel)?,
+            )),
+        }
+    }
+
+    /// The bound of the lab's stream cache, bytes.
+    #[must_use]
+    pub fn stream_cache_limit_bytes(&self) -> usize {
+        self.streams.limit_bytes()
+    }
+
     /// [`Lab::stream`] simulated anew, without the cache (for streams used once, e.g. the
     /// long trials of `rhi compare`).
     ///

@@ -1,10 +1,11 @@
 //! Writing tables: CSV with a header (enums by serde name) and JSON arrays of objects,
-//! each file written atomically ([`rhi_view::files::write_atomic`]: a temporary in the same
-//! folder, flushed and renamed into place), so a reader never sees half a table.
+//! each file written atomically ([`rhi_view::files::AtomicFile`]: streamed into a temporary in
+//! the same folder, flushed and renamed into place), so a reader never sees half a table.
 
 use crate::ExperimentError;
-use rhi_view::files::write_atomic;
+use rhi_view::files::AtomicFile;
 use serde::Serialize;
+use std::io::Write;
 use std::path::Path;
 
 fn io_error(path: &Path, source: std::io::Error) -> ExperimentError {
@@ -23,9 +24,15 @@ fn io_error(path: &Path, source: std::io::Error) -> ExperimentError {
 /// [`ExperimentError::Io`] naming `path` if a row cannot be laid out as cells or has
 /// other columns than the first.
 pub fn csv_bytes<T: Serialize>(rows: &[T], path: &Path) -> Result<Vec<u8>, ExperimentError> {
+    csv_into(rows, Vec::new(), path)
+}
+
+/// [`csv_bytes`] written into `out` as they are made (a table is never held whole in
+/// memory), returning `out`.
+fn csv_into<T: Serialize, W: Write>(rows: &[T], out: W, path: &Path) -> Result<W, ExperimentError> {
     let mut w = csv::WriterBuilder::new()
         .has_headers(false)
-        .from_writer(Vec::new());
+        .from_writer(out);
     let mut header: Option<Vec<String>> = None;
     for (i, r) in rows.iter().enumerate() {
         let cells = crate::rows::cells(r).map_err(|e| io_error(path, std::io::Error::other(e)))?;
@@ -57,22 +64,38 @@ pub fn csv_bytes<T: Serialize>(rows: &[T], path: &Path) -> Result<Vec<u8>, Exper
 /// # Errors
 /// [`ExperimentError::Io`] naming `path` if a row cannot be serialised.
 pub fn json_bytes<T: Serialize>(rows: &[T], path: &Path) -> Result<Vec<u8>, ExperimentError> {
-    let text = serde_json::to_string_pretty(rows).map_err(|e| io_error(path, e.into()))?;
-    Ok((text + "\n").into_bytes())
+    json_into(rows, Vec::new(), path)
 }
 
-/// Writes rows as CSV with a header, atomically.
+/// [`json_bytes`] written into `out` as they are made, returning `out`.
+fn json_into<T: Serialize, W: Write>(
+    rows: &[T],
+    mut out: W,
+    path: &Path,
+) -> Result<W, ExperimentError> {
+    serde_json::to_writer_pretty(&mut out, rows).map_err(|e| io_error(path, e.into()))?;
+    out.write_all(b"\n").map_err(|e| io_error(path, e))?;
+    Ok(out)
+}
+
+/// Writes `rows` as CSV with a header ([`csv_bytes`]) to `path` atomically, streamed into
+/// the temporary (a large table is not held in memory twice).
 ///
 /// # Errors
 /// [`ExperimentError::Io`] naming the file.
 pub fn write_csv<T: Serialize>(rows: &[T], path: &Path) -> Result<(), ExperimentError> {
-    Ok(write_atomic(path, &csv_bytes(rows, path)?)?)
+    let file = csv_into(rows, AtomicFile::create(path)?, path)?;
+    file.commit()?;
+    Ok(())
 }
 
-/// Writes rows as a JSON array of objects, atomically.
+/// Writes `rows` as a JSON array of objects ([`json_bytes`]) to `path` atomically,
+/// streamed into the temporary.
 ///
 /// # Errors
 /// [`ExperimentError::Io`] naming the file.
 pub fn write_json<T: Serialize>(rows: &[T], path: &Path) -> Result<(), ExperimentError> {
-    Ok(write_atomic(path, &json_bytes(rows, path)?)?)
+    let file = json_into(rows, AtomicFile::create(path)?, path)?;
+    file.commit()?;
+    Ok(())
 }

@@ -269,9 +269,8 @@ impl ResultDir {
         rows: &[T],
     ) -> Result<PathBuf, ExperimentError> {
         let path = self.dir.join(name);
-        let bytes = crate::output::csv_bytes(rows, &path)?;
         self.record(&[name])?;
-        write_atomic(&path, &bytes)?;
+        crate::output::write_csv(rows, &path)?;
         Ok(path)
     }
 
@@ -285,9 +284,8 @@ impl ResultDir {
         rows: &[T],
     ) -> Result<PathBuf, ExperimentError> {
         let path = self.dir.join(name);
-        let bytes = crate::output::json_bytes(rows, &path)?;
         self.record(&[name])?;
-        write_atomic(&path, &bytes)?;
+        crate::output::write_json(rows, &path)?;
         Ok(path)
     }
 

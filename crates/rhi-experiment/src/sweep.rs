@@ -13,6 +13,7 @@ use rhi_sim::experimenter::Synchrony;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 use std::hash::Hash;
+use std::sync::Arc;
 
 /// Runs one trial per condition, in parallel, and returns the rows in the order of
 /// `conditions` (so the table is the same whatever the number of threads). `progress` is
@@ -53,14 +54,37 @@ pub fn sweep_with(
     let failed = |c: &Condition, e: ExperimentError| e.in_trial(c);
     let keys: Vec<StreamKey> = conditions.iter().map(StreamKey::of).collect();
     let groups = stream_groups(&keys);
-    let done: Vec<Vec<(usize, TrialRow)>> = groups
-        .par_iter()
-        .map(|group| {
+    // Each group's stream serves all its trials at once. When the study's streams fit the
+    // lab's cache they are kept (a later study of the same lab reuses them: the
+    // replication's near distances, a calibration); when they do not, each would only
+    // evict another before any reuse, so none is kept and the memory stays flat.
+    let first_stream = match groups.first() {
+        Some(group) => {
             let first = &conditions[group[0]];
             cancel.check()?;
-            let stream = lab
-                .stream_with(first.seed, first.synchrony, cancel)
-                .map_err(|e| failed(first, e))?;
+            Some(
+                lab.stream_with(first.seed, first.synchrony, cancel)
+                    .map_err(|e| failed(first, e))?,
+            )
+        }
+        None => None,
+    };
+    let keep = first_stream.as_ref().is_none_or(|s| {
+        (groups.len() as u128) * (s.approx_bytes() as u128)
+            <= lab.stream_cache_limit_bytes() as u128
+    });
+    let done: Vec<Vec<(usize, TrialRow)>> = groups
+        .par_iter()
+        .enumerate()
+        .map(|(g, group)| {
+            let first = &conditions[group[0]];
+            cancel.check()?;
+            let stream = match (&first_stream, g) {
+                (Some(s), 0) => Ok(Arc::clone(s)),
+                _ if keep => lab.stream_with(first.seed, first.synchrony, cancel),
+                _ => lab.stream_uncached_with(first.seed, first.synchrony, cancel),
+            }
+            .map_err(|e| failed(first, e))?;
             group
                 .par_iter()
                 .map(|&i| {

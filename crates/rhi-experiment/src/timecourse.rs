@@ -4,8 +4,12 @@
 //! For every stimulation length T of the grid, every read-out and each synchrony, `seeds`
 //! trials at one distance run the lab's protocol with `trial.duration_s = settle_s + T`
 //! (under the localisation read-out the stroking stops at T and the post-stimulation
-//! localisations follow). Each (T, read-out, synchrony, seed) is its own world, simulated
-//! once and not cached (the streams of a 300 s grid would fill the cache).
+//! localisations follow). Under `end` and `cycle_mean` a shorter trial is the first steps
+//! of a longer one, so each (synchrony, seed) is simulated once, to the longest T, and
+//! every T is read from that trial's record by its own read-out; under `localisation`
+//! (whose post-stimulation phase follows T) each (T, synchrony, seed) is its own world.
+//! Streams are simulated once and not cached (the streams of a 300 s grid would fill the
+//! cache).
 //!
 //! The paper's Discussion (with Tsakiris & Haggard 2005) claims that the drift rises over
 //! the first minute of stimulation and further over the next minutes; the figure draws
@@ -14,13 +18,14 @@
 use crate::ExperimentError;
 use crate::Lab;
 use crate::config::{Condition, Readout};
-use crate::protocol::TrialOptions;
+use crate::protocol::{StepWorld, TrialOptions};
 use crate::sweep::mean_sd;
 use rayon::prelude::*;
 use rhi_core::fe::Modality;
 use rhi_sim::cancel::Cancel;
 use rhi_sim::experimenter::Synchrony;
 use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
 
 /// The time course's grid. Every field says its default.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -154,7 +159,7 @@ pub fn timecourse(
             }
         }
     }
-    let side = lab.config().grid.sides.first().copied().unwrap_or_default();
+    let from_prefix = prefix_drifts(lab, options, progress, cancel)?;
     let trial_options = TrialOptions {
         cancel: cancel.clone(),
         ..TrialOptions::default()
@@ -162,44 +167,140 @@ pub fn timecourse(
     let rows = cells
         .par_iter()
         .map(|&(readout, synchrony, t, seed)| {
-            let mut config = lab.config().clone();
-            config.trial.readout = readout;
-            config.trial.duration_s = config.trial.settle_s + t;
-            // A window longer than a short stimulation is clamped by the read-out itself.
-            config.trial.cycle_window_s = config.trial.cycle_window_s.map(|w| w.min(t));
-            let lab = lab.with_config(config)?;
-            let c = Condition {
-                distance_cm: options.distance_cm,
-                side,
-                modality: Modality::Both,
-                synchrony,
-                variant: lab.config().estimator.visuo_tactile,
-                seed,
-                params: Default::default(),
-            };
-            let failed = |e: ExperimentError| match e {
-                ExperimentError::Cancelled => e,
-                e => ExperimentError::Trial {
-                    condition: format!("{}, stimulation {t} s, read-out {readout:?}", c),
-                    source: Box::new(e),
-                },
-            };
-            let stream = lab
-                .simulate_stream_with(seed, synchrony, cancel)
-                .map_err(failed)?;
-            let outcome = lab.run_on(&stream, &c, &trial_options).map_err(failed)?;
-            progress();
-            Ok(TimecourseRow {
+            let row = |drift_cm| TimecourseRow {
                 readout,
                 synchrony,
                 stimulation_s: t,
                 seed,
-                drift_cm: outcome.row.drift_cm,
-            })
+                drift_cm,
+            };
+            if let Some(&drift) = from_prefix.get(&(readout, synchrony, t.to_bits(), seed)) {
+                return Ok(row(drift));
+            }
+            let c = condition(lab, options, synchrony, seed);
+            let what = format!("stimulation {t} s, read-out {readout:?}");
+            let lab = lab
+                .with_config(config_for(lab, readout, t))
+                .map_err(|e| failed(&c, &what, e))?;
+            let stream = lab
+                .simulate_stream_with(seed, synchrony, cancel)
+                .map_err(|e| failed(&c, &what, e))?;
+            let outcome = lab
+                .run_on(&stream, &c, &trial_options)
+                .map_err(|e| failed(&c, &what, e))?;
+            progress();
+            Ok(row(outcome.row.drift_cm))
         })
         .collect::<Result<Vec<_>, ExperimentError>>()?;
     let points = summarise(&rows);
     Ok((rows, points))
+}
+
+/// A time-course trial read from a prefix: (read-out, synchrony, stimulation length's
+/// bits, seed).
+type PrefixKey = (Readout, Synchrony, u64, u64);
+
+/// The condition of a time-course trial.
+fn condition(lab: &Lab, options: &TimecourseOptions, synchrony: Synchrony, seed: u64) -> Condition {
+    Condition {
+        distance_cm: options.distance_cm,
+        side: lab.config().grid.sides.first().copied().unwrap_or_default(),
+        modality: Modality::Both,
+        synchrony,
+        variant: lab.config().estimator.visuo_tactile,
+        seed,
+        params: Default::default(),
+    }
+}
+
+/// The lab's configuration for `t` s of stimulation read by `readout`.
+fn config_for(lab: &Lab, readout: Readout, t: f64) -> crate::ExperimentConfig {
+    let mut config = lab.config().clone();
+    config.trial.readout = readout;
+    config.trial.duration_s = config.trial.settle_s + t;
+    // A window longer than a short stimulation is clamped by the read-out itself.
+    config.trial.cycle_window_s = config.trial.cycle_window_s.map(|w| w.min(t));
+    config
+}
+
+/// A trial's error, prefixed by its condition and `what`.
+fn failed(c: &Condition, what: &str, e: ExperimentError) -> ExperimentError {
+    match e {
+        ExperimentError::Cancelled => e,
+        e => ExperimentError::Trial {
+            condition: format!("{c}, {what}"),
+            source: Box::new(e),
+        },
+    }
+}
+
+/// Under `end` and `cycle_mean` a trial of stimulation T is the first steps of a longer
+/// one (the world, the strokes and the estimator do not look ahead), so each (synchrony,
+/// seed) runs once, to the longest T, and every shorter trial is read from its record by
+/// that trial's own read-out: the same numbers, bit for bit, as running it.
+fn prefix_drifts(
+    lab: &Lab,
+    options: &TimecourseOptions,
+    progress: &(dyn Fn() + Sync),
+    cancel: &Cancel,
+) -> Result<HashMap<PrefixKey, f64>, ExperimentError> {
+    let prefixed = |r: Readout| matches!(r, Readout::End | Readout::CycleMean);
+    let longest = options.stimulation_s.iter().copied().fold(0.0, f64::max);
+    let mut runs: Vec<(Synchrony, u64)> = Vec::new();
+    if options.readouts.iter().any(|&r| prefixed(r)) {
+        for &synchrony in &options.synchrony {
+            for k in 0..options.seeds {
+                runs.push((synchrony, options.first_seed.wrapping_add(k)));
+            }
+        }
+    }
+    let record_options = TrialOptions {
+        record: true,
+        cancel: cancel.clone(),
+        ..TrialOptions::default()
+    };
+    let long_runs: Vec<Vec<(PrefixKey, f64)>> = runs
+        .par_iter()
+        .map(|&(synchrony, seed)| {
+            let c = condition(lab, options, synchrony, seed);
+            let what = format!("stimulation {longest} s (the prefix of the shorter ones)");
+            let long = lab
+                .with_config(config_for(lab, Readout::End, longest))
+                .map_err(|e| failed(&c, &what, e))?;
+            let stream = long
+                .simulate_stream_with(seed, synchrony, cancel)
+                .map_err(|e| failed(&c, &what, e))?;
+            let outcome = long
+                .run_on(&stream, &c, &record_options)
+                .map_err(|e| failed(&c, &what, e))?;
+            let steps = outcome.record.as_ref().map_or(&[][..], |r| r.world());
+            let mut out = Vec::new();
+            for &readout in options.readouts.iter().filter(|&&r| prefixed(r)) {
+                for &t in &options.stimulation_s {
+                    let drift = read_from_prefix(&config_for(lab, readout, t), steps);
+                    progress();
+                    out.push(((readout, synchrony, t.to_bits(), seed), drift));
+                }
+            }
+            Ok(out)
+        })
+        .collect::<Result<_, ExperimentError>>()?;
+    Ok(long_runs.into_iter().flatten().collect())
+}
+
+/// The drift of a trial of `config` (read-out `end` or `cycle_mean`) read from the first
+/// steps of a longer trial's record: its read-out fed every step of its own length.
+fn read_from_prefix(config: &crate::ExperimentConfig, steps: &[StepWorld]) -> f64 {
+    let dt_s = config.estimator.dt_s;
+    let n = (config.trial.world_duration_s() / dt_s).round() as usize;
+    let mut readout = config
+        .trial
+        .readout_accumulator(dt_s, config.world.experimenter.stroke.period_s);
+    let steps = &steps[..n.min(steps.len())];
+    for w in steps {
+        readout.add(w.time_s, w.drift_cm);
+    }
+    readout.drift_cm(steps.last().map_or(f64::NAN, |w| w.drift_cm))
 }
 
 /// Mean and SD per (read-out, synchrony, stimulation length), in order of first

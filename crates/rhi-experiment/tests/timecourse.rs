@@ -1,5 +1,7 @@
 //! `rhi timecourse`: each row is the drift of the trial it names, run
-//! independently through `Lab::run_trial` with that read-out and stimulation length, and
+//! independently through `Lab::run_trial` with that read-out and stimulation length (bit
+//! for bit, also for the rows the time course reads from the record of a longer trial:
+//! `end` and `cycle_mean`, a stimulation shorter than one stroke period among them), and
 //! the summary is the mean and SD of its rows.
 
 use rhi_core::fe::Modality;
@@ -12,15 +14,15 @@ use rhi_sim::experimenter::Synchrony;
 fn rows_are_their_trials_and_the_summary_their_mean() {
     let lab = Lab::new(ExperimentConfig::with_preset("calibrated").unwrap()).unwrap();
     let options = TimecourseOptions {
-        stimulation_s: vec![3.0, 6.0],
-        readouts: vec![Readout::End, Readout::Localisation],
-        synchrony: vec![Synchrony::Synchronous],
+        stimulation_s: vec![6.0, 1.5, 3.0],
+        readouts: vec![Readout::End, Readout::CycleMean, Readout::Localisation],
+        synchrony: vec![Synchrony::Synchronous, Synchrony::Asynchronous],
         seeds: 2,
         first_seed: 4,
         distance_cm: 20.0,
     };
     let (rows, points) = timecourse(&lab, &options, &|| {}, &Cancel::never()).unwrap();
-    assert_eq!(rows.len(), 2 * 2 * 2);
+    assert_eq!(rows.len(), 3 * 3 * 2 * 2);
     for r in &rows {
         let mut config = lab.config().clone();
         config.trial.readout = r.readout;
@@ -42,11 +44,15 @@ fn rows_are_their_trials_and_the_summary_their_mean() {
         assert_eq!(row.drift_cm, r.drift_cm, "{r:?}");
         assert_eq!(row.readout, r.readout);
     }
-    assert_eq!(points.len(), 4);
+    assert_eq!(points.len(), 3 * 3 * 2);
     for p in &points {
         let v: Vec<f64> = rows
             .iter()
-            .filter(|r| r.readout == p.readout && r.stimulation_s == p.stimulation_s)
+            .filter(|r| {
+                r.readout == p.readout
+                    && r.synchrony == p.synchrony
+                    && r.stimulation_s == p.stimulation_s
+            })
             .map(|r| r.drift_cm)
             .collect();
         assert_eq!(p.n, 2);

@@ -1,7 +1,7 @@
 //! `rhi trial`: one trial, with its MCAP log.
 
 use super::common::{CliError, ConfigArgs, out_dir, readout_line, spinner};
-use rhi::experiment::{Condition, Lab, TrialOptions};
+use rhi::experiment::{Condition, KeepLive, Lab, TrialOptions};
 use rhi::sim::experimenter::Synchrony;
 use rhi::sim::fake_arm::Side;
 use rhi::view::log::LiveOptions;
@@ -53,6 +53,15 @@ pub struct Args {
     /// With `--live`: trial seconds per wall-clock second (1 = real time).
     #[arg(long, default_value_t = 1.0, requires = "live")]
     speed: f64,
+    /// With `--live`: the trial does not start until the first client has connected (the
+    /// world is simulated before; the log is opened only then). Ctrl-C while waiting exits
+    /// with 130 and writes no log.
+    #[arg(long, requires = "live")]
+    wait_for_client: bool,
+    /// With `--live`: after the trial, keep serving the live view until Ctrl-C (which then
+    /// exits with 0). The log is finished and in place before the hold begins.
+    #[arg(long, requires = "live")]
+    hold: bool,
     /// Rate of the rendered head camera (`/camera/image`) and of `/scene` in the log, Hz
     /// of trial time; 0 for none.
     #[arg(long, default_value_t = rhi::experiment::DEFAULT_IMAGE_RATE_HZ)]
@@ -169,6 +178,7 @@ fn config_of(
         let live = LiveOptions {
             port: free_port(args.port)?,
             speed: args.speed,
+            wait_for_client: args.wait_for_client,
         };
         live.validate()
             .map_err(|e| CliError::config(format!("--speed: {e}")))?;
@@ -303,23 +313,31 @@ fn run_replayed(
         cancel: super::common::cancel().clone(),
         live: live.clone(),
         image_rate_hz: Some(args.image_rate_hz),
+        keep_live: args.hold.then(KeepLive::new),
     };
     if let Some(live) = &live {
-        bar.println(format!(
-            "live view (after the world is simulated): ws://127.0.0.1:{} at {}× real time; Ctrl-C stops",
-            live.port, live.speed
-        ));
+        // On stderr, and without the progress bar (which prints nothing without a
+        // terminal): the address is there also when the output is piped.
+        let line = live_address_line(live);
+        bar.suspend(|| eprintln!("{line}"));
     }
+    let started = std::time::SystemTime::now();
     let outcome = match lab.run_trial(condition, &options) {
         Err(rhi::experiment::ExperimentError::Cancelled) => {
             bar.finish_and_clear();
             let log = args.out.join("trial.mcap");
-            // The world is simulated before the log is opened.
-            let message = if log.exists() {
+            // The world is simulated, and a live view waits for its client, before the log
+            // is opened: a log from before this run is not this trial's.
+            let written = std::fs::metadata(&log)
+                .and_then(|m| m.modified())
+                .is_ok_and(|t| t >= started);
+            let message = if written {
                 format!(
                     "interrupted; the log {} is closed and holds the steps up to the interrupt",
                     log.display()
                 )
+            } else if args.wait_for_client {
+                "interrupted before the trial started (while simulating the world or waiting for a live client); no log was written".to_owned()
             } else {
                 "interrupted while simulating the world; no log was written".to_owned()
             };
@@ -366,7 +384,41 @@ fn run_replayed(
             );
         }
     }
+    if let Some(server) = options.keep_live.as_ref().and_then(KeepLive::take) {
+        hold(server, outcome.log.as_deref());
+    }
     Ok(())
+}
+
+/// The line that tells where the live view is served (stderr, always).
+fn live_address_line(live: &LiveOptions) -> String {
+    let wait = if live.wait_for_client {
+        "; the trial starts when the first client connects"
+    } else {
+        ""
+    };
+    format!(
+        "live view: ws://127.0.0.1:{} at {}× real time (after the world is simulated{wait}); Ctrl-C stops",
+        live.port, live.speed
+    )
+}
+
+/// `--hold`: serves the finished trial's live view until Ctrl-C (or SIGTERM), then stops
+/// it. Ending the hold is the normal end of the command: it exits with 0.
+fn hold(server: rhi::view::log::LiveServer, log: Option<&std::path::Path>) {
+    let log = log.map_or_else(String::new, |p| {
+        format!("; the log {} is complete", p.display())
+    });
+    eprintln!(
+        "holding the live view at ws://127.0.0.1:{}{log}; Ctrl-C stops",
+        server.port()
+    );
+    let cancel = super::common::cancel();
+    while !cancel.is_cancelled() {
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    server.stop();
+    eprintln!("live view stopped");
 }
 
 /// Encodes the video of a recorded trial, with a progress bar over its frames.

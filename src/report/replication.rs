@@ -85,6 +85,7 @@ pub fn replication_figures(
         cancel: cancel.clone(),
         live: None,
         image_rate_hz: None,
+        keep_live: None,
     };
     let both = condition(Modality::Both);
     let outcome = lab.run_trial(&both, &record)?;

@@ -243,6 +243,7 @@ pub fn compare_with(
         cancel: cancel.clone(),
         live: None,
         image_rate_hz: None,
+        keep_live: None,
     };
     let done: Vec<Vec<CompareRow>> = worlds
         .par_iter()

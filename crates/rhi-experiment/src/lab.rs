@@ -378,7 +378,9 @@ impl Lab {
             });
         }
         let log = self.open_log(condition, stream.world(), options)?;
-        let (mut outcome, log) = finished(log, |log| self.replay(stream, condition, options, log))?;
+        let (mut outcome, log) = finished(log, options.keep_live.as_ref(), |log| {
+            self.replay(stream, condition, options, log)
+        })?;
         outcome.log = log;
         Ok(outcome)
     }
@@ -519,7 +521,7 @@ impl Lab {
         }
         let world = self.world(self.stream_config(c.seed, c.synchrony))?;
         let log = self.open_log(c, &world, options)?;
-        let (mut outcome, log) = finished(log, |log| {
+        let (mut outcome, log) = finished(log, None, |log| {
             self.closed_loop(Source::live(world), c, action, options, log)
         })?;
         outcome.log = log;

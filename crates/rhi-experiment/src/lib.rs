@@ -47,8 +47,9 @@ pub use lab::Lab;
 pub use output::{write_csv, write_json};
 pub use params::{EstimatorParams, SWEEPABLE, parameter_name};
 pub use protocol::{
-    ActionRow, ActionStep, ClosedLoopOutcome, DEFAULT_IMAGE_RATE_HZ, ReachGoal, ReachOptions,
-    ReachOutcome, StepWorld, TrialOptions, TrialOutcome, TrialRecord, TrialRow, end_effector_force,
+    ActionRow, ActionStep, ClosedLoopOutcome, DEFAULT_IMAGE_RATE_HZ, KeepLive, ReachGoal,
+    ReachOptions, ReachOutcome, StepWorld, TrialOptions, TrialOutcome, TrialRecord, TrialRow,
+    end_effector_force,
 };
 pub use replicate::{
     NEAR_CLAIM, NEAR_DISTANCES_CM, NearDistance, REPLICATION_FILES, Replication, near_distances,

@@ -11,6 +11,7 @@ use rhi_view::render::{RenderOptions, Renderer};
 use rhi_view::scene::{BoardConfig, Scene, real_arm_hidden};
 
 use super::observe::{Acted, Observer, Step};
+use super::outcome::KeepLive;
 use crate::ExperimentError;
 use crate::config::{Condition, ExperimentConfig};
 use crate::serde_name;
@@ -74,15 +75,16 @@ impl Logger {
         } else {
             None
         };
-        let mut log = TrialLog::create_with(
+        // Ctrl-C ends a paced (live) write, or the wait for a first client, at once; the
+        // trial polls the flag itself.
+        let mut log = TrialLog::create_stoppable(
             path,
             LogOptions {
                 live: live.cloned(),
                 ..LogOptions::default()
             },
+            cancel,
         )?;
-        // Ctrl-C ends a paced (live) write at once; the trial polls the flag itself.
-        log.stop_pacing_on(cancel);
         let mut entries = BTreeMap::new();
         entries.insert("distance_cm".to_owned(), c.distance_cm.to_string());
         entries.insert("side".to_owned(), serde_name(&c.side));
@@ -135,27 +137,37 @@ impl Logger {
         })
     }
 
-    /// Finishes the log ([`TrialLog::finish`]).
-    pub(crate) fn finish(self) -> Result<PathBuf, ExperimentError> {
-        Ok(self.log.finish()?)
+    /// Finishes the log ([`TrialLog::finish`]); with `keep_live`, its live view (if any)
+    /// is left there serving ([`TrialLog::finish_serving`]).
+    pub(crate) fn finish(self, keep_live: Option<&KeepLive>) -> Result<PathBuf, ExperimentError> {
+        let Some(keep) = keep_live else {
+            return Ok(self.log.finish()?);
+        };
+        let (path, server) = self.log.finish_serving()?;
+        if let Some(server) = server {
+            keep.put(server);
+        }
+        Ok(path)
     }
 }
 
 /// Runs `trial` with the log `log` (if any) among its observers, and finishes the log
-/// either way: on success the outcome gets the log's path; on an error the log is closed
-/// (readable, every step so far) and the trial's error is returned.
+/// either way: on success the outcome gets the log's path (and `keep_live` the log's live
+/// view, still serving); on an error the log is closed (readable, every step so far), its
+/// live view stopped, and the trial's error is returned.
 pub(crate) fn finished<T>(
     log: Option<Logger>,
+    keep_live: Option<&KeepLive>,
     trial: impl FnOnce(Option<&mut Logger>) -> Result<T, ExperimentError>,
 ) -> Result<(T, Option<PathBuf>), ExperimentError> {
     let Some(mut log) = log else {
         return Ok((trial(None)?, None));
     };
     match trial(Some(&mut log)) {
-        Ok(outcome) => Ok((outcome, Some(log.finish()?))),
+        Ok(outcome) => Ok((outcome, Some(log.finish(keep_live)?))),
         Err(e) => {
             // Keep the error of the trial; the log is closed (and readable) either way.
-            let _ = log.finish();
+            let _ = log.finish(None);
             Err(e)
         }
     }

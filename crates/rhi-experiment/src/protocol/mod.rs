@@ -21,7 +21,7 @@ pub(crate) mod steps;
 
 pub use action::{ActionRow, ActionStep, end_effector_force};
 pub use log::DEFAULT_IMAGE_RATE_HZ;
-pub use outcome::{ClosedLoopOutcome, TrialOptions, TrialOutcome};
+pub use outcome::{ClosedLoopOutcome, KeepLive, TrialOptions, TrialOutcome};
 pub use reach::{ReachGoal, ReachOptions, ReachOutcome};
 pub use record::{StepWorld, TrialRecord};
 pub use row::TrialRow;

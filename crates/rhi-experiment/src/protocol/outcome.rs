@@ -1,12 +1,14 @@
 //! What a trial returns and what it is asked to keep: its row, its outcome, its options.
 
 use std::path::PathBuf;
+use std::sync::{Arc, Mutex};
 
 use serde::Serialize;
 
 use super::record::TrialRecord;
 use super::row::TrialRow;
 use rhi_sim::cancel::Cancel;
+use rhi_view::log::LiveServer;
 
 /// What a trial returns.
 #[derive(Debug, Clone, PartialEq)]
@@ -41,6 +43,35 @@ pub struct TrialOptions {
     /// and of `/scene`, Hz of trial time; `None` for the default
     /// ([`super::log::DEFAULT_IMAGE_RATE_HZ`], 10 Hz), 0 for none.
     pub image_rate_hz: Option<f64>,
+    /// With [`TrialOptions::live`]: keep the live view serving after the trial. Its log is
+    /// finished and renamed into place as always, and the server is left here
+    /// ([`KeepLive::take`]) instead of being stopped; a trial that fails stops it.
+    pub keep_live: Option<KeepLive>,
+}
+
+/// Where a trial with [`TrialOptions::keep_live`] leaves its live view, still serving
+/// ([`rhi_view::log::TrialLog::finish_serving`]). Clones share the place.
+#[derive(Debug, Clone, Default)]
+pub struct KeepLive(Arc<Mutex<Option<LiveServer>>>);
+
+impl KeepLive {
+    /// An empty place.
+    #[must_use]
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The live view left here by a finished trial, if any (taken out: dropping or
+    /// [`LiveServer::stop`] stops it).
+    pub fn take(&self) -> Option<LiveServer> {
+        self.0.lock().ok().and_then(|mut s| s.take())
+    }
+
+    pub(crate) fn put(&self, server: LiveServer) {
+        if let Ok(mut slot) = self.0.lock() {
+            *slot = Some(server);
+        }
+    }
 }
 
 /// A closed-loop trial's outcome ([`crate::Lab::run_closed_loop`]): its row, if asked for

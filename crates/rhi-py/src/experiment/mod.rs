@@ -261,7 +261,11 @@ impl PyLab {
                 "Lab.run_trial: live=True serves the log being written: give mcap=PATH".to_owned(),
             ));
         }
-        let live = live.then_some(rhi_view::log::LiveOptions { port, speed });
+        let live = live.then_some(rhi_view::log::LiveOptions {
+            port,
+            speed,
+            ..Default::default()
+        });
         let lab = &self.inner;
         let outcome = errors::interruptible(py, "Lab.run_trial", |cancel| {
             let options = TrialOptions {
@@ -270,6 +274,7 @@ impl PyLab {
                 cancel: cancel.clone(),
                 live,
                 image_rate_hz,
+                keep_live: None,
             };
             lab.run_trial(&c, &options)
         })?;

@@ -17,7 +17,10 @@
 //! - The live view ([`LogOptions::live`], [`LiveOptions`]): the SDK's WebSocket server
 //!   (Foxglove WebSocket protocol, subprotocol `foxglove.sdk.v1`) on 127.0.0.1 on the
 //!   same context, so it serves exactly the log's channels; writes are paced so that trial
-//!   time runs at `speed` × the wall clock. Finishing the log stops the server.
+//!   time runs at `speed` × the wall clock. With [`LiveOptions::wait_for_client`] the
+//!   server waits for its first client before the file is created
+//!   ([`TrialLog::create_stoppable`]). Finishing the log stops the server;
+//!   [`TrialLog::finish_serving`] finishes it and keeps serving ([`LiveServer`]).
 //! - [`read()`] reads every complete message back, also from a file cut short (the
 //!   temporary of a killed writer), and says whether it was complete ([`LogEnd`]); JSON
 //!   messages are decoded, the protobuf ones returned as bytes.
@@ -68,6 +71,6 @@ pub use messages::{
 pub use reader::{LogContents, LogEnd, LoggedMessage, LoggedMetadata, read};
 pub use topics::{Topic, TopicInfo};
 pub use writer::{
-    LATCHED_TOPICS, LIVE_BACKLOG_MESSAGES, LIVE_SHUTDOWN_TIMEOUT, LiveOptions, LogCompression,
-    LogOptions, MESSAGE_ENCODING, SCHEMA_ENCODING, TrialLog,
+    LATCHED_TOPICS, LIVE_BACKLOG_MESSAGES, LIVE_SHUTDOWN_TIMEOUT, LiveOptions, LiveServer,
+    LogCompression, LogOptions, MESSAGE_ENCODING, SCHEMA_ENCODING, TrialLog,
 };

@@ -75,6 +75,11 @@ pub struct LiveOptions {
     pub port: u16,
     /// Trial seconds per wall-clock second (1 = real time). Default 1.
     pub speed: f64,
+    /// Wait for the first client before the log is started: [`TrialLog::create_stoppable`]
+    /// serves the (still empty) live view and returns only once a client has connected
+    /// (or, with an error, once its stop flag is set; no file is created then). Default
+    /// `false`.
+    pub wait_for_client: bool,
 }
 
 impl Default for LiveOptions {
@@ -82,6 +87,7 @@ impl Default for LiveOptions {
         Self {
             port: 8765,
             speed: 1.0,
+            wait_for_client: false,
         }
     }
 }
@@ -124,8 +130,8 @@ pub const LIVE_BACKLOG_MESSAGES: usize = 256;
 /// closed) and the log is finished.
 pub const LIVE_SHUTDOWN_TIMEOUT: Duration = Duration::from_millis(100);
 
-/// The longest single sleep of the live pacing: the pacing polls its stop flag
-/// ([`TrialLog::stop_pacing_on`]) at least this often.
+/// The longest single sleep of the live pacing, and of the wait for a first client: both
+/// poll their stop flag ([`TrialLog::stop_pacing_on`]) at least this often.
 const PACE_SLICE: Duration = Duration::from_millis(10);
 
 /// The MCAP log of one trial: one channel per topic, JSON messages, a JSON Schema per
@@ -255,6 +261,22 @@ impl TrialLog {
     /// As [`TrialLog::create`], and [`ViewError::Config`] for a zero chunk size or a
     /// negative or NaN flush interval.
     pub fn create_with(path: impl AsRef<Path>, options: LogOptions) -> Result<Self, ViewError> {
+        Self::create_stoppable(path, options, &rhi_sim::cancel::Cancel::never())
+    }
+
+    /// Starts the log of `path` with the given options and the stop flag `stop` of its
+    /// live view ([`TrialLog::stop_pacing_on`]). With [`LiveOptions::wait_for_client`] the
+    /// server is started first and this waits until a client has connected; only then is
+    /// the file created, so a wait that `stop` ends leaves no file (nor a temporary).
+    ///
+    /// # Errors
+    /// As [`TrialLog::create_with`], and [`ViewError::Sim`] with
+    /// [`rhi_sim::SimError::Cancelled`] when `stop` is set while waiting for a client.
+    pub fn create_stoppable(
+        path: impl AsRef<Path>,
+        options: LogOptions,
+        stop: &rhi_sim::cancel::Cancel,
+    ) -> Result<Self, ViewError> {
         let path = path.as_ref().to_path_buf();
         if options.chunk_size_bytes == 0 {
             return Err(ViewError::Config {
@@ -274,28 +296,8 @@ impl TrialLog {
             live.validate()?;
         }
         let lock = PathLock::acquire(&path)?;
-        let file = AtomicFile::create(&path)?;
-        let temporary = file.temporary_path().to_path_buf();
-        let first_error = file.first_error();
-        let compression = match options.compression {
-            LogCompression::None => None,
-            LogCompression::Zstd => Some(mcap::Compression::Zstd),
-            LogCompression::Lz4 => Some(mcap::Compression::Lz4),
-        };
-        let write_options = mcap::WriteOptions::new()
-            .compression(compression)
-            // One compression thread per trial: sweeps run trials in parallel already.
-            .compression_threads(0)
-            .chunk_size(Some(options.chunk_size_bytes))
-            // Build each chunk in memory and write it whole: a process killed mid-chunk
-            // then leaves a file that ends at a record boundary instead of a chunk with a
-            // placeholder header, and a linear reader recovers everything flushed.
-            .disable_seeking(true);
         let context = Context::new();
-        let writer = context
-            .mcap_writer_with_options(write_options)
-            .create(file)
-            .map_err(|e| log_error(&path, format!("cannot start the file: {e}")))?;
+        // The server before the file: a wait for a client stopped by `stop` leaves none.
         let live = match &options.live {
             None => None,
             Some(live) => {
@@ -313,16 +315,42 @@ impl TrialLog {
                             format!("cannot serve the live view on 127.0.0.1:{}: {e}", live.port),
                         )
                     })?;
-                Some(Live {
+                // Stopped when dropped: by an error below, too.
+                let live_view = Live {
                     port: server.port(),
                     server: Some(server),
                     latched,
                     speed: live.speed,
                     start: None,
-                    stop: rhi_sim::cancel::Cancel::never(),
-                })
+                    stop: stop.clone(),
+                };
+                if live.wait_for_client {
+                    live_view.wait_for_client()?;
+                }
+                Some(live_view)
             }
         };
+        let file = AtomicFile::create(&path)?;
+        let temporary = file.temporary_path().to_path_buf();
+        let first_error = file.first_error();
+        let compression = match options.compression {
+            LogCompression::None => None,
+            LogCompression::Zstd => Some(mcap::Compression::Zstd),
+            LogCompression::Lz4 => Some(mcap::Compression::Lz4),
+        };
+        let write_options = mcap::WriteOptions::new()
+            .compression(compression)
+            // One compression thread per trial: sweeps run trials in parallel already.
+            .compression_threads(0)
+            .chunk_size(Some(options.chunk_size_bytes))
+            // Build each chunk in memory and write it whole: a process killed mid-chunk
+            // then leaves a file that ends at a record boundary instead of a chunk with a
+            // placeholder header, and a linear reader recovers everything flushed.
+            .disable_seeking(true);
+        let writer = context
+            .mcap_writer_with_options(write_options)
+            .create(file)
+            .map_err(|e| log_error(&path, format!("cannot start the file: {e}")))?;
         Ok(Self {
             path,
             temporary,
@@ -510,6 +538,23 @@ impl TrialLog {
         Ok(std::mem::take(&mut self.path))
     }
 
+    /// Finishes the file as [`TrialLog::finish`] does, renamed into place, but keeps its
+    /// live view serving: the returned [`LiveServer`] (`None` for a log without one) serves
+    /// until it is stopped or dropped.
+    ///
+    /// # Errors
+    /// As [`TrialLog::finish`]; the live view is stopped then.
+    pub fn finish_serving(mut self) -> Result<(PathBuf, Option<LiveServer>), ViewError> {
+        let live = self.live.take();
+        self.close()?;
+        let server = live.map(|live| LiveServer {
+            live,
+            _context: self.context.clone(),
+            _channels: std::mem::take(&mut self.channels),
+        });
+        Ok((std::mem::take(&mut self.path), server))
+    }
+
     fn close(&mut self) -> Result<(), ViewError> {
         if let Some(server) = self.live.as_mut().and_then(|l| l.server.take()) {
             stop_live_server(server);
@@ -544,6 +589,43 @@ impl TrialLog {
     }
 }
 
+/// The live view of a finished log ([`TrialLog::finish_serving`]), still serving: its
+/// clients keep their channels and what they were sent, and a client connecting now is
+/// advertised every channel of the log and sent the latched topics ([`LATCHED_TOPICS`]).
+/// Stopped by [`LiveServer::stop`] or when dropped.
+pub struct LiveServer {
+    live: Live,
+    _context: Arc<Context>,
+    /// The log's channels, kept advertised.
+    _channels: HashMap<&'static str, Arc<RawChannel>>,
+}
+
+impl std::fmt::Debug for LiveServer {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("LiveServer")
+            .field("port", &self.port())
+            .field("clients", &self.client_count())
+            .finish_non_exhaustive()
+    }
+}
+
+impl LiveServer {
+    /// The port on 127.0.0.1.
+    pub fn port(&self) -> u16 {
+        self.live.port
+    }
+
+    /// Clients connected now.
+    pub fn client_count(&self) -> usize {
+        self.live.server.as_ref().map_or(0, |s| s.client_count())
+    }
+
+    /// Stops the server, as finishing a log does ([`LIVE_SHUTDOWN_TIMEOUT`]).
+    pub fn stop(self) {
+        drop(self);
+    }
+}
+
 /// Stops the live server: every client is told the server stops and its tasks end, for
 /// at most [`LIVE_SHUTDOWN_TIMEOUT`]; then the shutdown handle is dropped, which aborts
 /// the tasks of clients still not done (a client that never reads), closing their
@@ -567,6 +649,18 @@ fn stop_live_server(server: foxglove::WebSocketServerHandle) {
 }
 
 impl Live {
+    /// Waits until a client is connected, polling [`Live::stop`] every [`PACE_SLICE`].
+    fn wait_for_client(&self) -> Result<(), ViewError> {
+        let Some(server) = self.server.as_ref() else {
+            return Ok(());
+        };
+        while server.client_count() == 0 {
+            self.stop.check()?;
+            std::thread::sleep(PACE_SLICE);
+        }
+        Ok(())
+    }
+
     /// Sleeps until the wall clock reaches trial time `time_s` (at `speed`), in slices of
     /// [`PACE_SLICE`], returning early once [`Live::stop`] is set.
     fn pace(&mut self, time_s: f64) {
@@ -577,6 +671,16 @@ impl Live {
                 return;
             }
             std::thread::sleep(wait.min(PACE_SLICE));
+        }
+    }
+}
+
+impl Drop for Live {
+    /// The SDK's server handle does not stop its server when dropped: a live view dropped
+    /// without [`TrialLog::finish`] (an error while starting the log) stops it here.
+    fn drop(&mut self) {
+        if let Some(server) = self.server.take() {
+            stop_live_server(server);
         }
     }
 }

@@ -143,3 +143,39 @@ fn a_file_size_limit_is_an_error_naming_the_file_and_the_reason() {
         .collect();
     assert!(left.is_empty(), "left behind: {left:?}");
 }
+
+/// A negative number is a value, not an unknown flag: `--distance-cm -5` read "unexpected
+/// argument '-5'"; now the distance's own check refuses it, naming the flag.
+#[test]
+fn a_negative_distance_is_parsed_and_refused_naming_the_flag() {
+    let dir = folder("negative");
+    let out = dir.join("out");
+    let run = rhi(&[
+        "trial",
+        "--distance-cm",
+        "-5",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    refused(&run, &["--distance-cm", "-5", "[0.1, 500] cm"]);
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(!err.contains("unexpected argument"), "{err}");
+    // The other numeric flags take negative values too, and refuse them by their checks.
+    refused(
+        &rhi(&["trial", "--live", "--speed", "-2"]),
+        &["--speed", "log.live.speed"],
+    );
+}
+
+/// A video of another kind than GIF is bad usage (exit 2, before the trial), as the exit
+/// codes of docs/guide/commands.md say; it was 1, a failure while running.
+#[test]
+fn a_video_that_is_not_a_gif_is_refused_with_exit_2() {
+    let dir = folder("mp4");
+    let out = dir.join("out");
+    refused(
+        &rhi(&["trial", "--video", "x.mp4", "--out", out.to_str().unwrap()]),
+        &["--video", "x.mp4", "only .gif is supported"],
+    );
+    assert!(!out.join("trial.mcap").exists(), "the trial ran");
+}

@@ -21,10 +21,10 @@ pub struct Args {
     #[arg(long = "fit", value_parser = parse_param, value_name = "PARAM")]
     fit: Vec<Param>,
     /// Seeds per distance.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     seeds: Option<u64>,
     /// Nelder–Mead iterations at most.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     max_iterations: Option<u64>,
     /// A Table-I-shaped CSV of human drift (default: the paper's Table I).
     #[arg(long, value_name = "FILE.csv")]
@@ -42,17 +42,27 @@ pub struct Args {
     #[arg(long = "profile-param", value_parser = parse_param, value_name = "PARAM")]
     profile_params: Vec<Param>,
     /// Grid points per profiled parameter.
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", allow_negative_numbers = true)]
     profile_points: Option<usize>,
     /// After the fit, refit to N bootstrap resamples of the human data (per distance: n
     /// participants drawn from Table I's normal, or, with `--participants`, the
     /// participants resampled with replacement): prints percentile intervals of the
     /// fitted parameters and of the drift they predict at 5 and 10 cm, and writes every
     /// replicate into `--out`.
-    #[arg(long, value_name = "N", conflicts_with = "profile")]
+    #[arg(
+        long,
+        value_name = "N",
+        conflicts_with = "profile",
+        allow_negative_numbers = true
+    )]
     bootstrap: Option<usize>,
     /// Seed of the bootstrap's resampling.
-    #[arg(long, value_name = "SEED", default_value_t = 0)]
+    #[arg(
+        long,
+        value_name = "SEED",
+        default_value_t = 0,
+        allow_negative_numbers = true
+    )]
     bootstrap_seed: u64,
     /// A per-participant CSV of human drift (`distance_cm,drift_mm`, other columns
     /// ignored): fitted through its per-distance mean, SD and n, and resampled by
@@ -172,14 +182,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
 
 /// The robot against the humans per distance.
 fn print_points(points: &[CalibrationPoint]) {
-    println!("distance | human mean ± SEM (cm) | robot mean ± SD (cm) |      z");
-    println!("{}", "-".repeat(66));
-    for p in points {
-        println!(
-            "{:8.0} | {:10.3} ± {:6.3}     | {:9.3} ± {:6.3}    | {:6.2}",
-            p.distance_cm, p.human_mean_cm, p.human_sem_cm, p.robot_mean_cm, p.robot_sd_cm, p.z
-        );
-    }
+    print!("{}", rhi::report::tables::format_calibration_points(points));
 }
 
 /// `--evaluate`: the χ² of the configured estimator, without a fit.
@@ -245,14 +248,6 @@ fn with_readout<T: serde::Serialize>(value: &T, config: &ExperimentConfig) -> se
             v
         }
         None => serde_json::json!({ "readout": readout, "result": v }),
-    }
-}
-
-fn open_or_nan(v: f64) -> String {
-    if v.is_finite() {
-        format!("{v:.4}")
-    } else {
-        "open".to_owned()
     }
 }
 
@@ -329,25 +324,10 @@ fn run_profile(
         result.chi2_min
     );
     println!("{}\n", readout_line(lab.config()));
-    println!(
-        "parameter |     best | Δχ² ≤ 1: low … high   | Δχ² ≤ 4: low … high   | drift 5 cm (Δχ² ≤ 4) | drift 10 cm (Δχ² ≤ 4)"
+    print!(
+        "{}",
+        rhi::report::tables::format_profile_intervals(&result.intervals)
     );
-    println!("{}", "-".repeat(118));
-    for i in &result.intervals {
-        println!(
-            "{:>9} | {:8.4} | {:>9} … {:<9} | {:>9} … {:<9} | {:6.3} … {:<6.3} cm    | {:6.3} … {:<6.3} cm",
-            i.parameter,
-            i.best,
-            open_or_nan(i.lo_1),
-            open_or_nan(i.hi_1),
-            open_or_nan(i.lo_4),
-            open_or_nan(i.hi_4),
-            i.drift_5cm_lo_4,
-            i.drift_5cm_hi_4,
-            i.drift_10cm_lo_4,
-            i.drift_10cm_hi_4,
-        );
-    }
     println!(
         "\n\"open\": Δχ² stays below the level to the grid's edge (×/÷ {} around the best value).\n{} grid points, {} loss evaluations in {:.1} s; wrote profile_points.csv/json, profile_intervals.csv/json, profile_fit.json and profile.svg/png to {}",
         options.span,
@@ -432,14 +412,10 @@ fn run_bootstrap(
             .join(", "),
         result.fit.chi2
     );
-    println!("  quantity |  estimate |   median | 68 %: 16 … 84 %       | 95 %: 2.5 … 97.5 %");
-    println!("{}", "-".repeat(82));
-    for i in &result.intervals {
-        println!(
-            "{:>10} | {:9.4} | {:8.4} | {:9.4} … {:<9.4} | {:9.4} … {:<9.4}",
-            i.quantity, i.estimate, i.median, i.lo_68, i.hi_68, i.lo_95, i.hi_95
-        );
-    }
+    print!(
+        "{}",
+        rhi::report::tables::format_bootstrap_intervals(&result.intervals)
+    );
     println!(
         "\nCompare with `rhi calibrate --profile` (Δχ² ≤ 1 ≈ 68 %, ≤ 4 ≈ 95 %).\n{} loss evaluations in {:.1} s; wrote bootstrap_replicates.csv/json, bootstrap_intervals.csv/json and bootstrap_fit.json to {}",
         result.evaluations,

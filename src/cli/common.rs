@@ -100,7 +100,7 @@ pub struct ConfigArgs {
     /// First seed of the trials (`grid.first_seed`): the seed of a trial's world stream,
     /// as `seed` in Python's `run_trial`. Learning g_v keeps its own seed, `learn.seed`
     /// (set it in the TOML file).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub seed: Option<u64>,
     /// Switch on the slow level (SPEC.md §1, "The slow level": a proprioceptive offset
     /// learned slowly, an extension of the paper) over the preset and the file, with its

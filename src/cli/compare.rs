@@ -17,11 +17,16 @@ pub struct Args {
     #[arg(long, default_value = "results/compare")]
     out: PathBuf,
     /// Trials per distance and synchrony (overrides `compare.seeds`).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     seeds: Option<u64>,
     /// Stimulation times of the read-outs, s, comma-separated (overrides
     /// `compare.stimulation_s`).
-    #[arg(long, value_delimiter = ',', value_name = "S,S,...")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        value_name = "S,S,...",
+        allow_negative_numbers = true
+    )]
     stimulation_s: Option<Vec<f64>>,
     /// Print the summary as JSON on stdout instead of the tables.
     #[arg(long)]
@@ -34,7 +39,12 @@ pub struct Args {
     #[arg(long)]
     region: bool,
     /// Free-energy points of the region (the fit included; `--region`).
-    #[arg(long, value_name = "N", requires = "region")]
+    #[arg(
+        long,
+        value_name = "N",
+        requires = "region",
+        allow_negative_numbers = true
+    )]
     region_samples: Option<usize>,
     /// A Table-I-shaped CSV of human drift for the region's χ² (default Table I).
     #[arg(long, value_name = "FILE.csv", requires = "region")]

@@ -17,7 +17,7 @@ pub struct Args {
     #[arg(long, default_value = "results")]
     out: PathBuf,
     /// Seeds per condition (overrides the configuration's grid.seeds).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     seeds: Option<u64>,
     /// Print the comparison as JSON on stdout instead of the text tables.
     #[arg(long)]

@@ -12,13 +12,18 @@ pub struct Args {
     config: ConfigArgs,
     /// Stimulation lengths, s, comma-separated (default 2, 5, 10, 20, 30, 60, 90, 120,
     /// 180, 240, 300).
-    #[arg(long, value_delimiter = ',', value_name = "S,S,...")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        value_name = "S,S,...",
+        allow_negative_numbers = true
+    )]
     stimulation_s: Option<Vec<f64>>,
     /// Trials per read-out, synchrony and length.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     seeds: Option<u64>,
     /// Distance between the real and the fake hand, cm.
-    #[arg(long, default_value_t = 15.0)]
+    #[arg(long, default_value_t = 15.0, allow_negative_numbers = true)]
     distance_cm: f64,
     /// Output folder for timecourse_trials.csv/json, timecourse_summary.csv/json and the
     /// figure timecourse.svg/png.

@@ -13,7 +13,7 @@ pub struct Args {
     #[command(flatten)]
     config: ConfigArgs,
     /// Distance between the real and the fake end-effector, cm.
-    #[arg(long, default_value_t = 15.0)]
+    #[arg(long, default_value_t = 15.0, allow_negative_numbers = true)]
     distance_cm: f64,
     /// Side of the fake arm.
     #[arg(long, value_enum, default_value = "medial")]
@@ -48,10 +48,20 @@ pub struct Args {
     #[arg(long)]
     live: bool,
     /// With `--live`: the TCP port on 127.0.0.1.
-    #[arg(long, default_value_t = 8765, requires = "live")]
+    #[arg(
+        long,
+        default_value_t = 8765,
+        requires = "live",
+        allow_negative_numbers = true
+    )]
     port: u16,
     /// With `--live`: trial seconds per wall-clock second (1 = real time).
-    #[arg(long, default_value_t = 1.0, requires = "live")]
+    #[arg(
+        long,
+        default_value_t = 1.0,
+        requires = "live",
+        allow_negative_numbers = true
+    )]
     speed: f64,
     /// With `--live`: the trial does not start until the first client has connected (the
     /// world is simulated before; the log is opened only then). Ctrl-C while waiting exits
@@ -64,7 +74,7 @@ pub struct Args {
     hold: bool,
     /// Rate of the rendered head camera (`/camera/image`) and of `/scene` in the log, Hz
     /// of trial time; 0 for none.
-    #[arg(long, default_value_t = rhi::experiment::DEFAULT_IMAGE_RATE_HZ)]
+    #[arg(long, default_value_t = rhi::experiment::DEFAULT_IMAGE_RATE_HZ, allow_negative_numbers = true)]
     image_rate_hz: f64,
     /// Also write a video of the trial to FILE.gif: the head camera's rendered view with
     /// the estimated arm overlaid, beside the time course of the belief, the errors and
@@ -72,10 +82,20 @@ pub struct Args {
     #[arg(long, value_name = "FILE.gif")]
     video: Option<PathBuf>,
     /// Frames of the video per second of trial time (it plays in real time), in (0, 50].
-    #[arg(long, default_value_t = 10.0, requires = "video")]
+    #[arg(
+        long,
+        default_value_t = 10.0,
+        requires = "video",
+        allow_negative_numbers = true
+    )]
     video_fps: f64,
     /// Size of the video's camera view relative to the camera's image.
-    #[arg(long, default_value_t = 0.5, requires = "video")]
+    #[arg(
+        long,
+        default_value_t = 0.5,
+        requires = "video",
+        allow_negative_numbers = true
+    )]
     video_scale: f64,
     /// Also write the video's last frame to FILE.png.
     #[arg(long, value_name = "FILE.png", requires = "video")]
@@ -102,7 +122,12 @@ pub struct Args {
     )]
     goal_offset_cm: Option<Vec<f64>>,
     /// With `--reach`: the trial's length, s.
-    #[arg(long, default_value_t = 5.0, requires = "reach")]
+    #[arg(
+        long,
+        default_value_t = 5.0,
+        requires = "reach",
+        allow_negative_numbers = true
+    )]
     reach_duration_s: f64,
 }
 
@@ -199,7 +224,9 @@ fn config_of(
             ));
         }
         // Before the trial runs: a wrong extension fails at once.
-        rhi::report::video::check_video_path(video)?;
+        // Bad usage: exit 2, as every refused flag.
+        rhi::report::video::check_video_path(video)
+            .map_err(|e| CliError::config(format!("--video: {e}")))?;
     }
     Ok((config, live))
 }

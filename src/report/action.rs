@@ -4,7 +4,7 @@
 //! nothing here draws the camera panel's arms (`figures::camera_view_figure`).
 
 use super::ReportError;
-use super::figures::{Backend, FAMILY, PALETTE, svg_and_png_generic};
+use super::figures::{Backend, FAMILY, MESH_LABELS, PALETTE, svg_and_png_generic, tick_formatter};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use rhi_experiment::ReachOutcome;
@@ -70,6 +70,8 @@ fn draw_reach<DB: DrawingBackend>(
         .disable_mesh()
         .x_desc("u (px)")
         .y_desc("v (px)")
+        .x_label_formatter(&tick_formatter(0.0, w, MESH_LABELS))
+        .y_label_formatter(&tick_formatter(0.0, h, MESH_LABELS))
         .label_style((FAMILY, 11))
         .draw()
         .map_err(|e| e.to_string())?;
@@ -180,26 +182,46 @@ pub fn action_distance_figure(
         Backend::Svg(a) => draw_action_distance(a, points),
         Backend::Png(a) => draw_action_distance(a, points),
     };
-    svg_and_png_generic(stem, (1200, 400), draw)
+    let panels = action_panels(points).len() as u32;
+    svg_and_png_generic(stem, (400 * panels.max(1), 400), draw)
 }
 
 /// What a panel reads of a point.
 type Read = fn(&ActionPoint) -> f64;
 
+/// A panel of the action figure: title, y-axis label, what it reads.
+pub type ActionPanel = (&'static str, &'static str, Read);
+
+/// The panels of the action figure for `points`: the drift and the active drift always,
+/// the force only where a point has one (clamped sweeps): a sweep of free arms draws no
+/// empty force panel.
+pub fn action_panels(points: &[ActionPoint]) -> Vec<ActionPanel> {
+    let mut panels: Vec<ActionPanel> = vec![
+        ("(a) perceptual drift (belief)", "drift (cm)", |p| {
+            p.drift_cm
+        }),
+        (
+            "(b) active drift (true end-effector)",
+            "displacement (cm)",
+            |p| p.true_displacement_cm,
+        ),
+    ];
+    if points.iter().any(|p| p.force_n.is_finite()) {
+        panels.push((
+            "(c) force toward the fake arm (clamped sweeps)",
+            "force (N)",
+            |p| p.force_n,
+        ));
+    }
+    panels
+}
+
 fn draw_action_distance<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     points: &[ActionPoint],
 ) -> Result<(), String> {
-    let panels: [(&str, &str, Read); 3] = [
-        ("(a) perceptual drift (belief)", "cm", |p| p.drift_cm),
-        ("(b) active drift (true end-effector)", "cm", |p| {
-            p.true_displacement_cm
-        }),
-        ("(c) force toward the fake arm (clamped sweeps)", "N", |p| {
-            p.force_n
-        }),
-    ];
-    let areas = root.split_evenly((1, 3));
+    let panels = action_panels(points);
+    let areas = root.split_evenly((1, panels.len()));
     let (x0, x1) = points
         .iter()
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
@@ -226,6 +248,8 @@ fn draw_action_distance<DB: DrawingBackend>(
             .configure_mesh()
             .x_desc("distance (cm)")
             .y_desc(unit)
+            .x_label_formatter(&tick_formatter(x0, x1, MESH_LABELS))
+            .y_label_formatter(&tick_formatter(lo - pad, hi + pad, MESH_LABELS))
             .label_style((FAMILY, 12))
             .draw()
             .map_err(|e| e.to_string())?;
@@ -265,4 +289,39 @@ fn draw_action_distance<DB: DrawingBackend>(
             .map_err(|e| e.to_string())?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn point(distance_cm: f64, synchronous: bool, force_n: f64) -> ActionPoint {
+        ActionPoint {
+            distance_cm,
+            synchronous,
+            drift_cm: 1.0,
+            true_displacement_cm: 0.5,
+            force_n,
+        }
+    }
+
+    #[test]
+    fn the_force_panel_is_drawn_only_with_force_data() {
+        let free = [point(15.0, true, f64::NAN), point(15.0, false, f64::NAN)];
+        let panels = action_panels(&free);
+        assert_eq!(panels.len(), 2);
+        assert!(
+            panels
+                .iter()
+                .all(|(title, unit, _)| !title.contains("force") && !unit.contains("N)"))
+        );
+        let clamped = [point(15.0, true, f64::NAN), point(20.0, true, 0.2)];
+        let panels = action_panels(&clamped);
+        assert_eq!(panels.len(), 3);
+        assert!(panels[2].0.contains("force") && panels[2].1 == "force (N)");
+        // Every panel's axis says its unit.
+        for (_, unit, _) in &panels {
+            assert!(unit.ends_with("(cm)") || unit.ends_with("(N)"), "{unit}");
+        }
+    }
 }

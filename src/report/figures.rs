@@ -36,6 +36,195 @@ pub(crate) fn fig_err(path: &Path, e: impl std::fmt::Display) -> ReportError {
     }
 }
 
+/// A rectangle of pixels of a drawing, half-open ranges (plotters' backend coordinates).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct PixelRect {
+    /// Columns.
+    pub x: std::ops::Range<i32>,
+    /// Rows.
+    pub y: std::ops::Range<i32>,
+}
+
+impl PixelRect {
+    /// The pixels of a drawing area.
+    pub(crate) fn of<DB: DrawingBackend, CT: plotters::coord::CoordTranslate>(
+        area: &DrawingArea<DB, CT>,
+    ) -> Self {
+        let (x, y) = area.get_pixel_range();
+        Self { x, y }
+    }
+
+    /// The smallest rectangle holding every pixel of `points` (`None` for none).
+    pub fn bounding(points: impl IntoIterator<Item = (i32, i32)>) -> Option<Self> {
+        let mut rect: Option<Self> = None;
+        for (x, y) in points {
+            let r = rect.get_or_insert(Self {
+                x: x..x + 1,
+                y: y..y + 1,
+            });
+            r.x = r.x.start.min(x)..r.x.end.max(x + 1);
+            r.y = r.y.start.min(y)..r.y.end.max(y + 1);
+        }
+        rect
+    }
+
+    /// Whether the two share a pixel.
+    #[must_use]
+    pub fn overlaps(&self, other: &Self) -> bool {
+        self.x.start < other.x.end
+            && other.x.start < self.x.end
+            && self.y.start < other.y.end
+            && other.y.start < self.y.end
+    }
+}
+
+/// Where the parts of a figure's panel were drawn: its plotting area, the bounding box of
+/// its data (each point through the chart's coordinate mapping) and its legend's box.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct PanelLayout {
+    /// The plotting area (inside the axes).
+    pub plot: PixelRect,
+    /// The data's pixels (lines, points, error bars), if any.
+    pub data: Option<PixelRect>,
+    /// The legend, if drawn.
+    pub legend: Option<PixelRect>,
+}
+
+/// How a legend entry's sample is drawn.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Sample {
+    /// A line, solid or dashed.
+    Line(RGBColor, bool),
+    /// A filled box (a colour of a picture).
+    Swatch(RGBColor),
+    /// A cross (a marked point).
+    Cross(RGBColor),
+}
+
+/// One entry of a legend.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct LegendEntry {
+    pub text: String,
+    pub sample: Sample,
+}
+
+impl LegendEntry {
+    pub(crate) fn new(text: impl Into<String>, sample: Sample) -> Self {
+        Self {
+            text: text.into(),
+            sample,
+        }
+    }
+}
+
+const LEGEND_FONT_PX: u32 = 12;
+const LEGEND_ROW_PX: i32 = 17;
+const LEGEND_SAMPLE_PX: i32 = 22;
+const LEGEND_GAP_PX: i32 = 16;
+
+/// The position of every entry, (column x, row), flowing left to right in `width` px.
+fn legend_flow<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    entries: &[LegendEntry],
+    width: i32,
+) -> Vec<(i32, i32)> {
+    let font: TextStyle<'_> = (FAMILY, LEGEND_FONT_PX).into_font().into();
+    let (mut x, mut row) = (8, 0);
+    let mut at = Vec::with_capacity(entries.len());
+    for e in entries {
+        let text_w = area
+            .estimate_text_size(&e.text, &font)
+            .map_or(7 * e.text.chars().count() as i32, |(w, _)| w as i32);
+        let w = LEGEND_SAMPLE_PX + 6 + text_w;
+        if x > 8 && x + w > width - 8 {
+            x = 8;
+            row += 1;
+        }
+        at.push((x, row));
+        x += w + LEGEND_GAP_PX;
+    }
+    at
+}
+
+/// Splits `area` into the part a chart is built on and a strip under it, where the legend
+/// `entries` are drawn, outside the plot: a legend never covers data. Returns the chart's
+/// part and the legend's box (`None` without entries).
+pub(crate) fn legend_below<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    entries: &[LegendEntry],
+) -> Result<(DrawingArea<DB, Shift>, Option<PixelRect>), String> {
+    if entries.is_empty() {
+        return Ok((area.clone(), None));
+    }
+    let (width, height) = area.dim_in_pixel();
+    let flow = legend_flow(area, entries, width as i32);
+    let rows = flow.iter().map(|&(_, r)| r).max().unwrap_or(0) + 1;
+    let strip = (rows * LEGEND_ROW_PX + 8).min(height as i32 / 2).max(0);
+    let (chart, legend) = area.split_vertically(height as i32 - strip);
+    let font = (FAMILY, LEGEND_FONT_PX).into_font().color(&BLACK);
+    for (e, &(x, row)) in entries.iter().zip(&flow) {
+        let y = 4 + row * LEGEND_ROW_PX + LEGEND_ROW_PX / 2;
+        let s = LEGEND_SAMPLE_PX;
+        match e.sample {
+            Sample::Line(colour, false) => legend.draw(&PathElement::new(
+                vec![(x, y), (x + s, y)],
+                colour.stroke_width(2),
+            )),
+            Sample::Line(colour, true) => {
+                for k in (0..s).step_by(8) {
+                    legend
+                        .draw(&PathElement::new(
+                            vec![(x + k, y), (x + (k + 5).min(s), y)],
+                            colour.stroke_width(1),
+                        ))
+                        .map_err(|e| e.to_string())?;
+                }
+                Ok(())
+            }
+            Sample::Swatch(colour) => legend.draw(&Rectangle::new(
+                [(x + 4, y - 5), (x + s - 4, y + 5)],
+                colour.filled(),
+            )),
+            Sample::Cross(colour) => {
+                legend.draw(&Cross::new((x + s / 2, y), 5, colour.stroke_width(2)))
+            }
+        }
+        .map_err(|e| e.to_string())?;
+        legend
+            .draw(&Text::new(
+                e.text.clone(),
+                (x + s + 6, y - LEGEND_FONT_PX as i32 / 2 - 1),
+                font.clone(),
+            ))
+            .map_err(|e| e.to_string())?;
+    }
+    let rect = PixelRect::of(&legend);
+    Ok((chart, Some(rect)))
+}
+
+/// The tick labels of an axis over `lo..hi` as plotters places them (its key points for
+/// at most `labels` labels): each with the fewest decimals that write every tick exactly,
+/// and a tick that rounds to zero as "0", never "-0.0" (a tick at −1e-17, the sum of
+/// steps, printed so).
+pub(crate) fn tick_formatter(lo: f64, hi: f64, labels: usize) -> impl Fn(&f64) -> String {
+    use plotters::coord::ranged1d::Ranged;
+    let (a, b) = if lo <= hi { (lo, hi) } else { (hi, lo) };
+    let range: plotters::coord::types::RangedCoordf64 = (a..b).into();
+    let ticks = range.key_points(labels);
+    let decimals = (0..=6)
+        .find(|&d| {
+            let scale = 10f64.powi(d);
+            ticks
+                .iter()
+                .all(|t| ((t * scale).round() / scale - t).abs() <= 1e-9 * t.abs().max(1.0))
+        })
+        .unwrap_or(6) as usize;
+    move |v: &f64| super::tables::fixed(*v, decimals, 0)
+}
+
+/// Plotters' default number of labels on an axis of the mesh.
+pub(crate) const MESH_LABELS: usize = 10;
+
 /// A mean with its spread at one distance, for one group (humans or the robot).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DriftPoint {
@@ -68,6 +257,11 @@ pub(crate) fn range_of(values: impl Iterator<Item = f64>, pad: f64) -> (f64, f64
     (lo.min(0.0) - pad * span, hi + pad * span)
 }
 
+/// The legend text of a drift series: its name and what its error bars are.
+pub fn drift_legend_text(name: &str) -> String {
+    format!("{name}: mean ± SD")
+}
+
 fn drift_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     title: &str,
@@ -75,7 +269,7 @@ fn drift_panel<DB: DrawingBackend>(
     human: &[DriftPoint],
     robot: &[DriftPoint],
     extra: &[DriftSeries<'_>],
-) -> Result<(), String> {
+) -> Result<PanelLayout, String> {
     let all = human
         .iter()
         .chain(robot.iter())
@@ -86,34 +280,52 @@ fn drift_panel<DB: DrawingBackend>(
         0.08,
     );
     let (x0, x1) = range_of(all.map(|p| p.distance_cm), 0.08);
-    let mut chart = ChartBuilder::on(area)
+    let x0 = x0.max(0.0);
+    let base: [DriftSeries<'_>; 2] = [
+        (human, HUMAN, "humans (Table I)", -0.4),
+        (robot, ROBOT, "robot (rhi, over seeds)", 0.4),
+    ];
+    let drawn: Vec<DriftSeries<'_>> = base
+        .iter()
+        .chain(extra)
+        .filter(|s| !s.0.is_empty())
+        .copied()
+        .collect();
+    let entries: Vec<LegendEntry> = drawn
+        .iter()
+        .map(|&(_, colour, name, _)| {
+            LegendEntry::new(drift_legend_text(name), Sample::Line(colour, false))
+        })
+        .collect();
+    let (chart_area, legend) = legend_below(area, &entries)?;
+    let mut chart = ChartBuilder::on(&chart_area)
         .caption(title, (FAMILY, 22))
         .margin(12)
         .x_label_area_size(42)
         .y_label_area_size(58)
-        .build_cartesian_2d(x0.max(0.0)..x1, y0..y1)
+        .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(|e| e.to_string())?;
+    let (fx, fy) = (
+        tick_formatter(x0, x1, MESH_LABELS),
+        tick_formatter(y0, y1, MESH_LABELS),
+    );
     chart
         .configure_mesh()
         .x_desc("distance between real and fake hand (cm)")
         .y_desc(y_label)
+        .x_label_formatter(&fx)
+        .y_label_formatter(&fy)
         .label_style((FAMILY, 14))
         .draw()
         .map_err(|e| e.to_string())?;
     chart
         .draw_series(std::iter::once(PathElement::new(
-            vec![(x0.max(0.0), 0.0), (x1, 0.0)],
+            vec![(x0, 0.0), (x1, 0.0)],
             BLACK.mix(0.4),
         )))
         .map_err(|e| e.to_string())?;
-    let base: [DriftSeries<'_>; 2] = [
-        (human, HUMAN, "humans (Table I)", -0.4),
-        (robot, ROBOT, "robot (rhi)", 0.4),
-    ];
-    for &(points, colour, name, dx) in base.iter().chain(extra) {
-        if points.is_empty() {
-            continue;
-        }
+    let mut data = Vec::new();
+    for &(points, colour, _, dx) in &drawn {
         chart
             .draw_series(points.iter().map(|p| {
                 ErrorBar::new_vertical(
@@ -131,24 +343,64 @@ fn drift_panel<DB: DrawingBackend>(
                 points.iter().map(|p| (p.distance_cm + dx, p.mean_cm)),
                 colour.stroke_width(2),
             ))
-            .map_err(|e| e.to_string())?
-            .label(name)
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
-            });
+            .map_err(|e| e.to_string())?;
+        for p in points.iter() {
+            for y in [p.mean_cm - p.sd_cm, p.mean_cm + p.sd_cm] {
+                data.push(chart.backend_coord(&(p.distance_cm + dx, y)));
+            }
+        }
     }
-    chart
-        .configure_series_labels()
-        .label_font((FAMILY, 14))
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK.mix(0.3))
-        .draw()
-        .map_err(|e| e.to_string())?;
-    Ok(())
+    Ok(PanelLayout {
+        plot: PixelRect::of(chart.plotting_area()),
+        data: PixelRect::bounding(data),
+        legend,
+    })
+}
+
+/// Draws the drift figure on `root`: the layout of its two panels.
+pub(crate) fn draw_drift<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    h: &[DriftPoint],
+    r: &[DriftPoint],
+    hr: &[DriftPoint],
+    rr: &[DriftPoint],
+    visual: (&[DriftPoint], &[DriftPoint]),
+) -> Result<Vec<PanelLayout>, String> {
+    let panels = root.split_evenly((1, 2));
+    let extra: Vec<DriftSeries<'_>> = if visual.1.is_empty() {
+        Vec::new()
+    } else {
+        vec![
+            (visual.0, HUMAN_VISUAL, "humans, visual drift (text)", -0.8),
+            (
+                visual.1,
+                ROBOT_VISUAL,
+                "robot, visual drift (its estimate)",
+                0.8,
+            ),
+        ]
+    };
+    let y_label = if extra.is_empty() {
+        "drift toward the fake hand (cm)"
+    } else {
+        "drift toward the fake hand; visual: toward the real (cm)"
+    };
+    Ok(vec![
+        drift_panel(&panels[0], "(a) drift", y_label, h, r, &extra)?,
+        drift_panel(
+            &panels[1],
+            "(b) relative drift",
+            "drift / distance",
+            hr,
+            rr,
+            &[],
+        )?,
+    ])
 }
 
 /// The paper's "results" figure: (a) drift in cm and (b) relative drift, against distance,
-/// humans (mean ± SD of Table I) beside the robot (mean ± SD over seeds).
+/// humans (mean ± SD of Table I) beside the robot (mean ± SD over seeds); the legend,
+/// under each panel, says that the bars are ± 1 SD.
 ///
 /// `relative` points carry drift/distance (dimensionless) in `mean_cm`/`sd_cm`.
 ///
@@ -163,49 +415,17 @@ pub fn drift_figure(
     robot_relative: &[DriftPoint],
     visual: (&[DriftPoint], &[DriftPoint]),
 ) -> Result<Vec<PathBuf>, ReportError> {
-    fn draw<DB: DrawingBackend>(
-        root: &DrawingArea<DB, Shift>,
-        h: &[DriftPoint],
-        r: &[DriftPoint],
-        hr: &[DriftPoint],
-        rr: &[DriftPoint],
-        visual: (&[DriftPoint], &[DriftPoint]),
-    ) -> Result<(), String> {
-        let panels = root.split_evenly((1, 2));
-        let extra: Vec<DriftSeries<'_>> = if visual.1.is_empty() {
-            Vec::new()
-        } else {
-            vec![
-                (visual.0, HUMAN_VISUAL, "humans, visual drift (text)", -0.8),
-                (
-                    visual.1,
-                    ROBOT_VISUAL,
-                    "robot, visual drift (its estimate)",
-                    0.8,
-                ),
-            ]
-        };
-        let y_label = if extra.is_empty() {
-            "drift toward the fake hand (cm)"
-        } else {
-            "drift toward the fake hand; visual: toward the real (cm)"
-        };
-        drift_panel(&panels[0], "(a) drift", y_label, h, r, &extra)?;
-        drift_panel(
-            &panels[1],
-            "(b) relative drift",
-            "drift / distance",
-            hr,
-            rr,
-            &[],
-        )?;
-        Ok(())
-    }
-    svg_and_png_generic(stem, (1200, 480), |b| match b {
-        Backend::Svg(a) => draw(a, human, robot, human_relative, robot_relative, visual),
-        Backend::Png(a) => draw(a, human, robot, human_relative, robot_relative, visual),
+    svg_and_png_generic(stem, DRIFT_SIZE, |b| {
+        match b {
+            Backend::Svg(a) => draw_drift(a, human, robot, human_relative, robot_relative, visual),
+            Backend::Png(a) => draw_drift(a, human, robot, human_relative, robot_relative, visual),
+        }
+        .map(drop)
     })
 }
+
+/// The drift figure's size, px.
+pub(crate) const DRIFT_SIZE: (u32, u32) = (1200, 500);
 
 /// One drawing target, so figure code is written once for both file types.
 #[allow(missing_debug_implementations)] // plotters' drawing areas are not Debug
@@ -280,61 +500,100 @@ pub(crate) const PALETTE: [RGBColor; 8] = [
     RGBColor(127, 127, 127),
 ];
 
+/// Draws the time-course figure on `root`: the layout of each panel.
+pub(crate) fn draw_time_course<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    t_s: &[f64],
+    t_stim: f64,
+    panels: &[Panel],
+) -> Result<Vec<PanelLayout>, String> {
+    let areas = root.split_evenly((panels.len().max(1), 1));
+    let t1 = t_s.last().copied().unwrap_or(1.0);
+    let mut layouts = Vec::new();
+    for (area, panel) in areas.iter().zip(panels) {
+        let (y0, y1) = range_of(
+            panel.series.iter().flat_map(|s| s.values.iter().copied()),
+            0.05,
+        );
+        let entries: Vec<LegendEntry> = panel
+            .series
+            .iter()
+            .enumerate()
+            .map(|(i, s)| {
+                LegendEntry::new(
+                    s.name.clone(),
+                    Sample::Line(PALETTE[i % PALETTE.len()], s.dashed),
+                )
+            })
+            .collect();
+        let (chart_area, legend) = legend_below(area, &entries)?;
+        let mut chart = ChartBuilder::on(&chart_area)
+            .caption(&panel.title, (FAMILY, 18))
+            .margin(8)
+            .x_label_area_size(34)
+            .y_label_area_size(64)
+            .build_cartesian_2d(0.0..t1, y0..y1)
+            .map_err(|e| e.to_string())?;
+        let (fx, fy) = (
+            tick_formatter(0.0, t1, MESH_LABELS),
+            tick_formatter(y0, y1, MESH_LABELS),
+        );
+        chart
+            .configure_mesh()
+            .x_desc("time (s)")
+            .y_desc(&panel.y_label)
+            .x_label_formatter(&fx)
+            .y_label_formatter(&fy)
+            .label_style((FAMILY, 13))
+            .draw()
+            .map_err(|e| e.to_string())?;
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                vec![(t_stim, y0), (t_stim, y1)],
+                BLACK.mix(0.5),
+            )))
+            .map_err(|e| e.to_string())?;
+        let mut data = Vec::new();
+        for (i, s) in panel.series.iter().enumerate() {
+            let pts: Vec<(f64, f64)> = t_s
+                .iter()
+                .copied()
+                .zip(s.values.iter().copied())
+                .filter(|p| p.1.is_finite())
+                .collect();
+            data.extend(pts.iter().map(|p| chart.backend_coord(p)));
+            let colour = PALETTE[i % PALETTE.len()];
+            draw_line(&mut chart, pts, colour, s.dashed, None)?;
+        }
+        layouts.push(PanelLayout {
+            plot: PixelRect::of(chart.plotting_area()),
+            data: PixelRect::bounding(data),
+            legend,
+        });
+    }
+    Ok(layouts)
+}
+
+/// The time-course figure's size for `panels` panels, px.
+pub(crate) fn time_course_size(panels: usize) -> (u32, u32) {
+    (1000, 300 * panels.max(1) as u32)
+}
+
 /// The paper's Fig. "resultsrh (b)": stacked panels over time (joint beliefs vs truth,
-/// error units, g(x)), with a vertical line where stimulation starts.
+/// error units, g(x)), with a vertical line where stimulation starts; each panel's
+/// legend under it.
 pub fn time_course_figure(
     stem: &Path,
     t_s: &[f64],
     stimulation_start_s: f64,
     panels: &[Panel],
 ) -> Result<Vec<PathBuf>, ReportError> {
-    fn draw<DB: DrawingBackend>(
-        root: &DrawingArea<DB, Shift>,
-        t_s: &[f64],
-        t_stim: f64,
-        panels: &[Panel],
-    ) -> Result<(), String> {
-        let areas = root.split_evenly((panels.len().max(1), 1));
-        let t1 = t_s.last().copied().unwrap_or(1.0);
-        for (area, panel) in areas.iter().zip(panels) {
-            let (y0, y1) = range_of(
-                panel.series.iter().flat_map(|s| s.values.iter().copied()),
-                0.05,
-            );
-            let mut chart = ChartBuilder::on(area)
-                .caption(&panel.title, (FAMILY, 18))
-                .margin(8)
-                .x_label_area_size(34)
-                .y_label_area_size(64)
-                .build_cartesian_2d(0.0..t1, y0..y1)
-                .map_err(|e| e.to_string())?;
-            chart
-                .configure_mesh()
-                .x_desc("time (s)")
-                .y_desc(&panel.y_label)
-                .label_style((FAMILY, 13))
-                .draw()
-                .map_err(|e| e.to_string())?;
-            chart
-                .draw_series(std::iter::once(PathElement::new(
-                    vec![(t_stim, y0), (t_stim, y1)],
-                    BLACK.mix(0.5),
-                )))
-                .map_err(|e| e.to_string())?;
-            for (i, s) in panel.series.iter().enumerate() {
-                let pts: Vec<(f64, f64)> =
-                    t_s.iter().copied().zip(s.values.iter().copied()).collect();
-                let colour = PALETTE[i % PALETTE.len()];
-                draw_line(&mut chart, pts, colour, s.dashed, Some(s.name.clone()))?;
-            }
-            draw_legend(&mut chart)?;
+    svg_and_png_generic(stem, time_course_size(panels.len()), |b| {
+        match b {
+            Backend::Svg(a) => draw_time_course(a, t_s, stimulation_start_s, panels),
+            Backend::Png(a) => draw_time_course(a, t_s, stimulation_start_s, panels),
         }
-        Ok(())
-    }
-    let height = 260 * panels.len().max(1) as u32;
-    svg_and_png_generic(stem, (1000, height), |b| match b {
-        Backend::Svg(a) => draw(a, t_s, stimulation_start_s, panels),
-        Backend::Png(a) => draw(a, t_s, stimulation_start_s, panels),
+        .map(drop)
     })
 }
 
@@ -401,80 +660,99 @@ pub struct CameraPanel {
     pub markers: Vec<(String, [f64; 2])>,
 }
 
+/// Draws the camera-view figure on `root`: the layout of each panel (its data: the
+/// picture).
+pub(crate) fn draw_camera_view<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    (w, h): (u32, u32),
+    panels: &[CameraPanel],
+) -> Result<Vec<PanelLayout>, String> {
+    let areas = root.split_evenly((1, panels.len().max(1)));
+    let mut layouts = Vec::new();
+    for (area, panel) in areas.iter().zip(panels) {
+        let mut entries: Vec<LegendEntry> = panel
+            .legend
+            .iter()
+            .map(|(name, [r, g, b])| {
+                LegendEntry::new(name.clone(), Sample::Swatch(RGBColor(*r, *g, *b)))
+            })
+            .collect();
+        entries.extend(panel.markers.iter().enumerate().map(|(i, (name, _))| {
+            LegendEntry::new(
+                name.clone(),
+                Sample::Cross(PALETTE[(i + 3) % PALETTE.len()]),
+            )
+        }));
+        // Under the picture: the real arm is in the picture, and nothing covers it.
+        let (chart_area, legend) = legend_below(area, &entries)?;
+        // v grows downwards in images: flip the axis so the picture is upright.
+        let mut chart = ChartBuilder::on(&chart_area)
+            .caption(&panel.title, (FAMILY, 18))
+            .margin(6)
+            .x_label_area_size(28)
+            .y_label_area_size(40)
+            .build_cartesian_2d(0.0..f64::from(w), f64::from(h)..0.0)
+            .map_err(|e| e.to_string())?;
+        let (fx, fy) = (
+            tick_formatter(0.0, f64::from(w), MESH_LABELS),
+            tick_formatter(0.0, f64::from(h), MESH_LABELS),
+        );
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_label_formatter(&fx)
+            .y_label_formatter(&fy)
+            .label_style((FAMILY, 11))
+            .draw()
+            .map_err(|e| e.to_string())?;
+        // The picture fills the plotting area: pixel (0, 0) of the camera at its
+        // top-left corner, (w, h) at its bottom-right.
+        let (pw, ph) = chart.plotting_area().dim_in_pixel();
+        let picture = panel.image.resized(pw, ph);
+        let element = BitMapElement::with_owned_buffer((0.0, 0.0), (pw, ph), picture.rgb)
+            .ok_or_else(|| "the rendered camera view has the wrong size".to_owned())?;
+        chart
+            .draw_series(std::iter::once(element))
+            .map_err(|e| e.to_string())?;
+        for (i, (_, p)) in panel.markers.iter().enumerate() {
+            let colour = PALETTE[(i + 3) % PALETTE.len()];
+            chart
+                .draw_series(std::iter::once(Cross::new(
+                    (p[0], p[1]),
+                    8,
+                    colour.stroke_width(3),
+                )))
+                .map_err(|e| e.to_string())?;
+        }
+        let plot = PixelRect::of(chart.plotting_area());
+        layouts.push(PanelLayout {
+            data: Some(plot.clone()),
+            plot,
+            legend,
+        });
+    }
+    Ok(layouts)
+}
+
+/// The camera-view figure's size for `panels` panels, px.
+pub(crate) fn camera_view_size(panels: usize) -> (u32, u32) {
+    (440 * panels.max(1) as u32, 460)
+}
+
 /// The paper's Fig. "resultsrh (a)": the scene from the head camera, one panel per
-/// modality: the rendered view with the real, fake and estimated end-effector marked.
+/// modality: the rendered view with the real, fake and estimated end-effector marked,
+/// the legend under the picture.
 pub fn camera_view_figure(
     stem: &Path,
     image_size_px: (u32, u32),
     panels: &[CameraPanel],
 ) -> Result<Vec<PathBuf>, ReportError> {
-    fn draw<DB: DrawingBackend>(
-        root: &DrawingArea<DB, Shift>,
-        (w, h): (u32, u32),
-        panels: &[CameraPanel],
-    ) -> Result<(), String> {
-        let areas = root.split_evenly((1, panels.len().max(1)));
-        for (area, panel) in areas.iter().zip(panels) {
-            // v grows downwards in images: flip the axis so the picture is upright.
-            let mut chart = ChartBuilder::on(area)
-                .caption(&panel.title, (FAMILY, 18))
-                .margin(6)
-                .x_label_area_size(28)
-                .y_label_area_size(40)
-                .build_cartesian_2d(0.0..f64::from(w), f64::from(h)..0.0)
-                .map_err(|e| e.to_string())?;
-            chart
-                .configure_mesh()
-                .disable_mesh()
-                .label_style((FAMILY, 11))
-                .draw()
-                .map_err(|e| e.to_string())?;
-            // The picture fills the plotting area: pixel (0, 0) of the camera at its
-            // top-left corner, (w, h) at its bottom-right.
-            let (pw, ph) = chart.plotting_area().dim_in_pixel();
-            let picture = panel.image.resized(pw, ph);
-            let element = BitMapElement::with_owned_buffer((0.0, 0.0), (pw, ph), picture.rgb)
-                .ok_or_else(|| "the rendered camera view has the wrong size".to_owned())?;
-            chart
-                .draw_series(std::iter::once(element))
-                .map_err(|e| e.to_string())?;
-            for (name, [r, g, b]) in &panel.legend {
-                let colour = RGBColor(*r, *g, *b);
-                chart
-                    .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
-                    .map_err(|e| e.to_string())?
-                    .label(name.clone())
-                    .legend(move |(x, y)| {
-                        Rectangle::new([(x, y - 5), (x + 18, y + 5)], colour.filled())
-                    });
-            }
-            for (i, (name, p)) in panel.markers.iter().enumerate() {
-                let colour = PALETTE[(i + 3) % PALETTE.len()];
-                chart
-                    .draw_series(std::iter::once(Cross::new(
-                        (p[0], p[1]),
-                        8,
-                        colour.stroke_width(3),
-                    )))
-                    .map_err(|e| e.to_string())?
-                    .label(name.clone())
-                    .legend(move |(x, y)| Cross::new((x + 10, y), 5, colour.stroke_width(2)));
-            }
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::LowerRight)
-                .label_font((FAMILY, 11))
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK.mix(0.3))
-                .draw()
-                .map_err(|e| e.to_string())?;
+    svg_and_png_generic(stem, camera_view_size(panels.len()), |b| {
+        match b {
+            Backend::Svg(a) => draw_camera_view(a, image_size_px, panels),
+            Backend::Png(a) => draw_camera_view(a, image_size_px, panels),
         }
-        Ok(())
-    }
-    let n = panels.len().max(1) as u32;
-    svg_and_png_generic(stem, (440 * n, 380), |b| match b {
-        Backend::Svg(a) => draw(a, image_size_px, panels),
-        Backend::Png(a) => draw(a, image_size_px, panels),
+        .map(drop)
     })
 }
 
@@ -571,10 +849,16 @@ fn lines_panel<DB: DrawingBackend>(
         .y_label_area_size(56)
         .build_cartesian_2d(x0.max(0.0)..x1, y0..y1)
         .map_err(|e| e.to_string())?;
+    let (fx, fy) = (
+        tick_formatter(x0.max(0.0), x1, MESH_LABELS),
+        tick_formatter(y0, y1, MESH_LABELS),
+    );
     chart
         .configure_mesh()
         .x_desc(x_label)
         .y_desc("drift toward the rubber hand (cm)")
+        .x_label_formatter(&fx)
+        .y_label_formatter(&fy)
         .label_style((FAMILY, 13))
         .draw()
         .map_err(|e| e.to_string())?;
@@ -656,6 +940,7 @@ fn draw_compare<DB: DrawingBackend>(
         .build_cartesian_2d(-0.5..(n as f64 - 0.5), y0..y1)
         .map_err(|e| e.to_string())?;
     let names = labels.to_vec();
+    let fy = tick_formatter(y0, y1, MESH_LABELS);
     chart
         .configure_mesh()
         .disable_x_mesh()
@@ -669,6 +954,7 @@ fn draw_compare<DB: DrawingBackend>(
             }
         })
         .y_desc("drift toward the rubber hand (cm)")
+        .y_label_formatter(&fy)
         .label_style((FAMILY, 12))
         .draw()
         .map_err(|e| e.to_string())?;
@@ -750,8 +1036,14 @@ fn draw_profiles<DB: DrawingBackend>(
             .y_label_area_size(48)
             .build_cartesian_2d(x0..x1, 0.0..10.5)
             .map_err(|e| e.to_string())?;
+        let (fx, fy) = (
+            tick_formatter(x0, x1, MESH_LABELS),
+            tick_formatter(0.0, 10.5, MESH_LABELS),
+        );
         chart
             .configure_mesh()
+            .x_label_formatter(&fx)
+            .y_label_formatter(&fy)
             .x_desc(format!("log10 {name}"))
             .y_desc("Δχ² (clipped at 10)")
             .label_style((FAMILY, 13))
@@ -802,8 +1094,7 @@ pub fn timecourse_figure(
 ) -> Result<Vec<PathBuf>, ReportError> {
     use rhi_experiment::config::Readout;
     let readouts = [Readout::End, Readout::CycleMean, Readout::Localisation];
-    #[allow(clippy::type_complexity)]
-    let mut series: Vec<(String, usize, bool, Vec<(f64, f64, f64)>)> = Vec::new();
+    let mut series: Vec<TimecourseLine> = Vec::new();
     for (colour, r) in readouts.iter().enumerate() {
         for synchrony in [Synchrony::Synchronous, Synchrony::Asynchronous] {
             let mut line: Vec<(f64, f64, f64)> = points
@@ -832,19 +1123,25 @@ pub fn timecourse_figure(
             (t, scale * shape(t) / shape(t_max).max(1e-12))
         })
         .collect();
-    let draw = |b: Backend<'_, '_>| match b {
-        Backend::Svg(a) => draw_timecourse(a, &series, &claim),
-        Backend::Png(a) => draw_timecourse(a, &series, &claim),
+    let draw = |b: Backend<'_, '_>| {
+        match b {
+            Backend::Svg(a) => draw_timecourse(a, &series, &claim),
+            Backend::Png(a) => draw_timecourse(a, &series, &claim),
+        }
+        .map(drop)
     };
-    svg_and_png_generic(stem, (900, 560), draw)
+    svg_and_png_generic(stem, (900, 620), draw)
 }
 
-#[allow(clippy::type_complexity)]
-fn draw_timecourse<DB: DrawingBackend>(
+/// A line of the time-course figure: name, colour, dashed, (time, mean, SD) points.
+pub(crate) type TimecourseLine = (String, usize, bool, Vec<(f64, f64, f64)>);
+
+/// Draws `rhi timecourse`'s figure on `root`, the legend under the plot: its layout.
+pub(crate) fn draw_timecourse<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
-    series: &[(String, usize, bool, Vec<(f64, f64, f64)>)],
+    series: &[TimecourseLine],
     claim: &[(f64, f64)],
-) -> Result<(), String> {
+) -> Result<PanelLayout, String> {
     let all = || series.iter().flat_map(|s| s.3.iter());
     let (x0, x1) = range_of(all().map(|p| p.0).chain(std::iter::once(0.0)), 0.03);
     let (y0, y1) = range_of(
@@ -853,37 +1150,42 @@ fn draw_timecourse<DB: DrawingBackend>(
             .chain(claim.iter().map(|p| p.1)),
         0.08,
     );
-    let mut chart = ChartBuilder::on(root)
+    let claim_name = "paper's claim: rising over minutes (shape only)";
+    let mut entries = vec![LegendEntry::new(claim_name, Sample::Line(PALETTE[7], true))];
+    entries.extend(series.iter().map(|(name, colour, dashed, _)| {
+        LegendEntry::new(
+            format!("{name}, mean ± SD"),
+            Sample::Line(PALETTE[*colour % PALETTE.len()], *dashed),
+        )
+    }));
+    let (chart_area, legend) = legend_below(root, &entries)?;
+    let x0 = x0.max(0.0);
+    let mut chart = ChartBuilder::on(&chart_area)
         .caption("Drift against the length of the stimulation", (FAMILY, 18))
         .margin(12)
         .x_label_area_size(42)
         .y_label_area_size(58)
-        .build_cartesian_2d(x0.max(0.0)..x1, y0..y1)
+        .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(|e| e.to_string())?;
+    let (fx, fy) = (
+        tick_formatter(x0, x1, MESH_LABELS),
+        tick_formatter(y0, y1, MESH_LABELS),
+    );
     chart
         .configure_mesh()
         .x_desc("stimulation (s)")
         .y_desc("drift toward the rubber hand (cm)")
+        .x_label_formatter(&fx)
+        .y_label_formatter(&fy)
         .label_style((FAMILY, 13))
         .draw()
         .map_err(|e| e.to_string())?;
-    draw_line(
-        &mut chart,
-        claim.to_vec(),
-        PALETTE[7],
-        true,
-        Some("paper's claim: rising over minutes (shape only)".to_owned()),
-    )?;
-    for (name, colour, dashed, line) in series {
+    draw_line(&mut chart, claim.to_vec(), PALETTE[7], true, None)?;
+    let mut data: Vec<(i32, i32)> = claim.iter().map(|p| chart.backend_coord(p)).collect();
+    for (_, colour, dashed, line) in series {
         let colour = PALETTE[*colour % PALETTE.len()];
         let points: Vec<(f64, f64)> = line.iter().map(|p| (p.0, p.1)).collect();
-        draw_line(
-            &mut chart,
-            points.clone(),
-            colour,
-            *dashed,
-            Some(name.clone()),
-        )?;
+        draw_line(&mut chart, points.clone(), colour, *dashed, None)?;
         chart
             .draw_series(line.iter().filter(|p| p.2.is_finite()).map(|&(t, m, sd)| {
                 ErrorBar::new_vertical(t, m - sd, m, m + sd, colour.filled(), 6)
@@ -892,13 +1194,192 @@ fn draw_timecourse<DB: DrawingBackend>(
         chart
             .draw_series(points.iter().map(|&p| Circle::new(p, 3, colour.filled())))
             .map_err(|e| e.to_string())?;
+        for &(t, m, sd) in line {
+            let sd = if sd.is_finite() { sd } else { 0.0 };
+            data.push(chart.backend_coord(&(t, m - sd)));
+            data.push(chart.backend_coord(&(t, m + sd)));
+        }
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .label_font((FAMILY, 12))
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK.mix(0.3))
-        .draw()
-        .map_err(|e| e.to_string())
+    Ok(PanelLayout {
+        plot: PixelRect::of(chart.plotting_area()),
+        data: PixelRect::bounding(data),
+        legend,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A white bitmap of `size` to draw on (the PNG's backend, without a file).
+    fn canvas(size: (u32, u32)) -> Vec<u8> {
+        vec![255; 3 * (size.0 * size.1) as usize]
+    }
+
+    /// Every legend is drawn, off the plotting area and off the data's pixels.
+    fn assert_legends_clear(layouts: &[PanelLayout]) {
+        assert!(!layouts.is_empty());
+        for l in layouts {
+            let legend = l.legend.as_ref().expect("a legend");
+            let data = l.data.as_ref().expect("data");
+            assert!(
+                !legend.overlaps(data),
+                "legend {legend:?} over data {data:?}"
+            );
+            assert!(
+                !legend.overlaps(&l.plot),
+                "legend {legend:?} in plot {:?}",
+                l.plot
+            );
+            // The data is where the chart's mapping put it: inside the plotting area
+            // (error bars end inside it, up to their 1 px stroke).
+            assert!(data.x.start >= l.plot.x.start - 1 && data.x.end <= l.plot.x.end + 1);
+            assert!(data.y.start >= l.plot.y.start - 1 && data.y.end <= l.plot.y.end + 1);
+        }
+    }
+
+    fn points(sign: f64) -> Vec<DriftPoint> {
+        [10.0, 15.0, 20.0, 25.0, 30.0, 35.0, 40.0]
+            .iter()
+            .enumerate()
+            .map(|(i, &d)| DriftPoint {
+                distance_cm: d,
+                // Largest at the far right, where a legend in the upper right used to sit.
+                mean_cm: sign * (0.5 + 0.3 * i as f64),
+                sd_cm: 0.4,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_drift_legends_are_off_the_data_and_name_the_bars_sd() {
+        register_font().unwrap();
+        let mut buffer = canvas(DRIFT_SIZE);
+        let root = BitMapBackend::with_buffer(&mut buffer, DRIFT_SIZE).into_drawing_area();
+        let (h, r) = (points(1.0), points(-1.0));
+        let layouts = draw_drift(&root, &h, &r, &h, &r, (&h, &r)).unwrap();
+        assert_eq!(layouts.len(), 2);
+        assert_legends_clear(&layouts);
+        // The code draws mean ± sd_cm, the standard deviation (DriftPoint::sd_cm).
+        assert!(drift_legend_text("robot").ends_with("mean ± SD"));
+    }
+
+    #[test]
+    fn the_time_course_legends_are_off_the_data() {
+        register_font().unwrap();
+        let t: Vec<f64> = (0..240).map(|i| f64::from(i) * 0.05).collect();
+        let series = |k: usize| Series {
+            name: format!("series {k} with a long name"),
+            values: t.iter().map(|&x| (x * (k as f64 + 1.0)).sin()).collect(),
+            dashed: k % 2 == 1,
+        };
+        let panels: Vec<Panel> = (0..3)
+            .map(|p| Panel {
+                title: format!("panel {p}"),
+                y_label: "value (a.u.)".to_owned(),
+                series: (0..9).map(series).collect(),
+            })
+            .collect();
+        let size = time_course_size(panels.len());
+        let mut buffer = canvas(size);
+        let root = BitMapBackend::with_buffer(&mut buffer, size).into_drawing_area();
+        let layouts = draw_time_course(&root, &t, 5.0, &panels).unwrap();
+        assert_eq!(layouts.len(), 3);
+        assert_legends_clear(&layouts);
+    }
+
+    #[test]
+    fn the_timecourse_legend_is_off_the_data() {
+        register_font().unwrap();
+        let line = |k: usize, dashed| {
+            let name = format!("read-out {k}");
+            let pts = [2.0_f64, 10.0, 60.0, 300.0]
+                .iter()
+                .map(|&t| (t, (t / 60.0).min(3.0) * (k as f64 + 1.0), 0.3))
+                .collect();
+            (name, k, dashed, pts)
+        };
+        let series: Vec<TimecourseLine> = (0..3)
+            .flat_map(|k| [line(k, false), line(k, true)])
+            .collect();
+        let claim: Vec<(f64, f64)> = (0..=10)
+            .map(|i| {
+                (
+                    30.0 * f64::from(i),
+                    9.0 * (1.0 - (-f64::from(i) / 2.0).exp()),
+                )
+            })
+            .collect();
+        let size = (900, 620);
+        let mut buffer = canvas(size);
+        let root = BitMapBackend::with_buffer(&mut buffer, size).into_drawing_area();
+        let layout = draw_timecourse(&root, &series, &claim).unwrap();
+        assert_legends_clear(&[layout]);
+    }
+
+    #[test]
+    fn the_camera_view_legend_is_off_the_picture() {
+        register_font().unwrap();
+        let (w, h) = (64, 48);
+        let panel = CameraPanel {
+            title: "both".to_owned(),
+            image: RgbImage {
+                width: w,
+                height: h,
+                rgb: vec![128; (3 * w * h) as usize],
+            },
+            legend: vec![
+                ("real arm (hidden)".to_owned(), [200, 200, 200]),
+                ("fake arm".to_owned(), [200, 150, 100]),
+                ("skin cells".to_owned(), [40, 200, 40]),
+            ],
+            markers: vec![
+                ("real end-effector".to_owned(), [60.0, 44.0]),
+                ("fake end-effector".to_owned(), [4.0, 44.0]),
+                ("estimated end-effector".to_owned(), [32.0, 24.0]),
+            ],
+        };
+        let panels = vec![panel.clone(), panel];
+        let size = camera_view_size(panels.len());
+        let mut buffer = canvas(size);
+        let root = BitMapBackend::with_buffer(&mut buffer, size).into_drawing_area();
+        let layouts = draw_camera_view(&root, (w, h), &panels).unwrap();
+        // The picture (where the real arm is) is the whole plotting area.
+        assert_legends_clear(&layouts);
+    }
+
+    #[test]
+    fn no_tick_label_is_a_negative_zero() {
+        use plotters::coord::ranged1d::Ranged;
+        for (lo, hi) in [
+            (-0.3, 0.3),
+            (-1e-12, 1.0),
+            (-0.15, 0.45),
+            (-2.5, 7.5),
+            (-0.021, 0.013),
+            (-120.0, 35.0),
+            (0.0, 640.0),
+        ] {
+            let format = tick_formatter(lo, hi, MESH_LABELS);
+            let range: plotters::coord::types::RangedCoordf64 = (lo..hi).into();
+            let ticks = range.key_points(MESH_LABELS);
+            let labels: Vec<String> = ticks.iter().map(&format).collect();
+            for (t, l) in ticks.iter().zip(&labels) {
+                let zero = l
+                    .trim_start_matches('-')
+                    .chars()
+                    .all(|c| c == '0' || c == '.');
+                assert!(!(zero && l.starts_with('-')), "{lo}..{hi}: {t} → {l:?}");
+                assert!(!l.contains('−'), "{l}");
+                // Each label is its tick, to the decimals shown.
+                let value: f64 = l.parse().unwrap();
+                assert!((value - t).abs() < 1e-6 * t.abs().max(1.0), "{t} → {l}");
+            }
+            let mut distinct = labels.clone();
+            distinct.dedup();
+            assert_eq!(distinct.len(), labels.len(), "{labels:?}");
+            // The sum of steps that lands beside zero.
+            assert_eq!(format(&-1e-17).trim_start_matches('-'), format(&-1e-17));
+        }
+    }
 }

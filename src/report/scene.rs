@@ -28,7 +28,7 @@ pub fn time_course_panels(outcome: &TrialOutcome) -> (Vec<f64>, Vec<Panel>) {
     let mut joints = Vec::new();
     for j in 0..n {
         joints.push(Series {
-            name: format!("x̂{} belief", j + 1),
+            name: format!("x{} belief", j + 1),
             values: col(trace.belief(), j),
             dashed: false,
         });
@@ -93,23 +93,23 @@ pub fn time_course_panels(outcome: &TrialOutcome) -> (Vec<f64>, Vec<Panel>) {
     }];
     let panels = vec![
         Panel {
-            title: "joint angles: belief x̂, prior μ_x, truth x".to_owned(),
-            y_label: "rad".to_owned(),
+            title: "joint angles: belief (x hat), prior μ_x, truth x".to_owned(),
+            y_label: "angle (rad)".to_owned(),
             series: joints,
         },
         Panel {
             title: "prediction errors".to_owned(),
-            y_label: "error unit".to_owned(),
+            y_label: "precision-weighted error (a.u.)".to_owned(),
             series: errors,
         },
         Panel {
             title: "g(x): visual prediction, seen touch, touch likelihood".to_owned(),
-            y_label: "value".to_owned(),
+            y_label: "normalised value (a.u.)".to_owned(),
             series: g,
         },
         Panel {
             title: "end-effector drift".to_owned(),
-            y_label: "cm".to_owned(),
+            y_label: "drift (cm)".to_owned(),
             series: drift,
         },
     ];

@@ -20,7 +20,10 @@ use rhi_view::render::{RenderOptions, Renderer};
 use rhi_view::scene::{BoardConfig, Scene, SceneInput, real_arm_hidden};
 
 use super::ReportError;
-use super::figures::{FAMILY, PALETTE, Panel, draw_line, fig_err, range_of, register_font};
+use super::figures::{
+    FAMILY, MESH_LABELS, PALETTE, Panel, draw_line, fig_err, range_of, register_font,
+    tick_formatter,
+};
 use super::scene::time_course_panels;
 
 /// Largest frame rate of a video, frames per second of trial time: a GIF's frame delay
@@ -342,16 +345,23 @@ fn draw_frame<DB: DrawingBackend>(
     }
     let areas = right.split_evenly((panels.len().max(1), 1));
     for ((area, panel), &(y0, y1)) in areas.iter().zip(panels).zip(ranges) {
+        let (x_label, y_label) = video_axis_labels(panel);
         let mut chart = ChartBuilder::on(area)
             .caption(&panel.title, (FAMILY, 12))
             .margin(4)
-            .x_label_area_size(16)
-            .y_label_area_size(44)
+            .x_label_area_size(28)
+            .y_label_area_size(56)
             .build_cartesian_2d(0.0..t_end.max(1e-9), y0..y1)
             .map_err(|e| e.to_string())?;
         chart
             .configure_mesh()
             .disable_mesh()
+            .x_desc(x_label)
+            .y_desc(y_label)
+            .x_label_formatter(&tick_formatter(0.0, t_end.max(1e-9), MESH_LABELS))
+            .y_labels(VIDEO_Y_LABELS)
+            .y_label_formatter(&tick_formatter(y0, y1, VIDEO_Y_LABELS))
+            .axis_desc_style((FAMILY, 10))
             .label_style((FAMILY, 10))
             .draw()
             .map_err(|e| e.to_string())?;
@@ -366,4 +376,13 @@ fn draw_frame<DB: DrawingBackend>(
         }
     }
     Ok(())
+}
+
+/// Labels on the y axis of a plot panel of the video (its panels are short).
+const VIDEO_Y_LABELS: usize = 5;
+
+/// The axis labels of a plot panel of the video: time in seconds, and the panel's
+/// quantity with its unit ([`Panel::y_label`]).
+pub fn video_axis_labels(panel: &Panel) -> (String, String) {
+    ("time (s)".to_owned(), panel.y_label.clone())
 }

@@ -77,8 +77,9 @@ pub struct LiveOptions {
     pub speed: f64,
     /// Wait for the first client before the log is started: [`TrialLog::create_stoppable`]
     /// serves the (still empty) live view and returns only once a client has connected
-    /// (or, with an error, once its stop flag is set; no file is created then). Default
-    /// `false`.
+    /// (or, with an error, once its stop flag is set; no file is created then). Through
+    /// [`TrialLog::create_with`], which has no stop flag, it waits until a client comes.
+    /// Default `false`.
     pub wait_for_client: bool,
 }
 
@@ -713,7 +714,38 @@ fn log_error(path: &Path, reason: impl Into<String>) -> ViewError {
 
 #[cfg(test)]
 mod tests {
-    use super::time_to_ns;
+    use super::{LiveOptions, LogOptions, TrialLog, time_to_ns};
+
+    #[test]
+    fn a_wait_for_a_client_that_is_stopped_leaves_no_file() {
+        let dir = std::env::temp_dir().join(format!("rhi-view-wait-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("trial.mcap");
+        let stop = rhi_sim::cancel::Cancel::new();
+        let stopper = stop.clone();
+        let timer = std::thread::spawn(move || {
+            std::thread::sleep(std::time::Duration::from_millis(100));
+            stopper.cancel();
+        });
+        let options = LogOptions {
+            live: Some(LiveOptions {
+                port: 0,
+                wait_for_client: true,
+                ..LiveOptions::default()
+            }),
+            ..LogOptions::default()
+        };
+        let result = TrialLog::create_stoppable(&path, options, &stop);
+        timer.join().unwrap();
+        assert!(matches!(
+            result,
+            Err(crate::ViewError::Sim(rhi_sim::SimError::Cancelled))
+        ));
+        let left: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
+        assert!(left.is_empty(), "left behind: {left:?}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 
     #[test]
     fn trial_time_converts_to_whole_nanoseconds() {

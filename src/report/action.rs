@@ -4,7 +4,10 @@
 //! nothing here draws the camera panel's arms (`figures::camera_view_figure`).
 
 use super::ReportError;
-use super::figures::{Backend, FAMILY, MESH_LABELS, PALETTE, svg_and_png_generic, tick_formatter};
+use super::figures::{
+    Backend, FAMILY, LegendEntry, MESH_LABELS, PALETTE, Sample, legend_below, svg_and_png_generic,
+    tick_formatter,
+};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use rhi_experiment::ReachOutcome;
@@ -58,7 +61,13 @@ fn draw_reach<DB: DrawingBackend>(
     belief: &[(f64, f64)],
     goal: (f64, f64),
 ) -> Result<(), String> {
-    let mut chart = ChartBuilder::on(root)
+    let entries = [
+        LegendEntry::new("true end-effector", Sample::Line(PALETTE[0], false)),
+        LegendEntry::new("believed end-effector", Sample::Line(PALETTE[1], false)),
+        LegendEntry::new("goal", Sample::Cross(PALETTE[2])),
+    ];
+    let (root, _) = legend_below(root, &entries)?;
+    let mut chart = ChartBuilder::on(&root)
         .caption("reaching, seen by the head camera", (FAMILY, 18))
         .margin(8)
         .x_label_area_size(30)
@@ -75,21 +84,11 @@ fn draw_reach<DB: DrawingBackend>(
         .label_style((FAMILY, 11))
         .draw()
         .map_err(|e| e.to_string())?;
-    for (i, (name, path)) in [
-        ("true end-effector", truth),
-        ("believed end-effector", belief),
-    ]
-    .into_iter()
-    .enumerate()
-    {
+    for (i, path) in [truth, belief].into_iter().enumerate() {
         let colour = PALETTE[i];
         chart
             .draw_series(LineSeries::new(path.to_vec(), colour.stroke_width(2)))
-            .map_err(|e| e.to_string())?
-            .label(name)
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(3))
-            });
+            .map_err(|e| e.to_string())?;
         if let Some(&start) = path.first() {
             chart
                 .draw_series(std::iter::once(Circle::new(start, 4, colour.filled())))
@@ -99,17 +98,8 @@ fn draw_reach<DB: DrawingBackend>(
     let colour = PALETTE[2];
     chart
         .draw_series(std::iter::once(Cross::new(goal, 9, colour.stroke_width(3))))
-        .map_err(|e| e.to_string())?
-        .label("goal")
-        .legend(move |(x, y)| Cross::new((x + 10, y), 5, colour.stroke_width(2)));
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::LowerRight)
-        .label_font((FAMILY, 11))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK.mix(0.3))
-        .draw()
-        .map_err(|e| e.to_string())
+        .map_err(|e| e.to_string())?;
+    Ok(())
 }
 
 /// One point of [`action_distance_figure`]: means over seeds at one distance and
@@ -232,12 +222,17 @@ fn draw_action_distance<DB: DrawingBackend>(
     } else {
         (0.0, 50.0)
     };
+    let entries = [
+        LegendEntry::new("synchronous", Sample::Line(PALETTE[0], false)),
+        LegendEntry::new("asynchronous", Sample::Line(PALETTE[1], false)),
+    ];
     for (area, (title, unit, value)) in areas.iter().zip(panels) {
+        let (area, _) = legend_below(area, &entries)?;
         let values: Vec<f64> = points.iter().map(value).filter(|v| v.is_finite()).collect();
         let lo = values.iter().copied().fold(0.0_f64, f64::min);
         let hi = values.iter().copied().fold(0.0_f64, f64::max);
         let pad = ((hi - lo) * 0.1).max(1e-3);
-        let mut chart = ChartBuilder::on(area)
+        let mut chart = ChartBuilder::on(&area)
             .caption(title, (FAMILY, 16))
             .margin(8)
             .x_label_area_size(32)
@@ -270,23 +265,11 @@ fn draw_action_distance<DB: DrawingBackend>(
             };
             chart
                 .draw_series(LineSeries::new(pts.clone(), style))
-                .map_err(|e| e.to_string())?
-                .label(if sync { "synchronous" } else { "asynchronous" })
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(3))
-                });
+                .map_err(|e| e.to_string())?;
             chart
                 .draw_series(pts.iter().map(|&p| Circle::new(p, 3, colour.filled())))
                 .map_err(|e| e.to_string())?;
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .label_font((FAMILY, 11))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK.mix(0.3))
-            .draw()
-            .map_err(|e| e.to_string())?;
     }
     Ok(())
 }

@@ -842,7 +842,19 @@ fn lines_panel<DB: DrawingBackend>(
     let all = || series.iter().flat_map(|s| s.points.iter().copied());
     let (x0, x1) = range_of(all().map(|p| p.0), 0.05);
     let (y0, y1) = range_of(all().map(|p| p.1), 0.08);
-    let mut chart = ChartBuilder::on(area)
+    // Dashed lines (asynchronous) share their solid line's colour and legend entry.
+    let entries: Vec<LegendEntry> = series
+        .iter()
+        .filter(|s| !s.dashed)
+        .map(|s| {
+            LegendEntry::new(
+                s.name.clone(),
+                Sample::Line(PALETTE[s.colour % PALETTE.len()], false),
+            )
+        })
+        .collect();
+    let (area, _) = legend_below(area, &entries)?;
+    let mut chart = ChartBuilder::on(&area)
         .caption(title, (FAMILY, 17))
         .margin(10)
         .x_label_area_size(40)
@@ -864,11 +876,9 @@ fn lines_panel<DB: DrawingBackend>(
         .map_err(|e| e.to_string())?;
     for s in series {
         let colour = PALETTE[s.colour % PALETTE.len()];
-        // Dashed lines (asynchronous) share their solid line's colour and legend entry.
-        let label = (!s.dashed).then(|| s.name.clone());
-        draw_line(&mut chart, s.points.clone(), colour, s.dashed, label)?;
+        draw_line(&mut chart, s.points.clone(), colour, s.dashed, None)?;
     }
-    draw_legend(&mut chart)
+    Ok(())
 }
 
 pub(crate) type Chart2d<'a, DB> = ChartContext<
@@ -898,18 +908,6 @@ pub(crate) fn draw_line<'a, DB: DrawingBackend + 'a>(
         });
     }
     Ok(())
-}
-
-/// The legend box of the lines drawn with a label, top right.
-fn draw_legend<'a, DB: DrawingBackend + 'a>(chart: &mut Chart2d<'a, DB>) -> Result<(), String> {
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .label_font((FAMILY, 12))
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK.mix(0.3))
-        .draw()
-        .map_err(|e| e.to_string())
 }
 
 fn draw_compare<DB: DrawingBackend>(
@@ -1013,6 +1011,14 @@ fn draw_profiles<DB: DrawingBackend>(
     curves: &[Vec<(f64, f64)>],
     best: &[f64],
 ) -> Result<(), String> {
+    let entries = [
+        LegendEntry::new(
+            "Δχ² = 1 (68 %), Δχ² = 4 (95 %)",
+            Sample::Line(PALETTE[7], true),
+        ),
+        LegendEntry::new("profile minimum", Sample::Line(PALETTE[1], true)),
+    ];
+    let (root, _) = legend_below(root, &entries)?;
     let panels = root.split_evenly(grid);
     for (i, name) in names.iter().enumerate() {
         let Some(area) = panels.get(i) else { break };
@@ -1049,13 +1055,13 @@ fn draw_profiles<DB: DrawingBackend>(
             .label_style((FAMILY, 13))
             .draw()
             .map_err(|e| e.to_string())?;
-        for (level, label) in [(1.0, "Δχ² = 1 (68 %)"), (4.0, "Δχ² = 4 (95 %)")] {
+        for level in [1.0, 4.0] {
             draw_line(
                 &mut chart,
                 vec![(x0, level), (x1, level)],
                 PALETTE[7],
                 true,
-                (i == 0).then(|| label.to_owned()),
+                None,
             )?;
         }
         draw_line(&mut chart, points.clone(), PALETTE[0], false, None)?;
@@ -1072,11 +1078,8 @@ fn draw_profiles<DB: DrawingBackend>(
                 vec![(best[i], 0.0), (best[i], 10.5)],
                 PALETTE[1],
                 true,
-                (i == 0).then(|| "profile minimum".to_owned()),
+                None,
             )?;
-        }
-        if i == 0 {
-            draw_legend(&mut chart)?;
         }
     }
     Ok(())

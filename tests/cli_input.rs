@@ -179,3 +179,12 @@ fn a_video_that_is_not_a_gif_is_refused_with_exit_2() {
     );
     assert!(!out.join("trial.mcap").exists(), "the trial ran");
 }
+
+/// `--wait-for-client` and `--hold` are options of the live view: without `--live` they
+/// are bad usage.
+#[test]
+fn wait_for_client_and_hold_need_live() {
+    for flag in ["--wait-for-client", "--hold"] {
+        refused(&rhi(&["trial", flag]), &[flag, "--live"]);
+    }
+}

@@ -35,23 +35,38 @@ pub struct Args {
     #[arg(long = "rival", value_name = "NAME")]
     rivals: Vec<String>,
     /// A model-recovery study with N simulated data sets per rival (0: none).
-    #[arg(long, value_name = "N", default_value_t = 0)]
+    #[arg(
+        long,
+        value_name = "N",
+        default_value_t = 0,
+        allow_negative_numbers = true
+    )]
     recovery: usize,
     /// The recovery's design: N participants each measured at every distance (default:
     /// the data's own design, a Table-I-like summary of its n per distance).
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", allow_negative_numbers = true)]
     recovery_participants: Option<usize>,
     /// Seed of the recovery's simulations.
-    #[arg(long, value_name = "SEED", default_value_t = 0)]
+    #[arg(
+        long,
+        value_name = "SEED",
+        default_value_t = 0,
+        allow_negative_numbers = true
+    )]
     recovery_seed: u64,
     /// Simulated cohorts per rival of the predictive checks (0: none).
-    #[arg(long, value_name = "N", default_value_t = 1000)]
+    #[arg(
+        long,
+        value_name = "N",
+        default_value_t = 1000,
+        allow_negative_numbers = true
+    )]
     checks: usize,
     /// Skip the leave-one-distance-out cross-validation.
     #[arg(long)]
     no_cv: bool,
     /// Grid points per axis of the free-energy surfaces (`models.surface.points`).
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", allow_negative_numbers = true)]
     surface_points: Option<usize>,
     /// Print the table as JSON (one object per rival) instead of the text.
     #[arg(long)]

@@ -33,6 +33,8 @@ __all__ = [
     "bootstrap",
     "region",
     "timecourse",
+    "model_comparison",
+    "summary_log_likelihood",
     "load_study",
     "parameters",
     "plan_chunks",

@@ -15,6 +15,7 @@ nav:
       - The rhi command: guide/commands.md
       - Read-outs and calibration: guide/readouts.md
       - Fusion or hypothesis selection?: guide/comparison.md
+      - Fitted against fitted (rhi models): guide/models.md
       - Extensions of the model: guide/extensions.md
       - Seeing a trial (Foxglove, video): guide/foxglove.md
       - From Python: guide/python.md

@@ -186,12 +186,14 @@ fn rows_without_parameters_keep_the_old_columns() {
     let rows = sweep(lab(), &grid.conditions(), &|| {}).unwrap();
     let json = serde_json::to_value(&rows[0]).unwrap();
     let keys: Vec<&String> = json.as_object().unwrap().keys().collect();
-    // The twelve columns of before, then the read-out, the illusion index and the visual
-    // drift last.
-    assert_eq!(keys.len(), 15);
+    // The twelve columns of before, then the read-out, the illusion index, the visual
+    // drift and the estimator's b1 and a1 last.
+    assert_eq!(keys.len(), 17);
     assert_eq!(keys[12].as_str(), "readout");
     assert_eq!(keys[13].as_str(), "illusion_index");
-    assert_eq!(keys.last().map(|k| k.as_str()), Some("visual_drift_cm"));
+    assert_eq!(keys[14].as_str(), "visual_drift_cm");
+    assert_eq!(keys[15].as_str(), "estimator_b1");
+    assert_eq!(keys.last().map(|k| k.as_str()), Some("estimator_a1"));
     assert!(json.get("b1").is_none());
 }
 

@@ -38,7 +38,10 @@ def test_the_config_key_is_off_by_default_and_checked():
 def test_rubber_hand_follows_spec_equations():
     sigma_r, sigma_o = 0.7, 1.6
     x0 = np.array([0.05, 0.8, -0.8])
-    est = rhi.BodyEstimator("paper", model=gp(), initial_belief=x0, b1=100.0,
+    # A coupling weak enough for the explicit Euler step (SPEC.md §1, "Stability of the
+    # Euler step": where it is stiff, e.g. b1 = 100 with a1 = 1, the latent takes
+    # semi-implicit sub-steps, checked against RK4 in crates/rhi-core/tests).
+    est = rhi.BodyEstimator("paper", model=gp(), initial_belief=x0, b1=30.0, a1=0.05,
                             rubber_hand={"sigma_r": sigma_r, "sigma_o": sigma_o})
     cfg = est.config
     assert est.state["rubber_hand"].shape == (2,) and np.isnan(est.state["rubber_hand"]).all()

@@ -187,7 +187,7 @@ fn rows_without_parameters_keep_the_old_columns() {
     let json = serde_json::to_value(&rows[0]).unwrap();
     let keys: Vec<&String> = json.as_object().unwrap().keys().collect();
     // The twelve columns of before, then the read-out, the illusion index, the visual
-    // drift and last the b1 and a1 the estimator ran with.
+    // drift and the estimator's b1 and a1 last.
     assert_eq!(keys.len(), 17);
     assert_eq!(keys[12].as_str(), "readout");
     assert_eq!(keys[13].as_str(), "illusion_index");

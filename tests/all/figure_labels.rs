@@ -9,7 +9,7 @@ use rhi::experiment::{Condition, ExperimentConfig, Lab, TrialOptions};
 use rhi::sim::experimenter::Synchrony;
 use rhi::sim::fake_arm::Side;
 
-const FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
+const FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 
 /// Characters of `text` the font cannot draw on their own: no glyph, or a combining mark
 /// (U+0300–U+036F, U+1AB0–U+1AFF, U+1DC0–U+1DFF, U+20D0–U+20FF, U+FE20–U+FE2F).

@@ -11,6 +11,19 @@ step() { printf '\n==> [%4ds] %s\n' "$((SECONDS - START))" "$*"; }
 step "cargo fmt --check"
 cargo fmt --all --check
 
+# The Python environment is mostly downloads: it is set up in the background while the
+# Rust steps compile, and waited for before the extension is built into it.
+mkdir -p target
+venv_log=target/venv-setup.log
+(
+  if [ ! -x .venv/bin/python ]; then
+    python3 -m venv .venv
+  fi
+  .venv/bin/python -m pip install --quiet --disable-pip-version-check -r python/requirements-test.txt
+) > "$venv_log" 2>&1 &
+venv_pid=$!
+trap 'kill "$venv_pid" 2>/dev/null || true' EXIT
+
 step "module cycles (none allowed, in the Rust crates and in python/rhi)"
 # The team's shared tool when it is there (it is the newer), else the copy in scripts/.
 cycles=../shared/tools/cycles.py
@@ -42,11 +55,13 @@ if [ -n "$missing" ]; then
   exit 1
 fi
 
-step "Python virtual environment (.venv)"
-if [ ! -x .venv/bin/python ]; then
-  python3 -m venv .venv
+step "Python virtual environment (.venv; set up in the background since the start)"
+if ! wait "$venv_pid"; then
+  cat "$venv_log"
+  printf 'setting up .venv failed (its log: %s)\n' "$venv_log"
+  exit 1
 fi
-.venv/bin/python -m pip install --quiet --disable-pip-version-check -r python/requirements-test.txt
+cat "$venv_log"
 
 step "build the extension into .venv (maturin develop)"
 VIRTUAL_ENV="$PWD/.venv" PATH="$PWD/.venv/bin:$PATH" .venv/bin/maturin develop --quiet

@@ -87,17 +87,8 @@ impl StreamCache {
         simulate: impl FnOnce() -> Result<WorldStream, ExperimentError>,
     ) -> Result<Arc<WorldStream>, ExperimentError> {
         let key = (seed, synchrony, ticks);
-        {
-            let mut inner = self.lock();
-            inner.clock += 1;
-            let now = inner.clock;
-            if let Some(entry) = inner.streams.get_mut(&key) {
-                entry.1 = now;
-                let stream = Arc::clone(&entry.0);
-                inner.hits += 1;
-                return Ok(stream);
-            }
-            inner.misses += 1;
+        if let Some(stream) = self.get(seed, synchrony, ticks) {
+            return Ok(stream);
         }
         let stream = Arc::new(simulate()?);
         let bytes = stream.approx_bytes();

@@ -36,6 +36,7 @@ call ever fails with pyo3's ``PanicException`` or deadlocks. Per class:
 
 from . import bci, io, stats
 from ._rhi import (
+    DEFAULT_PRESET,
     BodyEstimator,
     BusyError,
     ConfigError,
@@ -78,6 +79,7 @@ __all__ = [
     "SimulationError",
     "World",
     "__version__",
+    "DEFAULT_PRESET",
     "bci",
     "bimodality_coefficient",
     "compare",

@@ -10,6 +10,7 @@ from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
     "__version__",
+    "DEFAULT_PRESET",
     "_lab_from_state",
     "BodyEstimator",
     "BusyError",
@@ -48,6 +49,9 @@ __all__ = [
 ]
 
 __version__: str
+#: The preset every configuration starts from unless it names another (Rust's
+#: ``rhi_experiment::presets::DEFAULT_PRESET``).
+DEFAULT_PRESET: str
 
 _Float = Union[float, np.floating[Any]]
 _Array = NDArray[np.float64]
@@ -132,7 +136,7 @@ class BodyEstimator:
     while another thread's call runs; the readers wait."""
     def __new__(
         cls,
-        preset: str = "calibrated",
+        preset: str = ...,
         *,
         model: GaussianProcess,
         initial_belief: Optional[ArrayLike] = None,
@@ -193,7 +197,7 @@ class World:
 @final
 class Lab:
     """Immutable: any number of threads may call it at once."""
-    def __new__(cls, config: _Config = None, *, preset: str = "calibrated") -> Lab: ...
+    def __new__(cls, config: _Config = None, *, preset: str = ...) -> Lab: ...
     def run_trial(
         self,
         distance_cm: float = 15.0,
@@ -238,9 +242,9 @@ class Lab:
     @property
     def gp(self) -> GaussianProcess: ...
 
-def experiment_config(config: _Config = None, *, preset: str = "calibrated") -> dict[str, Any]: ...
+def experiment_config(config: _Config = None, *, preset: str = ...) -> dict[str, Any]: ...
 def load_study(
-    path: Union[str, os.PathLike[str]], *, preset: str = "calibrated"
+    path: Union[str, os.PathLike[str]], *, preset: str = ...
 ) -> dict[str, Any]: ...
 def _lab_from_state(state: dict[str, Any]) -> Lab: ...
 @final

@@ -23,7 +23,7 @@ import numpy as np
 import pandas as pd
 
 from . import _rhi
-from ._rhi import Lab
+from ._rhi import DEFAULT_PRESET, Lab
 from .experiment import Config, lab_for
 
 __all__ = ["bimodality_coefficient", "compare", "compare_region", "intermediate_fraction"]
@@ -36,7 +36,7 @@ def _table(columns: dict) -> pd.DataFrame:
 def compare(
     config: Config = None,
     *,
-    preset: str = "calibrated",
+    preset: str = DEFAULT_PRESET,
     lab: Optional[Lab] = None,
     **compare: Any,
 ) -> pd.DataFrame:
@@ -70,7 +70,7 @@ def compare(
 def compare_region(
     config: Config = None,
     *,
-    preset: str = "calibrated",
+    preset: str = DEFAULT_PRESET,
     lab: Optional[Lab] = None,
     human: Union[None, str, "os.PathLike[str]"] = None,
     **options: Any,

@@ -6,7 +6,7 @@ parallel, without the GIL) and returns columns; this module only builds DataFram
 A configuration is a dict nested like the project's TOML file, laid over a preset by
 serde, so every default comes from Rust (see ``rhi.experiment_config``)::
 
-    {"preset": "calibrated",
+    {"preset": "calibrated-cycle-mean",
      "estimator": {"b1": 20.0, ...}, "world": {...}, "learn": {...},
      "trial": {"duration_s": 12.0, "settle_s": 5.0, ...},
      "grid": {"distances_cm": [...], "modalities": [...], "seeds": 10, ...}}
@@ -28,7 +28,7 @@ import pandas as pd
 
 from . import _rhi, distributed
 from ._checks import check_client
-from ._rhi import Lab, load_study
+from ._rhi import DEFAULT_PRESET, Lab, load_study
 from ._tables import steps_table, trial_table
 
 __all__ = ["lab_for", "replicate", "run_trial", "steps_table", "sweep", "timecourse", "trial_table"]
@@ -46,7 +46,7 @@ def _cached_lab(key: str, preset: str) -> Lab:
     return lab
 
 
-def lab_for(config: Config = None, *, preset: str = "calibrated") -> Lab:
+def lab_for(config: Config = None, *, preset: str = DEFAULT_PRESET) -> Lab:
     """The ``rhi.Lab`` of ``config`` over ``preset``, built once per configuration
     (the last four are kept)."""
     try:
@@ -78,7 +78,7 @@ def run_trial(
     side: str = "medial",
     seed: int = 1,
     config: Config = None,
-    preset: str = "calibrated",
+    preset: str = DEFAULT_PRESET,
     mcap: Optional[PathLike] = None,
     lab: Optional[Lab] = None,
     live: bool = False,
@@ -128,7 +128,7 @@ def sweep(
     grid: Grid = None,
     *,
     config: Config = None,
-    preset: str = "calibrated",
+    preset: str = DEFAULT_PRESET,
     lab: Optional[Lab] = None,
     client: Any = None,
     chunk_trials: Optional[int] = None,
@@ -232,7 +232,7 @@ def replicate(
     *,
     seeds: Optional[int] = None,
     config: Config = None,
-    preset: str = "calibrated",
+    preset: str = DEFAULT_PRESET,
     lab: Optional[Lab] = None,
 ) -> pd.DataFrame:
     """The robot replication (what ``rhi replicate`` runs): the configuration's grid
@@ -245,7 +245,7 @@ def replicate(
 def timecourse(
     config: Config = None,
     *,
-    preset: str = "calibrated",
+    preset: str = DEFAULT_PRESET,
     lab: Optional[Lab] = None,
     **options: Any,
 ) -> pd.DataFrame:

@@ -44,7 +44,7 @@ import pandas as pd
 
 from . import _rhi
 from ._checks import check_client
-from ._rhi import Lab, RhiError
+from ._rhi import DEFAULT_PRESET, Lab, RhiError
 from .experiment import Config, lab_for
 from .stats.factors import normalise_synchrony
 from .stats.hypothesis import IncompleteDataWarning
@@ -387,7 +387,7 @@ def fit_participants(
     readout: Optional[str] = None,
     synchrony: Union[str, Sequence[str]] = ("synchronous",),
     config: Config = None,
-    preset: str = "calibrated",
+    preset: str = DEFAULT_PRESET,
     lab: Optional[Lab] = None,
     client: Any = None,
     scan_points: int = 16,

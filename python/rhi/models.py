@@ -22,7 +22,7 @@ from typing import Any, Optional, Sequence, Union
 import pandas as pd
 
 from . import _rhi
-from ._rhi import Lab
+from ._rhi import DEFAULT_PRESET, Lab
 from .compare import _table
 from .experiment import Config, lab_for
 
@@ -32,7 +32,7 @@ __all__ = ["model_comparison", "summary_log_likelihood"]
 def model_comparison(
     config: Config = None,
     *,
-    preset: str = "calibrated-cycle-mean",
+    preset: str = DEFAULT_PRESET,
     lab: Optional[Lab] = None,
     rivals: Optional[Sequence[str]] = None,
     human: Union[None, str, "os.PathLike[str]"] = None,
@@ -49,7 +49,7 @@ def model_comparison(
     Parameters
     ----------
     config, preset, lab
-        The robot's configuration: ``preset`` defaults to ``"calibrated-cycle-mean"``
+        The robot's configuration: ``preset`` defaults to ``rhi.DEFAULT_PRESET``, ``"calibrated-cycle-mean"``
         (its read-out, the mean over the last stroke cycle, does not depend on where in
         the cycle a trial ends), as ``rhi models``.
     rivals

@@ -53,7 +53,7 @@ import numpy as np
 import pandas as pd
 
 from . import experiment, stats
-from ._rhi import load_study, summarise
+from ._rhi import DEFAULT_PRESET, load_study, summarise
 from ._tables import table, trial_table
 
 __all__ = ["Report", "comparison_table", "main", "robot_summary", "run_report"]
@@ -279,7 +279,7 @@ def run_report(
     *,
     seeds: Optional[int] = None,
     config: Optional[Mapping[str, Any]] = None,
-    preset: str = "calibrated",
+    preset: str = DEFAULT_PRESET,
     human_dir: Optional[PathLike] = None,
     localisations: Optional[PathLike] = None,
     questionnaire: Optional[PathLike] = None,
@@ -501,7 +501,7 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--out", default="report", help="output folder (default: report)")
     r.add_argument("--seeds", type=int, default=None, help="seeds per condition (default: the config's grid.seeds)")
     r.add_argument("--config", default=None, help="experiment configuration, JSON or TOML (nested like rhi's TOML)")
-    r.add_argument("--preset", default="calibrated", help="estimator preset (default: calibrated)")
+    r.add_argument("--preset", default=DEFAULT_PRESET, help=f"estimator preset (default: {DEFAULT_PRESET})")
     r.add_argument("--duration-s", type=float, default=None, help="trial length, s (overrides trial.duration_s)")
     r.add_argument(
         "--readout", default=None, choices=["end", "cycle-mean", "localisation"],

@@ -15,7 +15,8 @@ import pytest
 
 import rhi
 
-SHORT = {"trial": {"duration_s": 6.0}}
+# Short trials read out at their last step (`end`; the default preset reads the cycle mean).
+SHORT = {"trial": {"duration_s": 6.0, "readout": "end"}}
 TRIAL_COLUMNS = [
     "distance_cm",
     "side",

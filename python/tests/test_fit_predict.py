@@ -11,7 +11,8 @@ import pytest
 import rhi
 from rhi.fit import FitWarning, at_bound
 
-SHORT = {"trial": {"duration_s": 8.0}}
+# Short trials read out at their last step (`end`; the default preset reads the cycle mean).
+SHORT = {"trial": {"duration_s": 8.0, "readout": "end"}}
 
 
 @pytest.fixture(scope="module")

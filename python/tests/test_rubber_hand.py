@@ -11,7 +11,8 @@ import pytest
 import rhi
 
 N_JOINTS = 3
-SHORT = {"trial": {"duration_s": 6.0}}
+# Short trials read out at their last step (`end`; the default preset reads the cycle mean).
+SHORT = {"trial": {"duration_s": 6.0, "readout": "end"}}
 
 
 def gp():

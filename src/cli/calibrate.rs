@@ -74,7 +74,7 @@ pub struct Args {
     #[arg(long)]
     out: Option<PathBuf>,
     /// Do not fit: print the χ² against the human table of the estimator as configured
-    /// (the preset, default `calibrated`, and the file), under the read-out, with the same
+    /// (the preset, default `calibrated-cycle-mean`, and the file), under the read-out, with the same
     /// seeds and table as a fit.
     #[arg(long, conflicts_with_all = ["profile", "bootstrap", "fit"])]
     evaluate: bool,
@@ -132,7 +132,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
     let mut config = args
         .config
         .load_with_default(if args.evaluate || args.phase {
-            "calibrated"
+            rhi::experiment::presets::DEFAULT_PRESET
         } else {
             "paper"
         })?;

@@ -78,8 +78,9 @@ impl From<rhi::report::ReportError> for CliError {
 #[derive(Debug, Clone, clap::Args)]
 pub struct ConfigArgs {
     /// Estimator preset: `calibrated`, `calibrated-cycle-mean`, `calibrated-localisation`,
-    /// `paper` or `slow` (default: `calibrated`; `paper` for `rhi calibrate`, which starts
-    /// from the paper's values). `calibrated*` hold `rhi calibrate`'s fit under their
+    /// `paper` or `slow` (default: `calibrated-cycle-mean`, whose fit does not hang on the
+    /// instant a trial ends; `paper` for `rhi calibrate`, which starts from the paper's
+    /// values). `calibrated*` hold `rhi calibrate`'s fit under their
     /// read-out (`end`, `cycle-mean`, `localisation`) and set it as the default
     /// `--readout`. `slow` is the slow level, an extension of the paper (SPEC.md §1), with
     /// b1 and a1 fitted for it.
@@ -93,7 +94,8 @@ pub struct ConfigArgs {
     /// `trial.cycle_window_s`) or `localisation` (the human protocol: mean of the
     /// localisations after the stimulation − mean of those before, with the stroking
     /// stopped and the fake arm covered; `[trial.localisation]` sets count, spacing and
-    /// delay). Default: the configuration's (`end`). Its name as in a study file
+    /// delay). Default: the preset's (`cycle-mean` for the default preset, `end` for `calibrated` and
+    /// `paper`). Its name as in a study file
     /// (`cycle_mean`) or with a dash (`cycle-mean`).
     #[arg(long, value_parser = clap::builder::ValueParser::new(str::parse::<Readout>), value_name = "end|cycle-mean|localisation")]
     pub readout: Option<Readout>,
@@ -120,7 +122,7 @@ pub struct ConfigArgs {
 impl ConfigArgs {
     /// The configuration these options describe.
     pub fn load(&self) -> Result<ExperimentConfig, CliError> {
-        self.load_with_default("calibrated")
+        self.load_with_default(rhi::experiment::presets::DEFAULT_PRESET)
     }
 
     /// The configuration, with `default_preset` where no `--preset` is given.

@@ -123,7 +123,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
         None
     } else {
         let observations = super::models::observations(args.human.as_ref(), None)?;
-        let config = args.config.load_with_default("calibrated-cycle-mean")?;
+        let config = args.config.load()?;
         let (comparison, verdict) =
             super::models::verdict_study(config, &observations, args.verdict_recovery)?;
         dir.write_table("verdict_models", &comparison.rows)?;

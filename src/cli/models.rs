@@ -14,8 +14,9 @@ use std::path::PathBuf;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// The configuration (default preset `calibrated-cycle-mean`: its read-out, the mean
-    /// over the last stroke cycle, does not depend on where in the cycle a trial ends).
+    /// The configuration (the default preset, `calibrated-cycle-mean`: its read-out, the
+    /// mean over the last stroke cycle, does not depend on where in the cycle a trial
+    /// ends).
     #[command(flatten)]
     config: ConfigArgs,
     /// A Table-I-shaped CSV of human drift (default: the paper's Table I).
@@ -237,7 +238,7 @@ pub fn verdict_study(
 pub fn run(args: Args) -> Result<(), CliError> {
     // The phase-invariant read-out by default (`rhi calibrate --phase`: the end read-out's
     // fit hangs on the instant of the stroke cycle a 12 s trial ends at).
-    let config = args.config.load_with_default("calibrated-cycle-mean")?;
+    let config = args.config.load()?;
     let mut options = ModelOptions::default();
     if !args.rivals.is_empty() {
         options.rivals = args.rivals.clone();

@@ -72,24 +72,72 @@ fn near(lab: &Lab, distance_cm: f64, side: Side, v: VisuoTactile) -> NearDistanc
     }
 }
 
-/// README: preset `calibrated` fits Table I (χ² 1.70 likelihood, 1.69 gated fusion, on
-/// the calibration's seeds, medial). On ten other seeds, on each side, for both readings,
-/// it is still an acceptable fit.
+/// README: presets `calibrated` (read-out `end`: χ² 1.70 likelihood, 1.69 gated fusion)
+/// and `calibrated-cycle-mean` (the default, read-out cycle mean: 1.80, 1.75) fit Table I,
+/// on the calibration's seeds, medial. On ten other seeds, on each side, for both readings,
+/// each is still an acceptable fit under its own read-out.
 #[test]
-fn the_calibrated_fit_holds_on_other_seeds_and_the_lateral_side() {
-    for side in [Side::Medial, Side::Lateral] {
-        let lab = lab("calibrated", |c| c.grid.sides = vec![side]);
-        let worlds = CalibrationWorlds::new(&lab, SEEDS, FIRST_SEED).unwrap();
-        for reading in [VisuoTactile::Likelihood, VisuoTactile::GatedFusion] {
-            let estimator = presets::estimator("calibrated", reading).unwrap();
-            let x2 = chi2(&evaluate(&lab, &worlds, &estimator, &table1()).unwrap());
-            eprintln!("calibrated {reading:?} {side:?}, seeds {FIRST_SEED}+: χ² = {x2:.3}");
-            assert!(
-                x2 < 9.49,
-                "{reading:?} {side:?}: χ² {x2} is not an acceptable fit"
-            );
+fn the_calibrated_fits_hold_on_other_seeds_and_the_lateral_side() {
+    for preset in ["calibrated", "calibrated-cycle-mean"] {
+        for side in [Side::Medial, Side::Lateral] {
+            let lab = lab(preset, |c| c.grid.sides = vec![side]);
+            let worlds = CalibrationWorlds::new(&lab, SEEDS, FIRST_SEED).unwrap();
+            for reading in [VisuoTactile::Likelihood, VisuoTactile::GatedFusion] {
+                let estimator = presets::estimator(preset, reading).unwrap();
+                let x2 = chi2(&evaluate(&lab, &worlds, &estimator, &table1()).unwrap());
+                eprintln!("{preset} {reading:?} {side:?}, seeds {FIRST_SEED}+: χ² = {x2:.3}");
+                assert!(
+                    x2 < 9.49,
+                    "{preset} {reading:?} {side:?}: χ² {x2} is not an acceptable fit"
+                );
+            }
         }
     }
+}
+
+/// README and guide ("A fit that does not hang on an instant"): the default preset's fit
+/// is phase-robust, χ² within Δχ² ≤ 2 of its best at every trial length 11 … 13 s (one
+/// stroke cycle), for both readings; preset `calibrated` read at the last step is not (its
+/// likelihood fit rises by about 15 within the cycle). On ten other seeds, lateral.
+#[test]
+fn the_default_fit_does_not_hang_on_the_instant_a_trial_ends() {
+    use rhi::experiment::calibrate::CalibrationOptions;
+    use rhi::experiment::phase::{chi2_by_length, default_lengths_s};
+    let options = CalibrationOptions {
+        seeds: SEEDS,
+        first_seed: FIRST_SEED,
+        ..CalibrationOptions::default()
+    };
+    let readings = [VisuoTactile::Likelihood, VisuoTactile::GatedFusion];
+    let largest = |preset: &str, reading: VisuoTactile| {
+        let lab = lab(preset, |c| c.grid.sides = vec![Side::Lateral]);
+        let rows = chi2_by_length(
+            &lab,
+            &table1(),
+            &default_lengths_s(),
+            &[reading],
+            &options,
+            &|| {},
+            &rhi::sim::cancel::Cancel::never(),
+        )
+        .unwrap();
+        assert_eq!(rows.len(), default_lengths_s().len());
+        rows.iter().map(|r| r.delta_chi2).fold(0.0, f64::max)
+    };
+    for reading in readings {
+        let d = largest(presets::DEFAULT_PRESET, reading);
+        eprintln!("default preset {reading:?}, lateral, seeds {FIRST_SEED}+: largest Δχ² {d:.2}");
+        assert!(
+            d <= 2.0,
+            "{reading:?}: Δχ² rises by {d} within one stroke cycle"
+        );
+    }
+    let d = largest("calibrated", VisuoTactile::Likelihood);
+    eprintln!("calibrated (end) likelihood, lateral: largest Δχ² {d:.2}");
+    assert!(
+        d > 2.0,
+        "calibrated's end fit no longer hangs on 12 s (Δχ² {d}): update the guide"
+    );
 }
 
 /// Guide, "The 10 cm prediction": with preset `calibrated` (read-out `end`) the robot

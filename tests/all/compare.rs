@@ -87,7 +87,11 @@ fn drifts(
 
 fn lab() -> &'static Lab {
     static LAB: OnceLock<Lab> = OnceLock::new();
-    LAB.get_or_init(|| Lab::new(ExperimentConfig::default()).expect("default lab"))
+    // Preset `calibrated` (the `end` fit): the comparison's guide states its tables and
+    // claims for `--preset calibrated`.
+    LAB.get_or_init(|| {
+        Lab::new(ExperimentConfig::with_preset("calibrated").expect("preset")).expect("lab")
+    })
 }
 
 fn small() -> CompareConfig {

@@ -12,7 +12,7 @@ mod root;
 
 use rhi::core::fe::{Estimator, EstimatorConfig, Modality, Sensations, VisuoTactile};
 use rhi::core::gp::GaussianProcess;
-use rhi::experiment::{Condition, ExperimentConfig, Lab, TrialOptions, TrialRow, sweep};
+use rhi::experiment::{Condition, ExperimentConfig, Lab, Readout, TrialOptions, TrialRow, sweep};
 use rhi::sim::experimenter::Synchrony;
 use rhi::sim::fake_arm::Side;
 
@@ -24,11 +24,19 @@ const VARIANTS: [VisuoTactile; 2] = [VisuoTactile::Likelihood, VisuoTactile::Gat
 /// One lab (one learned g_v) for every test of this file.
 fn lab() -> &'static Lab {
     static LAB: OnceLock<Lab> = OnceLock::new();
-    LAB.get_or_init(|| Lab::new(ExperimentConfig::default()).expect("default lab"))
+    LAB.get_or_init(|| Lab::new(config()).expect("default lab"))
+}
+
+/// The defaults, read out at the trial's last step (SPEC.md §4's drift of a trial is the
+/// `end` read-out; the default preset's is the cycle mean).
+fn config() -> ExperimentConfig {
+    let mut config = ExperimentConfig::default();
+    config.trial.readout = Readout::End;
+    config
 }
 
 fn lab_with(edit: impl FnOnce(&mut ExperimentConfig)) -> Lab {
-    let mut config = ExperimentConfig::default();
+    let mut config = config();
     edit(&mut config);
     Lab::with_gv(config, lab().gv().clone()).expect("lab")
 }

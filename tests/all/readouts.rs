@@ -19,11 +19,19 @@ use std::sync::OnceLock;
 /// One lab (one learned g_v) for every test of this file.
 fn lab() -> &'static Lab {
     static LAB: OnceLock<Lab> = OnceLock::new();
-    LAB.get_or_init(|| Lab::new(ExperimentConfig::default()).expect("default lab"))
+    LAB.get_or_init(|| Lab::new(config()).expect("default lab"))
+}
+
+/// The defaults with the `end` read-out (the default preset's is the cycle mean): each
+/// test below sets the read-out it reads.
+fn config() -> ExperimentConfig {
+    let mut config = ExperimentConfig::default();
+    config.trial.readout = Readout::End;
+    config
 }
 
 fn lab_with(edit: impl FnOnce(&mut ExperimentConfig)) -> Lab {
-    let mut config = ExperimentConfig::default();
+    let mut config = config();
     edit(&mut config);
     config.validate().expect("valid configuration");
     Lab::with_gv(config, lab().gv().clone()).expect("lab")

@@ -18,8 +18,12 @@ use crate::readout::Readout;
 /// The presets' file, as shipped.
 pub const PRESETS_TOML: &str = include_str!("../data/presets.toml");
 
-/// The preset every configuration starts from unless it names another.
-pub const DEFAULT_PRESET: &str = "calibrated";
+/// The preset every configuration starts from unless it names another: `calibrated`'s
+/// fit under the cycle-mean read-out, which it sets. Its fit does not hang on the instant
+/// a trial ends (`rhi calibrate --phase`: χ² within 0.65 of its best over trial lengths
+/// 11 … 13 s), as the humans' trials are not phase-locked to the stroke; `calibrated`'s
+/// `end` fit rises by up to 15 within that stroke cycle.
+pub const DEFAULT_PRESET: &str = "calibrated-cycle-mean";
 
 /// A fit of the visuo-tactile likelihood's width and amplitude for one reading.
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]

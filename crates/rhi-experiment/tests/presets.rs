@@ -107,18 +107,24 @@ fn a_preset_fitted_under_a_read_out_sets_it() {
     }
 }
 
-/// The default experiment is preset `calibrated`, likelihood reading.
+/// The default experiment is preset `calibrated-cycle-mean` (as its documentation says:
+/// the fit that does not hang on the instant a trial ends), likelihood reading, read out as
+/// the cycle mean it was fitted under.
 #[test]
-fn the_default_experiment_is_calibrated() {
-    let fit = presets::get("calibrated")
+fn the_default_experiment_is_calibrated_cycle_mean() {
+    let fit = presets::get("calibrated-cycle-mean")
         .unwrap()
         .fit(VisuoTactile::Likelihood)
         .copied()
         .unwrap();
     let config = ExperimentConfig::default();
-    assert_eq!(config.preset, "calibrated");
+    assert_eq!(config.preset, "calibrated-cycle-mean");
+    assert_eq!(config.trial.readout, Readout::CycleMean);
     assert_eq!((config.estimator.b1, config.estimator.a1), (fit.b1, fit.a1));
-    assert_eq!(config, ExperimentConfig::with_preset("calibrated").unwrap());
+    assert_eq!(
+        config,
+        ExperimentConfig::with_preset("calibrated-cycle-mean").unwrap()
+    );
 }
 
 #[test]
@@ -139,7 +145,7 @@ fn an_unknown_preset_names_the_known_ones() {
 #[test]
 fn a_trial_of_the_other_reading_gets_its_fit() {
     let config = ExperimentConfig::default();
-    let gated = presets::get("calibrated")
+    let gated = presets::get("calibrated-cycle-mean")
         .unwrap()
         .fit(VisuoTactile::GatedFusion)
         .copied()

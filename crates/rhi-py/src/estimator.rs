@@ -1,6 +1,7 @@
 //! `rhi.BodyEstimator`, `rhi.presets()`, `rhi.preset_config()`: the free-energy body
 //! estimator of SPEC.md §1 (rhi_core::fe).
 
+use rhi_experiment::presets::DEFAULT_PRESET;
 use std::time::Instant;
 
 use pyo3::prelude::*;
@@ -357,14 +358,14 @@ pub fn state_dict<'py>(py: Python<'py>, s: &State, dt_s: f64) -> PyResult<Bound<
 
 #[pymethods]
 impl PyBodyEstimator {
-    /// An estimator of preset `preset` ("calibrated" or "paper", see `rhi.presets()`) with
+    /// An estimator of preset `preset` (default `rhi.DEFAULT_PRESET`; see `rhi.presets()`) with
     /// any field of the estimator configuration overridden by keyword (`b1=20.0`,
     /// `modality="both"`, `visuo_tactile="gated_fusion"`, `sigma_p=[2, 2, 2]`, …; see
     /// `rhi.preset_config(preset)`), the forward model g_v `model` (a fitted
     /// `rhi.GaussianProcess` from n joint angles to 2 normalised image coordinates) and the
     /// initial belief x̂₀ = μ_x (n,), rad (default zeros).
     #[new]
-    #[pyo3(signature = (preset = "calibrated", *, model, initial_belief = None, **overrides))]
+    #[pyo3(signature = (preset = DEFAULT_PRESET, *, model, initial_belief = None, **overrides))]
     fn new(
         preset: &str,
         py: Python<'_>,

@@ -29,6 +29,7 @@ use pyo3::prelude::*;
 #[pymodule]
 fn _rhi(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("DEFAULT_PRESET", rhi_experiment::presets::DEFAULT_PRESET)?;
     errors::register(m)?;
     m.add_class::<gp::PyGaussianProcess>()?;
     m.add_class::<estimator::PyBodyEstimator>()?;

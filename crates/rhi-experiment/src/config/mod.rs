@@ -30,16 +30,18 @@ use std::path::Path;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ExperimentConfig {
-    /// Name of the estimator preset the `estimator` table overrides. Default `calibrated`.
+    /// Name of the estimator preset the `estimator` table overrides. Default
+    /// `calibrated-cycle-mean` ([`DEFAULT_PRESET`]).
     pub preset: String,
-    /// The free-energy estimator. Default preset `calibrated`.
+    /// The free-energy estimator. Default the default preset's (likelihood reading).
     pub estimator: EstimatorConfig,
     /// The simulated world (its fake-arm distance, synchrony and seed are set per
     /// condition). Default [`WorldConfig::default`].
     pub world: WorldConfig,
     /// Learning g_v. Default [`LearnConfig::default`] (46 samples, the paper).
     pub learn: LearnConfig,
-    /// The trial protocol. Default [`TrialConfig::default`].
+    /// The trial protocol. Default [`TrialConfig::default`] with the default preset's
+    /// read-out (`cycle_mean`).
     pub trial: TrialConfig,
     /// The conditions of `rhi sweep` and `rhi replicate`. Default [`Grid::default`].
     pub grid: Grid,
@@ -57,14 +59,20 @@ impl Default for ExperimentConfig {
     fn default() -> Self {
         // The shipped presets parse (a test checks it); were they not to, the paper's
         // estimator rather than a panic.
-        let estimator = crate::presets::estimator(DEFAULT_PRESET, VisuoTactile::Likelihood)
-            .unwrap_or_else(|_| EstimatorConfig::paper());
+        let preset = crate::presets::get(DEFAULT_PRESET).ok();
+        let estimator = preset
+            .and_then(|p| p.estimator(VisuoTactile::Likelihood).ok())
+            .unwrap_or_else(EstimatorConfig::paper);
+        let trial = TrialConfig {
+            readout: preset.and_then(|p| p.readout).unwrap_or_default(),
+            ..TrialConfig::default()
+        };
         Self {
             preset: DEFAULT_PRESET.to_owned(),
             estimator,
             world: WorldConfig::default(),
             learn: LearnConfig::default(),
-            trial: TrialConfig::default(),
+            trial,
             grid: Grid::default(),
             compare: CompareConfig::default(),
             action: ActionTrialConfig::default(),

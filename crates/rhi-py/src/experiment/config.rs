@@ -1,6 +1,7 @@
 //! Configurations from Python: dicts nested like the TOML file, laid over a preset by
 //! serde (every default from Rust), and study files read by Rust's own loader.
 
+use rhi_experiment::presets::DEFAULT_PRESET;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
@@ -86,7 +87,7 @@ pub(crate) fn is_parameter_key(key: &str) -> bool {
 
 /// Study file (TOML) → the whole configuration, as `rhi sweep --config` reads it.
 #[pyfunction]
-#[pyo3(signature = (path, *, preset = "calibrated"))]
+#[pyo3(signature = (path, *, preset = DEFAULT_PRESET))]
 pub fn load_study<'py>(
     py: Python<'py>,
     path: PathBuf,
@@ -99,7 +100,7 @@ pub fn load_study<'py>(
 /// The whole experiment configuration as a dict: `config` over preset `preset`, with
 /// every default from Rust.
 #[pyfunction]
-#[pyo3(signature = (config = None, *, preset = "calibrated"))]
+#[pyo3(signature = (config = None, *, preset = DEFAULT_PRESET))]
 pub fn experiment_config<'py>(
     py: Python<'py>,
     config: Option<&Bound<'py, PyAny>>,

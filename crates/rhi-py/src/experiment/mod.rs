@@ -8,6 +8,7 @@ pub(crate) mod columns;
 pub(crate) mod config;
 pub(crate) mod pickle;
 
+use rhi_experiment::presets::DEFAULT_PRESET;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -217,7 +218,7 @@ impl PyLab {
     /// Validates the configuration (`config` over preset `preset`, see
     /// `rhi.experiment_config`), builds the world and learns g_v in it (without the GIL).
     #[new]
-    #[pyo3(signature = (config = None, *, preset = "calibrated"))]
+    #[pyo3(signature = (config = None, *, preset = DEFAULT_PRESET))]
     fn new(py: Python<'_>, config: Option<&Bound<'_, PyAny>>, preset: &str) -> PyResult<Self> {
         let config = experiment_config_of(config, preset)?;
         // Learning g_v with many `learn.samples` takes seconds per factorisation: Ctrl-C

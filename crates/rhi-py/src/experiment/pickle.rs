@@ -4,6 +4,7 @@
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rhi_experiment::Lab;
+use rhi_experiment::presets::DEFAULT_PRESET;
 use rhi_sim::learn::TrainingSet;
 
 use super::PyLab;
@@ -21,7 +22,7 @@ pub fn lab_from_state(py: Python<'_>, state: &Bound<'_, PyDict>) -> RhiResult<Py
             .get_item(key)?
             .ok_or_else(|| errors::type_error(format!("Lab state: missing `{key}`")))
     };
-    let config = experiment_config_of(Some(&item("config")?), "calibrated")?;
+    let config = experiment_config_of(Some(&item("config")?), DEFAULT_PRESET)?;
     let n = config.estimator.n_joints;
     let rows = |m: conv::Matrix| (0..m.rows).map(|r| m.row(r).to_vec()).collect::<Vec<_>>();
     let pairs = |m: conv::Matrix| {

@@ -28,7 +28,9 @@ pub struct Args {
         allow_negative_numbers = true
     )]
     stimulation_s: Option<Vec<f64>>,
-    /// Print the summary as JSON on stdout instead of the tables.
+    /// Print JSON on stdout instead of the tables: `{"summary": [...], "verdict": {...}}`
+    /// (the summary's rows as in compare_summary.json; the verdict as in verdict.json,
+    /// null under `--no-verdict`).
     #[arg(long)]
     json: bool,
     /// Read the verdict over the Δχ² ≤ 4 region of the calibration instead of at one
@@ -138,10 +140,9 @@ pub fn run(args: Args) -> Result<(), CliError> {
     dir.commit_staged()?;
     dir.finish()?;
     if args.json {
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&summaries).unwrap_or_default()
-        );
+        // The summary and the verdict (null under --no-verdict), one object.
+        let out = serde_json::json!({ "summary": &summaries, "verdict": &verdict });
+        println!("{}", serde_json::to_string_pretty(&out).unwrap_or_default());
     } else {
         println!(
             "free-energy read-out: {}\n",

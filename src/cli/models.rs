@@ -142,6 +142,7 @@ pub fn run_study(
                 cohorts: checks,
                 ..CheckOptions::default()
             },
+            cancel,
         )?;
         bar.finish_and_clear();
         rows

@@ -281,3 +281,36 @@ fn both_accounts_see_the_same_trials() {
     assert!(bci.strokes <= outcome.row.tactile_onsets.min(outcome.row.visual_onsets));
     assert_eq!(fe.strokes, bci.strokes);
 }
+
+/// `rhi compare --json` prints one object: the summary (the rows of compare_summary.json)
+/// and the verdict (null under `--no-verdict`).
+#[test]
+fn compare_json_prints_the_summary_and_the_verdict() {
+    let dir = std::env::temp_dir().join(format!("rhi-compare-json-{}", std::process::id()));
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_rhi"))
+        .args([
+            "compare",
+            "--seeds",
+            "2",
+            "--stimulation-s",
+            "7",
+            "--no-verdict",
+        ])
+        .args(["--json", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let printed: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let written: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("compare_summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(printed["summary"], written);
+    assert!(printed["verdict"].is_null(), "{}", printed["verdict"]);
+    assert_eq!(printed.as_object().unwrap().len(), 2);
+    std::fs::remove_dir_all(&dir).ok();
+}

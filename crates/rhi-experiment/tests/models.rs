@@ -12,9 +12,9 @@ use rhi_core::fe::VisuoTactile;
 use rhi_core::stats::curves::Curve;
 use rhi_core::stats::{Hyper, Population, ProductRule};
 use rhi_experiment::models::{
-    BciTrials, DriftSurface, FitOptions, ModelOptions, ModelSet, Observations, ParticipantRow,
-    RecoveryDesign, RecoveryOptions, Rival, RivalModel, SurfaceOptions, compare_models, fit,
-    fit_until, parse_participants, recovery,
+    BciTrials, CheckOptions, DriftSurface, FitOptions, ModelOptions, ModelSet, Observations,
+    ParticipantRow, RecoveryDesign, RecoveryOptions, Rival, RivalModel, SurfaceOptions,
+    compare_models, fit, fit_until, parse_participants, predictive_checks, recovery,
 };
 use rhi_experiment::{ExperimentError, table1};
 use rhi_sim::cancel::Cancel;
@@ -425,4 +425,11 @@ fn a_cancelled_fit_stops_and_says_so() {
         "{:?}",
         r.err()
     );
+    // The predictive checks of a finished comparison stop too (they simulate cohorts).
+    let cmp = compare_models(&set, &obs, &options, &|| {}, &Cancel::never()).unwrap();
+    let checks = CheckOptions::default();
+    let r = predictive_checks(&set, &cmp, &obs, &checks, &cancel);
+    assert!(matches!(r, Err(ExperimentError::Cancelled)), "{r:?}");
+    let rows = predictive_checks(&set, &cmp, &obs, &checks, &Cancel::never()).unwrap();
+    assert!(!rows.is_empty());
 }

@@ -110,6 +110,7 @@ pub fn model_comparison<'py>(
                         cohorts: checks,
                         ..CheckOptions::default()
                     },
+                    cancel,
                 )?
             } else {
                 Vec::new()

@@ -10,6 +10,7 @@
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
+use rhi_sim::cancel::Cancel;
 use serde::{Deserialize, Serialize};
 
 use super::ModelComparison;
@@ -98,12 +99,14 @@ fn quantile(sorted: &[f64], q: f64) -> f64 {
 /// documentation).
 ///
 /// # Errors
-/// [`ExperimentError::Config`] naming `models.checks.cohorts` outside 10 … 100000.
+/// [`ExperimentError::Config`] naming `models.checks.cohorts` outside 10 … 100000;
+/// [`ExperimentError::Cancelled`] once `cancel` is set (checked before every cohort).
 pub fn predictive_checks(
     set: &ModelSet,
     comparison: &ModelComparison,
     obs: &Observations,
     options: &CheckOptions,
+    cancel: &Cancel,
 ) -> Result<Vec<CheckRow>, ExperimentError> {
     if !(10..=100_000).contains(&options.cohorts) {
         return Err(ExperimentError::config(
@@ -132,7 +135,7 @@ pub fn predictive_checks(
         .par_iter()
         .enumerate()
         .filter_map(|(g, f)| RivalModel::new(f.rival, set).map(|m| (g, f, m)))
-        .map(|(g, f, model)| {
+        .map(|(g, f, model)| -> Result<Vec<CheckRow>, ExperimentError> {
             // Per distance and quantity: the simulated cohorts' values.
             let mut sims: Vec<Vec<Vec<f64>>> = (0..obs.distances_cm.len())
                 .map(|_| {
@@ -142,6 +145,7 @@ pub fn predictive_checks(
                 })
                 .collect();
             for c in 0..options.cohorts {
+                cancel.check()?;
                 let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
                 rng.set_stream((g * 1_000_003 + c) as u64);
                 let people = model.simulate(&f.u, most, &mut rng);
@@ -174,8 +178,8 @@ pub fn predictive_checks(
                     });
                 }
             }
-            out
+            Ok(out)
         })
-        .collect();
+        .collect::<Result<_, ExperimentError>>()?;
     Ok(rows.into_iter().flatten().collect())
 }

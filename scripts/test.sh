@@ -8,6 +8,12 @@ cd "$(dirname "$0")/.."
 START=$SECONDS
 step() { printf '\n==> [%4ds] %s\n' "$((SECONDS - START))" "$*"; }
 
+# A run from scratch (CI) compiles every workspace crate once: incremental compilation
+# only adds its bookkeeping there. A developer's warm runs keep it.
+if [ "${CI:-}" = true ]; then
+  export CARGO_INCREMENTAL=0
+fi
+
 step "cargo fmt --check"
 cargo fmt --all --check
 
@@ -76,7 +82,8 @@ step "pytest"
 set +e
 # -rs lists every skipped test and its reason; under CI=true a skip fails instead
 # (python/tests/conftest.py): a check whose data or package is missing does not pass.
-.venv/bin/python -m pytest -q -rs --durations=12 python/tests
+# Two workers (pytest-xdist), one per core: most tests are short and single-threaded.
+.venv/bin/python -m pytest -q -rs --durations=12 -n 2 python/tests
 status=$?
 set -e
 printf '\n==> [%4ds] done (pytest exit %d)\n' "$((SECONDS - START))" "$status"

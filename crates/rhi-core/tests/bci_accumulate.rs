@@ -404,3 +404,46 @@ fn drift_from_evidence_equals_the_accumulator() {
         assert!((got - want).abs() < 1e-9);
     }
 }
+
+/// The batch read-out equals the per-trial one bit for bit, for every rule, over trials
+/// of mixed stroke counts (the per-count constants are recomputed when the count changes)
+/// and trials without strokes.
+#[test]
+fn drifts_from_evidence_is_drift_from_evidence_bit_for_bit() {
+    use rhi_core::bci::TrialEvidence;
+    let model = CausalInference::new(BciConfig {
+        space: SpaceParams {
+            sigma_felt_cm: 6.0,
+            sigma_seen_cm: 1.5,
+            ..SpaceParams::default()
+        },
+        time: Some(TimeParams::default()),
+        p_common: 0.63,
+    })
+    .unwrap();
+    let evidence: Vec<TrialEvidence> = (0..60)
+        .map(|j| {
+            let x = f64::from(j);
+            TrialEvidence {
+                strokes: [3, 3, 4, 0, 6, 6, 6, 3][j as usize % 8],
+                felt_z_mean: (0.7 * x).sin(),
+                seen_z_mean: (1.3 * x).cos(),
+                time_log_ratio: 0.4 * (0.11 * x).sin() - 0.1,
+                matching_u: (x * 0.618).fract(),
+            }
+        })
+        .collect();
+    for d in [5.0, 15.0, 40.0] {
+        for rule in DecisionRule::ALL {
+            let batch = model.drifts_from_evidence(&layout(d), &evidence, rule);
+            for (e, b) in evidence.iter().zip(&batch) {
+                let one = model.drift_from_evidence(&layout(d), e, rule);
+                assert_eq!(
+                    one.to_bits(),
+                    b.to_bits(),
+                    "{rule:?} at {d} cm: {one} vs {b}"
+                );
+            }
+        }
+    }
+}

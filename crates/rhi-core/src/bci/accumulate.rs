@@ -6,7 +6,10 @@ use serde::{Deserialize, Serialize};
 
 use super::CausalInference;
 use super::decision::DecisionRule;
-use super::model::{Cues, Estimates, Stimulus, TouchTimes, check_finite, posterior_from_ratio};
+use super::model::{
+    AtCount, Cues, Estimates, Stimulus, TouchTimes, check_finite, posterior_from_log_odds,
+    posterior_from_ratio,
+};
 use crate::CoreError;
 
 /// ChaCha stream of the probability-matching draws; [`simulate_trial`] draws the cue
@@ -238,6 +241,55 @@ impl CausalInference {
             }
             None => 0.0,
         }
+    }
+
+    /// [`CausalInference::drift_from_evidence`] of every trial of `evidence` at one
+    /// layout and rule: the same values, bit for bit, with what depends only on a trial's
+    /// stroke count (the variances and normalisers of the spatial likelihoods) and the
+    /// prior's log-odds computed once per stroke count instead of once per trial.
+    pub fn drifts_from_evidence(
+        &self,
+        layout: &HandLayout,
+        evidence: &[TrialEvidence],
+        rule: DecisionRule,
+    ) -> Vec<f64> {
+        let s = &self.config().space;
+        let p_common = self.config().p_common;
+        let prior = p_common.ln() - (1.0 - p_common).ln();
+        let mut at: Option<(usize, AtCount)> = None;
+        evidence
+            .iter()
+            .map(|e| {
+                if e.strokes == 0 {
+                    return 0.0;
+                }
+                let k = e.strokes as f64;
+                let c = match at {
+                    Some((n, c)) if n == e.strokes => c,
+                    _ => {
+                        let c = self.space.at_count(k);
+                        at = Some((e.strokes, c));
+                        c
+                    }
+                };
+                let m1 = layout.real_hand_cm + s.sigma_felt_cm * e.felt_z_mean;
+                let m2 = layout.rubber_hand_cm + s.sigma_seen_cm * e.seen_z_mean;
+                let space = self.space.ln_ratio_at(&c, m1, m2);
+                let p = posterior_from_log_odds(prior, space + e.time_log_ratio);
+                let estimates = self.spatial_estimates(m1, m2, k, p);
+                let real = match rule {
+                    DecisionRule::Matching => {
+                        if e.matching_u < p {
+                            estimates.fused
+                        } else {
+                            estimates.separate_real
+                        }
+                    }
+                    r => estimates.expected(r).real_cm,
+                };
+                (real - layout.real_hand_cm) * layout.toward_rubber()
+            })
+            .collect()
     }
 
     /// The drift of the real hand (toward the rubber hand, cm) reported by `rule` after

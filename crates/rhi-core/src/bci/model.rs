@@ -190,6 +190,19 @@ pub(crate) struct Dimension {
 /// ln(2π).
 const LN_2PI: f64 = 1.837_877_066_409_345_5;
 
+/// The parts of a dimension's likelihoods that depend on the count n only
+/// ([`Dimension::at_count`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct AtCount {
+    a: f64,
+    b: f64,
+    v: f64,
+    common: f64,
+    v1: f64,
+    v2: f64,
+    separate: f64,
+}
+
 impl Dimension {
     fn from_sds(sigma_1: f64, sigma_2: f64, prior_sd: f64, prior_mean: f64) -> Self {
         Self {
@@ -224,6 +237,39 @@ impl Dimension {
         -LN_2PI - 0.5 * (v1 * v2).ln() - d1 * d1 / (2.0 * v1) - d2 * d2 / (2.0 * v2)
     }
 
+    /// What [`Dimension::ln_common`] and [`Dimension::ln_separate`] compute from n alone
+    /// (their variances and the logarithms of their normalisers), for many means of n
+    /// cue pairs.
+    pub(crate) fn at_count(&self, n: f64) -> AtCount {
+        let a = self.var_1 / n;
+        let b = self.var_2 / n;
+        let p = self.var_p;
+        let v = a * b + a * p + b * p;
+        let v1 = self.var_1 / n + self.var_p;
+        let v2 = self.var_2 / n + self.var_p;
+        AtCount {
+            a,
+            b,
+            v,
+            common: -LN_2PI - 0.5 * v.ln(),
+            v1,
+            v2,
+            separate: -LN_2PI - 0.5 * (v1 * v2).ln(),
+        }
+    }
+
+    /// ln p(m₁, m₂ | C = 1) − ln p(m₁, m₂ | C = 2) from [`Dimension::at_count`]: the same
+    /// operations in the same order as the two functions, so the same bits.
+    pub(crate) fn ln_ratio_at(&self, c: &AtCount, m_1: f64, m_2: f64) -> f64 {
+        let p = self.var_p;
+        let d12 = m_1 - m_2;
+        let d1 = m_1 - self.mu_p;
+        let d2 = m_2 - self.mu_p;
+        let common = c.common - (d12 * d12 * p + d1 * d1 * c.b + d2 * d2 * c.a) / (2.0 * c.v);
+        let separate = c.separate - d1 * d1 / (2.0 * c.v1) - d2 * d2 / (2.0 * c.v2);
+        common - separate
+    }
+
     /// ŝ_{C=1} = (n m₁/σ₁² + n m₂/σ₂² + μ_p/σ_p²) / (n/σ₁² + n/σ₂² + 1/σ_p²).
     pub(crate) fn fused(&self, m_1: f64, m_2: f64, n: f64) -> f64 {
         let w1 = n / self.var_1;
@@ -244,7 +290,13 @@ impl Dimension {
 /// log-likelihood ratio Λ: P = σ(ln p_common − ln(1 − p_common) + Λ), σ the logistic
 /// function. p_common = 0 and 1 give exactly 0 and 1.
 pub(crate) fn posterior_from_ratio(p_common: f64, log_ratio: f64) -> f64 {
-    let log_odds = p_common.ln() - (1.0 - p_common).ln() + log_ratio;
+    posterior_from_log_odds(p_common.ln() - (1.0 - p_common).ln(), log_ratio)
+}
+
+/// [`posterior_from_ratio`] with the prior's log-odds ln p_common − ln(1 − p_common)
+/// given: the same bits.
+pub(crate) fn posterior_from_log_odds(prior_log_odds: f64, log_ratio: f64) -> f64 {
+    let log_odds = prior_log_odds + log_ratio;
     if log_odds >= 0.0 {
         1.0 / (1.0 + (-log_odds).exp())
     } else {

@@ -20,6 +20,15 @@ pub struct Grid2 {
     values: Vec<f64>,
 }
 
+/// A point's cell and Catmull–Rom weights on a grid's axes ([`Grid2::stencil`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Stencil {
+    i: isize,
+    j: isize,
+    wx: [f64; 4],
+    wy: [f64; 4],
+}
+
 impl Grid2 {
     /// A grid of `nx` × `ny` values (row-major, x the slow index).
     ///
@@ -106,14 +115,49 @@ impl Grid2 {
 
     /// The interpolated value at (x, y), clamped into the grid.
     pub fn eval(&self, x: f64, y: f64) -> f64 {
+        self.eval_with(&self.stencil(x, y))
+    }
+
+    /// Where (x, y) falls on this grid's axes and its interpolation weights: computed
+    /// once, it evaluates every grid of the same axes at that point
+    /// ([`Grid2::eval_with`]).
+    pub fn stencil(&self, x: f64, y: f64) -> Stencil {
         let (i, tx) = cell(x, self.x0, self.dx, self.nx);
         let (j, ty) = cell(y, self.y0, self.dy, self.ny);
-        let wx = catmull_rom(tx);
-        let wy = catmull_rom(ty);
+        Stencil {
+            i,
+            j,
+            wx: catmull_rom(tx),
+            wy: catmull_rom(ty),
+        }
+    }
+
+    /// The interpolant at the point of `s`, a stencil of a grid with the same axes
+    /// (origin, step and size on both): the same value, bit for bit, as [`Grid2::eval`]
+    /// there. A stencil of other axes reads clamped (extrapolated) values, never out of
+    /// bounds.
+    pub fn eval_with(&self, s: &Stencil) -> f64 {
+        let (i, j) = (s.i, s.j);
+        let interior = i >= 1 && j >= 1 && (i as usize) + 2 < self.nx && (j as usize) + 2 < self.ny;
         let mut v = 0.0;
-        for (a, wa) in wx.iter().enumerate() {
+        if interior {
+            // The same products and sums in the same order as below, without the edge
+            // rules (none applies inside).
+            let (i0, j0) = ((i - 1) as usize, (j - 1) as usize);
+            for (a, wa) in s.wx.iter().enumerate() {
+                let base = (i0 + a) * self.ny + j0;
+                let row_values = &self.values[base..base + 4];
+                let mut row = 0.0;
+                for (wb, value) in s.wy.iter().zip(row_values) {
+                    row += wb * value;
+                }
+                v += wa * row;
+            }
+            return v;
+        }
+        for (a, wa) in s.wx.iter().enumerate() {
             let mut row = 0.0;
-            for (b, wb) in wy.iter().enumerate() {
+            for (b, wb) in s.wy.iter().enumerate() {
                 row += wb * self.at(i + a as isize - 1, j + b as isize - 1);
             }
             v += wa * row;
@@ -140,4 +184,55 @@ fn catmull_rom(t: f64) -> [f64; 4] {
         0.5 * (-3.0 * t3 + 4.0 * t2 + t),
         0.5 * (t3 - t2),
     ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The interpolant the edge rules' way at every neighbour (the code before the
+    /// interior's fast path).
+    fn reference(g: &Grid2, x: f64, y: f64) -> f64 {
+        let (i, tx) = cell(x, g.x0, g.dx, g.nx);
+        let (j, ty) = cell(y, g.y0, g.dy, g.ny);
+        let (wx, wy) = (catmull_rom(tx), catmull_rom(ty));
+        let mut v = 0.0;
+        for (a, wa) in wx.iter().enumerate() {
+            let mut row = 0.0;
+            for (b, wb) in wy.iter().enumerate() {
+                row += wb * g.at(i + a as isize - 1, j + b as isize - 1);
+            }
+            v += wa * row;
+        }
+        v
+    }
+
+    /// `eval` and a shared stencil give the edge rules' values bit for bit: inside,
+    /// at the edges (the extrapolated neighbours) and outside (clamped).
+    #[test]
+    fn a_shared_stencil_gives_evals_bits() {
+        let (nx, ny) = (7, 5);
+        let grid = |k: f64| {
+            let values = (0..nx * ny)
+                .map(|n| ((n as f64) * 0.37 + k).sin() * (1.0 + k))
+                .collect();
+            Grid2::new((-1.0, 0.5, nx), (2.0, 0.25, ny), values).unwrap()
+        };
+        let (a, b) = (grid(0.0), grid(1.3));
+        for p in 0..400 {
+            let x = -1.7 + 4.4 * f64::from(p % 20) / 19.0;
+            let y = 1.6 + 1.9 * f64::from(p / 20) / 19.0;
+            let s = a.stencil(x, y);
+            assert_eq!(
+                a.eval(x, y).to_bits(),
+                reference(&a, x, y).to_bits(),
+                "({x}, {y})"
+            );
+            assert_eq!(
+                b.eval_with(&s).to_bits(),
+                reference(&b, x, y).to_bits(),
+                "({x}, {y})"
+            );
+        }
+    }
 }

@@ -24,7 +24,7 @@ pub mod quadrature;
 
 pub use criteria::{aic, akaike_weights, bic};
 pub use curves::Curve;
-pub use interp::Grid2;
+pub use interp::{Grid2, Stencil};
 pub use likelihood::{SampleSummary, ln_mean_exp, normal_ln_pdf, summary_ln_likelihood};
 pub use optimise::{MinimiseOptions, Minimum, minimise};
 pub use population::{Hyper, LatentDrift, Population};

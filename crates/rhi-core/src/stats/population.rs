@@ -29,6 +29,13 @@ pub trait LatentDrift {
     fn conditions(&self) -> usize;
     /// Mean and variance of the drift in condition `c` at latent point `theta`.
     fn moments(&self, c: usize, theta: &[f64]) -> (f64, f64);
+    /// [`LatentDrift::moments`] of every condition at `theta`, into `out` (one entry per
+    /// condition); a model may share work between conditions, never change a value.
+    fn moments_all(&self, theta: &[f64], out: &mut [(f64, f64)]) {
+        for (c, o) in out.iter_mut().enumerate() {
+            *o = self.moments(c, theta);
+        }
+    }
 }
 
 /// The population's hyperparameters.
@@ -65,9 +72,10 @@ impl<'a, D: LatentDrift> Population<'a, D> {
         let n = self.drift.conditions();
         let mut m = vec![0.0; n];
         let mut e2 = vec![0.0; n];
+        let mut at = vec![(0.0, 0.0); n];
         for (theta, w) in self.nodes(h) {
-            for c in 0..n {
-                let (f, v) = self.drift.moments(c, &theta);
+            self.drift.moments_all(&theta, &mut at);
+            for (c, &(f, v)) in at.iter().enumerate() {
                 m[c] += w * f;
                 e2[c] += w * (f * f + v);
             }

@@ -240,12 +240,8 @@ impl<'a> RivalModel<'a> {
             real_hand_cm: 0.0,
             rubber_hand_cm: self.set.distances_cm[k],
         };
-        self.set
-            .bci
-            .trials
-            .iter()
-            .map(|e| observer.drift_from_evidence(&layout, e, rule))
-            .collect()
+        // One call for all trials: the same values as drift_from_evidence per trial.
+        observer.drifts_from_evidence(&layout, &self.set.bci.trials, rule)
     }
 
     /// The SD of the drift's measurement noise at `u` (the nulls: their one SD).

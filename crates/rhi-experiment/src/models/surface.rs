@@ -286,4 +286,17 @@ impl LatentDrift for DriftSurface {
         let s = self.second[c].eval(theta[0], theta[1]);
         (m, (s - m * m).max(0.0))
     }
+
+    /// Every distance at θ with one stencil: all grids of a surface share its axes.
+    fn moments_all(&self, theta: &[f64], out: &mut [(f64, f64)]) {
+        let Some(first) = self.mean.first() else {
+            return;
+        };
+        let stencil = first.stencil(theta[0], theta[1]);
+        for ((o, mean), second) in out.iter_mut().zip(&self.mean).zip(&self.second) {
+            let m = mean.eval_with(&stencil);
+            let s = second.eval_with(&stencil);
+            *o = (m, (s - m * m).max(0.0));
+        }
+    }
 }

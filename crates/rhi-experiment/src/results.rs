@@ -367,10 +367,37 @@ impl ResultDir {
         &mut self,
         conditions: &[Condition],
     ) -> Result<(Journal, Vec<Option<TrialRow>>), ExperimentError> {
+        self.journal_of(conditions.len(), |i, row: &TrialRow| {
+            let c = &conditions[i];
+            if is_trial_of(row, c) {
+                Ok(())
+            } else {
+                Err(format!(
+                    "its row is not the trial of condition {i} ({c}): the journal belongs to \
+                     another study"
+                ))
+            }
+        })
+    }
+
+    /// [`ResultDir::journal`] of any kind of row: `units` units of work (a study's
+    /// trials, a design study's designs), each finished one a row of type `R`; `check(i,
+    /// row)` says why a journal's row is not unit `i`'s (then the journal belongs to
+    /// another study). The same journal file, lines, hash check and cut of a partial last
+    /// line as for trials.
+    ///
+    /// # Errors
+    /// As [`ResultDir::journal`].
+    pub fn journal_of<R: Serialize + serde::de::DeserializeOwned>(
+        &mut self,
+        units: usize,
+        check: impl Fn(usize, &R) -> Result<(), String>,
+    ) -> Result<(Journal<R>, Vec<Option<R>>), ExperimentError> {
         let path = self.dir.join(JOURNAL_FILE);
         self.record(&[JOURNAL_FILE])?;
         let mut file = open_no_follow(&path)?;
-        let (rows, whole) = read_journal(&mut file, &path, &self.manifest.config_hash, conditions)?;
+        let (rows, whole) =
+            read_journal(&mut file, &path, &self.manifest.config_hash, units, check)?;
         // Cut a partial last line, so that the next line starts on a line of its own.
         file.set_len(whole).map_err(io_at(&path))?;
         file.seek(SeekFrom::Start(whole)).map_err(io_at(&path))?;
@@ -382,6 +409,7 @@ impl ResultDir {
                     file: Some(file),
                     len: whole,
                 }),
+                row: std::marker::PhantomData,
             },
             rows,
         ))
@@ -476,12 +504,12 @@ fn open_no_follow(path: &Path) -> Result<File, ExperimentError> {
 
 /// One line of the journal.
 #[derive(Debug, Serialize, Deserialize)]
-struct JournalLine {
+struct JournalLine<R> {
     /// The configuration hash of the study the trial belongs to ([`config_hash`]).
     config_hash: String,
     /// Index of the trial in the run's conditions.
     index: usize,
-    row: TrialRow,
+    row: R,
 }
 
 /// The journal's file and the length of its whole lines.
@@ -495,25 +523,28 @@ struct JournalFile {
 
 /// Where a run appends each finished trial (one JSON line, written whole in one write),
 /// so that a killed run keeps every trial that finished.
+///
+/// `R` is the kind of row: a trial's ([`TrialRow`]) by default.
 #[derive(Debug)]
-pub struct Journal {
+pub struct Journal<R = TrialRow> {
     path: PathBuf,
     config_hash: String,
     file: Mutex<JournalFile>,
+    row: std::marker::PhantomData<fn(&R)>,
 }
 
-impl Journal {
+impl<R: Serialize> Journal<R> {
     /// Appends the finished trial `index` (callable from worker threads).
     ///
     /// # Errors
     /// [`ExperimentError::Io`] naming the journal. After a failed append (a full disk) the
     /// partial line is cut off where the file system allows it, and every later append
     /// fails too: the journal holds only whole lines, and a resumed run cuts what is left.
-    pub fn append(&self, index: usize, row: &TrialRow) -> Result<(), ExperimentError> {
+    pub fn append(&self, index: usize, row: &R) -> Result<(), ExperimentError> {
         let line = JournalLine {
             config_hash: self.config_hash.clone(),
             index,
-            row: row.clone(),
+            row,
         };
         let mut text = serde_json::to_string(&line).map_err(|e| ExperimentError::Io {
             path: self.path.clone(),
@@ -564,15 +595,17 @@ fn is_trial_of(row: &TrialRow, c: &Condition) -> bool {
         && row.params == c.params
 }
 
-/// The rows of the journal `file` (at `path`) over `conditions`, and the length in bytes
-/// of its whole lines (a last line without its newline is a cut append).
-fn read_journal(
+/// The rows of the journal `file` (at `path`) over `units` units of work (`check`: why a
+/// row is not its unit's), and the length in bytes of its whole lines (a last line without
+/// its newline is a cut append).
+fn read_journal<R: serde::de::DeserializeOwned>(
     file: &mut File,
     path: &Path,
     hash: &str,
-    conditions: &[Condition],
-) -> Result<(Vec<Option<TrialRow>>, u64), ExperimentError> {
-    let mut rows: Vec<Option<TrialRow>> = vec![None; conditions.len()];
+    units: usize,
+    check: impl Fn(usize, &R) -> Result<(), String>,
+) -> Result<(Vec<Option<R>>, u64), ExperimentError> {
+    let mut rows: Vec<Option<R>> = (0..units).map(|_| None).collect();
     let mismatch = |line: usize, reason: String| ExperimentError::Config {
         key: "resume".to_owned(),
         value: format!("{} line {line}", path.display()),
@@ -591,7 +624,7 @@ fn read_journal(
             break;
         }
         number += 1;
-        let line: JournalLine = serde_json::from_slice(&bytes)
+        let line: JournalLine<R> = serde_json::from_slice(&bytes)
             .map_err(|e| mismatch(number, format!("not a journal line: {e}")))?;
         if line.config_hash != hash {
             return Err(mismatch(
@@ -604,26 +637,16 @@ fn read_journal(
                 ),
             ));
         }
-        let Some(c) = conditions.get(line.index) else {
+        if line.index >= units {
             return Err(mismatch(
                 number,
                 format!(
                     "trial {} of a study with {} trials: the journal belongs to another study",
-                    line.index,
-                    conditions.len()
-                ),
-            ));
-        };
-        if !is_trial_of(&line.row, c) {
-            return Err(mismatch(
-                number,
-                format!(
-                    "its row is not the trial of condition {} ({}): the journal belongs to \
-                     another study",
-                    line.index, c
+                    line.index, units
                 ),
             ));
         }
+        check(line.index, &line.row).map_err(|reason| mismatch(number, reason))?;
         rows[line.index] = Some(line.row);
         whole += n as u64;
     }

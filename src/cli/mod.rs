@@ -3,6 +3,7 @@
 mod calibrate;
 mod common;
 mod compare;
+mod design;
 mod models;
 mod reach;
 mod replicate;
@@ -38,6 +39,10 @@ enum Command {
     /// The fitted rivals (free energy, causal inference, nulls) on one likelihood of the
     /// human data: AIC, BIC, cross-validation, the verdict, predictive checks, recovery.
     Models(models::Args),
+    /// Simulated power of candidate human studies to tell fusion from selection (the fitted
+    /// rivals, their parametric bootstrap, Vuong's likelihood-ratio test): designs ranked by
+    /// power per participant-hour, the cheapest reaching 80 %, its self-check.
+    Design(design::Args),
     /// Drift against the length of the stimulation (2 s … 5 min), per read-out and
     /// synchrony, beside the paper's claim that it rises over minutes.
     Timecourse(timecourse::Args),
@@ -61,6 +66,7 @@ pub fn main() -> ExitCode {
         Command::Sweep(a) => sweep::run(a),
         Command::Compare(a) => compare::run(a),
         Command::Models(a) => models::run(a),
+        Command::Design(a) => design::run(a),
         Command::Timecourse(a) => timecourse::run(a),
     };
     match result {

@@ -3,6 +3,7 @@
 //! Nothing here computes the model: it formats what rhi-experiment returns.
 
 pub mod action;
+pub mod design;
 pub mod figures;
 pub mod replication;
 pub mod scene;

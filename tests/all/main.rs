@@ -10,6 +10,7 @@ mod claims;
 mod cli_input;
 mod cli_live;
 mod compare;
+mod design;
 mod figure_labels;
 mod illusion_index;
 mod invariants;

@@ -14,6 +14,7 @@ pub mod cache;
 pub mod calibrate;
 pub mod compare;
 pub mod config;
+pub mod design;
 pub mod error;
 pub mod human;
 mod lab;

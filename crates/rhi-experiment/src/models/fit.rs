@@ -127,7 +127,7 @@ fn starts(model: &RivalModel, obs: &Observations, mask: &[bool]) -> Vec<Vec<f64>
 }
 
 /// The first simplex's step per coordinate.
-fn steps(rival: Rival, n: usize) -> Vec<f64> {
+pub(crate) fn steps(rival: Rival, n: usize) -> Vec<f64> {
     match rival {
         Rival::Null(Curve::Constant) => vec![0.5, 0.3],
         Rival::Null(Curve::Linear) => vec![0.5, 0.02, 0.3],

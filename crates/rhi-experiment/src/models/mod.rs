@@ -55,6 +55,7 @@ mod surface;
 
 pub use checks::{CheckOptions, CheckRow, predictive_checks};
 pub use data::{Observations, Participant, ParticipantRow, parse_participants, read_participants};
+pub(crate) use fit::steps as fit_steps;
 pub use fit::{FitOptions, RivalFit, fit, fit_until, held_out_ln_likelihood, ln_likelihood};
 pub use recovery::{
     ConfusionRow, ParameterRecoveryRow, Recovery, RecoveryDesign, RecoveryOptions, recovery,
@@ -475,7 +476,7 @@ fn assemble(obs: &Observations, done: Vec<(RivalFit, Vec<f64>)>) -> ModelCompari
 }
 
 /// The index of the row of `family` with the smallest AIC.
-fn best_of(rows: &[ModelRow], family: Family) -> Option<usize> {
+pub(crate) fn best_of(rows: &[ModelRow], family: Family) -> Option<usize> {
     rows.iter()
         .enumerate()
         .filter(|(_, r)| r.family == family)

@@ -16,6 +16,7 @@ nav:
       - Read-outs and calibration: guide/readouts.md
       - Fusion or hypothesis selection?: guide/comparison.md
       - Fitted against fitted (rhi models): guide/models.md
+      - Designing the next human study (rhi design): guide/design.md
       - Extensions of the model: guide/extensions.md
       - Seeing a trial (Foxglove, video): guide/foxglove.md
       - From Python: guide/python.md

@@ -603,7 +603,8 @@ mod tests {
 
     #[test]
     fn bad_input_is_a_typed_error_naming_its_key() {
-        let cases: Vec<(&str, Box<dyn Fn(&mut DesignOptions)>)> = vec![
+        type Change = Box<dyn Fn(&mut DesignOptions)>;
+        let cases: Vec<(&str, Change)> = vec![
             (
                 "design.distance_sets_cm",
                 Box::new(|o| o.distance_sets_cm.clear()),

@@ -60,6 +60,7 @@ from ._rhi import (
 from .compare import bimodality_coefficient, compare, compare_region, intermediate_fraction
 from .profile import bootstrap, profile
 from .models import model_comparison
+from .study_design import design
 from .experiment import replicate, run_trial, sweep, timecourse, trial_table
 from .fit import ParticipantFits, fit_participants
 
@@ -91,6 +92,7 @@ __all__ = [
     "io",
     "load_study",
     "model_comparison",
+    "design",
     "preset_config",
     "presets",
     "replicate",
@@ -113,7 +115,7 @@ def _check_arguments() -> None:
 
     namespace = globals()
     for name in ("bimodality_coefficient", "compare", "compare_region", "intermediate_fraction",
-                 "bootstrap", "fit_participants", "model_comparison", "profile", "replicate",
+                 "bootstrap", "design", "fit_participants", "model_comparison", "profile", "replicate",
                  "run_trial", "sweep", "timecourse", "trial_table"):
         if inspect.isfunction(namespace[name]):
             namespace[name] = typed_arguments(namespace[name], extra=(Lab,))

@@ -34,6 +34,7 @@ __all__ = [
     "region",
     "timecourse",
     "model_comparison",
+    "design",
     "summary_log_likelihood",
     "load_study",
     "parameters",
@@ -308,6 +309,9 @@ def model_comparison(
     checks: Optional[int] = None,
 ) -> dict[str, Any]: ...
 def summary_log_likelihood(m: float, s: float, mean: float, sd: float, n: int) -> float: ...
+def design(
+    lab: Lab, options: Optional[dict[str, Any]] = None, *, human: Optional[str] = None
+) -> dict[str, Any]: ...
 def timecourse(
     lab: Lab, options: Optional[dict[str, Any]] = None
 ) -> tuple[dict[str, Any], dict[str, Any]]: ...

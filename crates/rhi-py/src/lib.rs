@@ -13,6 +13,7 @@ mod action;
 mod bci;
 mod compare;
 mod conv;
+mod design;
 mod errors;
 mod estimator;
 mod experiment;
@@ -50,6 +51,7 @@ fn _rhi(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(compare::intermediate, m)?)?;
     m.add_function(wrap_pyfunction!(profile::profile, m)?)?;
     m.add_function(wrap_pyfunction!(models::model_comparison, m)?)?;
+    m.add_function(wrap_pyfunction!(design::design, m)?)?;
     m.add_function(wrap_pyfunction!(models::summary_log_likelihood, m)?)?;
     m.add_function(wrap_pyfunction!(studies::bootstrap, m)?)?;
     m.add_function(wrap_pyfunction!(studies::region, m)?)?;

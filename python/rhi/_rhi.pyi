@@ -35,6 +35,7 @@ __all__ = [
     "region",
     "timecourse",
     "model_comparison",
+    "design",
     "summary_log_likelihood",
     "load_study",
     "parameters",
@@ -312,6 +313,9 @@ def model_comparison(
     checks: Optional[int] = None,
 ) -> dict[str, Any]: ...
 def summary_log_likelihood(m: float, s: float, mean: float, sd: float, n: int) -> float: ...
+def design(
+    lab: Lab, options: Optional[dict[str, Any]] = None, *, human: Optional[str] = None
+) -> dict[str, Any]: ...
 def timecourse(
     lab: Lab, options: Optional[dict[str, Any]] = None
 ) -> tuple[dict[str, Any], dict[str, Any]]: ...

@@ -295,6 +295,7 @@ mod tests {
 
     #[test]
     fn the_legend_is_under_the_plot_off_the_data() {
+        crate::report::figures::register_font().unwrap();
         let rows: Vec<DesignRow> = (0..4)
             .map(|i| row(i, 10 << i, 0.2 * i as f64 + 0.3, "0"))
             .collect();

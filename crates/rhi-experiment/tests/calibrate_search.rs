@@ -4,7 +4,7 @@
 //! evaluated is counted. Short trials, one seed and two of Table I's distances keep it quick.
 
 use rhi_core::fe::Param;
-use rhi_experiment::calibrate::{CalibrationOptions, CalibrationWorlds, calibrate, evaluate};
+use rhi_experiment::calibrate::{CalibrationOptions, CalibrationWorlds, calibrate, chi2, evaluate};
 use rhi_experiment::{ExperimentConfig, HumanDrift, Lab, table1};
 use std::sync::OnceLock;
 
@@ -45,13 +45,32 @@ fn the_scan_picks_the_start_and_every_loss_is_counted() {
         "b1 = {b1}, expected a vertex of the simplex around the scan's {scan}: {vertices:?}"
     );
     assert_eq!(c.evaluations, 1 + 2 + 1, "{c:?}");
+    // Three points: the start is the one of least χ², evaluated here on the same worlds.
+    let points = [2.0, 5.0, 400.0];
     let three = calibrate(
         lab(),
         &human(),
-        &options(vec![Param::B1], vec![2.0, 5.0, 400.0], 0),
+        &options(vec![Param::B1], points.to_vec(), 0),
     )
     .unwrap();
     assert_eq!(three.evaluations, 3 + 2 + 1, "{three:?}");
+    let worlds = CalibrationWorlds::new(lab(), 1, 1).unwrap();
+    let chi2_at = |b1: f64| {
+        let mut e = lab().config().estimator.clone();
+        e.b1 = b1;
+        chi2(&evaluate(lab(), &worlds, &e, &human()).unwrap())
+    };
+    let best = points
+        .into_iter()
+        .min_by(|a, b| chi2_at(*a).total_cmp(&chi2_at(*b)))
+        .unwrap();
+    let b1 = three.params[0].1;
+    assert!(
+        [best, best * 0.5f64.exp()]
+            .iter()
+            .any(|v| (b1 - v).abs() < 1e-9 * v),
+        "b1 = {b1}, expected a vertex around the scan's best {best}"
+    );
 }
 
 /// Fitting a1 alone scans nothing and keeps the lab's b1: the fit's points are the

@@ -9,12 +9,11 @@ use rhi_experiment::design::{DesignRow, PredictionRow};
 
 use super::ReportError;
 use super::figures::{
-    Backend, FAMILY, LegendEntry, MESH_LABELS, PALETTE, PanelLayout, PixelRect, Sample, draw_line,
-    legend_below, range_of, svg_and_png_generic, tick_formatter,
+    Backend, LegendEntry, PALETTE, PanelLayout, PixelRect, Sample, draw_bar_series, draw_line,
+    legend_below, mesh_chart, range_of, svg_and_png_generic,
 };
 
-/// A line with error bars: name, colour index, dashed, (x, y, ± half-width) points.
-pub type BarLine = (String, usize, bool, Vec<(f64, f64, f64)>);
+pub use super::figures::BarLine;
 
 /// The most designs the power figure draws (the recommended one's family first, then the
 /// best by power per participant-hour).
@@ -135,26 +134,13 @@ pub(crate) fn draw_bar_lines<DB: DrawingBackend>(
         )
     }));
     let (chart_area, legend) = legend_below(root, &entries)?;
-    let mut chart = ChartBuilder::on(&chart_area)
-        .caption(title, (FAMILY, 18))
-        .margin(12)
-        .x_label_area_size(42)
-        .y_label_area_size(58)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(|e| e.to_string())?;
-    let (fx, fy) = (
-        tick_formatter(x0, x1, MESH_LABELS),
-        tick_formatter(y0, y1, MESH_LABELS),
-    );
-    chart
-        .configure_mesh()
-        .x_desc(x_desc)
-        .y_desc(y_desc)
-        .x_label_formatter(&fx)
-        .y_label_formatter(&fy)
-        .label_style((FAMILY, 13))
-        .draw()
-        .map_err(|e| e.to_string())?;
+    let mut chart = mesh_chart(
+        &chart_area,
+        (title, 18),
+        (x0..x1, y0..y1),
+        (x_desc, y_desc),
+        13,
+    )?;
     let mut data: Vec<(i32, i32)> = Vec::new();
     if let Some((level, _)) = hline {
         draw_line(
@@ -165,26 +151,7 @@ pub(crate) fn draw_bar_lines<DB: DrawingBackend>(
             None,
         )?;
     }
-    for (_, colour, dashed, line) in lines {
-        let colour = PALETTE[*colour % PALETTE.len()];
-        let points: Vec<(f64, f64)> = line.iter().map(|p| (p.0, p.1)).collect();
-        draw_line(&mut chart, points.clone(), colour, *dashed, None)?;
-        chart
-            .draw_series(
-                line.iter().filter(|p| p.2.is_finite()).map(|&(x, m, h)| {
-                    ErrorBar::new_vertical(x, m - h, m, m + h, colour.filled(), 6)
-                }),
-            )
-            .map_err(|e| e.to_string())?;
-        chart
-            .draw_series(points.iter().map(|&p| Circle::new(p, 3, colour.filled())))
-            .map_err(|e| e.to_string())?;
-        for &(x, m, h) in line {
-            let h = if h.is_finite() { h } else { 0.0 };
-            data.push(chart.backend_coord(&(x, m - h)));
-            data.push(chart.backend_coord(&(x, m + h)));
-        }
-    }
+    draw_bar_series(&mut chart, lines, &mut data)?;
     Ok(PanelLayout {
         plot: PixelRect::of(chart.plotting_area()),
         data: PixelRect::bounding(data),

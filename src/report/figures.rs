@@ -298,26 +298,13 @@ fn drift_panel<DB: DrawingBackend>(
         })
         .collect();
     let (chart_area, legend) = legend_below(area, &entries)?;
-    let mut chart = ChartBuilder::on(&chart_area)
-        .caption(title, (FAMILY, 22))
-        .margin(12)
-        .x_label_area_size(42)
-        .y_label_area_size(58)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(|e| e.to_string())?;
-    let (fx, fy) = (
-        tick_formatter(x0, x1, MESH_LABELS),
-        tick_formatter(y0, y1, MESH_LABELS),
-    );
-    chart
-        .configure_mesh()
-        .x_desc("distance between real and fake hand (cm)")
-        .y_desc(y_label)
-        .x_label_formatter(&fx)
-        .y_label_formatter(&fy)
-        .label_style((FAMILY, 14))
-        .draw()
-        .map_err(|e| e.to_string())?;
+    let mut chart = mesh_chart(
+        &chart_area,
+        (title, 22),
+        (x0..x1, y0..y1),
+        ("distance between real and fake hand (cm)", y_label),
+        14,
+    )?;
     chart
         .draw_series(std::iter::once(PathElement::new(
             vec![(x0, 0.0), (x1, 0.0)],
@@ -1097,7 +1084,7 @@ pub fn timecourse_figure(
 ) -> Result<Vec<PathBuf>, ReportError> {
     use rhi_experiment::config::Readout;
     let readouts = [Readout::End, Readout::CycleMean, Readout::Localisation];
-    let mut series: Vec<TimecourseLine> = Vec::new();
+    let mut series: Vec<BarLine> = Vec::new();
     for (colour, r) in readouts.iter().enumerate() {
         for synchrony in [Synchrony::Synchronous, Synchrony::Asynchronous] {
             let mut line: Vec<(f64, f64, f64)> = points
@@ -1136,13 +1123,76 @@ pub fn timecourse_figure(
     svg_and_png_generic(stem, (900, 620), draw)
 }
 
-/// A line of the time-course figure: name, colour, dashed, (time, mean, SD) points.
-pub(crate) type TimecourseLine = (String, usize, bool, Vec<(f64, f64, f64)>);
+/// A chart on `area` over the ranges, its caption (text, px) above and its mesh drawn: the
+/// axis descriptions (x, y), [`tick_formatter`]'s ticks, tick labels of `label_px`.
+pub(crate) fn mesh_chart<'a, DB: DrawingBackend + 'a>(
+    area: &'a DrawingArea<DB, Shift>,
+    (title, caption_px): (&str, u32),
+    (x, y): (std::ops::Range<f64>, std::ops::Range<f64>),
+    (x_desc, y_desc): (&str, &str),
+    label_px: u32,
+) -> Result<Chart2d<'a, DB>, String> {
+    let (fx, fy) = (
+        tick_formatter(x.start, x.end, MESH_LABELS),
+        tick_formatter(y.start, y.end, MESH_LABELS),
+    );
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, (FAMILY, caption_px))
+        .margin(12)
+        .x_label_area_size(42)
+        .y_label_area_size(58)
+        .build_cartesian_2d(x, y)
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .x_label_formatter(&fx)
+        .y_label_formatter(&fy)
+        .label_style((FAMILY, label_px))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    Ok(chart)
+}
+
+/// A line with error bars: name, colour index, dashed, (x, y, ± half-width) points (the
+/// time-course figure's and `rhi design`'s).
+pub type BarLine = (String, usize, bool, Vec<(f64, f64, f64)>);
+
+/// Draws each of `lines` (the line, its error bars, a marker per point) on `chart` and
+/// adds the ends of its bars to `data` (backend pixels, for the layout checks).
+pub(crate) fn draw_bar_series<'a, DB: DrawingBackend + 'a>(
+    chart: &mut Chart2d<'a, DB>,
+    lines: &[BarLine],
+    data: &mut Vec<(i32, i32)>,
+) -> Result<(), String> {
+    for (_, colour, dashed, line) in lines {
+        let colour = PALETTE[*colour % PALETTE.len()];
+        let points: Vec<(f64, f64)> = line.iter().map(|p| (p.0, p.1)).collect();
+        draw_line(chart, points.clone(), colour, *dashed, None)?;
+        chart
+            .draw_series(
+                line.iter().filter(|p| p.2.is_finite()).map(|&(x, m, h)| {
+                    ErrorBar::new_vertical(x, m - h, m, m + h, colour.filled(), 6)
+                }),
+            )
+            .map_err(|e| e.to_string())?;
+        chart
+            .draw_series(points.iter().map(|&p| Circle::new(p, 3, colour.filled())))
+            .map_err(|e| e.to_string())?;
+        for &(x, m, h) in line {
+            let h = if h.is_finite() { h } else { 0.0 };
+            data.push(chart.backend_coord(&(x, m - h)));
+            data.push(chart.backend_coord(&(x, m + h)));
+        }
+    }
+    Ok(())
+}
 
 /// Draws `rhi timecourse`'s figure on `root`, the legend under the plot: its layout.
 pub(crate) fn draw_timecourse<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
-    series: &[TimecourseLine],
+    series: &[BarLine],
     claim: &[(f64, f64)],
 ) -> Result<PanelLayout, String> {
     let all = || series.iter().flat_map(|s| s.3.iter());
@@ -1163,46 +1213,16 @@ pub(crate) fn draw_timecourse<DB: DrawingBackend>(
     }));
     let (chart_area, legend) = legend_below(root, &entries)?;
     let x0 = x0.max(0.0);
-    let mut chart = ChartBuilder::on(&chart_area)
-        .caption("Drift against the length of the stimulation", (FAMILY, 18))
-        .margin(12)
-        .x_label_area_size(42)
-        .y_label_area_size(58)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(|e| e.to_string())?;
-    let (fx, fy) = (
-        tick_formatter(x0, x1, MESH_LABELS),
-        tick_formatter(y0, y1, MESH_LABELS),
-    );
-    chart
-        .configure_mesh()
-        .x_desc("stimulation (s)")
-        .y_desc("drift toward the rubber hand (cm)")
-        .x_label_formatter(&fx)
-        .y_label_formatter(&fy)
-        .label_style((FAMILY, 13))
-        .draw()
-        .map_err(|e| e.to_string())?;
+    let mut chart = mesh_chart(
+        &chart_area,
+        ("Drift against the length of the stimulation", 18),
+        (x0..x1, y0..y1),
+        ("stimulation (s)", "drift toward the rubber hand (cm)"),
+        13,
+    )?;
     draw_line(&mut chart, claim.to_vec(), PALETTE[7], true, None)?;
     let mut data: Vec<(i32, i32)> = claim.iter().map(|p| chart.backend_coord(p)).collect();
-    for (_, colour, dashed, line) in series {
-        let colour = PALETTE[*colour % PALETTE.len()];
-        let points: Vec<(f64, f64)> = line.iter().map(|p| (p.0, p.1)).collect();
-        draw_line(&mut chart, points.clone(), colour, *dashed, None)?;
-        chart
-            .draw_series(line.iter().filter(|p| p.2.is_finite()).map(|&(t, m, sd)| {
-                ErrorBar::new_vertical(t, m - sd, m, m + sd, colour.filled(), 6)
-            }))
-            .map_err(|e| e.to_string())?;
-        chart
-            .draw_series(points.iter().map(|&p| Circle::new(p, 3, colour.filled())))
-            .map_err(|e| e.to_string())?;
-        for &(t, m, sd) in line {
-            let sd = if sd.is_finite() { sd } else { 0.0 };
-            data.push(chart.backend_coord(&(t, m - sd)));
-            data.push(chart.backend_coord(&(t, m + sd)));
-        }
-    }
+    draw_bar_series(&mut chart, series, &mut data)?;
     Ok(PanelLayout {
         plot: PixelRect::of(chart.plotting_area()),
         data: PixelRect::bounding(data),
@@ -1302,7 +1322,7 @@ mod tests {
                 .collect();
             (name, k, dashed, pts)
         };
-        let series: Vec<TimecourseLine> = (0..3)
+        let series: Vec<BarLine> = (0..3)
             .flat_map(|k| [line(k, false), line(k, true)])
             .collect();
         let claim: Vec<(f64, f64)> = (0..=10)

@@ -158,18 +158,15 @@ fn regression_localisation_calibrations_reproduce_the_preset() {
 /// its read-out. Evaluated at a preset, it gives the residual of that preset's fit.
 #[test]
 fn calibrate_evaluate_prints_the_chi2_of_the_configured_estimator() {
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_rhi"))
-        .args([
-            "calibrate",
-            "--evaluate",
-            "--preset",
-            "calibrated-cycle-mean",
-            "--reading",
-            "gated-fusion",
-            "--json",
-        ])
-        .output()
-        .unwrap();
+    let out = crate::common::rhi(&[
+        "calibrate",
+        "--evaluate",
+        "--preset",
+        "calibrated-cycle-mean",
+        "--reading",
+        "gated-fusion",
+        "--json",
+    ]);
     assert!(
         out.status.success(),
         "{}",

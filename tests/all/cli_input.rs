@@ -3,22 +3,8 @@
 //! Before: a missing `--config` file and a non-UTF-8 CSV exited 1, a duplicated distance
 //! ran its trials twice, `--speed 1e-300` ran unpaced, and `--goal-px u,v` was rejected.
 
-use std::path::PathBuf;
+use crate::common::{folder, rhi};
 use std::process::{Command, Output};
-
-fn rhi(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rhi"))
-        .args(args)
-        .output()
-        .unwrap()
-}
-
-fn folder(name: &str) -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("cli_input-{name}"));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
 
 /// Exit 2 and stderr containing every one of `said`.
 fn refused(out: &Output, said: &[&str]) {

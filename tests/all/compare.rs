@@ -286,20 +286,18 @@ fn both_accounts_see_the_same_trials() {
 /// and the verdict (null under `--no-verdict`).
 #[test]
 fn compare_json_prints_the_summary_and_the_verdict() {
-    let dir = std::env::temp_dir().join(format!("rhi-compare-json-{}", std::process::id()));
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_rhi"))
-        .args([
-            "compare",
-            "--seeds",
-            "2",
-            "--stimulation-s",
-            "7",
-            "--no-verdict",
-        ])
-        .args(["--json", "--out"])
-        .arg(&dir)
-        .output()
-        .unwrap();
+    let dir = crate::common::folder("compare-json");
+    let out = crate::common::rhi(&[
+        "compare",
+        "--seeds",
+        "2",
+        "--stimulation-s",
+        "7",
+        "--no-verdict",
+        "--json",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
     assert!(
         out.status.success(),
         "{}",
@@ -312,5 +310,4 @@ fn compare_json_prints_the_summary_and_the_verdict() {
     assert_eq!(printed["summary"], written);
     assert!(printed["verdict"].is_null(), "{}", printed["verdict"]);
     assert_eq!(printed.as_object().unwrap().len(), 2);
-    std::fs::remove_dir_all(&dir).ok();
 }

@@ -12,34 +12,16 @@ mod root;
 
 use rhi::core::fe::{Estimator, EstimatorConfig, Modality, Sensations, VisuoTactile};
 use rhi::core::gp::GaussianProcess;
-use rhi::experiment::{Condition, ExperimentConfig, Lab, Readout, TrialOptions, TrialRow, sweep};
+use rhi::experiment::{Condition, Lab, TrialOptions, TrialRow, sweep};
 use rhi::sim::experimenter::Synchrony;
 use rhi::sim::fake_arm::Side;
-
-use std::sync::OnceLock;
 
 const SEEDS: u64 = 5;
 const VARIANTS: [VisuoTactile; 2] = [VisuoTactile::Likelihood, VisuoTactile::GatedFusion];
 
-/// One lab (one learned g_v) for every test of this file.
-fn lab() -> &'static Lab {
-    static LAB: OnceLock<Lab> = OnceLock::new();
-    LAB.get_or_init(|| Lab::new(config()).expect("default lab"))
-}
-
-/// The defaults, read out at the trial's last step (SPEC.md §4's drift of a trial is the
-/// `end` read-out; the default preset's is the cycle mean).
-fn config() -> ExperimentConfig {
-    let mut config = ExperimentConfig::default();
-    config.trial.readout = Readout::End;
-    config
-}
-
-fn lab_with(edit: impl FnOnce(&mut ExperimentConfig)) -> Lab {
-    let mut config = config();
-    edit(&mut config);
-    Lab::with_gv(config, lab().gv().clone()).expect("lab")
-}
+// One lab (one learned g_v, read out at the last step) shared with the other subjects;
+// each test below sets the read-out it reads.
+use crate::common::{end_lab as lab, end_lab_with as lab_with};
 
 fn condition(
     distance_cm: f64,
@@ -446,29 +428,20 @@ fn trial_drift_is_the_displacement_of_the_hand_toward_the_fake_arm() {
 #[test]
 fn human_pattern_near_distances_drift_more() {
     // Table I: mean drift at 15–25 cm (13.6 mm) exceeds that at 30–40 cm (5.9 mm).
-    let near: f64 = [15.0, 20.0, 25.0]
-        .iter()
-        .map(|&d| {
-            mean_drift(
-                d,
-                Modality::Both,
-                Synchrony::Synchronous,
-                VisuoTactile::Likelihood,
-            )
-        })
-        .sum::<f64>()
-        / 3.0;
-    let far: f64 = [30.0, 35.0, 40.0]
-        .iter()
-        .map(|&d| {
-            mean_drift(
-                d,
-                Modality::Both,
-                Synchrony::Synchronous,
-                VisuoTactile::Likelihood,
-            )
-        })
-        .sum::<f64>()
-        / 3.0;
+    let band = |distances: [f64; 3]| {
+        distances
+            .iter()
+            .map(|&d| {
+                mean_drift(
+                    d,
+                    Modality::Both,
+                    Synchrony::Synchronous,
+                    VisuoTactile::Likelihood,
+                )
+            })
+            .sum::<f64>()
+            / 3.0
+    };
+    let (near, far) = (band([15.0, 20.0, 25.0]), band([30.0, 35.0, 40.0]));
     assert!(near > far, "robot: 15–25 cm {near} cm, 30–40 cm {far} cm");
 }

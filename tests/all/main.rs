@@ -9,6 +9,7 @@ mod calibration;
 mod claims;
 mod cli_input;
 mod cli_live;
+mod common;
 mod compare;
 mod design;
 mod figure_labels;

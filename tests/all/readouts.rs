@@ -14,28 +14,10 @@ use rhi::experiment::{
 use rhi::sim::experimenter::Synchrony;
 use rhi::sim::fake_arm::Side;
 use rhi::sim::perception::{Edge, Sense};
-use std::sync::OnceLock;
 
-/// One lab (one learned g_v) for every test of this file.
-fn lab() -> &'static Lab {
-    static LAB: OnceLock<Lab> = OnceLock::new();
-    LAB.get_or_init(|| Lab::new(config()).expect("default lab"))
-}
-
-/// The defaults with the `end` read-out (the default preset's is the cycle mean): each
-/// test below sets the read-out it reads.
-fn config() -> ExperimentConfig {
-    let mut config = ExperimentConfig::default();
-    config.trial.readout = Readout::End;
-    config
-}
-
-fn lab_with(edit: impl FnOnce(&mut ExperimentConfig)) -> Lab {
-    let mut config = config();
-    edit(&mut config);
-    config.validate().expect("valid configuration");
-    Lab::with_gv(config, lab().gv().clone()).expect("lab")
-}
+// One lab (one learned g_v, read out at the last step) shared with the other subjects;
+// each test below sets the read-out it reads.
+use crate::common::{end_lab as lab, end_lab_with as lab_with};
 
 fn condition(distance_cm: f64, seed: u64) -> Condition {
     Condition {

@@ -276,18 +276,7 @@ impl CausalInference {
                 let m2 = layout.rubber_hand_cm + s.sigma_seen_cm * e.seen_z_mean;
                 let space = self.space.ln_ratio_at(&c, m1, m2);
                 let p = posterior_from_log_odds(prior, space + e.time_log_ratio);
-                let estimates = self.spatial_estimates(m1, m2, k, p);
-                let real = match rule {
-                    DecisionRule::Matching => {
-                        if e.matching_u < p {
-                            estimates.fused
-                        } else {
-                            estimates.separate_real
-                        }
-                    }
-                    r => estimates.expected(r).real_cm,
-                };
-                (real - layout.real_hand_cm) * layout.toward_rubber()
+                self.reported_drift(layout, (m1, m2), k, p, rule, e.matching_u)
             })
             .collect()
     }
@@ -311,10 +300,25 @@ impl CausalInference {
         let m2 = layout.rubber_hand_cm + s.sigma_seen_cm * evidence.seen_z_mean;
         let space = self.space.ln_common(m1, m2, k) - self.space.ln_separate(m1, m2, k);
         let p = posterior_from_ratio(self.config().p_common, space + evidence.time_log_ratio);
+        self.reported_drift(layout, (m1, m2), k, p, rule, evidence.matching_u)
+    }
+
+    /// The real hand's drift toward the rubber hand that `rule` reports from cue means
+    /// (m1, m2) after `k` strokes at posterior `p` of a common cause (`matching_u`: the
+    /// matching rule's uniform draw).
+    fn reported_drift(
+        &self,
+        layout: &HandLayout,
+        (m1, m2): (f64, f64),
+        k: f64,
+        p: f64,
+        rule: DecisionRule,
+        matching_u: f64,
+    ) -> f64 {
         let estimates = self.spatial_estimates(m1, m2, k, p);
         let real = match rule {
             DecisionRule::Matching => {
-                if evidence.matching_u < p {
+                if matching_u < p {
                     estimates.fused
                 } else {
                     estimates.separate_real

@@ -63,10 +63,7 @@ impl Default for ExperimentConfig {
         let estimator = preset
             .and_then(|p| p.estimator(VisuoTactile::Likelihood).ok())
             .unwrap_or_else(EstimatorConfig::paper);
-        let trial = TrialConfig {
-            readout: preset.and_then(|p| p.readout).unwrap_or_default(),
-            ..TrialConfig::default()
-        };
+        let trial = trial_of(preset);
         Self {
             preset: DEFAULT_PRESET.to_owned(),
             estimator,
@@ -80,6 +77,14 @@ impl Default for ExperimentConfig {
     }
 }
 
+/// The default trial with the read-out `preset` was fitted under (`end` without one).
+fn trial_of(preset: Option<&crate::presets::Preset>) -> TrialConfig {
+    TrialConfig {
+        readout: preset.and_then(|p| p.readout).unwrap_or_default(),
+        ..TrialConfig::default()
+    }
+}
+
 impl ExperimentConfig {
     /// The defaults with the estimator of preset `preset`, and for the presets fitted under
     /// a read-out (`calibrated-cycle-mean`, `calibrated-localisation`) that read-out as
@@ -89,14 +94,10 @@ impl ExperimentConfig {
     /// [`ExperimentError::Config`] naming `preset` for an unknown name.
     pub fn with_preset(preset: &str) -> Result<Self, ExperimentError> {
         let p = crate::presets::get(preset)?;
-        let trial = TrialConfig {
-            readout: p.readout.unwrap_or_default(),
-            ..TrialConfig::default()
-        };
         Ok(Self {
             preset: preset.to_owned(),
             estimator: p.estimator(VisuoTactile::Likelihood)?,
-            trial,
+            trial: trial_of(Some(p)),
             ..Self::default()
         })
     }

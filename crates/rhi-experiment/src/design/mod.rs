@@ -73,13 +73,12 @@ pub use power::{
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
-use rhi_core::stats::SampleSummary;
 use rhi_sim::cancel::Cancel;
 use serde::{Deserialize, Serialize};
 
 use crate::models::{
-    Family, ModelComparison, ModelOptions, ModelSet, Observations, RivalFit, RivalModel, best_of,
-    compare_models, fit_until,
+    Family, ModelComparison, ModelOptions, ModelSet, Observations, RecoveryDesign, RivalFit,
+    RivalModel, best_of, compare_models, fit_until, simulate_dataset,
 };
 use crate::{ExperimentError, Lab};
 
@@ -215,39 +214,6 @@ pub struct DesignResult {
 /// The stream tag of the self-check of design `index` (apart from the search's).
 const CHECK_TAG: u64 = 1 << 38;
 
-/// A data set of `obs`'s design (its n per distance, summarised) from `model` at `u`.
-fn summary_like(
-    model: &RivalModel,
-    u: &[f64],
-    obs: &Observations,
-    rng: &mut ChaCha8Rng,
-) -> Observations {
-    let most = obs
-        .summaries
-        .iter()
-        .map(|s| s.n as usize)
-        .max()
-        .unwrap_or(2);
-    let people = model.simulate(u, most, rng);
-    Observations {
-        distances_cm: obs.distances_cm.clone(),
-        summaries: obs
-            .summaries
-            .iter()
-            .enumerate()
-            .map(|(k, s)| {
-                let values: Vec<f64> = people[..(s.n as usize).min(most)]
-                    .iter()
-                    .map(|p| p[k])
-                    .collect();
-                SampleSummary::of(&values)
-            })
-            .collect(),
-        participants: None,
-        asynchronous_rows_ignored: 0,
-    }
-}
-
 /// Fits the rivals to `obs`, draws their bootstrap points and builds the cells of every
 /// candidate of `options` on `lab`. `progress(what)` is called with `"surface"` per grid
 /// point of the surfaces, `"bootstrap"` per bootstrap refit.
@@ -337,7 +303,8 @@ fn bootstrap(
                     cancel.check()?;
                     let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
                     rng.set_stream((1 << 62) | ((f as u64) << 24) | b as u64);
-                    let data = summary_like(&model, &fit.u, obs, &mut rng);
+                    let data =
+                        simulate_dataset(&model, &fit.u, RecoveryDesign::Summary, obs, &mut rng);
                     let refit = fit_until(&model, &data, &all, Some(&fit.u), &options.fit, cancel)?;
                     progress("bootstrap");
                     Ok(refit.u)

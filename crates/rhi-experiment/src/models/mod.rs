@@ -57,6 +57,7 @@ pub use checks::{CheckOptions, CheckRow, predictive_checks};
 pub use data::{Observations, Participant, ParticipantRow, parse_participants, read_participants};
 pub(crate) use fit::steps as fit_steps;
 pub use fit::{FitOptions, RivalFit, fit, fit_until, held_out_ln_likelihood, ln_likelihood};
+pub(crate) use recovery::simulate as simulate_dataset;
 pub use recovery::{
     ConfusionRow, ParameterRecoveryRow, Recovery, RecoveryDesign, RecoveryOptions, recovery,
 };

@@ -155,7 +155,7 @@ pub struct Recovery {
 
 /// A simulated data set of `design` from `model` at `u` (the summary design takes the
 /// n of each distance from `like`).
-fn simulate(
+pub(crate) fn simulate(
     model: &RivalModel,
     u: &[f64],
     design: RecoveryDesign,

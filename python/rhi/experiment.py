@@ -253,7 +253,9 @@ def timecourse(
     ``rhi_experiment::timecourse`` defines it): for every length of ``stimulation_s``
     (default 2 … 300 s), read-out of ``readouts`` (default ``end``, ``cycle_mean``,
     ``localisation``) and ``synchrony`` (default both), ``seeds`` trials (default 4) at
-    ``distance_cm`` (default 15), each its own world.
+    ``distance_cm`` (default 15), each its own world (computed once where the worlds
+    agree: a shorter trial's prefix, and under ``localisation`` the ticks before the
+    stroking's stops part; every row is bit for bit its own trial's).
 
     Returns the per-trial DataFrame (``readout``, ``synchrony``, ``stimulation_s``,
     ``seed``, ``drift_cm``), with the summary (mean and SD per cell) in

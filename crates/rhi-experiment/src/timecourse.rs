@@ -7,9 +7,10 @@
 //! localisations follow). Under `end` and `cycle_mean` a shorter trial is the first steps
 //! of a longer one, so each (synchrony, seed) is simulated once, to the longest T, and
 //! every T is read from that trial's record by its own read-out; under `localisation`
-//! (whose post-stimulation phase follows T) each (T, synchrony, seed) is its own world.
-//! Streams are simulated once and not cached (the streams of a 300 s grid would fill the
-//! cache).
+//! (whose post-stimulation phase follows T) the worlds of one (synchrony, seed) are one
+//! world until the brushes part before the earliest stop, each length's world going on
+//! from a copy of it there. Streams are simulated once and not cached (the streams of a
+//! 300 s grid would fill the cache).
 //!
 //! The paper's Discussion (with Tsakiris & Haggard 2005) claims that the drift rises over
 //! the first minute of stimulation and further over the next minutes; the figure draws
@@ -24,6 +25,7 @@ use rayon::prelude::*;
 use rhi_core::fe::Modality;
 use rhi_sim::cancel::Cancel;
 use rhi_sim::experimenter::Synchrony;
+use rhi_sim::stream::WorldStream;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 
@@ -159,37 +161,27 @@ pub fn timecourse(
             }
         }
     }
-    let from_prefix = prefix_drifts(lab, options, progress, cancel)?;
-    let trial_options = TrialOptions {
-        cancel: cancel.clone(),
-        ..TrialOptions::default()
-    };
+    let mut drifts = prefix_drifts(lab, options, progress, cancel)?;
+    drifts.extend(stopped_drifts(lab, options, progress, cancel)?);
     let rows = cells
-        .par_iter()
-        .map(|&(readout, synchrony, t, seed)| {
-            let row = |drift_cm| TimecourseRow {
+        .into_iter()
+        .map(|(readout, synchrony, t, seed)| {
+            let drift_cm = *drifts
+                .get(&(readout, synchrony, t.to_bits(), seed))
+                .ok_or_else(|| {
+                    ExperimentError::config(
+                        "timecourse.readouts",
+                        format!("{readout:?}"),
+                        "no trial of the time course read it",
+                    )
+                })?;
+            Ok(TimecourseRow {
                 readout,
                 synchrony,
                 stimulation_s: t,
                 seed,
                 drift_cm,
-            };
-            if let Some(&drift) = from_prefix.get(&(readout, synchrony, t.to_bits(), seed)) {
-                return Ok(row(drift));
-            }
-            let c = condition(lab, options, synchrony, seed);
-            let what = format!("stimulation {t} s, read-out {readout:?}");
-            let lab = lab
-                .with_config(config_for(lab, readout, t))
-                .map_err(|e| failed(&c, &what, e))?;
-            let stream = lab
-                .simulate_stream_with(seed, synchrony, cancel)
-                .map_err(|e| failed(&c, &what, e))?;
-            let outcome = lab
-                .run_on(&stream, &c, &trial_options)
-                .map_err(|e| failed(&c, &what, e))?;
-            progress();
-            Ok(row(outcome.row.drift_cm))
+            })
         })
         .collect::<Result<Vec<_>, ExperimentError>>()?;
     let points = summarise(&rows);
@@ -223,10 +215,11 @@ fn config_for(lab: &Lab, readout: Readout, t: f64) -> crate::ExperimentConfig {
     config
 }
 
-/// A trial's error, prefixed by its condition and `what`.
+/// A trial's error, prefixed by its condition and `what` (once: an error already
+/// prefixed is returned as it is).
 fn failed(c: &Condition, what: &str, e: ExperimentError) -> ExperimentError {
     match e {
-        ExperimentError::Cancelled => e,
+        ExperimentError::Cancelled | ExperimentError::Trial { .. } => e,
         e => ExperimentError::Trial {
             condition: format!("{c}, {what}"),
             source: Box::new(e),
@@ -286,6 +279,76 @@ fn prefix_drifts(
         })
         .collect::<Result<_, ExperimentError>>()?;
     Ok(long_runs.into_iter().flatten().collect())
+}
+
+/// Under `localisation` the trials of one (synchrony, seed) differ only in when the
+/// stroking stops, so their worlds are one world until the brushes part before the
+/// earliest stop ([`WorldStream::simulate_stops`]): the shared ticks are simulated once and
+/// each length's world goes on from a copy, bit for bit the world of that length alone.
+/// The estimator runs every trial from its start.
+fn stopped_drifts(
+    lab: &Lab,
+    options: &TimecourseOptions,
+    progress: &(dyn Fn() + Sync),
+    cancel: &Cancel,
+) -> Result<HashMap<PrefixKey, f64>, ExperimentError> {
+    if !options.readouts.contains(&Readout::Localisation) {
+        return Ok(HashMap::new());
+    }
+    let longest = options.stimulation_s.iter().copied().fold(0.0, f64::max);
+    let long = lab.with_config(config_for(lab, Readout::Localisation, longest))?;
+    let labs = options
+        .stimulation_s
+        .iter()
+        .map(|&t| lab.with_config(config_for(lab, Readout::Localisation, t)))
+        .collect::<Result<Vec<_>, _>>()?;
+    let stops: Vec<(f64, usize)> = labs
+        .iter()
+        .map(|l| {
+            let stop = l
+                .config()
+                .trial
+                .stimulation_stop_s()
+                .unwrap_or(f64::INFINITY);
+            (stop, l.n_ticks())
+        })
+        .collect();
+    let trial_options = TrialOptions {
+        cancel: cancel.clone(),
+        ..TrialOptions::default()
+    };
+    let mut runs: Vec<(Synchrony, u64)> = Vec::new();
+    for &synchrony in &options.synchrony {
+        for k in 0..options.seeds {
+            runs.push((synchrony, options.first_seed.wrapping_add(k)));
+        }
+    }
+    let done: Vec<Vec<(PrefixKey, f64)>> = runs
+        .par_iter()
+        .map(|&(synchrony, seed)| {
+            let c = condition(lab, options, synchrony, seed);
+            let what = |t: f64| format!("stimulation {t} s, read-out Localisation");
+            let world = long
+                .world(long.stream_config(seed, synchrony))
+                .map_err(|e| failed(&c, &what(longest), e))?;
+            let mut out = Vec::with_capacity(labs.len());
+            WorldStream::simulate_stops(world, &stops, cancel, |i, stream| {
+                let t = options.stimulation_s[i];
+                let outcome = labs[i]
+                    .run_on(&stream, &c, &trial_options)
+                    .map_err(|e| failed(&c, &what(t), e))?;
+                progress();
+                out.push((
+                    (Readout::Localisation, synchrony, t.to_bits(), seed),
+                    outcome.row.drift_cm,
+                ));
+                Ok::<(), ExperimentError>(())
+            })
+            .map_err(|e| failed(&c, &what(longest), e))?;
+            Ok(out)
+        })
+        .collect::<Result<_, ExperimentError>>()?;
+    Ok(done.into_iter().flatten().collect())
 }
 
 /// The drift of a trial of `config` (read-out `end` or `cycle_mean`) read from the first

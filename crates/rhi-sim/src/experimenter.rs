@@ -436,6 +436,17 @@ impl StrokeSchedule {
         }
     }
 
+    /// Stops the schedule at `stop_s`: the strokes drawn that start at or after it are
+    /// dropped and none is drawn after it, as in a schedule built with that stop (the
+    /// strokes before it are the same draws; the generator is never drawn from again).
+    fn stop_at(&mut self, stop_s: f64) {
+        self.stop_s = Some(stop_s);
+        let keep = self.visual_starts_s.partition_point(|&v| v < stop_s);
+        self.visual_starts_s.truncate(keep);
+        self.real_starts_s.truncate(keep);
+        self.delays_s.truncate(keep);
+    }
+
     /// Starts of the visual strokes drawn so far, s.
     pub fn visual_starts_s(&self) -> &[f64] {
         &self.visual_starts_s
@@ -491,6 +502,38 @@ impl Experimenter {
     /// The schedule drawn so far.
     pub fn schedule(&self) -> &StrokeSchedule {
         &self.schedule
+    }
+
+    /// The earliest time at which a brush of this experimenter and of the same one stopped
+    /// at `stop_s` ([`ExperimenterConfig::stop_s`]) can be in different places: the end
+    /// of the last stroke that starts before the stop (whose return looks at the next
+    /// start), or the start of the first that does not, whichever brush comes first.
+    /// Infinite when nothing changes (no stroking, or the same stop).
+    pub(crate) fn paths_part_at(&mut self, stop_s: f64) -> f64 {
+        if !self.config.stroking || self.config.stop_s == Some(stop_s) {
+            return f64::INFINITY;
+        }
+        self.schedule.extend_to(stop_s);
+        let s = &self.schedule;
+        let keep = s.visual_starts_s.partition_point(|&v| v < stop_s);
+        let mut part = f64::INFINITY;
+        for starts in [&s.visual_starts_s, &s.real_starts_s] {
+            if keep > 0 {
+                part = part.min(starts[keep - 1] + self.config.stroke.duration_s);
+            }
+            if let Some(&first_dropped) = starts.get(keep) {
+                part = part.min(first_dropped);
+            }
+        }
+        part
+    }
+
+    /// Stops the stroking at `stop_s` ([`ExperimenterConfig::stop_s`]): the same
+    /// experimenter, from here on, as one built with that stop, if no brush has yet
+    /// been placed at or after [`Experimenter::paths_part_at`] of it.
+    pub(crate) fn stop_at(&mut self, stop_s: f64) {
+        self.config.stop_s = Some(stop_s);
+        self.schedule.stop_at(stop_s);
     }
 
     /// Where the real brush is at `t_s` (forearm frame path point).

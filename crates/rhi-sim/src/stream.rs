@@ -68,6 +68,76 @@ impl WorldStream {
         })
     }
 
+    /// The streams of `world` with its stroking stopped at each `(stop_s, n_ticks)` of
+    /// `stops` (`experimenter.stop_s`), each of `n_ticks` ticks, handed to `each` with its
+    /// index in `stops`, in the order of the stops: each equals, bit for bit, the stream
+    /// [`WorldStream::simulate_with`] gives of the world built with that stop. Worlds that
+    /// differ only in when the stroking stops are the same world until their brushes part
+    /// (the last stroke before the earlier stop ends), so the shared ticks are simulated
+    /// once and each stream goes on from a copy of the world there. `world`, fresh, must
+    /// stroke at least as long as every stop (its own stop `None` or not earlier).
+    ///
+    /// # Errors
+    /// [`SimError::Config`] naming `experimenter.stop_s` for a stop before the world's own
+    /// or before `experimenter.start_s`; errors of the world and of `each`;
+    /// [`SimError::Cancelled`] as soon as `cancel` is set.
+    pub fn simulate_stops<E: From<SimError>>(
+        world: World,
+        stops: &[(f64, usize)],
+        cancel: &Cancel,
+        mut each: impl FnMut(usize, Self) -> Result<(), E>,
+    ) -> Result<(), E> {
+        let own = world.config().experimenter.stop_s;
+        let mut order: Vec<usize> = (0..stops.len()).collect();
+        order.sort_by(|&a, &b| stops[a].0.total_cmp(&stops[b].0));
+        let (fresh, mut shared) = (world.clone(), world);
+        let mut ticks: Vec<Tick> = Vec::new();
+        let mut events = Vec::new();
+        for i in order {
+            let (stop_s, n_ticks) = stops[i];
+            // A stop after the world's own (or not a number) is refused.
+            let within = |own: f64| stop_s.partial_cmp(&own).is_some_and(|o| o.is_le());
+            if own.is_some_and(|own| !within(own)) {
+                return Err(SimError::Config {
+                    key: "experimenter.stop_s".to_owned(),
+                    value: stop_s.to_string(),
+                    reason: format!("a branch cannot stroke longer than its world ({own:?} s)"),
+                }
+                .into());
+            }
+            while ticks.len() < n_ticks && shared.next_tick_shared_with_stop(stop_s) {
+                cancel.check()?;
+                let tick = shared.tick()?;
+                events.extend_from_slice(&tick.truth.touch_events);
+                ticks.push(tick);
+            }
+            // A shorter stream than the ticks shared so far starts again from the fresh
+            // world (the shared one cannot go back).
+            let (mut branch, mut branch_ticks, mut branch_events) = if ticks.len() <= n_ticks {
+                (shared.stopped_at(stop_s)?, ticks.clone(), events.clone())
+            } else {
+                (fresh.stopped_at(stop_s)?, Vec::new(), Vec::new())
+            };
+            branch_ticks.reserve_exact(n_ticks - branch_ticks.len());
+            while branch_ticks.len() < n_ticks {
+                cancel.check()?;
+                let tick = branch.tick()?;
+                branch_events.extend_from_slice(&tick.truth.touch_events);
+                branch_ticks.push(tick);
+            }
+            let touch = branch.touch_log(branch_events);
+            each(
+                i,
+                Self {
+                    world: branch,
+                    ticks: branch_ticks,
+                    touch,
+                },
+            )?;
+        }
+        Ok(())
+    }
+
     /// The seed of every random stream of the world.
     #[must_use]
     pub fn seed(&self) -> u64 {

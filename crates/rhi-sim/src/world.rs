@@ -198,8 +198,9 @@ pub struct Tick {
     pub truth: GroundTruth,
 }
 
-/// The simulated world.
-#[derive(Debug)]
+/// The simulated world. A clone is the world as it is (physics, skin filter, detectors,
+/// random streams): it ticks as the original would.
+#[derive(Debug, Clone)]
 pub struct World {
     config: WorldConfig,
     physics: RobotPhysics,
@@ -539,6 +540,36 @@ impl World {
             self.experimenter.schedule().visual_starts_s(),
             self.config.experimenter.stroke.period_s,
         )
+    }
+
+    /// The world time of the last physics step of the next tick, s (the brushes are placed
+    /// at every physics step's time).
+    fn next_tick_end_s(&self) -> f64 {
+        (self.step + self.substeps as u64) as f64 * self.config.physics.dt_s
+    }
+
+    /// Whether this world, stopped at `stop_s` now ([`World::stopped_at`]), is still the
+    /// world built with that stop after one more tick: the next tick places no brush at
+    /// or after the time their paths part ([`Experimenter::paths_part_at`]).
+    pub(crate) fn next_tick_shared_with_stop(&mut self, stop_s: f64) -> bool {
+        self.next_tick_end_s() < self.experimenter.paths_part_at(stop_s)
+    }
+
+    /// A copy of this world whose experimenter stops stroking at `stop_s`
+    /// (`experimenter.stop_s`): from here on the world built with that stop, as long as
+    /// every tick so far was [`World::next_tick_shared_with_stop`].
+    ///
+    /// # Errors
+    /// [`SimError::Config`] naming `experimenter.stop_s` if it is invalid (before
+    /// `experimenter.start_s`, not finite).
+    pub(crate) fn stopped_at(&self, stop_s: f64) -> Result<Self, SimError> {
+        let mut experimenter_config = self.config.experimenter.clone();
+        experimenter_config.stop_s = Some(stop_s);
+        experimenter_config.validate()?;
+        let mut world = self.clone();
+        world.config.experimenter = experimenter_config;
+        world.experimenter.stop_at(stop_s);
+        Ok(world)
     }
 
     /// Advances one sensor period and reads the sensors.

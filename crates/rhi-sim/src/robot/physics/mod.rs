@@ -197,6 +197,45 @@ struct Hold {
     held_steps: u64,
 }
 
+/// A copy of the simulation: every body, collider, joint, contact and island as they are,
+/// and rapier's pipelines new (they hold workspace only, rebuilt at every step), so the
+/// copy steps exactly as the original would.
+impl Clone for RobotPhysics {
+    fn clone(&self) -> Self {
+        let w = &self.world;
+        let mut world = PhysicsWorld::new();
+        world.gravity = w.gravity;
+        world.integration_parameters = w.integration_parameters;
+        world.islands = w.islands.clone();
+        world.broad_phase = w.broad_phase.clone();
+        world.narrow_phase = w.narrow_phase.clone();
+        world.bodies = w.bodies.clone();
+        world.colliders = w.colliders.clone();
+        world.impulse_joints = w.impulse_joints.clone();
+        world.multibody_joints = w.multibody_joints.clone();
+        world.soft_bodies = w.soft_bodies.clone();
+        world.ccd_solver = w.ccd_solver.clone();
+        Self {
+            world,
+            arm: self.arm.clone(),
+            options: self.options.clone(),
+            bodies: self.bodies.clone(),
+            link_body: self.link_body.clone(),
+            link_colliders: self.link_colliders.clone(),
+            joints: self.joints.clone(),
+            prismatic: self.prismatic.clone(),
+            targets: self.targets.clone(),
+            commanded: self.commanded.clone(),
+            commanded_velocity: self.commanded_velocity.clone(),
+            velocity: self.velocity.clone(),
+            clamped: self.clamped,
+            time_s: self.time_s,
+            warnings: self.warnings.clone(),
+            hold: self.hold.clone(),
+        }
+    }
+}
+
 impl fmt::Debug for RobotPhysics {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.debug_struct("RobotPhysics")

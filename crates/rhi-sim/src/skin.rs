@@ -144,6 +144,11 @@ pub struct Skin {
     candidates: Vec<CandidateBox>,
     /// The box around every cell's ray segment, link frame.
     reach: CandidateBox,
+    /// Per cell, the inverse of its normal's components (infinite for a zero component),
+    /// for the culling's slab test in the link frame.
+    inverse_normals: Vec<[f64; 3]>,
+    /// The candidates' boxes in the link frame, rebuilt at every sample.
+    link_candidates: Vec<CandidateBox>,
     /// Whether rays that can hit nothing are skipped (default on; off casts every ray).
     culling: bool,
     /// Rays cast at the last sample.
@@ -182,20 +187,46 @@ impl CandidateBox {
         (0..3).all(|k| !(self.lo[k] > other.hi[k] || other.lo[k] > self.hi[k]))
     }
 
-    /// Whether the segment `origin + t·dir`, t ∈ [0, t_max], meets the box (slab test).
-    /// Anything not finite counts as a meeting, so the ray is cast.
-    fn meets_segment(&self, origin: Vector, dir: Vector, t_max: f32) -> bool {
-        let o = [origin.x, origin.y, origin.z].map(f64::from);
-        let d = [dir.x, dir.y, dir.z].map(f64::from);
-        let (mut t0, mut t1) = (0.0_f64, f64::from(t_max));
+    /// The box, widened by [`CULL_MARGIN_M`], of this box's eight corners placed by `pose`
+    /// (f32, as rapier places): it holds the placed box and the rounding of the placement.
+    fn placed(&self, pose: &Pose) -> Self {
+        let mut out = Self {
+            lo: [f64::INFINITY; 3],
+            hi: [f64::NEG_INFINITY; 3],
+        };
+        for corner in 0..8 {
+            let c: [f64; 3] = std::array::from_fn(|k| {
+                if corner >> k & 1 == 0 {
+                    self.lo[k]
+                } else {
+                    self.hi[k]
+                }
+            });
+            let w = pose.transform_point(Vector::new(c[0] as f32, c[1] as f32, c[2] as f32));
+            for (k, v) in [w.x, w.y, w.z].into_iter().enumerate() {
+                out.lo[k] = out.lo[k].min(f64::from(v) - CULL_MARGIN_M);
+                out.hi[k] = out.hi[k].max(f64::from(v) + CULL_MARGIN_M);
+            }
+        }
+        out
+    }
+
+    /// Whether the segment `origin + t·dir`, t ∈ [0, t_max], meets the box (slab test),
+    /// given `inverse` = 1 / dir per component (infinite where dir is 0). Anything not
+    /// finite counts as a meeting, so the ray is cast.
+    fn meets_link_segment(&self, o: [f64; 3], inverse: &[f64; 3], t_max: f64) -> bool {
+        let (mut t0, mut t1) = (0.0_f64, t_max);
         for k in 0..3 {
-            if d[k] == 0.0 {
+            if inverse[k].is_infinite() {
                 if o[k] < self.lo[k] || o[k] > self.hi[k] {
                     return false;
                 }
                 continue;
             }
-            let (a, b) = ((self.lo[k] - o[k]) / d[k], (self.hi[k] - o[k]) / d[k]);
+            let (a, b) = (
+                (self.lo[k] - o[k]) * inverse[k],
+                (self.hi[k] - o[k]) * inverse[k],
+            );
             let (near, far) = if a <= b { (a, b) } else { (b, a) };
             if !(near.is_finite() && far.is_finite()) {
                 return true;
@@ -351,8 +382,11 @@ impl Skin {
                 }
             }
         }
+        let inverse_normals = cells.iter().map(|c| c.normal.map(|v| 1.0 / v)).collect();
         Ok(Self {
             reach,
+            inverse_normals,
+            link_candidates: Vec::new(),
             culling: true,
             rays_cast: 0,
             config,
@@ -429,22 +463,44 @@ impl Skin {
             self.filter(dt_s);
             return Ok(());
         }
-        for (cell, raw) in self.cells.iter().zip(self.raw.iter_mut()) {
+        // The culling runs in the link frame, where the rays never move: each candidate's
+        // box is carried there (the box of its placed corners, widened once more by the
+        // margin, so it holds the preimage of the world box and the f32 rounding of the
+        // placement), and each ray is tested against it with its normal's precomputed
+        // inverse. The test stays conservative, so the readings are those of casting
+        // every ray.
+        self.link_candidates.clear();
+        if self.culling {
+            let link_from_world = world_from_link.inverse();
+            for b in &self.candidates {
+                self.link_candidates.push(b.placed(&link_from_world));
+            }
+        }
+        let t_max = self.config.range_m;
+        for ((cell, inverse), raw) in self
+            .cells
+            .iter()
+            .zip(&self.inverse_normals)
+            .zip(self.raw.iter_mut())
+        {
             let p = cell.position_m;
-            let n = cell.normal;
-            let origin =
-                world_from_link.transform_point(Vector::new(p[0] as f32, p[1] as f32, p[2] as f32));
-            let dir = world_from_link.transform_vector(Vector::new(
-                n[0] as f32,
-                n[1] as f32,
-                n[2] as f32,
-            ));
             let seen = !self.culling
                 || self
-                    .candidates
+                    .link_candidates
                     .iter()
-                    .any(|b| b.meets_segment(origin, dir, range));
+                    .any(|b| b.meets_link_segment(p, inverse, t_max));
             let hit = if seen {
+                let n = cell.normal;
+                let origin = world_from_link.transform_point(Vector::new(
+                    p[0] as f32,
+                    p[1] as f32,
+                    p[2] as f32,
+                ));
+                let dir = world_from_link.transform_vector(Vector::new(
+                    n[0] as f32,
+                    n[1] as f32,
+                    n[2] as f32,
+                ));
                 self.rays_cast += 1;
                 query.cast_ray(&Ray::new(origin, dir), range, true)
             } else {

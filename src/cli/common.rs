@@ -3,7 +3,7 @@
 use indicatif::{ProgressBar, ProgressStyle};
 use rhi::experiment::ExperimentError;
 use rhi::experiment::{
-    Cancel, Condition, ExperimentConfig, Lab, Readout, ResultDir, TrialRow, config_hash, sweep_with,
+    Cancel, Condition, ExperimentConfig, Lab, Readout, ResultDir, TrialRow, config_hash, sweep_into,
 };
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -271,14 +271,37 @@ pub fn run_journaled(
         );
     }
     bar.inc(kept as u64);
-    let todo: Vec<Condition> = missing.iter().map(|&i| conditions[i]).collect();
+    // A fresh study runs its conditions as they are, each row going straight into its
+    // slot; a resumed one runs the missing ones, then puts their rows in place.
+    let fresh = missing.len() == conditions.len();
+    let todo: Vec<Condition> = if fresh {
+        Vec::new()
+    } else {
+        missing.iter().map(|&i| conditions[i]).collect()
+    };
+    let (run, index_of): (&[Condition], &(dyn Fn(usize) -> usize + Sync)) = if fresh {
+        (conditions, &|j| j)
+    } else {
+        (&todo, &|j| missing[j])
+    };
+    let mut todo_rows: Vec<Option<TrialRow>> = if fresh {
+        Vec::new()
+    } else {
+        vec![None; todo.len()]
+    };
+    let slots = if fresh {
+        &mut rows[..]
+    } else {
+        &mut todo_rows[..]
+    };
     let append_error: std::sync::Mutex<Option<ExperimentError>> = std::sync::Mutex::new(None);
     let finished = std::sync::atomic::AtomicUsize::new(kept);
-    let result = sweep_with(
+    let result = sweep_into(
         lab,
-        &todo,
+        run,
+        slots,
         &|j, row| {
-            if let Err(e) = journal.append(missing[j], row) {
+            if let Err(e) = journal.append(index_of(j), row) {
                 if let Ok(mut slot) = append_error.lock() {
                     slot.get_or_insert(e);
                 }
@@ -292,8 +315,8 @@ pub fn run_journaled(
     if let Some(e) = append_error.lock().ok().and_then(|mut s| s.take()) {
         return Err(e.into());
     }
-    let done = match result {
-        Ok(done) => done,
+    match result {
+        Ok(()) => {}
         Err(ExperimentError::Cancelled) => {
             bar.abandon();
             return Err(CliError {
@@ -308,11 +331,14 @@ pub fn run_journaled(
             });
         }
         Err(e) => return Err(e.into()),
-    };
-    for (j, row) in done.into_iter().enumerate() {
-        rows[missing[j]] = Some(row);
     }
-    Ok(rows.into_iter().flatten().collect())
+    for (j, row) in todo_rows.into_iter().enumerate() {
+        rows[missing[j]] = row;
+    }
+    // `filter_map` over the vector's own iterator collects in place (an `Option` of a row
+    // is the size of a row): the rows are not copied.
+    #[allow(clippy::filter_map_identity)]
+    Ok(rows.into_iter().filter_map(|r| r).collect())
 }
 
 /// Creates the output folder.

@@ -47,6 +47,61 @@ pub fn sweep_with(
     on_row: &(dyn Fn(usize, &TrialRow) + Sync),
     cancel: &Cancel,
 ) -> Result<Vec<TrialRow>, ExperimentError> {
+    let mut rows: Vec<Option<TrialRow>> = vec![None; conditions.len()];
+    sweep_into(lab, conditions, &mut rows, on_row, cancel)?;
+    // `filter_map` over the vector's own iterator collects in place (an `Option` of a row
+    // is the size of a row): the rows are not copied.
+    #[allow(clippy::filter_map_identity)]
+    Ok(rows.into_iter().filter_map(|r| r).collect())
+}
+
+/// [`sweep_with`] that puts the row of `conditions[i]` into `rows[i]` (one slot per
+/// condition, e.g. a journal's, whose finished slots a resumed study keeps) instead of
+/// collecting them: the rows are held once, where they go.
+///
+/// # Errors
+/// As [`sweep_with`]; [`ExperimentError::Config`] naming `rows` if there is not one slot
+/// per condition.
+pub fn sweep_into(
+    lab: &Lab,
+    conditions: &[Condition],
+    rows: &mut [Option<TrialRow>],
+    on_row: &(dyn Fn(usize, &TrialRow) + Sync),
+    cancel: &Cancel,
+) -> Result<(), ExperimentError> {
+    if rows.len() != conditions.len() {
+        return Err(ExperimentError::config(
+            "rows",
+            rows.len(),
+            format!("needs one slot per condition ({})", conditions.len()),
+        ));
+    }
+    let slots = std::sync::Mutex::new(rows);
+    sweep_each(
+        lab,
+        conditions,
+        &|i, row| {
+            on_row(i, &row);
+            // Nothing panics while the lock is held, so it is never poisoned.
+            let mut slots = slots
+                .lock()
+                .unwrap_or_else(std::sync::PoisonError::into_inner);
+            slots[i] = Some(row);
+        },
+        cancel,
+    )
+}
+
+/// [`sweep_with`] that keeps no row: each finished one goes to `on_row` by value.
+///
+/// # Errors
+/// As [`sweep_with`].
+pub fn sweep_each(
+    lab: &Lab,
+    conditions: &[Condition],
+    on_row: &(dyn Fn(usize, TrialRow) + Sync),
+    cancel: &Cancel,
+) -> Result<(), ExperimentError> {
     let options = TrialOptions {
         cancel: cancel.clone(),
         ..TrialOptions::default()
@@ -54,6 +109,7 @@ pub fn sweep_with(
     let failed = |c: &Condition, e: ExperimentError| e.in_trial(c);
     let keys: Vec<StreamKey> = conditions.iter().map(StreamKey::of).collect();
     let groups = stream_groups(&keys);
+    drop(keys);
     // Each group's stream serves all its trials at once. When the study's streams fit the
     // lab's cache they are kept (a later study of the same lab reuses them: the
     // replication's near distances, a calibration); when they do not, each would only
@@ -73,37 +129,22 @@ pub fn sweep_with(
         (groups.len() as u128) * (s.approx_bytes() as u128)
             <= lab.stream_cache_limit_bytes() as u128
     });
-    let done: Vec<Vec<(usize, TrialRow)>> = groups
-        .par_iter()
-        .enumerate()
-        .map(|(g, group)| {
-            let first = &conditions[group[0]];
-            cancel.check()?;
-            let stream = match (&first_stream, g) {
-                (Some(s), 0) => Ok(Arc::clone(s)),
-                _ if keep => lab.stream_with(first.seed, first.synchrony, cancel),
-                _ => lab.stream_uncached_with(first.seed, first.synchrony, cancel),
-            }
-            .map_err(|e| failed(first, e))?;
-            group
-                .par_iter()
-                .map(|&i| {
-                    let c = &conditions[i];
-                    let row = lab
-                        .run_on(&stream, c, &options)
-                        .map(|o| (i, o.row))
-                        .map_err(|e| failed(c, e))?;
-                    on_row(i, &row.1);
-                    Ok::<_, ExperimentError>(row)
-                })
-                .collect::<Result<Vec<_>, _>>()
+    groups.par_iter().enumerate().try_for_each(|(g, group)| {
+        let first = &conditions[group[0]];
+        cancel.check()?;
+        let stream = match (&first_stream, g) {
+            (Some(s), 0) => Ok(Arc::clone(s)),
+            _ if keep => lab.stream_with(first.seed, first.synchrony, cancel),
+            _ => lab.stream_uncached_with(first.seed, first.synchrony, cancel),
+        }
+        .map_err(|e| failed(first, e))?;
+        group.par_iter().try_for_each(|&i| {
+            let c = &conditions[i];
+            let row = lab.run_on(&stream, c, &options).map_err(|e| failed(c, e))?;
+            on_row(i, row.row);
+            Ok::<_, ExperimentError>(())
         })
-        .collect::<Result<_, _>>()?;
-    let mut rows: Vec<Option<TrialRow>> = vec![None; conditions.len()];
-    for (i, row) in done.into_iter().flatten() {
-        rows[i] = Some(row);
-    }
-    Ok(rows.into_iter().flatten().collect())
+    })
 }
 
 /// What determines a condition's world stream besides the lab: its seed and synchrony

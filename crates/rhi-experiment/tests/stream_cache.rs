@@ -52,3 +52,42 @@ fn a_study_larger_than_the_cache_keeps_no_stream_and_the_same_rows() {
     sweep(&tiny, &fits, &|| {}).unwrap();
     assert_eq!(tiny.stream_cache().stats().hits, before + 2);
 }
+
+#[test]
+fn rows_put_in_their_slots_or_handed_on_are_the_trials_of_their_conditions() {
+    let mut config = ExperimentConfig::default();
+    config.trial.duration_s = 3.0;
+    config.trial.settle_s = 1.0;
+    let lab = Lab::new(config).unwrap();
+    let study = conditions(3);
+    let cancel = rhi_experiment::Cancel::never();
+    // Each row against the trial of its condition run alone.
+    let alone: Vec<_> = study
+        .iter()
+        .map(|c| {
+            lab.run_trial(c, &rhi_experiment::TrialOptions::default())
+                .unwrap()
+                .row
+        })
+        .collect();
+    let mut slots = vec![None; study.len()];
+    rhi_experiment::sweep_into(&lab, &study, &mut slots, &|_, _| {}, &cancel).unwrap();
+    let handed = std::sync::Mutex::new(vec![None; study.len()]);
+    rhi_experiment::sweep_each(
+        &lab,
+        &study,
+        &|i, row| handed.lock().unwrap()[i] = Some(row),
+        &cancel,
+    )
+    .unwrap();
+    let handed = handed.into_inner().unwrap();
+    for (i, row) in alone.iter().enumerate() {
+        assert_eq!(slots[i].as_ref(), Some(row), "slot {i}");
+        assert_eq!(handed[i].as_ref(), Some(row), "handed {i}");
+    }
+    // One slot per condition, or a typed error naming them before any trial runs.
+    let mut short = vec![None; study.len() - 1];
+    let err = rhi_experiment::sweep_into(&lab, &study, &mut short, &|_, _| panic!("ran"), &cancel)
+        .unwrap_err();
+    assert!(err.to_string().contains("rows"), "{err}");
+}

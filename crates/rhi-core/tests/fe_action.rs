@@ -341,3 +341,129 @@ fn a_zero_gain_is_accepted_and_inert() {
         }
     }
 }
+
+/// The decay rate per tick of the simulated loop of joint `d` (the real estimator, the real
+/// action, an ideal joint q ← q + Δt·a; q 10⁻³ rad off on joint `d` only): the size of the
+/// state (q − μ_x, a, x̂ − μ_x, e_x, e_p, b) of that joint over the second half of its decay
+/// from 10⁻³ to 10⁻¹³, as a geometric rate. The loop is linear (proprioception only, no clamp), so the rate is
+/// the spectral radius of its one-tick map whatever the matrix written in the code.
+fn decay_rate(gain: f64, config: &EstimatorConfig, d: usize) -> f64 {
+    let start = Q_TRUE;
+    let mut est = Estimator::new(config.clone(), PlanarArmCamera::default(), &start).unwrap();
+    let mut action = Action::new(
+        ActionConfig {
+            gain,
+            max_velocity_rad_s: vec![1e6; 3],
+        },
+        config,
+    )
+    .unwrap();
+    let mut q: Vec<f64> = start.to_vec();
+    q[d] += 1e-3;
+    let mut log_sizes = Vec::new();
+    for _ in 0..40_000 {
+        let state = est.step(&Sensations::proprioceptive(&q)).unwrap();
+        let (mu, x) = (state.prior()[d], state.belief()[d]);
+        let b = state.proprioceptive_offset().get(d).copied().unwrap_or(0.0);
+        let size = [
+            q[d] - mu,
+            action.command()[d],
+            x - mu,
+            state.e_x()[d],
+            state.e_p()[d],
+            b,
+        ]
+        .iter()
+        .map(|v| v * v)
+        .sum::<f64>()
+        .sqrt();
+        let a = action.step(est.state()).unwrap();
+        q[d] += config.dt_s * a[d];
+        // Ten decades down from the start the state nears the rounding of q, x̂ and μ_x
+        // (≈ 1e-16 rad): the rate is read before that.
+        if size < 1e-13 {
+            break;
+        }
+        log_sizes.push(size.ln());
+    }
+    let n = log_sizes.len();
+    let (k1, k2) = (n / 2, n - 1);
+    ((log_sizes[k2] - log_sizes[k1]) / (k2 - k1) as f64).exp()
+}
+
+/// `loop_spectral_radius` against the simulated loop's decay rate, joint by joint, for
+/// configurations the stability bound's test does not use: precisions that differ per
+/// joint, the default λ, and the slow level (whose coupling the matrix writes out).
+#[test]
+fn the_loop_spectral_radius_is_the_decay_rate_of_the_simulated_loop() {
+    let varied = EstimatorConfig {
+        sigma_x: vec![0.5, 1.0, 2.0],
+        sigma_p: vec![2.0, 0.7, 1.3],
+        lambda: 0.6,
+        ..EstimatorConfig::paper()
+    };
+    let slow = EstimatorConfig {
+        slow: Some(rhi_core::fe::SlowLevel {
+            kappa: 0.8,
+            sigma_b: 0.5,
+        }),
+        ..varied.clone()
+    };
+    for (name, config) in [
+        ("paper", EstimatorConfig::paper()),
+        ("default", EstimatorConfig::default()),
+        ("varied", varied),
+        ("slow level", slow),
+    ] {
+        for gain in [0.5, 3.0] {
+            for d in 0..3 {
+                let rho = loop_spectral_radius(gain, &config, d).unwrap();
+                assert!(rho < 1.0, "{name}, gain {gain}, joint {d}: ρ = {rho}");
+                let rate = decay_rate(gain, &config, d);
+                assert!(
+                    (rate - rho).abs() < 1e-3,
+                    "{name}, gain {gain}, joint {d}: ρ = {rho}, simulated rate {rate}"
+                );
+            }
+        }
+    }
+}
+
+/// A joint the configuration does not have is a typed error, whichever of the joint count
+/// and the precisions' lengths is short.
+#[test]
+fn the_loop_of_a_joint_the_configuration_lacks_is_refused() {
+    let long_precisions = EstimatorConfig {
+        sigma_x: vec![1.0; 4],
+        sigma_p: vec![1.0; 4],
+        ..EstimatorConfig::paper()
+    };
+    let short_sigma_x = EstimatorConfig {
+        n_joints: 4,
+        sigma_x: vec![1.0; 3],
+        sigma_p: vec![1.0; 4],
+        ..EstimatorConfig::paper()
+    };
+    let short_sigma_p = EstimatorConfig {
+        n_joints: 4,
+        sigma_x: vec![1.0; 4],
+        sigma_p: vec![1.0; 3],
+        ..EstimatorConfig::paper()
+    };
+    for config in [long_precisions, short_sigma_x, short_sigma_p] {
+        let err = loop_spectral_radius(1.0, &config, 3).unwrap_err();
+        assert!(matches!(err, CoreError::ShapeMismatch { .. }), "{err}");
+    }
+    assert!(loop_spectral_radius(1.0, &EstimatorConfig::paper(), 2).is_ok());
+}
+
+/// The action keeps the configuration it was built with (its gain and limits drive it).
+#[test]
+fn an_action_reports_the_configuration_it_was_built_with() {
+    let config = ActionConfig {
+        gain: 1.25,
+        max_velocity_rad_s: vec![0.1, 0.2, 0.3],
+    };
+    let action = Action::new(config.clone(), &EstimatorConfig::paper()).unwrap();
+    assert_eq!(action.config(), &config);
+}

@@ -350,3 +350,101 @@ fn a_far_stiffer_coupling_stays_bounded() {
         }
     }
 }
+
+/// The planar arm whose forward model fails at its `fail_at`-th call (counting from 1):
+/// a model error in the middle of a step.
+struct FailingArm {
+    arm: PlanarArmCamera,
+    calls: std::sync::atomic::AtomicUsize,
+    fail_at: std::sync::atomic::AtomicUsize,
+}
+
+impl FailingArm {
+    fn call(&self) -> Result<(), rhi_core::CoreError> {
+        use std::sync::atomic::Ordering::SeqCst;
+        let n = self.calls.fetch_add(1, SeqCst) + 1;
+        if n == self.fail_at.load(SeqCst) {
+            return Err(rhi_core::CoreError::Optimisation {
+                message: format!("planted failure at call {n}"),
+            });
+        }
+        Ok(())
+    }
+}
+
+impl rhi_core::ForwardModel for FailingArm {
+    fn input_dim(&self) -> usize {
+        self.arm.input_dim()
+    }
+    fn output_dim(&self) -> usize {
+        self.arm.output_dim()
+    }
+    fn value(&self, x: &[f64], value: &mut [f64]) -> Result<(), rhi_core::CoreError> {
+        self.call()?;
+        self.arm.value(x, value)
+    }
+    fn value_and_jacobian(
+        &self,
+        x: &[f64],
+        value: &mut [f64],
+        jacobian: &mut [f64],
+    ) -> Result<(), rhi_core::CoreError> {
+        self.call()?;
+        self.arm.value_and_jacobian(x, value, jacobian)
+    }
+}
+
+/// "On error the state is unchanged" (`Estimator::step`), also when the error comes in the
+/// middle of a stiff step's sub-steps: the model failing at each of its next calls in turn
+/// leaves every field of the state as it was before the step, and the next step goes on
+/// from there exactly as an estimator that never failed.
+#[test]
+fn a_step_that_fails_among_its_substeps_leaves_the_state_as_it_was() {
+    use std::sync::atomic::Ordering::SeqCst;
+    let hand = PlanarArmCamera::default().g_v(&Q_TRUE);
+    let o_v = [hand[0] + 0.02, hand[1]];
+    let config = EstimatorConfig {
+        rubber_hand: Some(RubberHandConfig::default()),
+        b1: 1e4,
+        a1: 50.0,
+        ..EstimatorConfig::paper()
+    };
+    let failing = FailingArm {
+        arm: PlanarArmCamera::default(),
+        calls: 0.into(),
+        fail_at: usize::MAX.into(),
+    };
+    let mut est = Estimator::new(config.clone(), failing, &Q_TRUE).unwrap();
+    let mut never = Estimator::new(config, PlanarArmCamera::default(), &Q_TRUE).unwrap();
+    for k in 0..5 {
+        est.step(&scene(k, o_v)).unwrap();
+        never.step(&scene(k, o_v)).unwrap();
+    }
+    let calls_per_step = {
+        let before = est.model().calls.load(SeqCst);
+        est.step(&scene(5, o_v)).unwrap();
+        never.step(&scene(5, o_v)).unwrap();
+        est.model().calls.load(SeqCst) - before
+    };
+    // A stiff step: several sub-steps, each calling the model.
+    assert!(
+        calls_per_step > 3,
+        "{calls_per_step} model calls in one step"
+    );
+    for extra in 1..=calls_per_step {
+        let before = format!("{:?}", est.state());
+        let calls = est.model().calls.load(SeqCst);
+        est.model().fail_at.store(calls + extra, SeqCst);
+        let err = est.step(&scene(6, o_v)).unwrap_err();
+        assert!(err.to_string().contains("planted failure"), "{err}");
+        assert_eq!(
+            format!("{:?}", est.state()),
+            before,
+            "failure at call {extra}"
+        );
+    }
+    est.model().fail_at.store(usize::MAX, SeqCst);
+    est.step(&scene(6, o_v)).unwrap();
+    never.step(&scene(6, o_v)).unwrap();
+    assert_eq!(format!("{:?}", est.state()), format!("{:?}", never.state()));
+}

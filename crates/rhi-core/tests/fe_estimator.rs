@@ -886,3 +886,22 @@ fn the_state_reports_g_v_and_its_jacobian_at_its_belief() {
         );
     }
 }
+
+/// The estimator reports the configuration it was built with and the modality in use:
+/// `config.modality` at first, then whatever `set_modality` switched to (the protocol's
+/// phases read it).
+#[test]
+fn the_estimator_reports_its_configuration_and_modality() {
+    let config = EstimatorConfig {
+        modality: Modality::Proprioception,
+        b1: 7.5,
+        lambda: 0.4,
+        ..EstimatorConfig::paper()
+    };
+    let mut est = Estimator::new(config.clone(), PlanarArmCamera::default(), &Q_TRUE).unwrap();
+    assert_eq!(est.config(), &config);
+    assert_eq!(est.modality(), Modality::Proprioception);
+    est.set_modality(Modality::VisuoTactile);
+    assert_eq!(est.modality(), Modality::VisuoTactile);
+    assert_eq!(est.config().modality, Modality::Proprioception);
+}

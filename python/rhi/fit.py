@@ -420,8 +420,8 @@ def fit_participants(
     variant : str, optional
         The visuo-tactile reading (``likelihood``, ``gated_fusion``; default the lab's).
     readout : {"end", "cycle-mean", "localisation"}, optional
-        How the model's drift is read (default the lab's configuration, ``end``
-        unless set): ``localisation`` is the human protocol (pointing before and after
+        How the model's drift is read (default the lab's configuration: the preset's
+        read-out, ``cycle_mean`` under the default preset): ``localisation`` is the human protocol (pointing before and after
         the stroking); ``end`` the belief at the trial's last step. Named in the
         result's ``readout`` column.
     synchrony : str or sequence of str

@@ -15,11 +15,19 @@
 //! `benches/estimator_reference.py` runs exactly the same steps in numpy and checks them
 //! against these. `benches/estimator_compare.sh` runs both and prints the ratio; see
 //! benches/README.md.
+//!
+//! Group `estimator_floor` times the floor: the same step written by hand for this case's
+//! sizes only (D = 3 joints, O = 2 outputs, N = 46 training points as constants, both
+//! readings, every term on), on plain arrays, without allocation, validation or finiteness
+//! checks (module `floor`). Before anything is timed its step is checked against rhi's on
+//! the recorded case, and again after one more pass through the cycle (so a `--test` pass
+//! asserts it too); the relative errors go to `<target>/estimator_bench/floor.json`.
 
 #![allow(clippy::panic)] // a bench has no caller to hand an error to
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use rhi_core::faer::Mat;
+use rhi_core::faer::traits::pulp::{Arch, Simd, WithSimd};
 use rhi_core::fe::{Estimator, EstimatorConfig, Modality, Sensations, State, VisuoTactile};
 use rhi_core::gp::GaussianProcess;
 use rhi_core::{CoreError, ForwardModel};
@@ -343,10 +351,474 @@ fn parts(c: &mut Criterion) {
     group.finish();
 }
 
+/// The floor: one estimator step of this bench's case written by hand for its sizes, what
+/// rhi's generic step is measured against. D = 3 joints, O = 2 outputs and N training
+/// points are constants (arrays on the stack, no allocation, no loop over a runtime size),
+/// every term is on (proprioception, own-arm vision, visuo-tactile; no slow level, no
+/// rubber hand), nothing is validated or checked for finiteness. The arithmetic is rhi's:
+/// the same equations in the same order, the kernel's exp by the same polynomial
+/// (`exp_nonpositive` below, a copy of rhi's), the GP's sums over the training points on
+/// four partial sums, the scalar exps of the touch likelihood by `f64::exp`. The step runs
+/// under `pulp::Arch::dispatch`, as rhi's GP prediction does, so both are compiled for the
+/// same vector extensions (AVX2 + FMA where the CPU has them; no fused multiply-adds, Rust
+/// does not contract `a * b + c`).
+// Several fixed-size arrays indexed by the same joint, output or training point: index
+// loops are the kernel's plain form.
+#[allow(clippy::needless_range_loop)]
+mod floor {
+    use super::{D, O};
+
+    /// Partial sums of the sums over training points (one AVX2 register of f64).
+    const LANES: usize = 4;
+
+    /// exp(x) for x ≤ 0 as rhi's kernel computes it (`gp::kernel::exp_nonpositive`, which is
+    /// not public): x = n·ln 2 + r, |r| ≤ ½ ln 2, exp(r) by its Taylor polynomial of degree
+    /// 13, 2ⁿ from the exponent bits; 0 below −708. A loop of it vectorises.
+    #[inline(always)]
+    fn exp_nonpositive(x: f64) -> f64 {
+        const LN2_HI: f64 = 0.693_147_180_369_123_8;
+        const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
+        const SHIFTER: f64 = 6_755_399_441_055_744.0;
+        // 1/13!, 1/12!, …, 1/2!, 1, 1 (Horner's order).
+        const TAYLOR: [f64; 14] = [
+            1.0 / 6_227_020_800.0,
+            1.0 / 479_001_600.0,
+            1.0 / 39_916_800.0,
+            1.0 / 3_628_800.0,
+            1.0 / 362_880.0,
+            1.0 / 40_320.0,
+            1.0 / 5_040.0,
+            1.0 / 720.0,
+            1.0 / 120.0,
+            1.0 / 24.0,
+            1.0 / 6.0,
+            0.5,
+            1.0,
+            1.0,
+        ];
+        let xc = x.max(-708.0);
+        let t = xc * std::f64::consts::LOG2_E + SHIFTER;
+        let n = t - SHIFTER;
+        let r = (xc - n * LN2_HI) - n * LN2_LO;
+        let mut p = TAYLOR[0];
+        for c in &TAYLOR[1..] {
+            p = p * r + c;
+        }
+        let ni = t.to_bits().wrapping_sub(SHIFTER.to_bits());
+        let scale = f64::from_bits(ni.wrapping_add(1023) << 52);
+        if x < -708.0 { 0.0 } else { p * scale }
+    }
+
+    /// The fitted GP of the case: training inputs dimension-major, α·σ_f² per output, the
+    /// constant means and 1/l².
+    #[derive(Debug, Clone)]
+    pub struct Gp<const N: usize> {
+        pub x: [[f64; N]; D],
+        pub alpha_sf2: [[f64; N]; O],
+        pub mean: [f64; O],
+        pub inv_l2: [f64; D],
+    }
+
+    /// The configuration's values the step uses.
+    #[derive(Debug, Clone, Copy)]
+    pub struct Config {
+        pub dt: f64,
+        pub lambda: f64,
+        pub a1: f64,
+        pub b1: f64,
+        pub a2: f64,
+        pub b2: f64,
+        pub sigma_x: [f64; D],
+        pub sigma_p: [f64; D],
+        pub sigma_v: [f64; O],
+        pub sigma_vt: [f64; O],
+    }
+
+    /// One step's sensations, every one present.
+    #[derive(Debug, Clone, Copy)]
+    pub struct Sensations {
+        pub s_p: [f64; D],
+        pub s_v: [f64; O],
+        pub s_t: f64,
+        pub o_v: [f64; O],
+        pub delta: f64,
+    }
+
+    /// The state; `e_vt[1]` is unused (0) by the likelihood reading. `jac[o][d]` = ∂g_o/∂x_d.
+    #[derive(Debug, Clone, Copy)]
+    pub struct State {
+        pub belief: [f64; D],
+        pub prior: [f64; D],
+        pub e_x: [f64; D],
+        pub e_p: [f64; D],
+        pub e_v: [f64; O],
+        pub e_vt: [f64; O],
+        pub g_v: [f64; O],
+        pub jac: [[f64; D]; O],
+        pub g_t: f64,
+        pub g_t_gradient: [f64; D],
+        pub free_energy: f64,
+    }
+
+    impl<const N: usize> Gp<N> {
+        /// g(x) = m + Σ_i k_i α_i and ∂g_o/∂x_d = −Σ_i k_i α_io (x_d − X_id)/l_d², one
+        /// pass over the training points for all O·(D + 1) sums.
+        #[inline(always)]
+        fn mean_jacobian(&self, x: &[f64; D]) -> ([f64; O], [[f64; D]; O]) {
+            let mut diff = [[0.0; N]; D];
+            let mut e = [0.0; N];
+            for k in 0..D {
+                for i in 0..N {
+                    let r = x[k] - self.x[k][i];
+                    diff[k][i] = r;
+                    e[i] += r * r * self.inv_l2[k];
+                }
+            }
+            for v in &mut e {
+                *v = exp_nonpositive(-0.5 * *v);
+            }
+            // acc[o][0]: Σ e α_o; acc[o][1 + k]: Σ e α_o (x_k − X_k), LANES partial sums each.
+            let mut acc = [[[0.0; LANES]; D + 1]; O];
+            let blocks = N / LANES;
+            for b in 0..blocks {
+                for (o, acc_o) in acc.iter_mut().enumerate() {
+                    for l in 0..LANES {
+                        let i = b * LANES + l;
+                        let w = e[i] * self.alpha_sf2[o][i];
+                        acc_o[0][l] += w;
+                        for k in 0..D {
+                            acc_o[1 + k][l] += w * diff[k][i];
+                        }
+                    }
+                }
+            }
+            let mut g = self.mean;
+            let mut jac = [[0.0; D]; O];
+            for o in 0..O {
+                let mut tail = [0.0; D + 1];
+                for i in LANES * blocks..N {
+                    let w = e[i] * self.alpha_sf2[o][i];
+                    tail[0] += w;
+                    for k in 0..D {
+                        tail[1 + k] += w * diff[k][i];
+                    }
+                }
+                let sum = |s: usize| {
+                    let a = &acc[o][s];
+                    (a[0] + a[1]) + (a[2] + a[3]) + tail[s]
+                };
+                g[o] += sum(0);
+                for k in 0..D {
+                    jac[o][k] = sum(1 + k) * -self.inv_l2[k];
+                }
+            }
+            (g, jac)
+        }
+
+        /// g_t = s_t·a1·a2·exp(−b2 δ²)·exp(−b1‖g_v − o_v‖²) and
+        /// g_t' = g_t·(−2 b1)·(g_v − o_v)ᵀ g_v'.
+        #[inline(always)]
+        fn touch(
+            c: &Config,
+            s: &Sensations,
+            g_v: &[f64; O],
+            jac: &[[f64; D]; O],
+        ) -> (f64, [f64; D]) {
+            let scale = s.s_t * c.a1 * c.a2 * (-c.b2 * s.delta * s.delta).exp();
+            let d: [f64; O] = std::array::from_fn(|o| g_v[o] - s.o_v[o]);
+            let g_t = scale * (-c.b1 * (d[0] * d[0] + d[1] * d[1])).exp();
+            let k = -2.0 * c.b1 * g_t;
+            let gradient = std::array::from_fn(|j| k * (d[0] * jac[0][j] + d[1] * jac[1][j]));
+            (g_t, gradient)
+        }
+
+        /// One explicit Euler step of SPEC.md §1 (gated fusion if `GATED`, else the
+        /// likelihood reading), then g_v, g_v', g_t, g_t' and −F at the new belief.
+        #[inline(always)]
+        pub fn step<const GATED: bool>(&self, c: &Config, cur: &State, s: &Sensations) -> State {
+            let dt = c.dt;
+            let (g_t, gradient) = Self::touch(c, s, &cur.g_v, &cur.jac);
+            let mut next = *cur;
+            for d in 0..D {
+                let mut rate = -cur.e_x[d] + cur.e_p[d];
+                rate += cur.jac[0][d] * cur.e_v[0] + cur.jac[1][d] * cur.e_v[1];
+                rate += if GATED {
+                    cur.jac[0][d] * cur.e_vt[0] + cur.jac[1][d] * cur.e_vt[1]
+                } else {
+                    gradient[d] * cur.e_vt[0]
+                };
+                next.belief[d] = cur.belief[d] + dt * rate;
+                next.prior[d] = cur.prior[d] + dt * c.lambda * cur.e_x[d];
+                next.e_x[d] =
+                    cur.e_x[d] + dt * (cur.belief[d] - cur.prior[d] - c.sigma_x[d] * cur.e_x[d]);
+                next.e_p[d] =
+                    cur.e_p[d] + dt * (s.s_p[d] - cur.belief[d] - c.sigma_p[d] * cur.e_p[d]);
+            }
+            for o in 0..O {
+                next.e_v[o] = cur.e_v[o] + dt * (s.s_v[o] - cur.g_v[o] - c.sigma_v[o] * cur.e_v[o]);
+            }
+            if GATED {
+                for o in 0..O {
+                    let drive = g_t * (s.o_v[o] - cur.g_v[o]);
+                    next.e_vt[o] = cur.e_vt[o] + dt * (drive - c.sigma_vt[o] * cur.e_vt[o]);
+                }
+            } else {
+                next.e_vt[0] = cur.e_vt[0] + dt * (s.s_t - g_t - c.sigma_vt[0] * cur.e_vt[0]);
+            }
+            (next.g_v, next.jac) = self.mean_jacobian(&next.belief);
+            (next.g_t, next.g_t_gradient) = Self::touch(c, s, &next.g_v, &next.jac);
+            let mut fe = 0.0;
+            for d in 0..D {
+                fe += (next.belief[d] - next.prior[d]).powi(2) / (2.0 * c.sigma_x[d]);
+                fe += (s.s_p[d] - next.belief[d]).powi(2) / (2.0 * c.sigma_p[d]);
+            }
+            fe += (s.s_v[0] - next.g_v[0]).powi(2) / (2.0 * c.sigma_v[0])
+                + (s.s_v[1] - next.g_v[1]).powi(2) / (2.0 * c.sigma_v[1]);
+            fe += if GATED {
+                next.g_t
+                    * ((s.o_v[0] - next.g_v[0]).powi(2) / (2.0 * c.sigma_vt[0])
+                        + (s.o_v[1] - next.g_v[1]).powi(2) / (2.0 * c.sigma_vt[1]))
+            } else {
+                (s.s_t - next.g_t).powi(2) / (2.0 * c.sigma_vt[0])
+            };
+            next.free_energy = fe;
+            next
+        }
+    }
+
+    impl State {
+        /// Every value, in the order of the bench's JSON record, with `n_vt` error units e_vt.
+        pub fn flat(&self, n_vt: usize) -> Vec<f64> {
+            let mut v = Vec::with_capacity(32);
+            for part in [&self.belief, &self.prior, &self.e_x, &self.e_p] {
+                v.extend_from_slice(part);
+            }
+            v.extend_from_slice(&self.e_v);
+            v.extend_from_slice(&self.e_vt[..n_vt]);
+            v.extend_from_slice(&self.g_v);
+            v.extend(self.jac.iter().flatten());
+            v.push(self.g_t);
+            v.extend_from_slice(&self.g_t_gradient);
+            v.push(self.free_energy);
+            v
+        }
+    }
+}
+
+/// Training points of the floor kernel: the paper's N.
+const FLOOR_N: usize = 46;
+
+fn array<const K: usize>(values: &[f64]) -> [f64; K] {
+    values
+        .try_into()
+        .unwrap_or_else(|_| panic!("expected {K} values, got {}", values.len()))
+}
+
+fn floor_gp<const N: usize>(gp: &GaussianProcess) -> floor::Gp<N> {
+    let (x, alpha) = (gp.training_inputs(), gp.alpha());
+    let hyper = gp.hyperparameters();
+    let sf2 = hyper.signal_variance;
+    floor::Gp {
+        x: std::array::from_fn(|k| std::array::from_fn(|i| x[(i, k)])),
+        alpha_sf2: std::array::from_fn(|o| std::array::from_fn(|i| alpha[(i, o)] * sf2)),
+        mean: array(gp.mean_constants()),
+        inv_l2: std::array::from_fn(|k| 1.0 / (hyper.length_scales[k] * hyper.length_scales[k])),
+    }
+}
+
+fn floor_config(c: &EstimatorConfig) -> floor::Config {
+    floor::Config {
+        dt: c.dt_s,
+        lambda: c.lambda,
+        a1: c.a1,
+        b1: c.b1,
+        a2: c.a2,
+        b2: c.b2,
+        sigma_x: array(&c.sigma_x),
+        sigma_p: array(&c.sigma_p),
+        sigma_v: c.sigma_v,
+        sigma_vt: c.sigma_vt,
+    }
+}
+
+fn floor_sensations(s: &Sensations) -> floor::Sensations {
+    let missing = "the floor needs every sensation present";
+    floor::Sensations {
+        s_p: array(&s.joints_rad),
+        s_v: s.own_hand.unwrap_or_else(|| panic!("{missing}: own_hand")),
+        s_t: s.touch,
+        o_v: s
+            .seen_touch
+            .unwrap_or_else(|| panic!("{missing}: seen_touch")),
+        delta: s
+            .synchrony_s
+            .unwrap_or_else(|| panic!("{missing}: synchrony_s")),
+    }
+}
+
+fn floor_state(s: &State) -> floor::State {
+    let mut e_vt = [0.0; O];
+    e_vt[..s.e_vt().len()].copy_from_slice(s.e_vt());
+    let jac = s.g_v_jacobian();
+    floor::State {
+        belief: array(s.belief()),
+        prior: array(s.prior()),
+        e_x: array(s.e_x()),
+        e_p: array(s.e_p()),
+        e_v: *s.e_v(),
+        e_vt,
+        g_v: *s.g_v(),
+        jac: std::array::from_fn(|o| array(&jac[o * D..(o + 1) * D])),
+        g_t: s.g_t(),
+        g_t_gradient: array(s.g_t_gradient()),
+        free_energy: s.free_energy(),
+    }
+}
+
+/// rhi's state in the order of [`floor::State::flat`].
+fn rhi_flat(s: &State) -> Vec<f64> {
+    let mut v = Vec::new();
+    for part in [
+        s.belief(),
+        s.prior(),
+        s.e_x(),
+        s.e_p(),
+        s.e_v(),
+        s.e_vt(),
+        s.g_v(),
+    ] {
+        v.extend_from_slice(part);
+    }
+    v.extend_from_slice(s.g_v_jacobian());
+    v.push(s.g_t());
+    v.extend_from_slice(s.g_t_gradient());
+    v.push(s.free_energy());
+    v
+}
+
+/// max |a − b| / max(|b|, 1e-12), as `benches/estimator_reference.py` compares.
+fn max_rel_err(a: &[f64], b: &[f64]) -> f64 {
+    assert_eq!(a.len(), b.len(), "state lengths differ");
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs() / y.abs().max(1e-12))
+        .fold(0.0, f64::max)
+}
+
+/// What the floor's step must agree with rhi's to, relative (the numpy reference's bound).
+const FLOOR_RTOL: f64 = 1e-9;
+
+/// One floor step, dispatched to the CPU's widest vector extension.
+struct FloorStep<'a, const N: usize, const GATED: bool> {
+    gp: &'a floor::Gp<N>,
+    config: &'a floor::Config,
+    state: &'a floor::State,
+    s: &'a floor::Sensations,
+}
+
+impl<const N: usize, const GATED: bool> WithSimd for FloorStep<'_, N, GATED> {
+    type Output = floor::State;
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, _simd: S) -> floor::State {
+        self.gp.step::<GATED>(self.config, self.state, self.s)
+    }
+}
+
+/// The floor at N = [`FLOOR_N`] for one reading: checked against rhi's step on the
+/// recorded case (the first step, and the state after one more pass through the cycle),
+/// then timed as `estimator_floor/<reading>/<N>` on the same cycle from the same state.
+fn floor_case<const GATED: bool>(
+    group: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    arch: Arch,
+) -> Value {
+    let reading = if GATED {
+        VisuoTactile::GatedFusion
+    } else {
+        VisuoTactile::Likelihood
+    };
+    let Case {
+        mut estimator,
+        cycle,
+        ..
+    } = case(FLOOR_N, reading);
+    let gp = floor_gp::<FLOOR_N>(estimator.model());
+    let config = floor_config(estimator.config());
+    let sensations: Vec<floor::Sensations> = cycle.iter().map(floor_sensations).collect();
+    let start = floor_state(estimator.state());
+    let n_vt = reading.error_units();
+    let run = |state: &floor::State, s: &floor::Sensations| {
+        arch.dispatch(FloorStep::<FLOOR_N, GATED> {
+            gp: &gp,
+            config: &config,
+            state,
+            s,
+        })
+    };
+
+    let mut state = run(&start, &sensations[0]);
+    let rhi = estimator
+        .step(&cycle[0])
+        .unwrap_or_else(|e| panic!("step: {e}"));
+    let first_step = max_rel_err(&state.flat(n_vt), &rhi_flat(rhi));
+    for k in 1..=CYCLE {
+        let s = &cycle[k & (CYCLE - 1)];
+        estimator.step(s).unwrap_or_else(|e| panic!("step: {e}"));
+        state = run(&state, &sensations[k & (CYCLE - 1)]);
+    }
+    let after_cycle = max_rel_err(&state.flat(n_vt), &rhi_flat(estimator.state()));
+    assert!(
+        first_step <= FLOOR_RTOL && after_cycle <= FLOOR_RTOL,
+        "{} N={FLOOR_N}: the floor's step differs from rhi's: relative {first_step:.1e} \
+         (first step), {after_cycle:.1e} (after {CYCLE} more)",
+        reading_name(reading),
+    );
+
+    // As `bench_steps`: one trajectory from the recorded state through the cycle, carried
+    // on across criterion's samples.
+    let (mut state, mut k) = (start, 0);
+    let id = BenchmarkId::new(reading_name(reading), FLOOR_N);
+    group.bench_function(id, |b| {
+        b.iter(|| {
+            state = run(&state, black_box(&sensations[k & (CYCLE - 1)]));
+            k += 1;
+            black_box(state.free_energy);
+        });
+    });
+    json!({
+        "reading": reading_name(reading),
+        "n": FLOOR_N,
+        "max_rel_err": first_step,
+        "max_rel_err_after_cycle": after_cycle,
+    })
+}
+
+/// The floor kernel beside `estimator_step`, for both readings at N = [`FLOOR_N`]; its
+/// agreement with rhi goes to `<target>/estimator_bench/floor.json`.
+fn estimator_floor(c: &mut Criterion) {
+    let arch = Arch::new();
+    let mut group = c.benchmark_group("estimator_floor");
+    group.warm_up_time(Duration::from_millis(500));
+    group.measurement_time(Duration::from_secs(2));
+    let checks = [
+        floor_case::<false>(&mut group, arch),
+        floor_case::<true>(&mut group, arch),
+    ];
+    group.finish();
+    let dir = target_dir().join("estimator_bench");
+    std::fs::create_dir_all(&dir)
+        .and_then(|()| {
+            std::fs::write(
+                dir.join("floor.json"),
+                Value::from(checks.to_vec()).to_string(),
+            )
+        })
+        .unwrap_or_else(|e| panic!("writing {}: {e}", dir.display()));
+}
+
 criterion_group! {
     name = benches;
     // No plots: criterion's plotters backend needs system fonts, absent on CI machines.
     config = Criterion::default().without_plots();
-    targets = estimator_step, parts
+    targets = estimator_step, estimator_floor, parts
 }
 criterion_main!(benches);

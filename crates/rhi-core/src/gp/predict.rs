@@ -309,7 +309,12 @@ impl GaussianProcess {
             type Output = ();
             #[inline(always)]
             fn with_simd<S: Simd>(self, _simd: S) {
-                if self.gp.d <= FUSED_MAX_D {
+                // The visual forward model's sizes (3 joints, an image point): the loops
+                // over inputs and outputs unrolled, the same arithmetic.
+                if self.gp.d == 3 && self.gp.o == 2 {
+                    self.gp
+                        .mean_jacobian_fixed::<3, 2>(self.x, self.mean_out, self.jac_out);
+                } else if self.gp.d <= FUSED_MAX_D {
                     self.gp
                         .mean_jacobian_fused(self.x, self.mean_out, self.jac_out);
                 } else {
@@ -401,6 +406,88 @@ impl GaussianProcess {
         for row in jac_out.chunks_exact_mut(d) {
             for (j, &il) in row.iter_mut().zip(&self.inv_l2) {
                 *j *= -il;
+            }
+        }
+    }
+
+    /// [`GaussianProcess::mean_jacobian_fused`] for D = `DIM` inputs and O = `OUT` outputs
+    /// known at compile time (the caller checks them): every loop over inputs and outputs
+    /// has a constant length, the accumulators live in registers, and the operations are
+    /// those of the fused path in the same order, so the same bits.
+    #[inline(always)]
+    fn mean_jacobian_fixed<const DIM: usize, const OUT: usize>(
+        &self,
+        x: &[f64],
+        mean_out: &mut [f64],
+        jac_out: &mut [f64],
+    ) {
+        let n = self.n;
+        let x: [f64; DIM] = std::array::from_fn(|k| x[k]);
+        let inv_l2: [f64; DIM] = std::array::from_fn(|k| self.inv_l2[k]);
+        let mut mean: [f64; OUT] = std::array::from_fn(|o| self.mean[o]);
+        let mut jac = [[0.0_f64; DIM]; OUT];
+        let mut buf = [0.0; CHUNK];
+        for start in (0..n).step_by(CHUNK) {
+            let m = CHUNK.min(n - start);
+            let e = &mut buf[..m];
+            // The kernel chunk as `kernel_chunk` computes it, its dimensions unrolled.
+            e.fill(0.0);
+            for k in 0..DIM {
+                let xs = &self.inputs.dims[k * n + start..k * n + start + m];
+                for (s, &xi) in e.iter_mut().zip(xs) {
+                    let r = x[k] - xi;
+                    *s += r * r * inv_l2[k];
+                }
+            }
+            for v in e.iter_mut() {
+                *v = exp_nonpositive(-0.5 * *v);
+            }
+            let e = &*e;
+            let dims: [&[f64]; DIM] =
+                std::array::from_fn(|k| &self.inputs.dims[k * n + start..k * n + start + m]);
+            let blocks = m / 4;
+            let tail = 4 * blocks;
+            for o in 0..OUT {
+                let a = self.alpha_chunk(o, start, m);
+                let mut acc_mean = [0.0_f64; 4];
+                let mut acc_jac = [[0.0_f64; 4]; DIM];
+                for (b, (eb, ab)) in e[..tail]
+                    .chunks_exact(4)
+                    .zip(a[..tail].chunks_exact(4))
+                    .enumerate()
+                {
+                    let i = 4 * b;
+                    let w: [f64; 4] = std::array::from_fn(|l| eb[l] * ab[l]);
+                    for l in 0..4 {
+                        acc_mean[l] += w[l];
+                    }
+                    for k in 0..DIM {
+                        let xs: &[f64; 4] = dims[k][i..i + 4].try_into().unwrap_or(&[0.0; 4]);
+                        for l in 0..4 {
+                            acc_jac[k][l] += w[l] * (x[k] - xs[l]);
+                        }
+                    }
+                }
+                let reduce =
+                    |acc: &[f64; 4], tail: f64| (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail;
+                let tail_mean: f64 = e[tail..].iter().zip(&a[tail..]).map(|(x, y)| x * y).sum();
+                mean[o] += reduce(&acc_mean, tail_mean);
+                for k in 0..DIM {
+                    let q = x[k];
+                    let tail_k: f64 = e[tail..]
+                        .iter()
+                        .zip(&a[tail..])
+                        .zip(&dims[k][tail..])
+                        .map(|((x, y), z)| x * y * (q - z))
+                        .sum();
+                    jac[o][k] += reduce(&acc_jac[k], tail_k);
+                }
+            }
+        }
+        mean_out.copy_from_slice(&mean);
+        for (row, jac_o) in jac_out.chunks_exact_mut(DIM).zip(&jac) {
+            for ((j, &v), &il) in row.iter_mut().zip(jac_o).zip(&inv_l2) {
+                *j = v * -il;
             }
         }
     }

@@ -205,13 +205,10 @@ fn bad_configurations_are_typed_errors_naming_the_field() {
     );
 }
 
-/// The closed loop of the real estimator, the action and an ideal velocity-controlled
-/// joint (q ← q + Δt·a), from q 0.1 rad away from the belief; returns |q − x̂| + |a| at
-/// the end, relative to its start.
-fn closed_loop_growth(gain: f64, config: &EstimatorConfig, steps: usize) -> f64 {
-    let start = Q_TRUE;
-    let mut est = Estimator::new(config.clone(), PlanarArmCamera::default(), &start).unwrap();
-    let mut action = Action::new(
+/// The estimator at Q_TRUE and an action of `gain` whose limits never clamp.
+fn unclamped_loop(gain: f64, config: &EstimatorConfig) -> (Estimator<PlanarArmCamera>, Action) {
+    let est = Estimator::new(config.clone(), PlanarArmCamera::default(), &Q_TRUE).unwrap();
+    let action = Action::new(
         ActionConfig {
             gain,
             max_velocity_rad_s: vec![1e6; 3],
@@ -219,6 +216,15 @@ fn closed_loop_growth(gain: f64, config: &EstimatorConfig, steps: usize) -> f64 
         config,
     )
     .unwrap();
+    (est, action)
+}
+
+/// The closed loop of the real estimator, the action and an ideal velocity-controlled
+/// joint (q ← q + Δt·a), from q 0.1 rad away from the belief; returns |q − x̂| + |a| at
+/// the end, relative to its start.
+fn closed_loop_growth(gain: f64, config: &EstimatorConfig, steps: usize) -> f64 {
+    let start = Q_TRUE;
+    let (mut est, mut action) = unclamped_loop(gain, config);
     let mut q: Vec<f64> = start.iter().map(|v| v + 0.1).collect();
     let size = |q: &[f64], x: &[f64], a: &[f64]| {
         (0..3)
@@ -345,20 +351,12 @@ fn a_zero_gain_is_accepted_and_inert() {
 /// The decay rate per tick of the simulated loop of joint `d` (the real estimator, the real
 /// action, an ideal joint q ← q + Δt·a; q 10⁻³ rad off on joint `d` only): the size of the
 /// state (q − μ_x, a, x̂ − μ_x, e_x, e_p, b) of that joint over the second half of its decay
-/// from 10⁻³ to 10⁻¹³, as a geometric rate. The loop is linear (proprioception only, no clamp), so the rate is
-/// the spectral radius of its one-tick map whatever the matrix written in the code.
+/// from 10⁻³ to 10⁻¹³, as a geometric rate. The loop is linear (proprioception only, no
+/// clamp), so the rate is the spectral radius of its one-tick map whatever the matrix
+/// written in the code.
 fn decay_rate(gain: f64, config: &EstimatorConfig, d: usize) -> f64 {
-    let start = Q_TRUE;
-    let mut est = Estimator::new(config.clone(), PlanarArmCamera::default(), &start).unwrap();
-    let mut action = Action::new(
-        ActionConfig {
-            gain,
-            max_velocity_rad_s: vec![1e6; 3],
-        },
-        config,
-    )
-    .unwrap();
-    let mut q: Vec<f64> = start.to_vec();
+    let (mut est, mut action) = unclamped_loop(gain, config);
+    let mut q: Vec<f64> = Q_TRUE.to_vec();
     q[d] += 1e-3;
     let mut log_sizes = Vec::new();
     for _ in 0..40_000 {

@@ -227,6 +227,17 @@ fn failed(c: &Condition, what: &str, e: ExperimentError) -> ExperimentError {
     }
 }
 
+/// Every (synchrony, seed) of the grid, in the grid's order.
+fn runs(options: &TimecourseOptions) -> Vec<(Synchrony, u64)> {
+    options
+        .synchrony
+        .iter()
+        .flat_map(|&synchrony| {
+            (0..options.seeds).map(move |k| (synchrony, options.first_seed.wrapping_add(k)))
+        })
+        .collect()
+}
+
 /// Under `end` and `cycle_mean` a trial of stimulation T is the first steps of a longer
 /// one (the world, the strokes and the estimator do not look ahead), so each (synchrony,
 /// seed) runs once, to the longest T, and every shorter trial is read from its record by
@@ -239,14 +250,11 @@ fn prefix_drifts(
 ) -> Result<HashMap<PrefixKey, f64>, ExperimentError> {
     let prefixed = |r: Readout| matches!(r, Readout::End | Readout::CycleMean);
     let longest = options.stimulation_s.iter().copied().fold(0.0, f64::max);
-    let mut runs: Vec<(Synchrony, u64)> = Vec::new();
-    if options.readouts.iter().any(|&r| prefixed(r)) {
-        for &synchrony in &options.synchrony {
-            for k in 0..options.seeds {
-                runs.push((synchrony, options.first_seed.wrapping_add(k)));
-            }
-        }
-    }
+    let runs = if options.readouts.iter().any(|&r| prefixed(r)) {
+        runs(options)
+    } else {
+        Vec::new()
+    };
     let record_options = TrialOptions {
         record: true,
         cancel: cancel.clone(),
@@ -317,13 +325,7 @@ fn stopped_drifts(
         cancel: cancel.clone(),
         ..TrialOptions::default()
     };
-    let mut runs: Vec<(Synchrony, u64)> = Vec::new();
-    for &synchrony in &options.synchrony {
-        for k in 0..options.seeds {
-            runs.push((synchrony, options.first_seed.wrapping_add(k)));
-        }
-    }
-    let done: Vec<Vec<(PrefixKey, f64)>> = runs
+    let done: Vec<Vec<(PrefixKey, f64)>> = runs(options)
         .par_iter()
         .map(|&(synchrony, seed)| {
             let c = condition(lab, options, synchrony, seed);

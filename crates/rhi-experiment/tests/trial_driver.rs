@@ -1,0 +1,82 @@
+//! The one trial loop against the protocol's ground truth: the settle phase ends where
+//! `trial.settle_s` says (the row's settle error is the belief's there), and a closed-loop
+//! trial ticks its live world and acts on it.
+
+use rhi_core::fe::{Modality, VisuoTactile};
+use rhi_experiment::{ActionTrialConfig, Condition, ExperimentConfig, Lab, TrialOptions};
+use rhi_sim::experimenter::Synchrony;
+use rhi_sim::fake_arm::Side;
+
+fn condition(seed: u64) -> Condition {
+    Condition {
+        distance_cm: 20.0,
+        side: Side::Medial,
+        modality: Modality::Both,
+        synchrony: Synchrony::Synchronous,
+        variant: VisuoTactile::Likelihood,
+        seed,
+        params: Default::default(),
+    }
+}
+
+fn lab(settle_s: f64, duration_s: f64) -> Lab {
+    let mut config = ExperimentConfig::default();
+    config.trial.settle_s = settle_s;
+    config.trial.duration_s = duration_s;
+    Lab::new(config).unwrap()
+}
+
+/// SPEC.md §4: the belief settles for `settle_s` with proprioception only; the row's
+/// `settle_error_rad` is max_j |x̂_j − x_j| when that phase ends, i.e. after the
+/// estimator step whose time is `settle_s` (read from the record's trace by its time).
+#[test]
+fn the_settle_error_is_the_beliefs_when_the_settle_phase_ends() {
+    for (settle_s, seed) in [(1.5, 3), (2.25, 8)] {
+        let lab = lab(settle_s, settle_s + 2.0);
+        let options = TrialOptions {
+            record: true,
+            ..TrialOptions::default()
+        };
+        let outcome = lab.run_trial(&condition(seed), &options).unwrap();
+        let record = outcome.record.unwrap();
+        let trace = record.trace();
+        let k = (0..record.len())
+            .find(|&k| (trace.time_s(k) - settle_s).abs() < 1e-9)
+            .expect("a step at the end of the settle phase");
+        let belief = trace.belief().row(k).unwrap();
+        let truth = &record.world()[k].x_true_rad;
+        let error = belief
+            .iter()
+            .zip(truth)
+            .map(|(b, x)| (b - x).abs())
+            .fold(0.0, f64::max);
+        assert_eq!(outcome.row.settle_error_rad, error, "settle {settle_s} s");
+        // The belief started 0.2 rad off and has settled by then.
+        assert!(error < 0.1, "settle {settle_s} s: {error}");
+    }
+}
+
+/// A closed-loop trial runs on a live world: with the action off it is the replayed
+/// trial, row for row; with it on the arm moves (the world took the commands).
+#[test]
+fn a_closed_loop_ticks_its_live_world_and_acts_on_it() {
+    let lab = lab(1.0, 3.0);
+    let c = condition(5);
+    let replayed = lab.run_trial(&c, &TrialOptions::default()).unwrap().row;
+    let off = lab
+        .run_closed_loop(&c, &ActionTrialConfig::default(), &TrialOptions::default())
+        .unwrap()
+        .row;
+    assert_eq!(format!("{replayed:?}"), format!("{:?}", off.row));
+    assert_eq!(off.true_displacement_cm, 0.0);
+    let on = ActionTrialConfig {
+        enabled: true,
+        ..ActionTrialConfig::default()
+    };
+    let acted = lab
+        .run_closed_loop(&c, &on, &TrialOptions::default())
+        .unwrap()
+        .row;
+    assert!(acted.max_command_rad_s > 0.0, "{acted:?}");
+    assert!(acted.peak_true_displacement_cm > 0.0, "{acted:?}");
+}

@@ -80,3 +80,55 @@ fn a_closed_loop_ticks_its_live_world_and_acts_on_it() {
     assert!(acted.max_command_rad_s > 0.0, "{acted:?}");
     assert!(acted.peak_true_displacement_cm > 0.0, "{acted:?}");
 }
+
+/// SPEC.md §4's phases against the trace: with own-arm vision on, the visual error unit
+/// e_v is 0 while the protocol allows proprioception only (the settle phase; under
+/// `localisation` also the pre-stimulation localisations and everything after the
+/// stroking stops) and moves as soon as the stimulation starts. The phase times come from
+/// the trial's configuration, rounded to steps of Δt.
+#[test]
+fn vision_is_on_exactly_during_the_stimulation() {
+    for readout in [
+        rhi_experiment::Readout::End,
+        rhi_experiment::Readout::Localisation,
+    ] {
+        let mut config = ExperimentConfig::default();
+        config.trial.readout = readout;
+        config.trial.settle_s = 1.5;
+        config.trial.duration_s = 4.0;
+        config.trial.localisation = rhi_experiment::LocalisationConfig {
+            count: 2,
+            spacing_s: 1.0,
+            delay_s: 1.0,
+        };
+        config.estimator.own_arm_vision = true;
+        let lab = Lab::new(config).unwrap();
+        let trial = &lab.config().trial;
+        let dt = lab.config().estimator.dt_s;
+        let start = (trial.stimulation_start_s() / dt).round() as usize;
+        let stop = trial
+            .stimulation_stop_s()
+            .map_or(usize::MAX, |s| (s / dt).round() as usize);
+        let options = TrialOptions {
+            record: true,
+            ..TrialOptions::default()
+        };
+        let record = lab
+            .run_trial(&condition(2), &options)
+            .unwrap()
+            .record
+            .unwrap();
+        let e_v = record.trace().e_v();
+        let mut seen_on = 0;
+        for k in 0..record.len() {
+            let on = e_v.row(k).unwrap().iter().any(|v| *v != 0.0);
+            let allowed = k >= start && k < stop;
+            assert!(
+                on == allowed,
+                "{readout:?}, step {k}: e_v on {on}, vision allowed {allowed}"
+            );
+            seen_on += usize::from(on);
+        }
+        assert!(seen_on > 10, "{readout:?}: vision on for {seen_on} steps");
+    }
+}

@@ -283,6 +283,9 @@ fn an_unstable_lambda_is_refused_naming_the_estimators_key() {
         message.contains("`estimator.lambda` = 25") && message.contains(&format!("{bound:.6}")),
         "{message}"
     );
+    // The message says which dynamics the step destabilises: the loop with proprioception.
+    assert!(message.contains("Euler step of the belief"), "{message}");
+    assert!(message.contains("with proprioception"), "{message}");
     assert_eq!(
         Estimator::new(config.clone(), PlanarArmCamera::default(), &Q_TRUE).unwrap_err(),
         error

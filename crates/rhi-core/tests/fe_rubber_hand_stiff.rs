@@ -448,3 +448,31 @@ fn a_step_that_fails_among_its_substeps_leaves_the_state_as_it_was() {
     never.step(&scene(6, o_v)).unwrap();
     assert_eq!(format!("{:?}", est.state()), format!("{:?}", never.state()));
 }
+
+/// A coupling that is slow but barely damped: gated fusion at a1 = 3 and 6 with σ_vt = 0.1
+/// (Δt·ρ under the sub-step threshold, so one step suffices for its speed, yet the explicit
+/// Euler step of its oscillation grows: |1 + Δt·λ|² = 1 − Δt·σ_vt + Δt²·K > 1). The step
+/// must notice that the explicit step is unstable there and take the semi-implicit one:
+/// within 5e-3 of the RK4 truth at every phase end (measured 2.4e-3 and 4.4e-3), where
+/// explicit Euler of the same equations is at least 3 times further off (about 2e-2).
+#[test]
+fn a_slow_but_barely_damped_coupling_takes_the_stable_step() {
+    let hand = PlanarArmCamera::default().g_v(&Q_TRUE);
+    for a1 in [3.0, 6.0] {
+        let config = EstimatorConfig {
+            rubber_hand: Some(RubberHandConfig::default()),
+            visuo_tactile: VisuoTactile::GatedFusion,
+            a1,
+            b1: LOCALISATION_GATED_FUSION_B1,
+            sigma_vt: [0.1, 0.1],
+            ..EstimatorConfig::paper()
+        };
+        let o_v = [hand[0] + 0.06, hand[1] + 0.018];
+        let run = runs(&config, o_v);
+        let (at_ends, _) = errors(&run.estimator, &run.truth);
+        let (euler_at_ends, _) = errors(&run.euler, &run.truth);
+        let what = format!("a1 {a1}: estimator {at_ends:.2e}, explicit Euler {euler_at_ends:.2e}");
+        assert!(at_ends < 5e-3, "{what}");
+        assert!(euler_at_ends > 3.0 * at_ends, "{what}");
+    }
+}

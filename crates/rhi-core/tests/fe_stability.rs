@@ -283,9 +283,32 @@ fn an_unstable_lambda_is_refused_naming_the_estimators_key() {
         message.contains("`estimator.lambda` = 25") && message.contains(&format!("{bound:.6}")),
         "{message}"
     );
-    // The message says which dynamics the step destabilises: the loop with proprioception.
+    // The message says which dynamics the step destabilises (the loop with proprioception)
+    // and every key that loop depends on, the slow level's only when it is on.
     assert!(message.contains("Euler step of the belief"), "{message}");
     assert!(message.contains("with proprioception"), "{message}");
+    let CoreError::UnstableDynamics { keys, .. } = &error else {
+        unreachable!()
+    };
+    for key in ["dt_s", "lambda", "sigma_x", "sigma_p"] {
+        assert!(keys.contains(key), "{keys}");
+    }
+    assert!(!keys.contains("slow"), "{keys}");
+    let slow = EstimatorConfig {
+        slow: Some(rhi_core::fe::SlowLevel {
+            kappa: 0.5,
+            sigma_b: 1.0,
+        }),
+        ..with_lambda(25.0)
+    };
+    match slow.validate() {
+        Err(CoreError::UnstableDynamics { keys, .. }) => {
+            for key in ["lambda", "sigma_p", "slow.kappa", "slow.sigma_b"] {
+                assert!(keys.contains(key), "{keys}");
+            }
+        }
+        other => panic!("{other:?}"),
+    }
     assert_eq!(
         Estimator::new(config.clone(), PlanarArmCamera::default(), &Q_TRUE).unwrap_err(),
         error

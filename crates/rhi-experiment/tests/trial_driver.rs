@@ -51,6 +51,10 @@ fn the_settle_error_is_the_beliefs_when_the_settle_phase_ends() {
             .map(|(b, x)| (b - x).abs())
             .fold(0.0, f64::max);
         assert_eq!(outcome.row.settle_error_rad, error, "settle {settle_s} s");
+        // The relative drift is the drift over the distance (SPEC.md §4).
+        let row = &outcome.row;
+        assert_eq!(row.relative_drift, row.drift_cm / row.distance_cm);
+        assert!(row.drift_cm != 0.0);
         // The belief started 0.2 rad off and has settled by then.
         assert!(error < 0.1, "settle {settle_s} s: {error}");
     }

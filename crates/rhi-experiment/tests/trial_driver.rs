@@ -32,7 +32,7 @@ fn lab(settle_s: f64, duration_s: f64) -> Lab {
 #[test]
 fn the_settle_error_is_the_beliefs_when_the_settle_phase_ends() {
     for (settle_s, seed) in [(1.5, 3), (2.25, 8)] {
-        let lab = lab(settle_s, settle_s + 2.0);
+        let lab = lab(settle_s, settle_s + 3.0);
         let options = TrialOptions {
             record: true,
             ..TrialOptions::default()
@@ -55,6 +55,22 @@ fn the_settle_error_is_the_beliefs_when_the_settle_phase_ends() {
         let row = &outcome.row;
         assert_eq!(row.relative_drift, row.drift_cm / row.distance_cm);
         assert!(row.drift_cm != 0.0);
+        // The illusion index (SPEC.md §4): the mean of g_t/(a1·a2) over the stimulation's
+        // steps with a felt touch, from the record (the stimulation starts when the
+        // settle phase ends).
+        let estimator = &lab.config().estimator;
+        let touched: Vec<f64> = (k + 1..record.len())
+            .filter(|&j| record.world()[j].touch > 0.0)
+            .map(|j| trace.g_t()[j])
+            .collect();
+        assert!(touched.len() > 3, "{} touched steps", touched.len());
+        let index =
+            touched.iter().sum::<f64>() / touched.len() as f64 / (estimator.a1 * estimator.a2);
+        assert!(
+            (row.illusion_index - index).abs() <= 1e-12 * index.abs(),
+            "{} against {index}",
+            row.illusion_index
+        );
         // The belief started 0.2 rad off and has settled by then.
         assert!(error < 0.1, "settle {settle_s} s: {error}");
     }

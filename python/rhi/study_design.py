@@ -22,7 +22,7 @@ from typing import Any, Optional, Union
 import pandas as pd
 
 from . import _rhi
-from ._rhi import Lab
+from ._rhi import DEFAULT_PRESET, Lab
 from .compare import _table
 from .experiment import Config, lab_for
 
@@ -32,7 +32,7 @@ __all__ = ["design"]
 def design(
     config: Config = None,
     *,
-    preset: str = "calibrated-cycle-mean",
+    preset: str = DEFAULT_PRESET,
     lab: Optional[Lab] = None,
     human: Union[None, str, "os.PathLike[str]"] = None,
     options: Optional[dict] = None,
@@ -42,7 +42,7 @@ def design(
     Parameters
     ----------
     config, preset, lab
-        The robot's configuration (``preset`` defaults to ``"calibrated-cycle-mean"``, as
+        The robot's configuration (``preset`` defaults to ``rhi.DEFAULT_PRESET``, as
         ``rhi design``).
     human
         A Table-I-shaped CSV the rivals are fitted to (default: the paper's Table I).

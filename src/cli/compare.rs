@@ -4,7 +4,7 @@
 use super::common::{CliError, ConfigArgs, result_dir, spinner, trials_bar};
 use rhi::experiment::Readout;
 use rhi::experiment::region::{RegionOptions, region};
-use rhi::experiment::{compare_with, human, summarise_compare, table1};
+use rhi::experiment::{compare_with, human, summarise_compare};
 use rhi::report::{figures, tables};
 use std::path::PathBuf;
 
@@ -206,10 +206,8 @@ fn run_region(args: Args) -> Result<(), CliError> {
         options.first_seed = seed;
     }
     options.validate()?;
-    let human = match &args.human {
-        Some(path) => human::read_table(path).map_err(super::common::input_error)?,
-        None => table1(),
-    };
+    let human =
+        human::table_or_table1(args.human.as_deref()).map_err(super::common::input_error)?;
     let out = if args.out == std::path::Path::new("results/compare") {
         PathBuf::from("results/region")
     } else {

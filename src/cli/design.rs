@@ -9,7 +9,7 @@ use rhi::experiment::design::{
     CellSets, DesignOptions, DesignResult, DesignRow, design_row, finish, prepare,
 };
 use rhi::experiment::models::Observations;
-use rhi::experiment::{ExperimentError, human, table1};
+use rhi::experiment::{ExperimentError, human};
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -89,10 +89,8 @@ pub fn run(args: Args) -> Result<(), CliError> {
         return Ok(());
     }
     options.validate(&config)?;
-    let observations = match &args.human {
-        Some(h) => Observations::from_table(&human::read_table(h).map_err(input_error)?)?,
-        None => Observations::from_table(&table1())?,
-    };
+    let table = human::table_or_table1(args.human.as_deref()).map_err(input_error)?;
+    let observations = Observations::from_table(&table)?;
     let designs = options.designs();
     let mut dir = result_dir(
         &args.out,

@@ -146,3 +146,12 @@ pub fn table1() -> Vec<HumanDrift> {
 pub fn read_table(path: &std::path::Path) -> Result<Vec<HumanDrift>, ExperimentError> {
     read_with(path, parse_table)
 }
+
+/// The human table a study is fitted to: the Table-I-shaped CSV at `path`
+/// ([`read_table`]), or without one the paper's Table I ([`table1`]).
+///
+/// # Errors
+/// As [`read_table`].
+pub fn table_or_table1(path: Option<&std::path::Path>) -> Result<Vec<HumanDrift>, ExperimentError> {
+    path.map_or_else(|| Ok(table1()), read_table)
+}

@@ -39,10 +39,7 @@ pub fn design<'py>(
         "design",
     )?;
     options.validate(lab.config())?;
-    let observations = match human {
-        Some(path) => Observations::from_table(&human::read_table(&path)?)?,
-        None => Observations::from_table(&human::table1())?,
-    };
+    let observations = Observations::from_table(&human::table_or_table1(human.as_deref())?)?;
     let result = errors::interruptible(py, "rhi.design", |cancel| {
         design_study(lab, &observations, &options, &|_| {}, cancel)
     })?;

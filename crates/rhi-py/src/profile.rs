@@ -37,10 +37,7 @@ pub fn profile<'py>(
         "profile",
     )?;
     options.validate()?;
-    let human = match human {
-        Some(path) => human::read_table(&path)?,
-        None => human::table1(),
-    };
+    let human = human::table_or_table1(human.as_deref())?;
     let result = errors::interruptible(py, "rhi.profile", |cancel| {
         run_profile(lab, &human, &options, &|| {}, cancel)
     })?;

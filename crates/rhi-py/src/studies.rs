@@ -92,10 +92,7 @@ pub fn region<'py>(
         "region",
     )?;
     options.validate()?;
-    let human = match human {
-        Some(path) => human::read_table(&path)?,
-        None => human::table1(),
-    };
+    let human = human::table_or_table1(human.as_deref())?;
     let result = errors::interruptible(py, "rhi.compare_region", |cancel| {
         run_region(lab, &human, &options, &|| {}, cancel)
     })?;

@@ -448,7 +448,7 @@ impl Skin {
         self.candidates.clear();
         // The box around every cell's ray segment, in the world: a collider whose box does
         // not overlap it can be hit by no ray.
-        let reach = self.reach_in_world(world_from_link);
+        let reach = self.reach.placed(world_from_link);
         for (handle, collider) in query.colliders.iter() {
             if query.filter.test(query.bodies, handle, collider) {
                 let b = CandidateBox::new(&collider.compute_aabb());
@@ -510,28 +510,6 @@ impl Skin {
         }
         self.filter(dt_s);
         Ok(())
-    }
-
-    /// The box (widened by [`CULL_MARGIN_M`]) of the eight corners of the link-frame box
-    /// around every cell's ray segment, placed at `world_from_link`: it holds every ray
-    /// segment in the world, since the box is convex and the placement affine.
-    fn reach_in_world(&self, world_from_link: &Pose) -> CandidateBox {
-        let (lo, hi) = (self.reach.lo, self.reach.hi);
-        let mut out = CandidateBox {
-            lo: [f64::INFINITY; 3],
-            hi: [f64::NEG_INFINITY; 3],
-        };
-        for corner in 0..8 {
-            let c: [f64; 3] =
-                std::array::from_fn(|k| if corner >> k & 1 == 0 { lo[k] } else { hi[k] });
-            let w =
-                world_from_link.transform_point(Vector::new(c[0] as f32, c[1] as f32, c[2] as f32));
-            for (k, v) in [w.x, w.y, w.z].into_iter().enumerate() {
-                out.lo[k] = out.lo[k].min(f64::from(v) - CULL_MARGIN_M);
-                out.hi[k] = out.hi[k].max(f64::from(v) + CULL_MARGIN_M);
-            }
-        }
-        out
     }
 
     /// Advances the filter by `dt_s` towards the current raw readings, the exact solution of

@@ -24,6 +24,24 @@ use crate::perception::TouchLog;
 use crate::robot::Arm;
 use crate::world::{Observation, STREAM_FAKE_HAND, Tick, World, WorldConfig, random_stream};
 
+/// Ticks `world` while `more(world, ticks)`, polling `cancel` before every tick, appending
+/// each tick to `ticks` and its touch events to `events`.
+fn tick_while(
+    world: &mut World,
+    ticks: &mut Vec<Tick>,
+    events: &mut Vec<crate::perception::TouchEvent>,
+    cancel: &Cancel,
+    mut more: impl FnMut(&mut World, &[Tick]) -> bool,
+) -> Result<(), SimError> {
+    while more(world, ticks) {
+        cancel.check()?;
+        let tick = world.tick()?;
+        events.extend_from_slice(&tick.truth.touch_events);
+        ticks.push(tick);
+    }
+    Ok(())
+}
+
 /// The ticks of one simulated world over a whole trial, its touch log, and the world
 /// after the last tick (its arm, camera, experimenter and configuration).
 #[derive(Debug)]
@@ -54,12 +72,9 @@ impl WorldStream {
     ) -> Result<Self, SimError> {
         let mut ticks = Vec::with_capacity(n_ticks);
         let mut events = Vec::new();
-        for _ in 0..n_ticks {
-            cancel.check()?;
-            let tick = world.tick()?;
-            events.extend_from_slice(&tick.truth.touch_events);
-            ticks.push(tick);
-        }
+        tick_while(&mut world, &mut ticks, &mut events, cancel, |_, t| {
+            t.len() < n_ticks
+        })?;
         let touch = world.touch_log(events);
         Ok(Self {
             world,
@@ -105,12 +120,9 @@ impl WorldStream {
                 }
                 .into());
             }
-            while ticks.len() < n_ticks && shared.next_tick_shared_with_stop(stop_s) {
-                cancel.check()?;
-                let tick = shared.tick()?;
-                events.extend_from_slice(&tick.truth.touch_events);
-                ticks.push(tick);
-            }
+            tick_while(&mut shared, &mut ticks, &mut events, cancel, |w, t| {
+                t.len() < n_ticks && w.next_tick_shared_with_stop(stop_s)
+            })?;
             // A shorter stream than the ticks shared so far starts again from the fresh
             // world (the shared one cannot go back).
             let (mut branch, mut branch_ticks, mut branch_events) = if ticks.len() <= n_ticks {
@@ -119,12 +131,13 @@ impl WorldStream {
                 (fresh.stopped_at(stop_s)?, Vec::new(), Vec::new())
             };
             branch_ticks.reserve_exact(n_ticks - branch_ticks.len());
-            while branch_ticks.len() < n_ticks {
-                cancel.check()?;
-                let tick = branch.tick()?;
-                branch_events.extend_from_slice(&tick.truth.touch_events);
-                branch_ticks.push(tick);
-            }
+            tick_while(
+                &mut branch,
+                &mut branch_ticks,
+                &mut branch_events,
+                cancel,
+                |_, t| t.len() < n_ticks,
+            )?;
             let touch = branch.touch_log(branch_events);
             each(
                 i,

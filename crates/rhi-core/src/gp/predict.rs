@@ -33,10 +33,6 @@ fn arch() -> Arch {
     *ARCH.get_or_init(Arch::new)
 }
 
-/// Input dimensions up to which the Jacobian's sums are fused into one pass (stack
-/// accumulators); larger inputs take the per-sum path.
-const FUSED_MAX_D: usize = 8;
-
 /// Training points per chunk: stack buffers of this size hold the kernel values.
 const CHUNK: usize = 64;
 
@@ -297,7 +293,7 @@ impl GaussianProcess {
     }
 
     /// Mean and Jacobian for a validated x, on the CPU's widest vector extension, the sums
-    /// fused into one pass for D ≤ [`FUSED_MAX_D`].
+    /// fused into one pass for D ≤ 8 (the number of inputs a constant of the pass).
     fn mean_jacobian_into(&self, x: &[f64], mean_out: &mut [f64], jac_out: &mut [f64]) {
         struct Op<'a> {
             gp: &'a GaussianProcess,
@@ -309,17 +305,24 @@ impl GaussianProcess {
             type Output = ();
             #[inline(always)]
             fn with_simd<S: Simd>(self, _simd: S) {
-                // The visual forward model's sizes (3 joints, an image point): the loops
-                // over inputs and outputs unrolled, the same arithmetic.
-                if self.gp.d == 3 && self.gp.o == 2 {
-                    self.gp
-                        .mean_jacobian_fixed::<3, 2>(self.x, self.mean_out, self.jac_out);
-                } else if self.gp.d <= FUSED_MAX_D {
-                    self.gp
-                        .mean_jacobian_fused(self.x, self.mean_out, self.jac_out);
-                } else {
-                    self.gp
-                        .mean_jacobian_per_sum(self.x, self.mean_out, self.jac_out);
+                let Op {
+                    gp,
+                    x,
+                    mean_out,
+                    jac_out,
+                } = self;
+                // The fused pass with the number of inputs a constant: every loop over
+                // inputs unrolled, the accumulators in registers.
+                match gp.d {
+                    1 => gp.mean_jacobian_fused::<1>(x, mean_out, jac_out),
+                    2 => gp.mean_jacobian_fused::<2>(x, mean_out, jac_out),
+                    3 => gp.mean_jacobian_fused::<3>(x, mean_out, jac_out),
+                    4 => gp.mean_jacobian_fused::<4>(x, mean_out, jac_out),
+                    5 => gp.mean_jacobian_fused::<5>(x, mean_out, jac_out),
+                    6 => gp.mean_jacobian_fused::<6>(x, mean_out, jac_out),
+                    7 => gp.mean_jacobian_fused::<7>(x, mean_out, jac_out),
+                    8 => gp.mean_jacobian_fused::<8>(x, mean_out, jac_out),
+                    _ => gp.mean_jacobian_per_sum(x, mean_out, jac_out),
                 }
             }
         }
@@ -352,70 +355,10 @@ impl GaussianProcess {
     /// Mean and Jacobian as [`GaussianProcess::mean_jacobian_per_sum`], with the D + 1 sums
     /// of each output accumulated in one pass over the training points: the same
     /// operations, in the same order, on the same four partial sums per sum as [`dot`] and
-    /// [`dot_shifted`], so the same bits. Requires D ≤ [`FUSED_MAX_D`].
+    /// [`dot_shifted`], so the same bits. `DIM` is D (the caller checks it), a constant so
+    /// that every loop over inputs has a constant length.
     #[inline(always)]
-    fn mean_jacobian_fused(&self, x: &[f64], mean_out: &mut [f64], jac_out: &mut [f64]) {
-        let (n, d) = (self.n, self.d);
-        mean_out.copy_from_slice(&self.mean);
-        jac_out.fill(0.0);
-        let mut buf = [0.0; CHUNK];
-        for start in (0..n).step_by(CHUNK) {
-            let e = &mut buf[..CHUNK.min(n - start)];
-            self.kernel_chunk(x, start, e);
-            let e = &*e;
-            let m = e.len();
-            let blocks = m / 4;
-            let tail = 4 * blocks;
-            for (o, (mo, row)) in mean_out
-                .iter_mut()
-                .zip(jac_out.chunks_exact_mut(d))
-                .enumerate()
-            {
-                let a = self.alpha_chunk(o, start, m);
-                // acc[0]: Σ e a; acc[1 + k]: Σ e a (x_k − X_k).
-                let mut acc = [[0.0_f64; 4]; FUSED_MAX_D + 1];
-                for b in 0..blocks {
-                    let i = 4 * b;
-                    let w: [f64; 4] = std::array::from_fn(|l| e[i + l] * a[i + l]);
-                    for l in 0..4 {
-                        acc[0][l] += w[l];
-                    }
-                    for (k, &q) in x.iter().enumerate() {
-                        let xs = &self.inputs.dims[k * n + start + i..k * n + start + i + 4];
-                        for l in 0..4 {
-                            acc[1 + k][l] += w[l] * (q - xs[l]);
-                        }
-                    }
-                }
-                let reduce =
-                    |acc: &[f64; 4], tail: f64| (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail;
-                let tail_mean: f64 = e[tail..].iter().zip(&a[tail..]).map(|(x, y)| x * y).sum();
-                *mo += reduce(&acc[0], tail_mean);
-                for (k, (j, &q)) in row.iter_mut().zip(x).enumerate() {
-                    let xs = &self.inputs.dims[k * n + start..k * n + start + m];
-                    let tail_k: f64 = e[tail..]
-                        .iter()
-                        .zip(&a[tail..])
-                        .zip(&xs[tail..])
-                        .map(|((x, y), z)| x * y * (q - z))
-                        .sum();
-                    *j += reduce(&acc[1 + k], tail_k);
-                }
-            }
-        }
-        for row in jac_out.chunks_exact_mut(d) {
-            for (j, &il) in row.iter_mut().zip(&self.inv_l2) {
-                *j *= -il;
-            }
-        }
-    }
-
-    /// [`GaussianProcess::mean_jacobian_fused`] for D = `DIM` inputs and O = `OUT` outputs
-    /// known at compile time (the caller checks them): every loop over inputs and outputs
-    /// has a constant length, the accumulators live in registers, and the operations are
-    /// those of the fused path in the same order, so the same bits.
-    #[inline(always)]
-    fn mean_jacobian_fixed<const DIM: usize, const OUT: usize>(
+    fn mean_jacobian_fused<const DIM: usize>(
         &self,
         x: &[f64],
         mean_out: &mut [f64],
@@ -424,30 +367,23 @@ impl GaussianProcess {
         let n = self.n;
         let x: [f64; DIM] = std::array::from_fn(|k| x[k]);
         let inv_l2: [f64; DIM] = std::array::from_fn(|k| self.inv_l2[k]);
-        let mut mean: [f64; OUT] = std::array::from_fn(|o| self.mean[o]);
-        let mut jac = [[0.0_f64; DIM]; OUT];
+        mean_out.copy_from_slice(&self.mean);
+        jac_out.fill(0.0);
         let mut buf = [0.0; CHUNK];
         for start in (0..n).step_by(CHUNK) {
             let m = CHUNK.min(n - start);
             let e = &mut buf[..m];
-            // The kernel chunk as `kernel_chunk` computes it, its dimensions unrolled.
-            e.fill(0.0);
-            for k in 0..DIM {
-                let xs = &self.inputs.dims[k * n + start..k * n + start + m];
-                for (s, &xi) in e.iter_mut().zip(xs) {
-                    let r = x[k] - xi;
-                    *s += r * r * inv_l2[k];
-                }
-            }
-            for v in e.iter_mut() {
-                *v = exp_nonpositive(-0.5 * *v);
-            }
+            self.kernel_chunk(&x, start, e);
             let e = &*e;
             let dims: [&[f64]; DIM] =
                 std::array::from_fn(|k| &self.inputs.dims[k * n + start..k * n + start + m]);
             let blocks = m / 4;
             let tail = 4 * blocks;
-            for o in 0..OUT {
+            for (o, (mo, row)) in mean_out
+                .iter_mut()
+                .zip(jac_out.chunks_exact_mut(DIM))
+                .enumerate()
+            {
                 let a = self.alpha_chunk(o, start, m);
                 let mut acc_mean = [0.0_f64; 4];
                 let mut acc_jac = [[0.0_f64; 4]; DIM];
@@ -471,8 +407,8 @@ impl GaussianProcess {
                 let reduce =
                     |acc: &[f64; 4], tail: f64| (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail;
                 let tail_mean: f64 = e[tail..].iter().zip(&a[tail..]).map(|(x, y)| x * y).sum();
-                mean[o] += reduce(&acc_mean, tail_mean);
-                for k in 0..DIM {
+                *mo += reduce(&acc_mean, tail_mean);
+                for (k, j) in row.iter_mut().enumerate() {
                     let q = x[k];
                     let tail_k: f64 = e[tail..]
                         .iter()
@@ -480,14 +416,13 @@ impl GaussianProcess {
                         .zip(&dims[k][tail..])
                         .map(|((x, y), z)| x * y * (q - z))
                         .sum();
-                    jac[o][k] += reduce(&acc_jac[k], tail_k);
+                    *j += reduce(&acc_jac[k], tail_k);
                 }
             }
         }
-        mean_out.copy_from_slice(&mean);
-        for (row, jac_o) in jac_out.chunks_exact_mut(DIM).zip(&jac) {
-            for ((j, &v), &il) in row.iter_mut().zip(jac_o).zip(&inv_l2) {
-                *j = v * -il;
+        for row in jac_out.chunks_exact_mut(DIM) {
+            for (j, &il) in row.iter_mut().zip(&inv_l2) {
+                *j *= -il;
             }
         }
     }

@@ -905,3 +905,67 @@ fn the_estimator_reports_its_configuration_and_modality() {
     assert_eq!(est.modality(), Modality::VisuoTactile);
     assert_eq!(est.config().modality, Modality::Proprioception);
 }
+
+/// The parameter registry against the configuration's own serialisation: each name is
+/// its serde name and a key of `EstimatorConfig`'s JSON, `set` writes every component of
+/// that key and `get` reads it back from the first; the names round-trip, unknown names
+/// are `None`, the list joins them; the units name their dimension; the search bounds
+/// are positive intervals holding the presets' values, the variances' below the explicit
+/// Euler limit dt·σ < 2 at Δt = 0.05 s (SPEC.md §1).
+#[test]
+fn the_parameter_registry_matches_the_configurations_fields() {
+    use rhi_core::fe::Param;
+    let names: Vec<&str> = Param::ALL.iter().map(|p| p.name()).collect();
+    assert_eq!(Param::names(), names.join(", "));
+    assert_eq!(Param::from_name("no_such_parameter"), None);
+    for (k, p) in Param::ALL.into_iter().enumerate() {
+        let name = p.name();
+        assert_eq!(serde_json::to_value(p).unwrap(), serde_json::json!(name));
+        assert_eq!(Param::from_name(name), Some(p));
+        assert_eq!(p.to_string(), name);
+        let mut config = EstimatorConfig::paper();
+        let value = 0.125 + k as f64;
+        p.set(&mut config, value);
+        let json = serde_json::to_value(&config).unwrap();
+        let field = &json[name];
+        match field {
+            serde_json::Value::Array(values) => {
+                assert!(!values.is_empty(), "{name}");
+                for v in values {
+                    assert_eq!(v.as_f64(), Some(value), "{name}: {field}");
+                }
+            }
+            v => assert_eq!(v.as_f64(), Some(value), "{name}: {field}"),
+        }
+        assert_eq!(p.get(&config), value, "{name}");
+        // Only that field changed.
+        let before = serde_json::to_value(EstimatorConfig::paper()).unwrap();
+        for (key, v) in before.as_object().unwrap() {
+            if key != name {
+                assert_eq!(&json[key], v, "{name} changed {key}");
+            }
+        }
+        let (low, high) = p.bounds();
+        assert!(low > 0.0 && low < high, "{name}: ({low}, {high})");
+        for preset in [EstimatorConfig::paper(), EstimatorConfig::default()] {
+            let v = p.get(&preset);
+            assert!(
+                (low..=high).contains(&v),
+                "{name} = {v} outside ({low}, {high})"
+            );
+        }
+        let unit = p.unit();
+        let expected = match name {
+            "a1" | "a2" => "1",
+            "b1" | "sigma_v" => "image unit",
+            "b2" => "s²",
+            "lambda" => "1/s",
+            "sigma_x" | "sigma_p" => "rad²",
+            _ => "σ_vt",
+        };
+        assert!(unit.contains(expected), "{name}: {unit}");
+        if name.starts_with("sigma") {
+            assert!(0.05 * high < 2.0, "{name}: {high}");
+        }
+    }
+}

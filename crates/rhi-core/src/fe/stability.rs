@@ -186,8 +186,12 @@ pub fn euler_map_spectral_radius(config: &EstimatorConfig, lp: LinearLoop) -> Op
 }
 
 /// The spectral radius of the leading `dim`×`dim` block of `a` (1/s for a linear
-/// dynamics), by bisection on the radius of [`inside`] to 1e-9 relative (‖A‖∞ bounds it
-/// from above); allocates nothing.
+/// dynamics), by bisection on the radius of [`inside`] (‖A‖∞ bounds it from above) until
+/// the interval is 1e-9 relative; allocates nothing. The test [`inside`] itself rounds:
+/// against faer's QR eigenvalues the result is within 2.3e-4 relative on random
+/// non-normal 1–5 × 1–5 matrices (the unit test below), worst where the largest eigenvalue
+/// is real and negative (M + r·I nearly singular at the radius). Its one use, the rubber
+/// hand's stiffness, rounds Δt·ρ/θ up to whole sub-steps.
 pub(crate) fn spectral_radius(a: &Matrix, dim: usize) -> f64 {
     let norm = (0..dim)
         .map(|i| (0..dim).map(|j| a[i][j].abs()).sum::<f64>())
@@ -486,4 +490,61 @@ pub(crate) fn check(config: &EstimatorConfig) -> Result<(), CoreError> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{MAX_DIM, Matrix, spectral_radius};
+
+    /// The bisection's spectral radius against faer's eigenvalues (the QR algorithm, an
+    /// independent method), on matrices whose ∞-norm is far above their radius (a
+    /// returned bound would be caught) and on diagonal ones (the radius is the largest
+    /// |a_ii|, a closed form). Within 1e-3 relative (measured: 2.3e-4 at worst; numpy's
+    /// `eigvals` agrees with faer's where they differ): where the largest eigenvalue is
+    /// real and negative, M + r·I is nearly singular at the radius and the Routh–Hurwitz
+    /// test of W loses digits. A returned norm bound is off by a factor, not by 1e-3.
+    #[test]
+    fn the_bisection_finds_the_radius_not_the_norm_bound() {
+        let mut state = 0x2545_f491_4f6c_dd1d_u64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let mut worst = 0.0_f64;
+        for dim in 1..=MAX_DIM {
+            for trial in 0..20 {
+                let mut a: Matrix = [[0.0; MAX_DIM]; MAX_DIM];
+                for (i, row) in a.iter_mut().enumerate().take(dim) {
+                    for (j, v) in row.iter_mut().enumerate().take(dim) {
+                        *v = next() * if trial % 2 == 0 && j > i { 30.0 } else { 1.0 };
+                    }
+                }
+                let m = faer::Mat::<f64>::from_fn(dim, dim, |i, j| a[i][j]);
+                let want = m
+                    .eigenvalues()
+                    .unwrap()
+                    .iter()
+                    .map(|z| z.re.hypot(z.im))
+                    .fold(0.0, f64::max);
+                let got = spectral_radius(&a, dim);
+                worst = worst.max((got - want).abs() / want);
+                assert!(
+                    (got - want).abs() <= 1e-3 * want.max(1e-12),
+                    "dim {dim}, trial {trial}: {got} vs {want}"
+                );
+            }
+            let mut d: Matrix = [[0.0; MAX_DIM]; MAX_DIM];
+            for (i, row) in d.iter_mut().enumerate().take(dim) {
+                row[i] = -(i as f64 + 1.0) * 0.7;
+            }
+            let want = dim as f64 * 0.7;
+            assert!(
+                (spectral_radius(&d, dim) - want).abs() <= 1e-8 * want,
+                "dim {dim}"
+            );
+        }
+        eprintln!("largest relative error {worst:.2e}");
+    }
 }

@@ -62,6 +62,9 @@ pub const STREAM_OWN_HAND: u64 = 1;
 pub const STREAM_FAKE_HAND: u64 = 2;
 /// Random stream of the experimenter's delays.
 pub const STREAM_EXPERIMENTER: u64 = 3;
+/// Random stream of the own hand's misdetections (drawn only with
+/// [`NoiseConfig::own_hand_miss_rate`] > 0).
+pub const STREAM_OWN_HAND_MISS: u64 = 4;
 
 /// Sensor noise (SPEC.md §4: the paper gives none). Every field says its default.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -71,6 +74,15 @@ pub struct NoiseConfig {
     pub joint_sd_rad: f64,
     /// Pixel noise of a seen hand σ_px, px, per coordinate and sample. Default 1.
     pub pixel_sd_px: f64,
+    /// Probability that a frame misses the own hand although it is in view (a
+    /// misdetection: s_v is absent that tick), each tick independently, in [0, 1).
+    /// Default 0.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub own_hand_miss_rate: f64,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 impl Default for NoiseConfig {
@@ -78,6 +90,7 @@ impl Default for NoiseConfig {
         Self {
             joint_sd_rad: 0.005,
             pixel_sd_px: 1.0,
+            own_hand_miss_rate: 0.0,
         }
     }
 }
@@ -217,6 +230,7 @@ pub struct World {
     tick: u64,
     rng_joints: ChaCha8Rng,
     rng_own: ChaCha8Rng,
+    rng_miss: ChaCha8Rng,
     visual: VisualEventDetector,
     tactile: TactileEventDetector,
     synchrony: SynchronyTracker,
@@ -349,6 +363,14 @@ impl WorldConfig {
                 });
             }
         }
+        let miss = self.noise.own_hand_miss_rate;
+        if !(0.0..1.0).contains(&miss) {
+            return Err(SimError::Config {
+                key: "noise.own_hand_miss_rate".to_owned(),
+                value: miss.to_string(),
+                reason: "must be in [0, 1)".to_owned(),
+            });
+        }
         Camera::new(self.camera.clone())?;
         self.skin.validate()?;
         let [fx, fy, fz] = self.skin_facing;
@@ -446,6 +468,7 @@ impl World {
             visual: VisualEventDetector::new(config.experimenter.visual_speed_threshold_m_s),
             rng_joints: random_stream(config.seed, STREAM_JOINTS),
             rng_own: random_stream(config.seed, STREAM_OWN_HAND),
+            rng_miss: random_stream(config.seed, STREAM_OWN_HAND_MISS),
             config,
             physics,
             camera,
@@ -630,7 +653,14 @@ impl World {
         let px = self.config.noise.pixel_sd_px;
         let hand = arm.end_effector(&q)?;
         let hand_projection = self.camera.project(&hand);
-        let own_observed = self.camera.observe(&hand, px, &mut self.rng_own);
+        let mut own_observed = self.camera.observe(&hand, px, &mut self.rng_own);
+        let miss = self.config.noise.own_hand_miss_rate;
+        if miss > 0.0 && own_observed.is_some() {
+            let u: f64 = rand::distr::StandardUniform.sample(&mut self.rng_miss);
+            if u < miss {
+                own_observed = None;
+            }
+        }
         let brush = self
             .physics
             .world()

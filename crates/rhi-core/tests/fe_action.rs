@@ -10,7 +10,9 @@ mod fe_support;
 use fe_support::{PlanarArmCamera, Q_TRUE, central_gradient, negative_free_energy};
 use rhi_core::CoreError;
 use rhi_core::fe::{
-    Action, ActionConfig, Estimator, EstimatorConfig, Modality, Sensations, loop_spectral_radius,
+    Action, ActionConfig, ActionSenses, Estimator, EstimatorConfig, Modality, SecondOrderConfig,
+    Sensations, VelocityBelief, VelocityTerm, loop_spectral_radius,
+    loop_spectral_radius_own_precision,
 };
 
 /// A varied series: proprioception wandering around Q_TRUE, strokes on and off, a seen
@@ -207,11 +209,21 @@ fn bad_configurations_are_typed_errors_naming_the_field() {
 
 /// The estimator at Q_TRUE and an action of `gain` whose limits never clamp.
 fn unclamped_loop(gain: f64, config: &EstimatorConfig) -> (Estimator<PlanarArmCamera>, Action) {
+    unclamped_loop_with(gain, None, config)
+}
+
+fn unclamped_loop_with(
+    gain: f64,
+    sigma_p: Option<Vec<f64>>,
+    config: &EstimatorConfig,
+) -> (Estimator<PlanarArmCamera>, Action) {
     let est = Estimator::new(config.clone(), PlanarArmCamera::default(), &Q_TRUE).unwrap();
     let action = Action::new(
         ActionConfig {
             gain,
             max_velocity_rad_s: vec![1e6; 3],
+            sigma_p,
+            ..ActionConfig::default()
         },
         config,
     )
@@ -355,7 +367,18 @@ fn a_zero_gain_is_accepted_and_inert() {
 /// clamp), so the rate is the spectral radius of its one-tick map whatever the matrix
 /// written in the code.
 fn decay_rate(gain: f64, config: &EstimatorConfig, d: usize) -> f64 {
-    let (mut est, mut action) = unclamped_loop(gain, config);
+    decay_rate_with(gain, None, config, d)
+}
+
+/// The decay rate of the simulated loop whose action reads its own raw proprioceptive
+/// error with variances `sigma_p` (`None`: e_p), through `step_observed`.
+fn decay_rate_with(
+    gain: f64,
+    sigma_p: Option<Vec<f64>>,
+    config: &EstimatorConfig,
+    d: usize,
+) -> f64 {
+    let (mut est, mut action) = unclamped_loop_with(gain, sigma_p, config);
     let mut q: Vec<f64> = Q_TRUE.to_vec();
     q[d] += 1e-3;
     let mut log_sizes = Vec::new();
@@ -375,7 +398,14 @@ fn decay_rate(gain: f64, config: &EstimatorConfig, d: usize) -> f64 {
         .map(|v| v * v)
         .sum::<f64>()
         .sqrt();
-        let a = action.step(est.state()).unwrap();
+        let s = Sensations::proprioceptive(&q);
+        let senses = ActionSenses {
+            sensations: &s,
+            proprioception: true,
+            own_vision: false,
+            velocity: None,
+        };
+        let a = action.step_observed(est.state(), Some(&senses)).unwrap();
         q[d] += config.dt_s * a[d];
         // Ten decades down from the start the state nears the rounding of q, x̂ and μ_x
         // (≈ 1e-16 rad): the rate is read before that.
@@ -461,7 +491,261 @@ fn an_action_reports_the_configuration_it_was_built_with() {
     let config = ActionConfig {
         gain: 1.25,
         max_velocity_rad_s: vec![0.1, 0.2, 0.3],
+        sigma_p: Some(vec![0.1, 0.2, 0.4]),
+        sigma_v: Some([0.5, 0.25]),
+        sigma_velocity: 0.3,
     };
     let action = Action::new(config.clone(), &EstimatorConfig::paper()).unwrap();
     assert_eq!(action.config(), &config);
+}
+
+/// The loop whose action reads its own raw error (s_p − x̂ − b)/σ_a: its spectral radius
+/// against the simulated loop's decay rate (the real estimator, `step_observed`, an ideal
+/// joint), with per-joint action variances, with and without the slow level.
+#[test]
+fn the_loop_with_the_actions_own_precision_decays_at_its_spectral_radius() {
+    let slow = EstimatorConfig {
+        slow: Some(rhi_core::fe::SlowLevel {
+            kappa: 0.8,
+            sigma_b: 0.5,
+        }),
+        ..EstimatorConfig::paper()
+    };
+    let sigma = vec![0.1, 0.4, 2.0];
+    for (name, config) in [("paper", EstimatorConfig::paper()), ("slow level", slow)] {
+        for gain in [0.5, 2.0] {
+            for d in 0..3 {
+                let rho = loop_spectral_radius_own_precision(gain, sigma[d], &config, d).unwrap();
+                assert!(rho < 1.0, "{name}, gain {gain}, joint {d}: ρ = {rho}");
+                let rate = decay_rate_with(gain, Some(sigma.clone()), &config, d);
+                assert!(
+                    (rate - rho).abs() < 1e-3,
+                    "{name}, gain {gain}, joint {d}: ρ = {rho}, simulated rate {rate}"
+                );
+            }
+        }
+    }
+    // The own precision changes the loop: e_p's radius differs.
+    let e_p = loop_spectral_radius(2.0, &EstimatorConfig::paper(), 0).unwrap();
+    let own = loop_spectral_radius_own_precision(2.0, 0.1, &EstimatorConfig::paper(), 0).unwrap();
+    assert!((e_p - own).abs() > 1e-3, "{e_p} {own}");
+}
+
+/// ȧ with the action's own variances and a velocity term, against the formula written
+/// out here: −κ·Δt·((s_p − x̂ − b)/σ_a,p + g_v'ᵀ(s_v − g_v)/σ_a,v) − κ·(ṡ − x̂′)/σ_a,ṡ; each
+/// term 0 while its sense is off; refused without the sensations.
+#[test]
+fn the_action_with_its_own_precisions_reads_the_raw_errors() {
+    let estimator = EstimatorConfig {
+        own_arm_vision: true,
+        ..EstimatorConfig::default()
+    };
+    let arm = PlanarArmCamera::default();
+    let mut est = Estimator::new(estimator.clone(), arm.clone(), &[0.55, 0.85, 0.35]).unwrap();
+    let s = Sensations {
+        joints_rad: Q_TRUE.to_vec(),
+        own_hand: Some(arm.g_v(&Q_TRUE)),
+        ..Sensations::default()
+    };
+    for _ in 0..3 {
+        est.step(&s).unwrap();
+    }
+    let state = est.state();
+    let config = ActionConfig {
+        gain: 1.5,
+        sigma_p: Some(vec![0.1, 0.3, 0.7]),
+        sigma_v: Some([0.2, 0.4]),
+        sigma_velocity: 0.25,
+        ..ActionConfig::default()
+    };
+    let action = Action::new(config, &estimator).unwrap();
+    let (sensed, belief_rate) = ([0.02, -0.01, 0.005], [0.03, 0.01, -0.02]);
+    let dt = estimator.dt_s;
+    let g = state.g_v();
+    let jac = state.g_v_jacobian();
+    let s_v = s.own_hand.unwrap();
+    for (proprio, vision, velocity) in [
+        (true, true, true),
+        (false, true, false),
+        (true, false, true),
+    ] {
+        let senses = ActionSenses {
+            sensations: &s,
+            proprioception: proprio,
+            own_vision: vision,
+            velocity: velocity.then_some(VelocityTerm {
+                sensed_rad_s: &sensed,
+                belief_rad_s: &belief_rate,
+            }),
+        };
+        let mut got = [0.0; 3];
+        action
+            .rate_observed(state, Some(&senses), &mut got)
+            .unwrap();
+        let sigma_p = [0.1, 0.3, 0.7];
+        let sigma_v = [0.2, 0.4];
+        for d in 0..3 {
+            let p = if proprio {
+                (s.joints_rad[d] - state.belief()[d] - state.proprioceptive_offset()[d])
+                    / sigma_p[d]
+            } else {
+                0.0
+            };
+            let v: f64 = if vision {
+                (0..2)
+                    .map(|o| jac[o * 3 + d] * (s_v[o] - g[o]) / sigma_v[o])
+                    .sum()
+            } else {
+                0.0
+            };
+            let w = if velocity {
+                -1.5 * (sensed[d] - belief_rate[d]) / 0.25
+            } else {
+                0.0
+            };
+            let want = -1.5 * dt * (p + v) + w;
+            assert!(
+                (got[d] - want).abs() <= 1e-12 * want.abs().max(1e-3),
+                "{proprio} {vision} {velocity}, joint {d}: {} vs {want}",
+                got[d]
+            );
+        }
+    }
+    let mut out = [0.0; 3];
+    assert!(matches!(
+        action.rate_at(state, &mut out),
+        Err(CoreError::ShapeMismatch {
+            what: "action senses",
+            ..
+        })
+    ));
+    // Without its own variances the observed rate is the error units' one, bit for bit.
+    let plain = Action::new(ActionConfig::default(), &estimator).unwrap();
+    let senses = ActionSenses {
+        sensations: &s,
+        proprioception: true,
+        own_vision: true,
+        velocity: None,
+    };
+    let (mut a, mut b) = ([0.0; 3], [0.0; 3]);
+    plain.rate_at(state, &mut a).unwrap();
+    plain.rate_observed(state, Some(&senses), &mut b).unwrap();
+    assert_eq!(a, b);
+}
+
+/// The belief's velocity: one step is the Euler step of (f − x̂′)/σ_f + (ṡ − x̂′)/σ_ṡ
+/// written out here, clamped at its limit; its drive is x̂′ plus e_x (the static prior
+/// cancelled) or x̂′ alone with the static prior; bad values are typed errors.
+#[test]
+fn the_belief_velocity_steps_as_its_equation() {
+    let estimator = EstimatorConfig::default();
+    let config = SecondOrderConfig {
+        sigma_dynamics: 0.2,
+        sigma_velocity: 0.5,
+        max_rate_rad_s: 0.05,
+        static_prior: false,
+    };
+    let mut v = VelocityBelief::new(config.clone(), &estimator).unwrap();
+    let f = [0.3, -0.01, 0.02];
+    let sensed = [0.0, 0.01, -0.03];
+    v.update(&f, &sensed).unwrap();
+    let dt = estimator.dt_s;
+    for d in 0..3 {
+        let want = (dt * (f[d] / 0.2 + sensed[d] / 0.5)).clamp(-0.05, 0.05);
+        assert!(
+            (v.rate()[d] - want).abs() < 1e-15,
+            "joint {d}: {} {want}",
+            v.rate()[d]
+        );
+    }
+    assert_eq!(v.rate()[0], 0.05, "clamped at the limit");
+    let mut est = Estimator::new(estimator.clone(), PlanarArmCamera::default(), &Q_TRUE).unwrap();
+    for _ in 0..5 {
+        est.step(&Sensations::proprioceptive(&[0.6, 0.8, 0.3]))
+            .unwrap();
+    }
+    let state = est.state();
+    assert!(state.e_x().iter().any(|e| *e != 0.0));
+    let rate = v.rate().to_vec();
+    let drive = v.drive(state).unwrap().to_vec();
+    for d in 0..3 {
+        assert_eq!(drive[d], rate[d] + state.e_x()[d]);
+    }
+    let mut with_prior = VelocityBelief::new(
+        SecondOrderConfig {
+            static_prior: true,
+            ..config.clone()
+        },
+        &estimator,
+    )
+    .unwrap();
+    with_prior.update(&f, &sensed).unwrap();
+    let rate = with_prior.rate().to_vec();
+    assert_eq!(with_prior.drive(state).unwrap(), rate.as_slice());
+    // Errors: lengths, non-finite values, bad variances, an overshooting step.
+    assert!(matches!(
+        v.update(&f[..2], &sensed),
+        Err(CoreError::ShapeMismatch {
+            what: "attractor",
+            ..
+        })
+    ));
+    assert!(matches!(
+        v.update(&f, &[0.0, f64::NAN, 0.0]),
+        Err(CoreError::NonFinite {
+            what: "sensed velocity",
+            index: 1,
+            ..
+        })
+    ));
+    assert_eq!(v.rate()[0], 0.05, "unchanged on error");
+    for (bad, name) in [
+        (
+            SecondOrderConfig {
+                sigma_dynamics: 0.0,
+                ..config.clone()
+            },
+            "second_order.sigma_dynamics",
+        ),
+        (
+            SecondOrderConfig {
+                max_rate_rad_s: f64::INFINITY,
+                ..config.clone()
+            },
+            "second_order.max_rate_rad_s",
+        ),
+        // Δt·(1/0.06 + 1/0.5) = 0.93 passes; 1/0.04 + 1/0.5 gives 1.35: refused.
+        (
+            SecondOrderConfig {
+                sigma_dynamics: 0.04,
+                ..config.clone()
+            },
+            "second_order.sigma_dynamics",
+        ),
+    ] {
+        match VelocityBelief::new(bad, &estimator) {
+            Err(CoreError::InvalidParameter { name: got, .. }) => assert_eq!(got, name),
+            other => panic!("{name}: {other:?}"),
+        }
+    }
+    assert!(
+        VelocityBelief::new(
+            SecondOrderConfig {
+                sigma_dynamics: 0.06,
+                ..config
+            },
+            &estimator
+        )
+        .is_ok()
+    );
+    // The action's velocity term: Δt·κ/σ_a,ṡ ≤ 1.
+    let fast = ActionConfig {
+        gain: 5.0,
+        ..ActionConfig::default()
+    };
+    assert!(fast.validate(&estimator).is_ok());
+    match fast.validate_velocity_term(&estimator) {
+        Err(CoreError::InvalidParameter { name, .. }) => assert_eq!(name, "action.sigma_velocity"),
+        other => panic!("{other:?}"),
+    }
 }

@@ -23,6 +23,7 @@ use serde::{Deserialize, Serialize};
 
 use super::config::EstimatorConfig;
 use super::estimator::State;
+use super::sensations::Sensations;
 use crate::CoreError;
 
 /// The UR5's joint velocity limit (rad/s): the `velocity` of its URDF joints (π).
@@ -40,15 +41,60 @@ pub struct ActionConfig {
     /// |a_d| ≤ this, rad/s, one value per estimated joint: the URDF's joint velocity
     /// limits. Default π for each of 3 joints (the UR5).
     pub max_velocity_rad_s: Vec<f64>,
+    /// The action's own variance of proprioception σ_a,p, one per estimated joint (Oliver
+    /// et al.'s `var_a_encoders`, 0.1, separate from perception's): the action then reads
+    /// the raw error (s_p − x̂ − b)/σ_a,p instead of perception's error unit e_p. `None`
+    /// (the default): it reads e_p.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sigma_p: Option<Vec<f64>>,
+    /// The action's own variance of the seen hand σ_a,v, normalised image units (their
+    /// `var_a_3d` / `var_a_vision`): the action reads (s_v − g_v)/σ_a,v instead of e_v.
+    /// `None` (the default): it reads e_v.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sigma_v: Option<[f64; 2]>,
+    /// σ_a,ṡ: the action's variance of the sensed joint velocity, read only with a
+    /// second-order belief ([`Action::step_observed`] with a [`VelocityTerm`]). Default 0.2.
+    pub sigma_velocity: f64,
 }
+
+/// The action's default σ_a,ṡ.
+pub const DEFAULT_ACTION_SIGMA_VELOCITY: f64 = 0.2;
 
 impl Default for ActionConfig {
     fn default() -> Self {
         Self {
             gain: 2.0,
             max_velocity_rad_s: vec![UR5_MAX_VELOCITY_RAD_S; 3],
+            sigma_p: None,
+            sigma_v: None,
+            sigma_velocity: DEFAULT_ACTION_SIGMA_VELOCITY,
         }
     }
+}
+
+/// What the action reads besides the estimator's state ([`Action::step_observed`]).
+#[derive(Debug, Clone, Copy)]
+pub struct ActionSenses<'a> {
+    /// This tick's sensations (the raw errors of [`ActionConfig::sigma_p`] and
+    /// [`ActionConfig::sigma_v`]).
+    pub sensations: &'a Sensations,
+    /// Whether proprioception is active this step (the estimator's modality).
+    pub proprioception: bool,
+    /// Whether the own hand's vision is active this step (own-arm vision on, a modality
+    /// with vision).
+    pub own_vision: bool,
+    /// With a second-order belief: its velocity and the sensed one.
+    pub velocity: Option<VelocityTerm<'a>>,
+}
+
+/// The velocity term of the action under a second-order belief: ∂ṡ_p/∂a = I (velocity
+/// control), so ȧ gains −κ_a·(ṡ_p − x̂′)/σ_a,ṡ.
+#[derive(Debug, Clone, Copy)]
+pub struct VelocityTerm<'a> {
+    /// ṡ_p, the joints' sensed velocity, rad/s.
+    pub sensed_rad_s: &'a [f64],
+    /// x̂′, the belief's velocity, rad/s.
+    pub belief_rad_s: &'a [f64],
 }
 
 impl ActionConfig {
@@ -91,12 +137,47 @@ impl ActionConfig {
                 reason: "every limit must be finite and positive",
             });
         }
+        if let Some(sigma) = &self.sigma_p
+            && sigma.len() != n
+        {
+            return Err(CoreError::ShapeMismatch {
+                what: "action.sigma_p",
+                expected: n.to_string(),
+                got: sigma.len().to_string(),
+            });
+        }
+        let sigmas = self
+            .sigma_p
+            .iter()
+            .flatten()
+            .map(|&v| ("action.sigma_p", v));
+        let sigmas = sigmas
+            .chain(
+                self.sigma_v
+                    .iter()
+                    .flatten()
+                    .map(|&v| ("action.sigma_v", v)),
+            )
+            .chain(std::iter::once((
+                "action.sigma_velocity",
+                self.sigma_velocity,
+            )));
+        for (name, value) in sigmas {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(CoreError::InvalidParameter {
+                    name,
+                    value,
+                    reason: "every variance must be finite and positive",
+                });
+            }
+        }
         // With κ_a = 0 the command stays at 0 (a ← a: eigenvalue 1 of the loop, a neutral
         // mode, not an instability) and the joints do not move: the loop is the estimator's
         // own, already checked.
         let acting = self.gain > 0.0;
         for d in (0..n).filter(|_| acting) {
-            let rho = loop_spectral_radius(self.gain, estimator, d)?;
+            let sigma_a = self.sigma_p.as_ref().and_then(|s| s.get(d).copied());
+            let rho = spectral_radius(self.gain, sigma_a, estimator, d)?;
             if rho >= 1.0 {
                 return Err(CoreError::InvalidParameter {
                     name: "action.gain",
@@ -106,6 +187,27 @@ impl ActionConfig {
                              \"Action (active inference)\")",
                 });
             }
+        }
+        Ok(())
+    }
+
+    /// Checks the velocity term of a second-order belief: with ṡ_p = a (velocity control)
+    /// the term moves a toward x̂′ by Δt·κ_a/σ_a,ṡ of the gap per step, which must be at
+    /// most 1 (beyond, the command overshoots x̂′ every step).
+    ///
+    /// # Errors
+    /// [`CoreError::InvalidParameter`] naming `action.sigma_velocity`; those of
+    /// [`ActionConfig::validate`].
+    pub fn validate_velocity_term(&self, estimator: &EstimatorConfig) -> Result<(), CoreError> {
+        self.validate(estimator)?;
+        if estimator.dt_s * self.gain / self.sigma_velocity > 1.0 {
+            return Err(CoreError::InvalidParameter {
+                name: "action.sigma_velocity",
+                value: self.sigma_velocity,
+                reason: "dt·gain/sigma_velocity must be at most 1 under a second-order \
+                         belief (the command would overshoot the belief's velocity every \
+                         step)",
+            });
         }
         Ok(())
     }
@@ -128,6 +230,29 @@ pub fn loop_spectral_radius(
     estimator: &EstimatorConfig,
     d: usize,
 ) -> Result<f64, CoreError> {
+    spectral_radius(gain, None, estimator, d)
+}
+
+/// [`loop_spectral_radius`] of an action that reads its own raw proprioceptive error
+/// (s_p − x̂ − b)/σ_a ([`ActionConfig::sigma_p`]) instead of e_p.
+///
+/// # Errors
+/// As [`loop_spectral_radius`].
+pub fn loop_spectral_radius_own_precision(
+    gain: f64,
+    sigma_a: f64,
+    estimator: &EstimatorConfig,
+    d: usize,
+) -> Result<f64, CoreError> {
+    spectral_radius(gain, Some(sigma_a), estimator, d)
+}
+
+fn spectral_radius(
+    gain: f64,
+    sigma_a: Option<f64>,
+    estimator: &EstimatorConfig,
+    d: usize,
+) -> Result<f64, CoreError> {
     if d >= estimator.n_joints || d >= estimator.sigma_x.len() || d >= estimator.sigma_p.len() {
         return Err(CoreError::ShapeMismatch {
             what: "joint index of the action's loop",
@@ -135,7 +260,7 @@ pub fn loop_spectral_radius(
             got: d.to_string(),
         });
     }
-    let matrix = loop_matrix(gain, estimator, d);
+    let matrix = loop_matrix(gain, sigma_a, estimator, d);
     let m = faer::Mat::<f64>::from_fn(LOOP_DIM, LOOP_DIM, |i, j| matrix[i][j]);
     let eigenvalues = m.eigenvalues().map_err(|e| CoreError::Optimisation {
         message: format!("eigenvalues of the action's loop: {e:?}"),
@@ -150,7 +275,12 @@ const LOOP_DIM: usize = 6;
 
 /// The one-tick matrix of [`loop_spectral_radius`], state (u, a, w, e_x, e_p, b) with
 /// u = q − μ_x and w = x̂ − μ_x.
-fn loop_matrix(gain: f64, estimator: &EstimatorConfig, d: usize) -> [[f64; LOOP_DIM]; LOOP_DIM] {
+fn loop_matrix(
+    gain: f64,
+    sigma_a: Option<f64>,
+    estimator: &EstimatorConfig,
+    d: usize,
+) -> [[f64; LOOP_DIM]; LOOP_DIM] {
     let dt = estimator.dt_s;
     let (sx, sp, lambda) = (estimator.sigma_x[d], estimator.sigma_p[d], estimator.lambda);
     let (u, a, w, ex, ep, b) = (0, 1, 2, 3, 4, 5);
@@ -177,9 +307,18 @@ fn loop_matrix(gain: f64, estimator: &EstimatorConfig, d: usize) -> [[f64; LOOP_
         // Without a slow level b stays 0: a decoupled, decaying coordinate.
         None => est[b][b] = 0.0,
     }
-    // The action reads the new e_p: a ← a − Δt·κ_a·Δt·e_p.
     let mut act = identity();
-    act[a][ep] = -dt * gain * dt;
+    match sigma_a {
+        // The action reads the new e_p: a ← a − Δt·κ_a·Δt·e_p.
+        None => act[a][ep] = -dt * gain * dt,
+        // Its own raw error (s_p − x̂ − b)/σ_a = (u − w − b)/σ_a at the new w and b.
+        Some(sigma) => {
+            let c = dt * gain * dt / sigma;
+            act[a][u] = -c;
+            act[a][w] = c;
+            act[a][b] = c;
+        }
+    }
     // The joint integrates the new command over the tick: u ← u + Δt·a.
     let mut arm = identity();
     arm[u][a] = dt;
@@ -255,7 +394,51 @@ impl Action {
     /// # Errors
     /// [`CoreError::ShapeMismatch`] if `state` or `out` is not of this action's n joints.
     pub fn rate_at(&self, state: &State, out: &mut [f64]) -> Result<(), CoreError> {
+        self.rate_observed(state, None, out)
+    }
+
+    /// ȧ at `state` with what the action reads besides it (`senses`): with
+    /// [`ActionConfig::sigma_p`] the proprioceptive term is (s_p − x̂ − b)/σ_a,p, with
+    /// [`ActionConfig::sigma_v`] the visual one g_v'ᵀ(s_v − g_v)/σ_a,v (0 while own-arm
+    /// vision is off or the hand unseen), each in place of the error unit; with a
+    /// [`VelocityTerm`] ȧ gains −κ_a·(ṡ_p − x̂′)/σ_a,ṡ. Without `senses` it is
+    /// [`Action::rate_at`].
+    ///
+    /// # Errors
+    /// As [`Action::rate_at`]; [`CoreError::ShapeMismatch`] naming `action senses` if the
+    /// configuration has its own variances and `senses` is `None`, or naming the
+    /// sensations' or the velocity term's slices if they are not of n joints.
+    pub fn rate_observed(
+        &self,
+        state: &State,
+        senses: Option<&ActionSenses<'_>>,
+        out: &mut [f64],
+    ) -> Result<(), CoreError> {
         let n = self.n;
+        let own = self.config.sigma_p.is_some() || self.config.sigma_v.is_some();
+        if own && senses.is_none() {
+            return Err(CoreError::ShapeMismatch {
+                what: "action senses",
+                expected: "the sensations (the action has its own variances)".into(),
+                got: "none".into(),
+            });
+        }
+        if let Some(senses) = senses {
+            let mut lengths = vec![("sensations.joints_rad", senses.sensations.joints_rad.len())];
+            if let Some(v) = senses.velocity {
+                lengths.push(("velocity.sensed_rad_s", v.sensed_rad_s.len()));
+                lengths.push(("velocity.belief_rad_s", v.belief_rad_s.len()));
+            }
+            for (what, got) in lengths {
+                if got != n {
+                    return Err(CoreError::ShapeMismatch {
+                        what,
+                        expected: n.to_string(),
+                        got: got.to_string(),
+                    });
+                }
+            }
+        }
         for (what, got) in [
             ("state.e_p", state.e_p().len()),
             ("action rate", out.len()),
@@ -270,10 +453,34 @@ impl Action {
             }
         }
         let (e_p, e_v, jac) = (state.e_p(), state.e_v(), state.g_v_jacobian());
+        // The visual error the action reads: e_v, or its own (s_v − g_v)/σ_a,v.
+        let visual_error: [f64; 2] = match (self.config.sigma_v, senses) {
+            (Some(sigma), Some(senses)) => match senses.sensations.own_hand {
+                Some(s_v) if senses.own_vision => {
+                    std::array::from_fn(|o| (s_v[o] - state.g_v()[o]) / sigma[o])
+                }
+                _ => [0.0; 2],
+            },
+            _ => *e_v,
+        };
         let scale = -self.config.gain * self.dt_s;
         for (d, out_d) in out.iter_mut().enumerate() {
-            let visual: f64 = (0..2).map(|o| jac[o * n + d] * e_v[o]).sum();
-            *out_d = scale * (e_p[d] + visual);
+            let visual: f64 = (0..2).map(|o| jac[o * n + d] * visual_error[o]).sum();
+            let proprio = match (&self.config.sigma_p, senses) {
+                (Some(sigma), Some(senses)) if senses.proprioception => {
+                    (senses.sensations.joints_rad[d]
+                        - state.belief()[d]
+                        - state.proprioceptive_offset()[d])
+                        / sigma[d]
+                }
+                (Some(_), _) => 0.0,
+                (None, _) => e_p[d],
+            };
+            *out_d = scale * (proprio + visual);
+            if let Some(v) = senses.and_then(|s| s.velocity) {
+                *out_d -= self.config.gain * (v.sensed_rad_s[d] - v.belief_rad_s[d])
+                    / self.config.sigma_velocity;
+            }
         }
         Ok(())
     }
@@ -285,8 +492,21 @@ impl Action {
     /// As [`Action::rate_at`]; [`CoreError::Diverged`] (term `action`) if the command
     /// became non-finite. The command is unchanged on error.
     pub fn step(&mut self, state: &State) -> Result<&[f64], CoreError> {
+        self.step_observed(state, None)
+    }
+
+    /// [`Action::step`] with ȧ from [`Action::rate_observed`].
+    ///
+    /// # Errors
+    /// As [`Action::rate_observed`]; [`CoreError::Diverged`] (term `action`) if the
+    /// command became non-finite. The command is unchanged on error.
+    pub fn step_observed(
+        &mut self,
+        state: &State,
+        senses: Option<&ActionSenses<'_>>,
+    ) -> Result<&[f64], CoreError> {
         let mut rate = std::mem::take(&mut self.rate);
-        let result = self.rate_at(state, &mut rate);
+        let result = self.rate_observed(state, senses, &mut rate);
         self.rate = rate;
         result?;
         if self.rate.iter().any(|v| !v.is_finite()) {

@@ -24,6 +24,7 @@
 mod action;
 mod config;
 mod estimator;
+mod generalised;
 mod goal;
 mod params;
 mod sensations;
@@ -31,9 +32,13 @@ mod stability;
 mod trace;
 mod validate;
 
-pub use action::{Action, ActionConfig, UR5_MAX_VELOCITY_RAD_S, loop_spectral_radius};
+pub use action::{
+    Action, ActionConfig, ActionSenses, DEFAULT_ACTION_SIGMA_VELOCITY, UR5_MAX_VELOCITY_RAD_S,
+    VelocityTerm, loop_spectral_radius, loop_spectral_radius_own_precision,
+};
 pub use config::{EstimatorConfig, Modality, PAPER_B1, RubberHandConfig, SlowLevel, VisuoTactile};
 pub use estimator::{Estimator, RubberHandState, State};
+pub use generalised::{ICUB_CONFIG_LIMIT_RAD_S, SecondOrderConfig, VelocityBelief};
 pub use goal::{Goal, GoalTarget};
 pub use params::Param;
 pub use sensations::Sensations;

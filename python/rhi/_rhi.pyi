@@ -344,4 +344,5 @@ def run_reaching(
     tolerance_cm: float = 1.0,
     initial_error_rad: Optional[float] = None,
     record: bool = False,
+    belief_from_encoders: bool = False,
 ) -> tuple[dict[str, Any], Optional[dict[str, _Array]]]: ...

@@ -81,6 +81,32 @@ def test_reaching_returns_its_outcome_and_record(lab):
         rhi.run_reaching(lab, action={"goal_gain": -1.0})
 
 
+def test_reaching_with_the_second_order_belief_from_python(lab):
+    """The second-order keys cross the boundary as a nested dict: from the encoders a joint
+    goal reaches within 1 cm before 5 s and holds (seed 20, a case the Rust tests do not
+    use), the commands within ±5 °/s (the belief's velocity limit); the first-order belief
+    with the same goal does not; a variance that makes x̂′ overshoot raises the key."""
+    home = rhi.run_reaching(lab, duration_s=0.05, record=True)[1]["joints_rad"][0]
+    goal = home + np.array([-0.1, 0.1, -0.1])
+    action = {"sigma_p": [0.1, 0.1, 0.1], "saturation": "icub-configs", "second_order": {}}
+    outcome, steps = rhi.run_reaching(
+        lab, action=action, seed=20, goal_joint_rad=goal, duration_s=10.0,
+        belief_from_encoders=True, record=True,
+    )
+    t0 = outcome["reached_at_s"]
+    assert t0 is not None and t0 < 5.0, outcome
+    after = (steps["time_s"] >= t0) & (steps["time_s"] <= t0 + 5.0)
+    distance = np.linalg.norm(steps["end_effector_m"][after] - np.asarray(outcome["goal_m"]), axis=1)
+    assert distance.max() <= 0.01
+    assert np.abs(steps["command_rad_s"]).max() <= np.deg2rad(5.0) + 1e-12
+    first, _ = rhi.run_reaching(
+        lab, seed=20, goal_joint_rad=goal, duration_s=10.0, belief_from_encoders=True
+    )
+    assert first["reached_at_s"] is None or first["reached_at_s"] >= 5.0
+    with pytest.raises(rhi.ConfigError, match=r"action\.second_order\.sigma_dynamics"):
+        rhi.run_reaching(lab, action={"second_order": {"sigma_dynamics": 0.01}})
+
+
 def test_the_closed_loop_log_read_by_the_official_mcap_reader(lab, tmp_path):
     """The action's topics in the log (active inference), read with the official `mcap` reader and
     validated with `jsonschema` against the schemas the log carries; the logged clamped

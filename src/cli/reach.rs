@@ -10,6 +10,7 @@ pub struct Goal<'a> {
     pub px: Option<&'a [f64]>,
     pub offset_cm: Option<&'a [f64]>,
     pub duration_s: f64,
+    pub belief_from_encoders: bool,
 }
 
 pub fn run(
@@ -32,6 +33,7 @@ pub fn run(
         seed: config.grid.first_seed,
         goal: goal_arg,
         duration_s: goal.duration_s,
+        belief_from_encoders: goal.belief_from_encoders,
         record: true,
         ..ReachOptions::default()
     };

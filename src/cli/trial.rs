@@ -129,6 +129,11 @@ pub struct Args {
         allow_negative_numbers = true
     )]
     reach_duration_s: f64,
+    /// With `--reach`: start the belief at the first encoder reading instead of
+    /// `trial.initial_error_rad` off (Oliver et al.'s start). A study file's `[action]`
+    /// table sets the rest (`sigma_p`, `saturation`, `[action.second_order]`).
+    #[arg(long, requires = "reach")]
+    belief_from_encoders: bool,
 }
 
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
@@ -169,6 +174,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
                 px: args.goal_px.as_deref(),
                 offset_cm: args.goal_offset_cm.as_deref(),
                 duration_s: args.reach_duration_s,
+                belief_from_encoders: args.belief_from_encoders,
             },
             &args.out,
             args.json,

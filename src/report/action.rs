@@ -308,3 +308,100 @@ mod tests {
         }
     }
 }
+
+/// One reaching trial of [`reach_noise_figure`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReachNoisePoint {
+    /// The encoders' noise σ_q, degrees.
+    pub noise_deg: f64,
+    /// The true end-effector's distance to the goal at the trial's end, cm.
+    pub final_cm: f64,
+    /// When it first came within the tolerance, s (`None`: never).
+    pub reached_s: Option<f64>,
+}
+
+/// Reaching against encoder noise: (a) the final distance to the goal, (b) the time to
+/// reach, each trial a point at its noise level (a trial never reached has no point in
+/// (b)); the tolerance `tolerance_cm` dashed in (a).
+///
+/// # Errors
+/// [`ReportError::Figure`] if a file cannot be written.
+pub fn reach_noise_figure(
+    stem: &Path,
+    points: &[ReachNoisePoint],
+    tolerance_cm: f64,
+) -> Result<Vec<PathBuf>, ReportError> {
+    let draw = |root: Backend<'_, '_>| match root {
+        Backend::Svg(a) => draw_reach_noise(a, points, tolerance_cm),
+        Backend::Png(a) => draw_reach_noise(a, points, tolerance_cm),
+    };
+    svg_and_png_generic(stem, (800, 400), draw)
+}
+
+fn draw_reach_noise<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    points: &[ReachNoisePoint],
+    tolerance_cm: f64,
+) -> Result<(), String> {
+    let x_max = points.iter().map(|p| p.noise_deg).fold(1.0, f64::max) * 1.08;
+    let finals: Vec<(f64, f64)> = points.iter().map(|p| (p.noise_deg, p.final_cm)).collect();
+    let times: Vec<(f64, f64)> = points
+        .iter()
+        .filter_map(|p| p.reached_s.map(|t| (p.noise_deg, t)))
+        .collect();
+    let y_final = finals
+        .iter()
+        .map(|p| p.1)
+        .fold(2.0 * tolerance_cm, f64::max)
+        * 1.08;
+    let y_time = times.iter().map(|p| p.1).fold(5.0, f64::max) * 1.08;
+    let panels = root.split_evenly((1, 2));
+    let specs = [
+        (
+            "(a) distance to the goal at the end",
+            "distance (cm)",
+            &finals,
+            y_final,
+        ),
+        (
+            "(b) time to reach within the tolerance",
+            "time (s)",
+            &times,
+            y_time,
+        ),
+    ];
+    for (k, (panel, (title, y_desc, series, y_max))) in panels.iter().zip(specs).enumerate() {
+        let mut chart = ChartBuilder::on(panel)
+            .caption(title, (FAMILY, 15))
+            .margin(8)
+            .x_label_area_size(30)
+            .y_label_area_size(44)
+            .build_cartesian_2d(-0.02 * x_max..x_max, 0.0..y_max)
+            .map_err(|e| e.to_string())?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc("encoder noise σ_q (°)")
+            .y_desc(y_desc)
+            .x_label_formatter(&tick_formatter(0.0, x_max, MESH_LABELS))
+            .y_label_formatter(&tick_formatter(0.0, y_max, MESH_LABELS))
+            .label_style((FAMILY, 11))
+            .draw()
+            .map_err(|e| e.to_string())?;
+        let colour = PALETTE[k];
+        chart
+            .draw_series(series.iter().map(|&p| Circle::new(p, 3, colour.filled())))
+            .map_err(|e| e.to_string())?;
+        if k == 0 {
+            chart
+                .draw_series(DashedLineSeries::new(
+                    [(0.0, tolerance_cm), (x_max, tolerance_cm)],
+                    6,
+                    4,
+                    PALETTE[2].stroke_width(1),
+                ))
+                .map_err(|e| e.to_string())?;
+        }
+    }
+    Ok(())
+}

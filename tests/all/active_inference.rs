@@ -258,8 +258,8 @@ fn the_action_table_of_a_study_file() {
 /// error 0.077 rad. The action, ȧ ∝ −e_p, accelerates the arm toward the belief: with the
 /// belief 0.2 rad off it first drives the arm the wrong way, and the loop (a second-order
 /// system without damping of its own) rings with a period of tens of seconds; over 60 s
-/// the distance never falls below 4.4 cm (examples/reaching.rs). Left as the issue states
-/// it, not tuned to pass.
+/// the distance never falls below 4.4 cm (measured when written). The first-order belief
+/// is left as it is, not tuned to pass: the second-order belief reaches (the next test).
 ///
 /// Kept running as a strict expected failure (pytest's `xfail(strict=True)`): the test
 /// passes while the invariant fails in the way documented, and fails (does not panic) the
@@ -293,6 +293,154 @@ fn reaching_a_visual_goal_from_a_wrong_belief() {
             o.reached_at_s.is_some_and(|t| t < 5.0),
             "reaching invariant not met, seed {seed}: {o:?}"
         );
+    }
+}
+
+/// Reaching with the second-order belief (SPEC.md "The second-order belief"): the
+/// belief (x̂, x̂′) started at the encoders, the goal acting on x̂′, the action with its own
+/// proprioceptive variance σ_a,p = 0.1 (Oliver et al.'s `var_a_encoders`) and the velocity
+/// term; a joint goal 10 cm from the start, on both sides (the offset and its mirror), seeds
+/// 10–19 (the SPEC's table is measured on seeds 0–9, examples/reaching.rs). The invariant:
+/// the true end-effector within 1 cm of the goal's world point before 5 s, and within 1 cm
+/// at every tick of the 5 s after.
+#[test]
+fn reaching_a_joint_goal_with_the_second_order_belief_from_the_encoders() {
+    use rhi::core::fe::SecondOrderConfig;
+    use rhi::experiment::{ReachGoal, ReachOptions};
+    let action = ActionTrialConfig {
+        sigma_p: Some(vec![0.1; 3]),
+        second_order: Some(SecondOrderConfig::default()),
+        ..ActionTrialConfig::default()
+    };
+    let home = lab()
+        .world(lab().stream_config(0, Synchrony::Synchronous))
+        .unwrap()
+        .home_x();
+    for side in [1.0, -1.0] {
+        for seed in 10..20 {
+            let goal: Vec<f64> = home
+                .iter()
+                .zip([0.1, -0.1, 0.1])
+                .map(|(h, d)| h + side * d)
+                .collect();
+            let options = ReachOptions {
+                seed,
+                goal: Some(ReachGoal::Joints(goal)),
+                duration_s: 10.0,
+                belief_from_encoders: true,
+                record: true,
+                ..ReachOptions::default()
+            };
+            let o = lab()
+                .run_reaching(&options, &action, &Cancel::never())
+                .unwrap();
+            let t0 = o.reached_at_s.filter(|&t| t < 5.0);
+            let t0 = t0.unwrap_or_else(|| panic!("side {side}, seed {seed}: not reached: {o:?}"));
+            let record = o.record.as_deref().unwrap();
+            for step in record
+                .iter()
+                .filter(|s| s.time_s >= t0 && s.time_s <= t0 + 5.0)
+            {
+                let d = 100.0
+                    * (0..3)
+                        .map(|i| (step.end_effector_m[i] - o.goal_m[i]).powi(2))
+                        .sum::<f64>()
+                        .sqrt();
+                assert!(
+                    d <= 1.0,
+                    "side {side}, seed {seed}: {d:.3} cm at {} s (reached at {t0} s)",
+                    step.time_s
+                );
+            }
+            // The start was 10 cm away, and the belief's velocity stayed within ±5 °/s, so
+            // the command did too (the action follows x̂′).
+            assert!(o.start_distance_cm > 5.0, "{o:?}");
+            assert!(o.max_command_rad_s < 0.1, "{o:?}");
+        }
+    }
+}
+
+/// A study file's second-order keys reach the trial: `[action.second_order]` with its
+/// variances, and a step that would overshoot refused naming the key; `saturation` and
+/// `max_velocity_rad_s` together refused.
+#[test]
+fn the_second_order_keys_of_a_study_file() {
+    let parsed = ExperimentConfig::from_toml_str(
+        "[action]\nsigma_p = [0.1, 0.1, 0.1]\nsaturation = \"icub-configs\"\n\
+         [action.second_order]\nsigma_dynamics = 0.1\nsigma_velocity = 0.2\n",
+        "calibrated",
+        "test",
+    )
+    .unwrap();
+    parsed.validate().unwrap();
+    let second = parsed.action.second_order.as_ref().unwrap();
+    assert_eq!(second.sigma_dynamics, 0.1);
+    assert_eq!(
+        parsed.action.saturation,
+        rhi::experiment::Saturation::IcubConfigs
+    );
+    let overshoot = ExperimentConfig::from_toml_str(
+        "[action.second_order]\nsigma_dynamics = 0.02\n",
+        "calibrated",
+        "test",
+    )
+    .and_then(|c| c.validate().map(|()| c));
+    match overshoot {
+        Err(rhi::experiment::ExperimentError::Config { key, .. }) => {
+            assert!(key.ends_with("action.second_order.sigma_dynamics"), "{key}")
+        }
+        other => panic!("{other:?}"),
+    }
+    let both = ExperimentConfig::from_toml_str(
+        "[action]\nsaturation = \"icub-configs\"\nmax_velocity_rad_s = [1.0, 1.0, 1.0]\n",
+        "calibrated",
+        "test",
+    )
+    .and_then(|c| c.validate().map(|()| c));
+    match both {
+        Err(rhi::experiment::ExperimentError::Config { key, .. }) => {
+            assert!(key.ends_with("action.saturation"), "{key}")
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+/// Misdetections of the own hand: with `noise.own_hand_miss_rate = 0.1` about a tenth of
+/// the frames that see the hand lose it (binomial, within 4 SD over 600 ticks), the rest
+/// of the stream is the default's (the other random streams are untouched), and a rate
+/// outside [0, 1) is refused naming the key.
+#[test]
+fn a_miss_rate_drops_that_share_of_the_own_hands_frames() {
+    let mut config = lab().stream_config(3, Synchrony::Synchronous);
+    let mut plain = lab().world(config.clone()).unwrap();
+    config.noise.own_hand_miss_rate = 0.1;
+    let mut missing = lab().world(config.clone()).unwrap();
+    let (mut seen, mut missed) = (0usize, 0usize);
+    for _ in 0..600 {
+        let a = plain.tick().unwrap();
+        let b = missing.tick().unwrap();
+        assert_eq!(a.sensations.joints_rad, b.sensations.joints_rad);
+        if let Some(hand) = a.sensations.own_hand {
+            seen += 1;
+            match b.sensations.own_hand {
+                Some(other) => assert_eq!(hand, other),
+                None => missed += 1,
+            }
+        }
+    }
+    let n = seen as f64;
+    let sd = (n * 0.1 * 0.9).sqrt();
+    assert!(seen > 500, "{seen}");
+    assert!(
+        (missed as f64 - 0.1 * n).abs() < 4.0 * sd,
+        "{missed} of {seen} missed"
+    );
+    for bad in [1.0, -0.1, f64::NAN] {
+        config.noise.own_hand_miss_rate = bad;
+        match lab().world(config.clone()) {
+            Err(e) => assert!(e.to_string().contains("noise.own_hand_miss_rate"), "{e}"),
+            Ok(_) => panic!("miss rate {bad} accepted"),
+        }
     }
 }
 
@@ -581,4 +729,34 @@ fn the_closed_loop_log_holds_the_action_path_and_force() {
         }
     }
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// The noise figure of reaching draws every trial: one point per trial in (a), one per
+/// reached trial in (b) (counted in the SVG), and writes the PNG beside it.
+#[test]
+fn the_reach_noise_figure_draws_every_trial() {
+    use rhi::report::action::{ReachNoisePoint, reach_noise_figure};
+    let dir = std::env::temp_dir().join(format!("rhi-reach-noise-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let points: Vec<ReachNoisePoint> = (0..7)
+        .map(|k| ReachNoisePoint {
+            noise_deg: [0.3, 5.0, 20.0, 40.0][k % 4],
+            final_cm: 0.2 + k as f64,
+            reached_s: (k % 3 != 0).then_some(1.5 + 0.1 * k as f64),
+        })
+        .collect();
+    let files = reach_noise_figure(&dir.join("noise"), &points, 1.0).unwrap();
+    let svg = files
+        .iter()
+        .find(|f| f.extension().is_some_and(|e| e == "svg"))
+        .unwrap();
+    let png = files
+        .iter()
+        .find(|f| f.extension().is_some_and(|e| e == "png"))
+        .unwrap();
+    let text = std::fs::read_to_string(svg).unwrap();
+    let reached = points.iter().filter(|p| p.reached_s.is_some()).count();
+    assert_eq!(text.matches("<circle").count(), points.len() + reached);
+    assert!(std::fs::metadata(png).unwrap().len() > 1000);
+    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -4,7 +4,7 @@
 
 use std::sync::Arc;
 
-use rhi_core::fe::{Action, Estimator, Goal, GoalTarget, Modality};
+use rhi_core::fe::{Action, Estimator, Goal, GoalTarget, Modality, VelocityBelief};
 use rhi_core::gp::GaussianProcess;
 use rhi_sim::cancel::Cancel;
 use rhi_sim::experimenter::Synchrony;
@@ -494,6 +494,7 @@ impl Lab {
                 steps: &mut steps,
                 view: &mut view,
                 goal: None,
+                second_order: None,
                 action: None,
             },
             &mut observers,
@@ -572,6 +573,7 @@ impl Lab {
         let arm = source.world().arm().clone();
         let mut view = FakeArmView::new(source.world(), &self.fake_arm(c))?;
         let act = Action::new(action.action_config(&arm), estimator.config())?;
+        let mut second_order = second_order_belief(action, estimator.config())?;
         let timing = ActionTiming {
             enabled: action.enabled,
             clamped: action.clamped,
@@ -595,6 +597,7 @@ impl Lab {
                 steps: &mut steps,
                 view: &mut view,
                 goal: None,
+                second_order: second_order.as_mut(),
                 action: Some(&mut actuator),
             },
             &mut observers,
@@ -673,6 +676,7 @@ impl Lab {
         })?;
 
         let act = Action::new(action.action_config(&arm), &est_config)?;
+        let mut second_order = second_order_belief(action, &est_config)?;
         let x0: Vec<f64> = x_true0.iter().map(|x| x + initial_error).collect();
         let mut estimator = Estimator::new(est_config, self.gp().clone(), &x0)?;
         let dt = config.estimator.dt_s;
@@ -684,6 +688,7 @@ impl Lab {
             &estimator,
             x_true0,
         );
+        steps.belief_from_first_reading = options.belief_from_encoders;
         let timing = ActionTiming {
             enabled: true,
             clamped: false,
@@ -705,6 +710,7 @@ impl Lab {
                 steps: &mut steps,
                 view: &mut view,
                 goal: Some(&attractor),
+                second_order: second_order.as_mut(),
                 action: Some(&mut actuator),
             },
             &mut observers,
@@ -726,6 +732,35 @@ impl Lab {
             record: record.map(|r| r.steps),
         })
     }
+}
+
+/// The second-order belief of `action` (`None` without `action.second_order`).
+///
+/// # Errors
+/// [`ExperimentError::Config`] naming the `action.second_order.*` key of a bad value.
+fn second_order_belief(
+    action: &ActionTrialConfig,
+    estimator: &rhi_core::fe::EstimatorConfig,
+) -> Result<Option<VelocityBelief>, ExperimentError> {
+    action
+        .second_order
+        .clone()
+        .map(|c| {
+            VelocityBelief::new(c, estimator).map_err(|e| {
+                let (key, value) = match &e {
+                    rhi_core::CoreError::InvalidParameter { name, value, .. } => {
+                        (format!("action.{name}"), value.to_string())
+                    }
+                    _ => ("action.second_order".to_owned(), String::new()),
+                };
+                ExperimentError::Config {
+                    key,
+                    value,
+                    reason: e.to_string(),
+                }
+            })
+        })
+        .transpose()
 }
 
 fn point(p: &nalgebra::Point3<f64>) -> [f64; 3] {

@@ -42,8 +42,8 @@ pub use compare::{
 };
 pub use config::{
     Account, ActionTrialConfig, CompareConfig, Condition, ExperimentConfig, Grid,
-    LocalisationConfig, MAX_DISTANCE_CM, MIN_DISTANCE_CM, ROBOT_DISTANCES_CM, Readout, TrialConfig,
-    check_distance_cm,
+    LocalisationConfig, MAX_DISTANCE_CM, MIN_DISTANCE_CM, ROBOT_DISTANCES_CM, Readout, Saturation,
+    TrialConfig, check_distance_cm,
 };
 pub use error::ExperimentError;
 pub use human::{HumanDrift, table1};

@@ -40,8 +40,9 @@ fn steps_of<'py>(py: Python<'py>, record: &[ActionStep]) -> PyResult<Bound<'py, 
 }
 
 fn action_of(lab: &PyLab, action: Option<&Bound<'_, PyAny>>) -> PyResult<ActionTrialConfig> {
-    let base = lab.lab().config().action.clone();
-    conv::dict_over(action, "action", &base, "action", "action")
+    let base = lab.lab().config().action.to_json_with_every_key();
+    let over = conv::optional_dict(action, "action")?;
+    conv::deserialize_over(base, over, "action", "action")
 }
 
 /// Runs the closed-loop trial of one condition (rhi_experiment's `Lab::run_closed_loop`)
@@ -103,9 +104,12 @@ pub fn run_closed_loop<'py>(
 /// as a dict ("goal_m", "goal_px", "start_distance_cm", "final_distance_cm",
 /// "min_distance_cm", "reached_at_s" (None: never), "final_pixel_error_px",
 /// "final_belief_error_rad", "max_command_rad_s"), and with `record` the per-step record
-/// as columns, else None.
+/// as columns, else None. `belief_from_encoders`: start the belief at the first encoder
+/// reading instead of `initial_error_rad` off. The `action` dict takes the second-order
+/// belief as "second_order" (a dict of `SecondOrderConfig`'s keys) and the action's own
+/// variances as "sigma_p", "sigma_v", "sigma_velocity", the limits as "saturation".
 #[pyfunction]
-#[pyo3(signature = (lab, *, action = None, seed = 0, goal_px = None, goal_joint_rad = None, goal_offset_m = None, duration_s = 5.0, tolerance_cm = 1.0, initial_error_rad = None, record = false))]
+#[pyo3(signature = (lab, *, action = None, seed = 0, goal_px = None, goal_joint_rad = None, goal_offset_m = None, duration_s = 5.0, tolerance_cm = 1.0, initial_error_rad = None, record = false, belief_from_encoders = false))]
 #[allow(clippy::too_many_arguments)]
 pub fn run_reaching<'py>(
     py: Python<'py>,
@@ -119,6 +123,7 @@ pub fn run_reaching<'py>(
     tolerance_cm: f64,
     initial_error_rad: Option<f64>,
     record: bool,
+    belief_from_encoders: bool,
 ) -> PyResult<(Bound<'py, PyDict>, Option<Bound<'py, PyDict>>)> {
     let action = action_of(lab, action)?;
     let mut goals = Vec::new();
@@ -146,6 +151,7 @@ pub fn run_reaching<'py>(
         tolerance_cm,
         initial_error_rad,
         record,
+        belief_from_encoders,
     };
     let inner = lab.lab();
     let outcome = errors::interruptible(py, "run_reaching", |cancel| {

@@ -1,7 +1,10 @@
 //! The `[action]` table: active inference in a trial (SPEC.md "Action (active inference)")
 //! and reaching's goal.
 
-use rhi_core::fe::{ActionConfig, Goal, GoalTarget};
+use rhi_core::fe::{
+    ActionConfig, DEFAULT_ACTION_SIGMA_VELOCITY, Goal, GoalTarget, ICUB_CONFIG_LIMIT_RAD_S,
+    SecondOrderConfig,
+};
 use rhi_sim::robot::Arm;
 use serde::{Deserialize, Serialize};
 
@@ -29,6 +32,59 @@ pub struct ActionTrialConfig {
     pub goal_joint_rad: Option<Vec<f64>>,
     /// Reaching: the goal's gain ρ, 1/s ([`Goal`]; ρ·Δt < 1). Default 1.
     pub goal_gain: f64,
+    /// The velocity limits by their source when `max_velocity_rad_s` is empty: `urdf`
+    /// (the default: the URDF's, π rad/s for the UR5), `icub-configs` (±5 °/s, Oliver et
+    /// al.'s shipped configurations), `icub-code-default` (±1 °/s, their code's default).
+    #[serde(skip_serializing_if = "Saturation::is_urdf")]
+    pub saturation: Saturation,
+    /// [`ActionConfig::sigma_p`]: the action's own proprioceptive variances. `None` (the
+    /// default): it reads perception's e_p.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sigma_p: Option<Vec<f64>>,
+    /// [`ActionConfig::sigma_v`]: the action's own variances of the seen hand.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sigma_v: Option<[f64; 2]>,
+    /// [`ActionConfig::sigma_velocity`] (read only with `second_order`). Default 0.2.
+    #[serde(skip_serializing_if = "is_default_sigma_velocity")]
+    pub sigma_velocity: f64,
+    /// A second-order belief (x̂, x̂′) ([`SecondOrderConfig`], SPEC.md "The second-order
+    /// belief"). `None` (the default): the first-order belief, unchanged.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub second_order: Option<SecondOrderConfig>,
+}
+
+fn is_default_sigma_velocity(v: &f64) -> bool {
+    *v == DEFAULT_ACTION_SIGMA_VELOCITY
+}
+
+/// Velocity limits named after their source ([`ActionTrialConfig::saturation`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Saturation {
+    /// The URDF's joint velocity limits (the UR5: π rad/s).
+    #[default]
+    Urdf,
+    /// ±5 °/s: Oliver, Lanillos & Cheng's shipped configurations (`action_saturation_low
+    /// = -5`, `action_saturation_high = 5` in every `*_config.ini` of ActiveInference-iCub).
+    IcubConfigs,
+    /// ±1 °/s: their code's default (`ConfigStructs.h`) when a configuration sets none.
+    IcubCodeDefault,
+}
+
+impl Saturation {
+    fn is_urdf(&self) -> bool {
+        *self == Self::Urdf
+    }
+
+    /// The limit of every joint, rad/s (`None`: the URDF's, joint by joint).
+    #[must_use]
+    pub fn limit_rad_s(self) -> Option<f64> {
+        match self {
+            Self::Urdf => None,
+            Self::IcubConfigs => Some(ICUB_CONFIG_LIMIT_RAD_S),
+            Self::IcubCodeDefault => Some(ICUB_CONFIG_LIMIT_RAD_S / 5.0),
+        }
+    }
 }
 
 /// The goal's default gain ρ (1/s).
@@ -44,6 +100,11 @@ impl Default for ActionTrialConfig {
             goal_px: None,
             goal_joint_rad: None,
             goal_gain: DEFAULT_GOAL_GAIN,
+            saturation: Saturation::Urdf,
+            sigma_p: None,
+            sigma_v: None,
+            sigma_velocity: DEFAULT_ACTION_SIGMA_VELOCITY,
+            second_order: None,
         }
     }
 }
@@ -71,26 +132,60 @@ impl ActionTrialConfig {
             self.max_velocity_rad_s.clone()
         };
         self.validate_goal(estimator)?;
+        if !self.max_velocity_rad_s.is_empty() && self.saturation != Saturation::Urdf {
+            return Err(ExperimentError::Config {
+                key: "action.saturation".into(),
+                value: format!("{:?}", self.saturation),
+                reason: "give at most one of action.saturation and action.max_velocity_rad_s"
+                    .into(),
+            });
+        }
         let config = ActionConfig {
-            gain: self.gain,
             max_velocity_rad_s,
+            ..self.core_config(Vec::new())
         };
-        config.validate(estimator).map_err(|e| {
+        let checked = match &self.second_order {
+            Some(second) => second
+                .validate(estimator)
+                .and_then(|()| config.validate_velocity_term(estimator)),
+            None => config.validate(estimator),
+        };
+        checked.map_err(|e| {
             let key = match &e {
                 rhi_core::CoreError::InvalidParameter { name, .. } => (*name).to_owned(),
                 rhi_core::CoreError::ShapeMismatch { what, .. } => (*what).to_owned(),
                 _ => "action".to_owned(),
             };
+            let value = match &e {
+                rhi_core::CoreError::InvalidParameter { value, .. } if !key_is_gain(&e) => {
+                    value.to_string()
+                }
+                _ if key_is_gain(&e) => self.gain.to_string(),
+                _ if key.ends_with("sigma_p") => format!("{:?}", self.sigma_p),
+                _ => format!("{:?}", self.max_velocity_rad_s),
+            };
+            let key = if key.starts_with("second_order.") {
+                format!("action.{key}")
+            } else {
+                key
+            };
             ExperimentError::Config {
                 key,
-                value: if key_is_gain(&e) {
-                    self.gain.to_string()
-                } else {
-                    format!("{:?}", self.max_velocity_rad_s)
-                },
+                value,
                 reason: e.to_string(),
             }
         })
+    }
+
+    /// The core's [`ActionConfig`] of these keys with the limits `max_velocity_rad_s`.
+    fn core_config(&self, max_velocity_rad_s: Vec<f64>) -> ActionConfig {
+        ActionConfig {
+            gain: self.gain,
+            max_velocity_rad_s,
+            sigma_p: self.sigma_p.clone(),
+            sigma_v: self.sigma_v,
+            sigma_velocity: self.sigma_velocity,
+        }
     }
 
     /// The goal's keys: at most one goal, ρ finite, non-negative and ρ·Δt < 1, the
@@ -183,6 +278,29 @@ impl ActionTrialConfig {
         }
     }
 
+    /// This table as JSON with every key: those a serialised table leaves out at their
+    /// defaults (`saturation`, `sigma_p`, `sigma_v`, `sigma_velocity`, `second_order`)
+    /// included, as `null` where absent (the keys a Python dict may set).
+    #[must_use]
+    pub fn to_json_with_every_key(&self) -> serde_json::Value {
+        let mut value = serde_json::to_value(self).unwrap_or_default();
+        if let Some(table) = value.as_object_mut() {
+            let skipped = [
+                ("saturation", serde_json::to_value(self.saturation)),
+                ("sigma_p", serde_json::to_value(&self.sigma_p)),
+                ("sigma_v", serde_json::to_value(self.sigma_v)),
+                ("sigma_velocity", serde_json::to_value(self.sigma_velocity)),
+                ("second_order", serde_json::to_value(&self.second_order)),
+            ];
+            for (key, v) in skipped {
+                table
+                    .entry(key)
+                    .or_insert_with(|| v.unwrap_or(serde_json::Value::Null));
+            }
+        }
+        value
+    }
+
     /// The [`ActionConfig`] for `arm`: the URDF's velocity limits of its estimated joints
     /// unless `max_velocity_rad_s` is given.
     #[must_use]
@@ -191,15 +309,16 @@ impl ActionTrialConfig {
             let joints: Vec<_> = arm.robot().chain_joints().collect();
             arm.estimated_indices()
                 .iter()
-                .map(|&i| joints.get(i).map_or(f64::NAN, |j| j.velocity))
+                .map(|&i| {
+                    self.saturation
+                        .limit_rad_s()
+                        .unwrap_or_else(|| joints.get(i).map_or(f64::NAN, |j| j.velocity))
+                })
                 .collect()
         } else {
             self.max_velocity_rad_s.clone()
         };
-        ActionConfig {
-            gain: self.gain,
-            max_velocity_rad_s,
-        }
+        self.core_config(max_velocity_rad_s)
     }
 }
 

@@ -6,7 +6,7 @@ mod compare;
 mod grid;
 mod trial;
 
-pub use action::{ActionTrialConfig, DEFAULT_GOAL_GAIN};
+pub use action::{ActionTrialConfig, DEFAULT_GOAL_GAIN, Saturation};
 
 pub use crate::readout::{LocalisationConfig, Readout};
 pub use compare::{Account, CompareConfig};

@@ -4,7 +4,7 @@
 //! for are the measurement. The closed-loop trial and reaching both run it.
 
 use nalgebra::{DMatrix, DVector};
-use rhi_core::fe::{Action, State};
+use rhi_core::fe::{Action, ActionSenses, State};
 use rhi_sim::robot::Arm;
 use rhi_sim::world::World;
 use serde::Serialize;
@@ -86,9 +86,9 @@ impl ActionLoop {
         100.0 * ((p[0] - q[0]) * u[0] + (p[1] - q[1]) * u[1])
     }
 
-    /// After step `k` (estimator state `state`, true end-effector `ee`, true estimated
-    /// joints `x_true`): the command for the next tick of `world`, from the tick before the
-    /// stimulation's on.
+    /// After step `k` (estimator state `state`, what the action reads besides it `senses`,
+    /// true end-effector `ee`, true estimated joints `x_true`): the command for the next
+    /// tick of `world`, from the tick before the stimulation's on.
     ///
     /// # Errors
     /// The action's and the world's.
@@ -96,6 +96,7 @@ impl ActionLoop {
         &mut self,
         k: usize,
         state: &State,
+        senses: &ActionSenses<'_>,
         ee: [f64; 3],
         x_true: &[f64],
         world: &mut World,
@@ -112,7 +113,7 @@ impl ActionLoop {
         if self.last_displacement_cm.abs() > self.peak_cm.abs() {
             self.peak_cm = self.last_displacement_cm;
         }
-        let command = self.act.step(state)?;
+        let command = self.act.step_observed(state, Some(senses))?;
         for (d, &i) in self.estimated.iter().enumerate() {
             self.full_command[i] = command[d];
             self.max_command = self.max_command.max(command[d].abs());

@@ -16,7 +16,7 @@
 use std::borrow::Cow;
 
 use rhi_core::ForwardModel;
-use rhi_core::fe::{Estimator, Goal, Sensations};
+use rhi_core::fe::{Estimator, Goal, Sensations, VelocityBelief};
 use rhi_sim::cancel::Cancel;
 use rhi_sim::perception::{TouchEvent, TouchLog};
 use rhi_sim::stream::{FakeArmView, WorldStream};
@@ -115,6 +115,8 @@ pub(crate) struct Drive<'d, M: ForwardModel> {
     pub(crate) view: &'d mut FakeArmView,
     /// Reaching's attractor of the belief.
     pub(crate) goal: Option<&'d Goal>,
+    /// A second-order belief's velocity (x̂′).
+    pub(crate) second_order: Option<&'d mut VelocityBelief>,
     /// The closed loop's action.
     pub(crate) action: Option<&'d mut ActionLoop>,
 }
@@ -136,6 +138,7 @@ pub(crate) fn run<M: ForwardModel>(
         steps,
         view,
         goal,
+        mut second_order,
         mut action,
     } = drive;
     let n_ticks = steps.phases().n_ticks;
@@ -162,6 +165,7 @@ pub(crate) fn run<M: ForwardModel>(
             &tick.truth.estimated_joints_rad,
             &sensations,
             goal,
+            second_order.as_deref_mut(),
             read_every_step,
             &at,
         )?;
@@ -185,7 +189,8 @@ pub(crate) fn run<M: ForwardModel>(
         let Some(world) = source.live_world_mut() else {
             continue;
         };
-        let acted = action.act(k, state, ee, &steps.x_true, world)?;
+        let senses = steps.senses(&sensations, second_order.as_deref());
+        let acted = action.act(k, state, &senses, ee, &steps.x_true, world)?;
         for o in observers.iter_mut() {
             o.acted(time_s, &acted)?;
         }

@@ -39,6 +39,10 @@ pub struct ReachOptions {
     pub initial_error_rad: Option<f64>,
     /// Keep the per-step record. Default false.
     pub record: bool,
+    /// Start the belief at the first encoder reading (the noisy joint angles of the first
+    /// tick), as Oliver et al.'s reaching does (`null_start = 0`), instead of
+    /// `initial_error_rad` off the true joints. Default false.
+    pub belief_from_encoders: bool,
 }
 
 impl Default for ReachOptions {
@@ -50,6 +54,7 @@ impl Default for ReachOptions {
             tolerance_cm: 1.0,
             initial_error_rad: None,
             record: false,
+            belief_from_encoders: false,
         }
     }
 }

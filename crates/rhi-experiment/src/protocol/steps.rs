@@ -9,7 +9,10 @@ use crate::config::{Condition, TrialConfig};
 use crate::readout::ReadoutAccumulator;
 use crate::rows::max_abs_diff;
 use rhi_core::ForwardModel;
-use rhi_core::fe::{Estimator, EstimatorConfig, Goal, Modality, Sensations, State};
+use rhi_core::fe::{
+    ActionSenses, Estimator, EstimatorConfig, Goal, Modality, Sensations, State, VelocityBelief,
+    VelocityTerm,
+};
 use rhi_sim::camera::Camera;
 use rhi_sim::perception::{Sense, TouchLog};
 use rhi_sim::robot::Arm;
@@ -121,6 +124,16 @@ pub(crate) struct TrialSteps {
     plausibility_steps: usize,
     likelihood_scale: f64,
     drive: Vec<f64>,
+    /// The estimated joints' velocity over the latest tick (their change over Δt), rad/s:
+    /// the sensed velocity ṡ_p of a second-order belief.
+    velocity: Vec<f64>,
+    dt_s: f64,
+    /// Start the belief (and the prior) at the first sensation's joint angles, the
+    /// encoders, before the first step (reaching's `belief_from_encoders`).
+    pub(crate) belief_from_first_reading: bool,
+    /// The modality's terms this step (the action's raw errors follow them).
+    proprioception: bool,
+    own_vision: bool,
 }
 
 impl TrialSteps {
@@ -147,6 +160,29 @@ impl TrialSteps {
             plausibility_steps: 0,
             likelihood_scale: estimator.config().a1 * estimator.config().a2,
             drive: vec![0.0; n],
+            velocity: vec![0.0; n],
+            dt_s: estimator.config().dt_s,
+            belief_from_first_reading: false,
+            proprioception: false,
+            own_vision: false,
+        }
+    }
+
+    /// What the action reads besides the state after this step: the sensations, the
+    /// modality's terms, and with a second-order belief its velocity and the sensed one.
+    pub(crate) fn senses<'s>(
+        &'s self,
+        sensations: &'s Sensations,
+        second_order: Option<&'s VelocityBelief>,
+    ) -> ActionSenses<'s> {
+        ActionSenses {
+            sensations,
+            proprioception: self.proprioception,
+            own_vision: self.own_vision && sensations.own_hand.is_some(),
+            velocity: second_order.map(|v| VelocityTerm {
+                sensed_rad_s: &self.velocity,
+                belief_rad_s: v.rate(),
+            }),
         }
     }
 
@@ -157,7 +193,9 @@ impl TrialSteps {
 
     /// Step `k` (world time `time_s`, true estimated joints `x_true`, sensations
     /// `sensations`): the protocol's switches, then one estimator step (driven by `goal`'s
-    /// attractor when there is one) and its bookkeeping. The drifts are read where the
+    /// attractor when there is one; with a second-order belief `second_order` by its
+    /// velocity, which then steps toward the attractor and the sensed velocity) and its
+    /// bookkeeping. The drifts are read where the
     /// read-out reads them and at the last step, or at every step with `read_every_step`.
     ///
     /// # Errors
@@ -171,6 +209,7 @@ impl TrialSteps {
         x_true: &[f64],
         sensations: &Sensations,
         goal: Option<&Goal>,
+        second_order: Option<&mut VelocityBelief>,
         read_every_step: bool,
         at: &DriftFrame<'_>,
     ) -> Result<&'e State, ExperimentError> {
@@ -184,20 +223,42 @@ impl TrialSteps {
         if k == p.covered {
             estimator.set_modality(Modality::Proprioception);
         }
+        self.proprioception = estimator.modality().uses_proprioception();
+        self.own_vision = estimator.config().own_arm_vision && estimator.modality().uses_vision();
+        if second_order.is_some() {
+            for ((v, now), before) in self.velocity.iter_mut().zip(x_true).zip(&self.x_true) {
+                *v = (now - before) / self.dt_s;
+            }
+        }
         self.x_true.clear();
         self.x_true.extend_from_slice(x_true);
+        if k == 0 && self.belief_from_first_reading {
+            estimator.reset(&sensations.joints_rad)?;
+        }
         if k == 0 {
             // Start the error units at their equilibrium for the first sensation (the
             // fast-error-unit limit): from zero error units the paper's values need
             // 5.2 s, not 5 s, to bring a 0.2 rad error below 0.01 rad (SPEC.md §5.1).
             estimator.equilibrate_error_units(sensations)?;
         }
-        let state = match goal {
-            Some(goal) => {
+        let state = match (goal, second_order) {
+            (goal, Some(belief)) => {
+                // f at the current state (0 without a goal), the belief's velocity as the
+                // drive, then x̂′'s step from the same state.
+                match goal {
+                    Some(goal) => goal.drive(estimator.state(), &mut self.drive)?,
+                    None => self.drive.fill(0.0),
+                }
+                let drive = belief.drive(estimator.state())?;
+                estimator.step_driven(sensations, drive)?;
+                belief.update(&self.drive, &self.velocity)?;
+                estimator.state()
+            }
+            (Some(goal), None) => {
                 goal.drive(estimator.state(), &mut self.drive)?;
                 estimator.step_driven(sensations, &self.drive)?
             }
-            None => estimator.step(sensations)?,
+            (None, None) => estimator.step(sensations)?,
         };
         if (p.stimulation..p.covered).contains(&k) && sensations.touch > 0.0 {
             self.plausibility_sum += state.g_t();

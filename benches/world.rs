@@ -155,9 +155,30 @@ fn bench_render(c: &mut Criterion) {
         },
     )
     .unwrap();
+    // A trial's frames in turn (what a log at 10 Hz renders): the brushes and the skin
+    // change from frame to frame, the held arms, the board and the table do not.
+    let mut frames = Vec::new();
+    let mut moving = stroking_world();
+    for k in 0..40 {
+        let t = moving.tick().unwrap();
+        if k % 2 == 1 {
+            frames.push(
+                Scene::of_tick(&moving, &t, &view, Some(&x), true, &BoardConfig::default())
+                    .unwrap(),
+            );
+        }
+    }
+    let mut turn = Renderer::new(world.camera(), RenderOptions::default()).unwrap();
     let mut group = c.benchmark_group("render");
     group.bench_function("scene 640x480", |b| {
         b.iter(|| black_box(full.render(&scene)))
+    });
+    let mut k = 0;
+    group.bench_function("a trial's frames in turn, 640x480", |b| {
+        b.iter(|| {
+            k = (k + 1) % frames.len();
+            black_box(turn.render(&frames[k]))
+        })
     });
     group.bench_function("scene 320x240", |b| {
         b.iter(|| black_box(half.render(&scene)))

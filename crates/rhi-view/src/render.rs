@@ -212,6 +212,29 @@ struct Layer {
     /// 1/z of the nearest surface so far (0 = nothing).
     inv_depth: Vec<f32>,
     labels: Vec<u8>,
+    /// The rows and columns (inclusive) that a triangle may have written since the last
+    /// clear; `None`: none.
+    dirty: Option<Rect>,
+}
+
+/// Pixel rows `y0..=y1` and columns `x0..=x1`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Rect {
+    x0: usize,
+    x1: usize,
+    y0: usize,
+    y1: usize,
+}
+
+impl Rect {
+    fn union(self, other: Rect) -> Rect {
+        Rect {
+            x0: self.x0.min(other.x0),
+            x1: self.x1.max(other.x1),
+            y0: self.y0.min(other.y0),
+            y1: self.y1.max(other.y1),
+        }
+    }
 }
 
 impl Layer {
@@ -220,6 +243,7 @@ impl Layer {
             rgb: vec![[0; 3]; n],
             inv_depth: vec![0.0; n],
             labels: vec![0; n],
+            dirty: None,
         }
     }
 
@@ -227,6 +251,28 @@ impl Layer {
         self.rgb.fill(rgb);
         self.inv_depth.fill(0.0);
         self.labels.fill(0);
+        self.dirty = None;
+    }
+
+    /// [`Layer::clear`] of the rows and columns written since the last clear (the rest is
+    /// clear already), `width` pixels a row.
+    fn clear_written(&mut self, rgb: [u8; 3], width: usize) {
+        if let Some(r) = self.dirty.take() {
+            for y in r.y0..=r.y1 {
+                let row = y * width;
+                self.rgb[row + r.x0..=row + r.x1].fill(rgb);
+                self.inv_depth[row + r.x0..=row + r.x1].fill(0.0);
+                self.labels[row + r.x0..=row + r.x1].fill(0);
+            }
+        }
+    }
+
+    /// This layer becomes `other` (of the same size), without allocating.
+    fn copy_from(&mut self, other: &Layer) {
+        self.rgb.copy_from_slice(&other.rgb);
+        self.inv_depth.copy_from_slice(&other.inv_depth);
+        self.labels.copy_from_slice(&other.labels);
+        self.dirty = other.dirty;
     }
 }
 
@@ -345,6 +391,28 @@ pub struct Renderer {
     opaque: Layer,
     overlay: Layer,
     meshes: Meshes,
+    /// The opaque layer after the leading opaque primitives the last two frames shared
+    /// (the table, the board, a held arm, the fake arm: [`Renderer::render`]).
+    prefix: Option<Prefix>,
+    /// The opaque draws of the last frame, in order.
+    previous: Vec<OpaqueDraw>,
+    /// The overlay's blend of a channel, base·256 + top → round((1 − α)·base + α·top).
+    blend: Vec<u8>,
+}
+
+/// One opaque primitive as drawn: the primitive, its colour and its label.
+#[derive(Debug, Clone, PartialEq)]
+struct OpaqueDraw {
+    primitive: Primitive,
+    rgb: [u8; 3],
+    label: Label,
+}
+
+/// The opaque layer after `draws`, drawn from a cleared layer.
+#[derive(Debug, Clone)]
+struct Prefix {
+    draws: Vec<OpaqueDraw>,
+    layer: Layer,
 }
 
 impl Renderer {
@@ -398,6 +466,7 @@ impl Renderer {
         let [fx, fy] = camera.focal_px();
         let [cx, cy] = camera.principal_point_px();
         let n = width as usize * height as usize;
+        let options_alpha = options.estimate_alpha;
         Ok(Self {
             meshes: Meshes::new(options.segments),
             options,
@@ -412,6 +481,9 @@ impl Renderer {
             light: Vector3::new(-0.4, -0.7, -0.6).normalize(),
             opaque: Layer::new(n),
             overlay: Layer::new(n),
+            prefix: None,
+            previous: Vec::new(),
+            blend: blend_table(options_alpha),
         })
     }
 
@@ -445,71 +517,130 @@ impl Renderer {
 
     /// Renders `scene`: the table, the opaque objects, the skin, then the estimated arm
     /// as an overlay.
+    ///
+    /// The leading opaque primitives that the last two frames shared (the table, the
+    /// board and, while they do not move, the arms) are drawn once: the opaque layer after
+    /// them is kept, and a later frame that starts with the same primitives (equal poses,
+    /// shapes, colours) starts from that layer and draws only the rest. The same
+    /// operations on the same buffer in the same order: the frame is the one drawn from
+    /// scratch, bit for bit.
     pub fn render(&mut self, scene: &Scene) -> Frame {
-        self.clear();
-        let palette = self.options.palette.clone();
+        let draws = self.opaque_draws(scene);
+        let cached = self.prefix.as_ref().is_some_and(|p| {
+            p.draws.len() <= draws.len() && p.draws.iter().zip(&draws).all(|(a, b)| a == b)
+        });
+        let start = match (&self.prefix, cached) {
+            (Some(prefix), true) => {
+                self.opaque.copy_from(&prefix.layer);
+                prefix.draws.len()
+            }
+            _ => {
+                self.opaque.clear(self.options.palette.background);
+                let shared = self
+                    .previous
+                    .iter()
+                    .zip(&draws)
+                    .take_while(|(a, b)| a == b)
+                    .count();
+                for d in &draws[..shared] {
+                    self.draw_primitive(&d.primitive, d.rgb, d.label, false);
+                }
+                self.prefix = (shared > 0).then(|| Prefix {
+                    draws: draws[..shared].to_vec(),
+                    layer: self.opaque.clone(),
+                });
+                shared
+            }
+        };
+        for d in &draws[start..] {
+            self.draw_primitive(&d.primitive, d.rgb, d.label, false);
+        }
+        self.overlay.clear_written([0; 3], self.width as usize);
+        let colour = self.options.palette.estimated_arm;
+        for (part, primitive) in scene.primitives() {
+            if part == Part::EstimatedArm {
+                self.draw_primitive(primitive, colour, Label::Part(part), true);
+            }
+        }
+        self.previous = draws;
+        self.finish()
+    }
+
+    /// The opaque primitives of `scene` in drawing order, with their colours and labels:
+    /// the table, the scene's parts but the estimated arm (the overlay), the skin.
+    fn opaque_draws(&self, scene: &Scene) -> Vec<OpaqueDraw> {
+        let palette = &self.options.palette;
+        let mut draws = Vec::with_capacity(self.previous.len());
         if self.options.table {
-            let table = Primitive {
-                name: "table".to_owned(),
-                pose: Isometry3::translation(0.5, 0.0, -0.005),
-                shape: Shape::Box {
-                    size_m: [3.0, 3.0, 0.01],
+            draws.push(OpaqueDraw {
+                primitive: Primitive {
+                    name: "table".to_owned(),
+                    pose: Isometry3::translation(0.5, 0.0, -0.005),
+                    shape: Shape::Box {
+                        size_m: [3.0, 3.0, 0.01],
+                    },
                 },
-            };
-            self.draw_primitive(&table, palette.table, Label::Table, false);
+                rgb: palette.table,
+                label: Label::Table,
+            });
         }
         for (part, primitive) in scene.primitives() {
-            let colour = match (part, primitive.name.as_str()) {
+            let rgb = match (part, primitive.name.as_str()) {
                 (Part::Board, _) => palette.board,
                 (Part::RealArm, _) => palette.real_arm,
                 (Part::FakeArm, _) => palette.fake_arm,
-                (Part::EstimatedArm, _) => palette.estimated_arm,
+                (Part::EstimatedArm, _) => continue,
                 (_, "brush_handle") => palette.brush_handle,
                 _ => palette.brush_bristles,
             };
-            let overlay = part == Part::EstimatedArm;
-            self.draw_primitive(primitive, colour, Label::Part(part), overlay);
+            draws.push(OpaqueDraw {
+                primitive: primitive.clone(),
+                rgb,
+                label: Label::Part(part),
+            });
         }
         if self.options.skin {
             for cell in &scene.skin {
                 let p = cell.proximity.clamp(0.0, 1.0);
                 let mix = |a: u8, b: u8| (f64::from(a) + p * (f64::from(b) - f64::from(a))) as u8;
-                let colour =
-                    std::array::from_fn(|i| mix(palette.skin_idle[i], palette.skin_active[i]));
-                let dot = Primitive {
-                    name: "skin_cell".to_owned(),
-                    pose: Isometry3::translation(
-                        cell.position_m[0],
-                        cell.position_m[1],
-                        cell.position_m[2],
-                    ),
-                    shape: Shape::Sphere { radius_m: 0.006 },
-                };
-                self.draw_primitive(&dot, colour, Label::Skin, false);
+                draws.push(OpaqueDraw {
+                    primitive: Primitive {
+                        name: "skin_cell".to_owned(),
+                        pose: Isometry3::translation(
+                            cell.position_m[0],
+                            cell.position_m[1],
+                            cell.position_m[2],
+                        ),
+                        shape: Shape::Sphere { radius_m: 0.006 },
+                    },
+                    rgb: std::array::from_fn(|i| mix(palette.skin_idle[i], palette.skin_active[i])),
+                    label: Label::Skin,
+                });
             }
         }
-        self.finish()
+        draws
     }
 
     /// Composes the picture drawn since [`Renderer::clear`]: the overlay blended over the
     /// opaque layer.
     pub fn finish(&self) -> Frame {
-        let alpha = self.options.estimate_alpha;
-        let n = self.opaque.rgb.len();
-        let mut rgb = Vec::with_capacity(3 * n);
-        let mut overlay = Vec::with_capacity(n);
-        for i in 0..n {
-            let base = self.opaque.rgb[i];
-            let covered = self.overlay.labels[i] != 0;
-            overlay.push(covered);
-            if covered {
-                let top = self.overlay.rgb[i];
-                for c in 0..3 {
-                    let v = (1.0 - alpha) * f64::from(base[c]) + alpha * f64::from(top[c]);
-                    rgb.push(v.round().clamp(0.0, 255.0) as u8);
+        let mut rgb = self.opaque.rgb.as_flattened().to_vec();
+        let mut overlay = vec![false; self.opaque.rgb.len()];
+        let width = self.width as usize;
+        // The overlay covers nothing outside the rows and columns it wrote.
+        if let Some(r) = self.overlay.dirty {
+            for y in r.y0..=r.y1 {
+                for i in y * width + r.x0..=y * width + r.x1 {
+                    if self.overlay.labels[i] == 0 {
+                        continue;
+                    }
+                    overlay[i] = true;
+                    let (base, top) = (self.opaque.rgb[i], self.overlay.rgb[i]);
+                    for c in 0..3 {
+                        rgb[3 * i + c] =
+                            self.blend[usize::from(base[c]) << 8 | usize::from(top[c])];
+                    }
                 }
-            } else {
-                rgb.extend_from_slice(&base);
             }
         }
         Frame {
@@ -691,6 +822,13 @@ impl Renderer {
         } else {
             &mut self.opaque
         };
+        let span = Rect {
+            x0: x0 as usize,
+            x1: x1 as usize,
+            y0: y0 as usize,
+            y1: y1 as usize,
+        };
+        layer.dirty = Some(layer.dirty.map_or(span, |d| d.union(span)));
         let stride = self.width as usize;
         let weights = [(au, av, a0), (bu, bv, b0), (cu, cv, c0)];
         for y in (y0 as usize)..=(y1 as usize) {
@@ -732,6 +870,19 @@ impl Renderer {
             }
         }
     }
+}
+
+/// Every blend of one channel at opacity `alpha`: entry base·256 + top is
+/// round((1 − α)·base + α·top), clamped to a byte.
+fn blend_table(alpha: f64) -> Vec<u8> {
+    (0..=u8::MAX)
+        .flat_map(|base| {
+            (0..=u8::MAX).map(move |top| {
+                let v = (1.0 - alpha) * f64::from(base) + alpha * f64::from(top);
+                v.round().clamp(0.0, 255.0) as u8
+            })
+        })
+        .collect()
 }
 
 #[derive(Debug, Clone, Copy)]

@@ -445,3 +445,62 @@ fn the_estimate_is_a_translucent_overlay() {
     });
     assert_eq!(frame.pixel(x, y), Some(mean));
 }
+
+/// One renderer over a run of frames (the leading primitives the frames share drawn once
+/// and kept) gives every frame bit for bit as a renderer used once for it: a stroking
+/// world's ticks (the brushes and the skin change, the arms hold) with the board up, then
+/// down (the kept layer no longer fits), the real arm moved, the first scene again, and
+/// scenes with no board or nothing at all; with the default options (shading, table,
+/// skin) and flat ones.
+#[test]
+fn a_renderer_kept_over_frames_draws_each_as_from_scratch() {
+    let mut world = LiveWorld::new(WorldConfig::default()).unwrap();
+    let mut scenes = Vec::new();
+    for k in 0..40 {
+        let tick = world.tick().unwrap();
+        if k % 4 != 3 {
+            continue;
+        }
+        let x: Vec<f64> = world
+            .world()
+            .home_x()
+            .iter()
+            .map(|v| v + 0.01 * k as f64)
+            .collect();
+        scenes.push(
+            Scene::of_tick(
+                world.world(),
+                &tick,
+                world.view(),
+                Some(&x),
+                k < 20,
+                &BoardConfig::default(),
+            )
+            .unwrap(),
+        );
+    }
+    let mut moved = scenes[3].clone();
+    for p in &mut moved.real_arm {
+        p.pose = Isometry3::translation(0.0, 0.02, 0.0) * p.pose;
+    }
+    scenes.push(moved);
+    scenes.push(scenes[0].clone());
+    scenes.push(empty(&scenes[1]));
+    scenes.push(Scene {
+        board: None,
+        ..scenes[2].clone()
+    });
+    scenes.push(scenes[2].clone());
+    let camera = world.world().camera().clone();
+    for options in [RenderOptions::default(), flat()] {
+        let mut kept = Renderer::new(&camera, options.clone()).unwrap();
+        for (i, scene) in scenes.iter().enumerate() {
+            let fresh = rhi_view::render::render(&camera, scene, options.clone()).unwrap();
+            let frame = kept.render(scene);
+            assert!(
+                frame == fresh,
+                "frame {i} differs from the one drawn from scratch"
+            );
+        }
+    }
+}

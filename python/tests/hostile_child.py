@@ -237,14 +237,17 @@ def hostile_calls(label: str, target, examples: int, problems: list[dict]):
 
 def main() -> None:
     group, examples = sys.argv[1], int(sys.argv[2])
-    # Whatever a call writes (an `out=` folder, an `mcap=` log) goes to a folder of its own.
-    os.chdir(tempfile.mkdtemp(prefix="rhi-hostile-"))
-    warnings.simplefilter("ignore")
-    problems: list[dict] = []
+    # Whatever a call writes (an `out=` folder, an `mcap=` log) goes to a folder of its own,
+    # removed at the end.
+    with tempfile.TemporaryDirectory(prefix="rhi-hostile-") as folder:
+        os.chdir(folder)
+        warnings.simplefilter("ignore")
+        problems: list[dict] = []
 
-    for label, target in targets(group):
-        hostile_calls(label, target, examples, problems)()
+        for label, target in targets(group):
+            hostile_calls(label, target, examples, problems)()
 
+        os.chdir(tempfile.gettempdir())
     print("RESULT " + json.dumps(problems), flush=True)
 
 

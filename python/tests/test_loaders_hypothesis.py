@@ -9,8 +9,10 @@ library, or a crash. The Rust side has the same properties with proptest and bol
 
 from __future__ import annotations
 
+import atexit
 import itertools
 import os
+import shutil
 import tempfile
 from pathlib import Path
 
@@ -25,6 +27,8 @@ UR5 = (REPO / "crates" / "rhi-sim" / "assets" / "ur5.urdf").read_text()
 
 _counter = itertools.count()
 _DIR = Path(tempfile.mkdtemp(prefix="rhi-hypothesis-"))
+# The folder goes when the worker does (the examples' files are removed as they are read).
+atexit.register(shutil.rmtree, _DIR, ignore_errors=True)
 
 SETTINGS = settings(
     max_examples=60,

@@ -146,4 +146,11 @@ fn a_process_killed_without_unwinding_keeps_everything_up_to_the_last_flush() {
     assert_eq!(messages.len(), 41);
     assert_eq!(messages.last().unwrap().1, 2_000_000_000);
     std::fs::remove_file(&temporary).unwrap();
+    // A killed process also leaves its lock file, `.NAME.lock` beside the log (the system
+    // released the lock itself, so the next writer takes it): the test removes it, or every
+    // run would leave one in the temporary directory.
+    let name = path.file_name().unwrap().to_string_lossy();
+    let lock = path.with_file_name(format!(".{name}.lock"));
+    assert!(lock.exists(), "{}", lock.display());
+    std::fs::remove_file(&lock).unwrap();
 }

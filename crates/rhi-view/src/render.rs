@@ -267,6 +267,17 @@ impl Layer {
         }
     }
 
+    /// The rows and columns `r` of this layer become `other`'s (of the same size, `width`
+    /// pixels a row).
+    fn restore(&mut self, other: &Layer, r: Rect, width: usize) {
+        for y in r.y0..=r.y1 {
+            let span = y * width + r.x0..=y * width + r.x1;
+            self.rgb[span.clone()].copy_from_slice(&other.rgb[span.clone()]);
+            self.inv_depth[span.clone()].copy_from_slice(&other.inv_depth[span.clone()]);
+            self.labels[span.clone()].copy_from_slice(&other.labels[span]);
+        }
+    }
+
     /// This layer becomes `other` (of the same size), without allocating.
     fn copy_from(&mut self, other: &Layer) {
         self.rgb.copy_from_slice(&other.rgb);
@@ -396,6 +407,9 @@ pub struct Renderer {
     prefix: Option<Prefix>,
     /// The opaque draws of the last frame, in order.
     previous: Vec<OpaqueDraw>,
+    /// Whether the opaque layer is the prefix's layer but within its written rectangle
+    /// (false once [`Renderer::clear`] filled it).
+    opaque_over_prefix: bool,
     /// The overlay's blend of a channel, base·256 + top → round((1 − α)·base + α·top).
     blend: Vec<u8>,
 }
@@ -483,6 +497,7 @@ impl Renderer {
             overlay: Layer::new(n),
             prefix: None,
             previous: Vec::new(),
+            opaque_over_prefix: false,
             blend: blend_table(options_alpha),
         })
     }
@@ -512,6 +527,7 @@ impl Renderer {
     pub fn clear(&mut self) {
         let bg = self.options.palette.background;
         self.opaque.clear(bg);
+        self.opaque_over_prefix = false;
         self.overlay.clear([0; 3]);
     }
 
@@ -531,7 +547,14 @@ impl Renderer {
         });
         let start = match (&self.prefix, cached) {
             (Some(prefix), true) => {
-                self.opaque.copy_from(&prefix.layer);
+                // The layer is the prefix's but where the last frame drew after it.
+                match (self.opaque_over_prefix, self.opaque.dirty) {
+                    (true, Some(r)) => self.opaque.restore(&prefix.layer, r, self.width as usize),
+                    (true, None) => {}
+                    (false, _) => self.opaque.copy_from(&prefix.layer),
+                }
+                self.opaque.dirty = None;
+                self.opaque_over_prefix = true;
                 prefix.draws.len()
             }
             _ => {
@@ -549,6 +572,8 @@ impl Renderer {
                     draws: draws[..shared].to_vec(),
                     layer: self.opaque.clone(),
                 });
+                self.opaque.dirty = None;
+                self.opaque_over_prefix = self.prefix.is_some();
                 shared
             }
         };

@@ -450,8 +450,8 @@ fn the_estimate_is_a_translucent_overlay() {
 /// and kept) gives every frame bit for bit as a renderer used once for it: a stroking
 /// world's ticks (the brushes and the skin change, the arms hold) with the board up, then
 /// down (the kept layer no longer fits), the real arm moved, the first scene again, and
-/// scenes with no board or nothing at all; with the default options (shading, table,
-/// skin) and flat ones.
+/// scenes with no board or nothing at all, triangles drawn by hand between frames (with
+/// and without a clear); with the default options (shading, table, skin) and flat ones.
 #[test]
 fn a_renderer_kept_over_frames_draws_each_as_from_scratch() {
     let mut world = LiveWorld::new(WorldConfig::default()).unwrap();
@@ -496,6 +496,21 @@ fn a_renderer_kept_over_frames_draws_each_as_from_scratch() {
         let mut kept = Renderer::new(&camera, options.clone()).unwrap();
         for (i, scene) in scenes.iter().enumerate() {
             let fresh = rhi_view::render::render(&camera, scene, options.clone()).unwrap();
+            // Drawing by hand between frames (with and without a clear) changes nothing of
+            // the next frame.
+            let by_hand = [
+                Point3::new(0.3, -0.2, 0.05),
+                Point3::new(0.6, 0.1, 0.05),
+                Point3::new(0.4, 0.3, 0.05),
+            ];
+            match i % 3 {
+                1 => kept.draw_triangle(&by_hand, [250, 0, 0]),
+                2 => {
+                    kept.clear();
+                    kept.draw_triangle(&by_hand, [0, 250, 0]);
+                }
+                _ => {}
+            }
             let frame = kept.render(scene);
             assert!(
                 frame == fresh,

@@ -361,10 +361,12 @@ fn reaching_a_joint_goal_with_the_second_order_belief_from_the_encoders() {
 }
 
 /// A study file's second-order keys reach the trial: `[action.second_order]` with its
-/// variances, and a step that would overshoot refused naming the key; `saturation` and
-/// `max_velocity_rad_s` together refused.
+/// variances, and a step that would overshoot refused naming the key (in a study file and
+/// given to a closed loop directly); `saturation` and `max_velocity_rad_s` together
+/// refused.
 #[test]
 fn the_second_order_keys_of_a_study_file() {
+    use rhi::core::fe::SecondOrderConfig;
     let parsed = ExperimentConfig::from_toml_str(
         "[action]\nsigma_p = [0.1, 0.1, 0.1]\nsaturation = \"icub-configs\"\n\
          [action.second_order]\nsigma_dynamics = 0.1\nsigma_velocity = 0.2\n",
@@ -390,6 +392,21 @@ fn the_second_order_keys_of_a_study_file() {
             assert!(key.ends_with("action.second_order.sigma_dynamics"), "{key}")
         }
         other => panic!("{other:?}"),
+    }
+    // A closed loop given the table directly (as from Python) checks it too: at κ_a = 5 the
+    // velocity term would overshoot (Δt·κ_a/σ_a,ṡ = 1.25).
+    let fast = ActionTrialConfig {
+        enabled: true,
+        gain: 5.0,
+        second_order: Some(SecondOrderConfig::default()),
+        ..ActionTrialConfig::default()
+    };
+    let c = condition(15.0, Synchrony::Synchronous, Modality::Both, 1);
+    match lab().run_closed_loop(&c, &fast, &TrialOptions::default()) {
+        Err(rhi::experiment::ExperimentError::Config { key, .. }) => {
+            assert_eq!(key, "action.sigma_velocity")
+        }
+        other => panic!("{:?}", other.map(|o| o.row)),
     }
     let both = ExperimentConfig::from_toml_str(
         "[action]\nsaturation = \"icub-configs\"\nmax_velocity_rad_s = [1.0, 1.0, 1.0]\n",

@@ -572,6 +572,9 @@ impl Lab {
         let (mut estimator, mut steps) = self.trial_estimator(c, source.world(), n_ticks)?;
         let arm = source.world().arm().clone();
         let mut view = FakeArmView::new(source.world(), &self.fake_arm(c))?;
+        // Every key of the table against this trial's estimator (a dict from Python reaches
+        // here unchecked; the velocity term's bound needs the estimator's Δt).
+        action.validate(estimator.config())?;
         let act = Action::new(action.action_config(&arm), estimator.config())?;
         let mut second_order = second_order_belief(action, estimator.config())?;
         let timing = ActionTiming {

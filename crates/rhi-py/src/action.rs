@@ -47,7 +47,8 @@ fn action_of(lab: &PyLab, action: Option<&Bound<'_, PyAny>>) -> PyResult<ActionT
 
 /// Runs the closed-loop trial of one condition (rhi_experiment's `Lab::run_closed_loop`)
 /// without the GIL. `action`: a dict over the lab's `[action]` table ("enabled",
-/// "clamped", "gain", "max_velocity_rad_s"; default: the lab's); a bad value raises
+/// "clamped", "gain", "max_velocity_rad_s", "saturation", "sigma_p", "sigma_v",
+/// "sigma_velocity", "second_order"; default: the lab's); a bad value raises
 /// `rhi.ConfigError` naming `action.<key>`. Returns (row, steps): the row as a dict (the
 /// trial table's columns and "action", "clamped", "true_displacement_cm",
 /// "peak_true_displacement_cm", "force_toward_fake_n", "max_command_rad_s"), and with

@@ -749,3 +749,152 @@ fn the_belief_velocity_steps_as_its_equation() {
         other => panic!("{other:?}"),
     }
 }
+
+/// The action's own variances must be finite and positive (zero, a negative value, an
+/// infinity and NaN refused, each naming its key), and the velocity term's bound
+/// Δt·κ_a/σ_a,ṡ ≤ 1 is inclusive: at Δt = 0.05, σ_a,ṡ = 0.2 the gain 4 (exactly 1) and the
+/// default 2 pass, 4.01 does not.
+#[test]
+fn the_actions_own_variances_and_the_velocity_bound_are_checked() {
+    let estimator = EstimatorConfig::default();
+    for (config, key) in [
+        (
+            ActionConfig {
+                sigma_p: Some(vec![0.1, 0.0, 0.1]),
+                ..ActionConfig::default()
+            },
+            "action.sigma_p",
+        ),
+        (
+            ActionConfig {
+                sigma_p: Some(vec![0.1, -0.5, 0.1]),
+                ..ActionConfig::default()
+            },
+            "action.sigma_p",
+        ),
+        (
+            ActionConfig {
+                sigma_v: Some([f64::INFINITY, 1.0]),
+                ..ActionConfig::default()
+            },
+            "action.sigma_v",
+        ),
+        (
+            ActionConfig {
+                sigma_velocity: f64::NAN,
+                ..ActionConfig::default()
+            },
+            "action.sigma_velocity",
+        ),
+    ] {
+        match config.validate(&estimator) {
+            Err(CoreError::InvalidParameter { name, .. }) => assert_eq!(name, key),
+            other => panic!("{key}: {other:?}"),
+        }
+    }
+    assert!(matches!(
+        ActionConfig {
+            sigma_p: Some(vec![0.1; 2]),
+            ..ActionConfig::default()
+        }
+        .validate(&estimator),
+        Err(CoreError::ShapeMismatch {
+            what: "action.sigma_p",
+            ..
+        })
+    ));
+    assert_eq!(estimator.dt_s, 0.05);
+    let with_gain = |gain: f64| ActionConfig {
+        gain,
+        ..ActionConfig::default()
+    };
+    assert!(with_gain(2.0).validate_velocity_term(&estimator).is_ok());
+    assert!(with_gain(4.0).validate_velocity_term(&estimator).is_ok());
+    assert!(with_gain(4.01).validate_velocity_term(&estimator).is_err());
+    // Either own variance alone needs the sensations.
+    let est = Estimator::new(estimator.clone(), PlanarArmCamera::default(), &Q_TRUE).unwrap();
+    for config in [
+        ActionConfig {
+            sigma_p: Some(vec![0.1; 3]),
+            ..ActionConfig::default()
+        },
+        ActionConfig {
+            sigma_v: Some([0.1; 2]),
+            ..ActionConfig::default()
+        },
+    ] {
+        let action = Action::new(config, &estimator).unwrap();
+        let mut out = [0.0; 3];
+        assert!(matches!(
+            action.rate_at(est.state(), &mut out),
+            Err(CoreError::ShapeMismatch {
+                what: "action senses",
+                ..
+            })
+        ));
+    }
+}
+
+/// The second-order belief's checks at their edges: a zero σ_ṡ or limit refused naming its
+/// own key; the overshoot bound Δt·(1/σ_f + 1/σ_ṡ) ≤ 1 inclusive (σ_f = σ_ṡ = 0.1 at
+/// Δt = 0.05 is exactly 1 and passes, σ_ṡ = 0.09 makes 1.056 and is refused); two steps
+/// from a non-zero x̂′ follow the equation; the configuration is kept; the ±5 °/s limit
+/// is 5° in radians.
+#[test]
+fn the_second_order_checks_hold_at_their_edges() {
+    let estimator = EstimatorConfig::default();
+    let base = SecondOrderConfig {
+        sigma_dynamics: 0.1,
+        sigma_velocity: 0.1,
+        max_rate_rad_s: 1.0,
+        static_prior: false,
+    };
+    for (bad, key) in [
+        (
+            SecondOrderConfig {
+                sigma_velocity: 0.0,
+                ..base.clone()
+            },
+            "second_order.sigma_velocity",
+        ),
+        (
+            SecondOrderConfig {
+                max_rate_rad_s: 0.0,
+                ..base.clone()
+            },
+            "second_order.max_rate_rad_s",
+        ),
+        (
+            SecondOrderConfig {
+                sigma_velocity: 0.09,
+                ..base.clone()
+            },
+            "second_order.sigma_dynamics",
+        ),
+    ] {
+        match VelocityBelief::new(bad, &estimator) {
+            Err(CoreError::InvalidParameter { name, .. }) => assert_eq!(name, key),
+            other => panic!("{key}: {other:?}"),
+        }
+    }
+    let mut v = VelocityBelief::new(base.clone(), &estimator).unwrap();
+    assert_eq!(v.config(), &base);
+    let (f, sensed) = ([0.2, -0.1, 0.05], [0.01, 0.03, -0.02]);
+    let mut want = [0.0_f64; 3];
+    for _ in 0..2 {
+        v.update(&f, &sensed).unwrap();
+        for d in 0..3 {
+            let w = want[d];
+            want[d] = (w + 0.05 * ((f[d] - w) / 0.1 + (sensed[d] - w) / 0.1)).clamp(-1.0, 1.0);
+            assert!(
+                (v.rate()[d] - want[d]).abs() < 1e-15,
+                "{d}: {} {}",
+                v.rate()[d],
+                want[d]
+            );
+        }
+    }
+    v.reset();
+    assert_eq!(v.rate(), &[0.0; 3]);
+    assert_eq!(rhi_core::fe::ICUB_CONFIG_LIMIT_RAD_S, 5.0_f64.to_radians());
+}

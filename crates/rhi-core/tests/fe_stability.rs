@@ -462,3 +462,62 @@ fn just_inside_converges_just_outside_diverges() {
         .is_err()
     );
 }
+
+/// A loop unstable on one joint only is reported with that joint's value and bound: σ_x
+/// too small on joint 2 alone (the others as the paper's) names `sigma_x` with joint 2's
+/// value, and the bound is where joint 2's loop turns stable (just above it validates,
+/// just below it does not).
+#[test]
+fn the_unstable_joint_is_the_one_reported() {
+    let mut sigma_x = EstimatorConfig::paper().sigma_x.clone();
+    sigma_x[2] = 0.04;
+    let config = EstimatorConfig {
+        sigma_x,
+        ..EstimatorConfig::paper()
+    };
+    match config.validate() {
+        Err(CoreError::UnstableDynamics {
+            name,
+            value,
+            bound,
+            relation,
+            ..
+        }) => {
+            assert_eq!((name, relation), ("sigma_x", ">"));
+            assert_eq!(value, 0.04);
+            for (scale, ok) in [(1.0 + 1e-6, true), (1.0 - 1e-6, false)] {
+                let mut moved = config.clone();
+                moved.sigma_x[2] = bound * scale;
+                assert_eq!(moved.validate().is_ok(), ok, "σ_x[2] = {}", bound * scale);
+            }
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+/// The seen rubber hand's loop unstable by a too small σ_o (σ_r = 30, σ_o = 0.001 at the
+/// paper's Δt) names `rubber_hand.sigma_o` with the bound where the loop turns stable: just
+/// above it validates, just below it does not.
+#[test]
+fn a_too_small_sigma_o_is_named_with_its_bound() {
+    let with = |sigma_o: f64| EstimatorConfig {
+        rubber_hand: Some(RubberHandConfig {
+            sigma_r: 30.0,
+            sigma_o,
+        }),
+        ..EstimatorConfig::paper()
+    };
+    match with(0.001).validate() {
+        Err(CoreError::UnstableDynamics {
+            name,
+            bound,
+            relation,
+            ..
+        }) => {
+            assert_eq!((name, relation), ("rubber_hand.sigma_o", ">"));
+            assert!(with(bound * (1.0 + 1e-6)).validate().is_ok(), "{bound}");
+            assert!(with(bound * (1.0 - 1e-6)).validate().is_err(), "{bound}");
+        }
+        other => panic!("{other:?}"),
+    }
+}

@@ -10,13 +10,12 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use rhi::core::fe::{Modality, SecondOrderConfig, VisuoTactile};
+use rhi::core::fe::SecondOrderConfig;
 use rhi::experiment::{
     ActionTrialConfig, Cancel, Condition, ExperimentConfig, Lab, ReachGoal, ReachOptions,
     TrialOptions,
 };
 use rhi::sim::experimenter::Synchrony;
-use rhi::sim::fake_arm::Side;
 
 fn bench_reaching(c: &mut Criterion) {
     let mut config = ExperimentConfig::default();
@@ -45,15 +44,7 @@ fn bench_reaching(c: &mut Criterion) {
         ..ActionTrialConfig::default()
     };
     let first = ActionTrialConfig::default();
-    let condition = Condition {
-        distance_cm: 15.0,
-        side: Side::Medial,
-        modality: Modality::Both,
-        synchrony: Synchrony::Synchronous,
-        variant: VisuoTactile::Likelihood,
-        seed: 1,
-        params: Default::default(),
-    };
+    let condition = Condition::medial_both(15.0, Synchrony::Synchronous, 1);
     let mut group = c.benchmark_group("trial with the action, 5 s");
     group.sample_size(10);
     group.bench_function("reaching, second-order belief", |b| {

@@ -12,13 +12,12 @@
 
 #![allow(clippy::print_stdout)]
 
-use rhi::core::fe::{Modality, SecondOrderConfig, VisuoTactile};
+use rhi::core::fe::SecondOrderConfig;
 use rhi::experiment::{
     ActionTrialConfig, Cancel, Condition, ExperimentConfig, Lab, ReachGoal, ReachOptions,
     TrialOptions,
 };
 use rhi::sim::experimenter::Synchrony;
-use rhi::sim::fake_arm::Side;
 
 const SEEDS: std::ops::Range<u64> = 0..10;
 
@@ -219,15 +218,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let mut moved = Vec::new();
             let mut force = Vec::new();
             for seed in SEEDS {
-                let c = Condition {
-                    distance_cm: 15.0,
-                    side: Side::Medial,
-                    modality: Modality::Both,
-                    synchrony,
-                    variant: VisuoTactile::Likelihood,
-                    seed,
-                    params: Default::default(),
-                };
+                let c = Condition::medial_both(15.0, synchrony, seed);
                 for clamped in [false, true] {
                     let action = ActionTrialConfig {
                         enabled: true,

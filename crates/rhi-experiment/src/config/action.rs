@@ -48,7 +48,9 @@ pub struct ActionTrialConfig {
     #[serde(skip_serializing_if = "is_default_sigma_velocity")]
     pub sigma_velocity: f64,
     /// A second-order belief (x̂, x̂′) ([`SecondOrderConfig`], SPEC.md "The second-order
-    /// belief"). `None` (the default): the first-order belief, unchanged.
+    /// belief"). `None` (the default): the first-order belief, unchanged. Read by the
+    /// trials that run the action loop, reaching and the closed loop; a replayed trial (the
+    /// paper's perceptual one) keeps the first-order belief.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub second_order: Option<SecondOrderConfig>,
 }

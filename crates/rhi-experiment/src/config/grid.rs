@@ -99,6 +99,23 @@ pub struct Condition {
     pub params: EstimatorParams,
 }
 
+impl Condition {
+    /// The paper's stimulation at `distance_cm`: the fake arm on the medial side, both
+    /// modalities, the likelihood reading, the lab's estimator parameters.
+    #[must_use]
+    pub fn medial_both(distance_cm: f64, synchrony: Synchrony, seed: u64) -> Self {
+        Self {
+            distance_cm,
+            side: Side::Medial,
+            modality: Modality::Both,
+            synchrony,
+            variant: VisuoTactile::Likelihood,
+            seed,
+            params: EstimatorParams::default(),
+        }
+    }
+}
+
 /// The condition in words, for error messages and progress bars: `distance 15 cm, medial,
 /// both, synchronous, likelihood, seed 1` and the overridden parameters.
 impl std::fmt::Display for Condition {

@@ -4,10 +4,8 @@
 //! likelihood: asynchronous touch (δ ≥ 0.5 s) bounds it by exp(−b2·0.5²), and a fake arm
 //! far outside the spatial window gives less than one inside it.
 
-use rhi::core::fe::{Modality, VisuoTactile};
 use rhi::experiment::{Condition, ExperimentConfig, Lab, TrialOptions};
 use rhi::sim::experimenter::Synchrony;
-use rhi::sim::fake_arm::Side;
 use std::sync::OnceLock;
 
 fn lab() -> &'static Lab {
@@ -16,15 +14,7 @@ fn lab() -> &'static Lab {
 }
 
 fn condition(distance_cm: f64, synchrony: Synchrony, seed: u64) -> Condition {
-    Condition {
-        distance_cm,
-        side: Side::Medial,
-        modality: Modality::Both,
-        synchrony,
-        variant: VisuoTactile::Likelihood,
-        seed,
-        params: Default::default(),
-    }
+    Condition::medial_both(distance_cm, synchrony, seed)
 }
 
 #[test]

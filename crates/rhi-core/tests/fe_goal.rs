@@ -72,6 +72,16 @@ fn the_joint_drive_is_proportional_to_the_joint_error() {
     for (d, want) in [2.0 * 0.1, 2.0 * -0.2, 2.0 * 0.25].iter().enumerate() {
         assert!((f[d] - want).abs() < 1e-12, "{f:?}");
     }
+    // The goal keeps what it was built with, and refuses a drive of the wrong length.
+    assert_eq!(goal.gain(), 2.0);
+    assert_eq!(goal.target(), &GoalTarget::Joints(vec![0.5, 0.6, 0.7]));
+    for len in [2, 4] {
+        let mut out = vec![0.0; len];
+        match goal.drive(estimator.state(), &mut out) {
+            Err(CoreError::ShapeMismatch { what, .. }) => assert_eq!(what, "goal drive"),
+            other => panic!("length {len}: {other:?}"),
+        }
+    }
 }
 
 /// Without proprioception or touch (only the prior and the goal), the estimator's belief

@@ -2,21 +2,11 @@
 //! `trial.settle_s` says (the row's settle error is the belief's there), and a closed-loop
 //! trial ticks its live world and acts on it.
 
-use rhi_core::fe::{Modality, VisuoTactile};
 use rhi_experiment::{ActionTrialConfig, Condition, ExperimentConfig, Lab, TrialOptions};
 use rhi_sim::experimenter::Synchrony;
-use rhi_sim::fake_arm::Side;
 
 fn condition(seed: u64) -> Condition {
-    Condition {
-        distance_cm: 20.0,
-        side: Side::Medial,
-        modality: Modality::Both,
-        synchrony: Synchrony::Synchronous,
-        variant: VisuoTactile::Likelihood,
-        seed,
-        params: Default::default(),
-    }
+    Condition::medial_both(20.0, Synchrony::Synchronous, seed)
 }
 
 fn lab(settle_s: f64, duration_s: f64) -> Lab {

@@ -424,13 +424,20 @@ impl Action {
             });
         }
         if let Some(senses) = senses {
-            let mut lengths = vec![("sensations.joints_rad", senses.sensations.joints_rad.len())];
-            if let Some(v) = senses.velocity {
-                lengths.push(("velocity.sensed_rad_s", v.sensed_rad_s.len()));
-                lengths.push(("velocity.belief_rad_s", v.belief_rad_s.len()));
-            }
+            // Fixed-size, on the closed loop's every tick: no allocation.
+            let velocity = senses
+                .velocity
+                .map(|v| (v.sensed_rad_s.len(), v.belief_rad_s.len()));
+            let lengths = [
+                (
+                    "sensations.joints_rad",
+                    Some(senses.sensations.joints_rad.len()),
+                ),
+                ("velocity.sensed_rad_s", velocity.map(|v| v.0)),
+                ("velocity.belief_rad_s", velocity.map(|v| v.1)),
+            ];
             for (what, got) in lengths {
-                if got != n {
+                if let Some(got) = got.filter(|&g| g != n) {
                     return Err(CoreError::ShapeMismatch {
                         what,
                         expected: n.to_string(),

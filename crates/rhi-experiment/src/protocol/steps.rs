@@ -127,7 +127,6 @@ pub(crate) struct TrialSteps {
     /// The estimated joints' velocity over the latest tick (their change over Δt), rad/s:
     /// the sensed velocity ṡ_p of a second-order belief.
     velocity: Vec<f64>,
-    dt_s: f64,
     /// Start the belief (and the prior) at the first sensation's joint angles, the
     /// encoders, before the first step (reaching's `belief_from_encoders`).
     pub(crate) belief_from_first_reading: bool,
@@ -161,7 +160,6 @@ impl TrialSteps {
             likelihood_scale: estimator.config().a1 * estimator.config().a2,
             drive: vec![0.0; n],
             velocity: vec![0.0; n],
-            dt_s: estimator.config().dt_s,
             belief_from_first_reading: false,
             proprioception: false,
             own_vision: false,
@@ -226,8 +224,9 @@ impl TrialSteps {
         self.proprioception = estimator.modality().uses_proprioception();
         self.own_vision = estimator.config().own_arm_vision && estimator.modality().uses_vision();
         if second_order.is_some() {
+            let dt = estimator.config().dt_s;
             for ((v, now), before) in self.velocity.iter_mut().zip(x_true).zip(&self.x_true) {
-                *v = (now - before) / self.dt_s;
+                *v = (now - before) / dt;
             }
         }
         self.x_true.clear();

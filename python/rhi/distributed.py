@@ -34,13 +34,33 @@ from . import _rhi
 from ._rhi import Lab, RhiError
 from ._tables import trial_table
 
-__all__ = ["ChunkError", "IncompleteSweepError", "plan_chunks", "run_chunk", "sweep_on"]
+__all__ = [
+    "ChunkError",
+    "IncompleteSweepError",
+    "auto_chunk_trials",
+    "plan_chunks",
+    "run_chunk",
+    "sweep_on",
+]
 
-#: Trials per chunk that :func:`rhi.sweep` uses on a cluster by default (measured in
-#: the project's benches of sweeps on Dask: Dask costs ≈ 10 ms per chunk; a chunk's cost is ≈ 0.1 s of world
-#: simulation per seed × synchrony group of 12 s trials, shared by the group's trials, so
-#: 128 trials (≥ 6 groups of the replication grid's 21) keep the overhead ≈ 1–2 %).
+#: The fewest trials per chunk :func:`rhi.sweep` plans on a cluster by default (the
+#: project's benches of sweeps on Dask: a chunk costs Dask ≈ 10 ms, its round trip's
+#: batching; a 12 s trial costs ≈ 0.5 ms, its group's shared world ≈ 10 ms, so 128 trials
+#: keep that under ≈ 15 %).
 DEFAULT_CHUNK_TRIALS = 128
+
+#: The most trials per chunk the default plans (≈ 0.5 s of 12 s trials: a failed chunk's
+#: retry and the progress bar's steps stay short).
+MAX_AUTO_CHUNK_TRIALS = 1024
+
+
+def auto_chunk_trials(trials: int, threads: int) -> int:
+    """The default chunk size for ``trials`` trials on ``threads`` worker threads: four
+    chunks per thread (so the load balances), within [:data:`DEFAULT_CHUNK_TRIALS`,
+    :data:`MAX_AUTO_CHUNK_TRIALS`] (so Dask's cost per chunk stays small)."""
+    per_thread = -(-int(trials) // (4 * max(int(threads), 1)))
+    return min(max(per_thread, DEFAULT_CHUNK_TRIALS), MAX_AUTO_CHUNK_TRIALS)
+
 
 # For the test suite only: "INDEX:once:MARKER_PATH" or "INDEX:always", comma-separated,
 # makes chunk INDEX raise on its first attempt (until MARKER_PATH exists) or on every
@@ -77,8 +97,8 @@ def plan_chunks(conditions: Mapping[str, Sequence[Any]], chunk_trials: int) -> L
     return list(_rhi.plan_chunks(seeds, synchrony, int(chunk_trials)))
 
 
-def _take(conditions: Mapping[str, Sequence[Any]], rows: np.ndarray) -> Columns:
-    return {k: np.asarray(v)[rows].tolist() for k, v in conditions.items()}
+def _take(columns: Mapping[str, np.ndarray], rows: np.ndarray) -> Columns:
+    return {k: v[rows].tolist() for k, v in columns.items()}
 
 
 def _inject(fault: Optional[Tuple[str, Optional[str]]]) -> None:
@@ -137,18 +157,25 @@ def sweep_on(
     lab: Lab,
     conditions: Mapping[str, Sequence[Any]],
     *,
-    chunk_trials: int = DEFAULT_CHUNK_TRIALS,
+    chunk_trials: Optional[int] = None,
     retries: int = 2,
     progress: bool = True,
 ) -> pd.DataFrame:
     """Runs ``conditions`` (columns, as :meth:`rhi.Lab.conditions` returns them) on the
-    Dask ``client`` in chunks and gathers the trial table in the order of ``conditions``
-    (see the module's docstring). Raises :class:`ChunkError` for a chunk that failed
-    ``retries + 1`` times, :class:`IncompleteSweepError` if trials are missing."""
+    Dask ``client`` in chunks of about ``chunk_trials`` trials (None:
+    :func:`auto_chunk_trials` over the client's worker threads) and gathers the trial
+    table in the order of ``conditions`` (see the module's docstring). Raises
+    :class:`ChunkError` for a chunk that failed ``retries + 1`` times,
+    :class:`IncompleteSweepError` if trials are missing."""
     from distributed import as_completed
 
     n = len(np.asarray(conditions["distance_cm"]))
+    if chunk_trials is None:
+        nthreads = getattr(client, "nthreads", None)
+        threads = sum(nthreads().values()) if callable(nthreads) else 1
+        chunk_trials = auto_chunk_trials(n, threads)
     chunks = plan_chunks(conditions, chunk_trials)
+    columns = {k: np.asarray(v) for k, v in conditions.items()}
     faults = _faults()
     token = uuid.uuid4().hex[:12]
     lab_future = client.scatter(lab, broadcast=True, hash=False)
@@ -158,7 +185,7 @@ def sweep_on(
         spec = {
             "index": i,
             "rows": rows,
-            "conditions": _take(conditions, rows),
+            "conditions": _take(columns, rows),
             "fault": faults.get(i),
         }
         specs[i] = spec

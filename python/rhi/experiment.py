@@ -157,8 +157,8 @@ def sweep(
       gives the same table from the command line and from here.
 
     ``client``: a ``dask.distributed.Client``. The conditions are run in chunks of about
-    ``chunk_trials`` trials (default ``rhi.distributed.DEFAULT_CHUNK_TRIALS``), one
-    Dask task each, retried up to ``retries`` times; a chunk that keeps failing raises
+    ``chunk_trials`` trials (default ``rhi.distributed.auto_chunk_trials``: four chunks
+    per worker thread, 128 to 1024 trials each), one Dask task each, retried up to ``retries`` times; a chunk that keeps failing raises
     ``rhi.distributed.ChunkError`` naming its conditions. The result equals the local
     one row for row and bit for bit. ``progress``: a tqdm bar (if tqdm is installed) on
     a cluster. ``df.attrs`` holds ``trials_requested`` and ``trials_returned``.
@@ -218,7 +218,7 @@ def _sweep(
         client,
         lab,
         conditions,
-        chunk_trials=distributed.DEFAULT_CHUNK_TRIALS if chunk_trials is None else chunk_trials,
+        chunk_trials=chunk_trials,
         retries=retries,
         progress=progress,
     )

@@ -67,6 +67,22 @@ def test_cluster_sweep_equals_the_local_sweep_bit_for_bit(client, lab):
     assert at_10.is_monotonic_increasing and at_10.iloc[-1] > 2 * at_10.iloc[0]
 
 
+def test_the_default_chunk_is_four_per_thread_within_its_bounds():
+    # ceil(n / (4 threads)), then clamped to [128, 1024].
+    assert rd.auto_chunk_trials(360, 2) == 128
+    assert rd.auto_chunk_trials(4001, 2) == 501
+    assert rd.auto_chunk_trials(9996, 2) == 1024
+    assert rd.auto_chunk_trials(10, 0) == 128  # no threads reported: as one
+
+
+def test_the_default_chunks_follow_the_clients_threads(client, lab):
+    # 2 worker threads, 360 trials: chunks of up to 128 trials, i.e. 7 of the grid's
+    # 20 groups (seed × synchrony) of 18 trials each: 7 + 7 + 6 groups, 3 chunks.
+    remote = rhi.sweep(GRID, lab=lab, client=client, progress=False)
+    assert remote.attrs["chunks"] == 3
+    assert remote.attrs["trials_returned"] == 360
+
+
 def test_a_dataframe_of_rows_runs_in_its_order(client, lab):
     rows = pd.DataFrame(
         {

@@ -925,3 +925,103 @@ enum MeshKind {
 pub fn render(camera: &Camera, scene: &Scene, options: RenderOptions) -> Result<Frame, ViewError> {
     Ok(Renderer::new(camera, options)?.render(scene))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::{Label, Layer, Renderer, RenderOptions};
+    use crate::scene::Part;
+    use rand::{RngExt, SeedableRng};
+    use rhi_sim::camera::{Camera, CameraConfig};
+
+    /// The rasteriser's rule, tested pixel by pixel over the triangle's bounding box: a
+    /// pixel whose centre has all three barycentric weights ≥ 0 takes the triangle where
+    /// its 1/z is nearer; the same arithmetic, without the row spans and runs.
+    fn reference(layer: &mut Layer, width: usize, height: usize, t: [[f64; 3]; 3], rgb: [u8; 3]) {
+        let [a, b, c] = t;
+        let area = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
+        if !(area.is_finite() && area != 0.0) {
+            return;
+        }
+        let inv_area = 1.0 / area;
+        let edge = |p: [f64; 3], q: [f64; 3]| {
+            let du = -(q[1] - p[1]) * inv_area;
+            let dv = (q[0] - p[0]) * inv_area;
+            let c0 = ((q[0] - p[0]) * (-p[1]) - (q[1] - p[1]) * (-p[0])) * inv_area;
+            (du, dv, c0)
+        };
+        let (au, av, a0) = edge(b, c);
+        let (bu, bv, b0) = edge(c, a);
+        let (cu, cv, c0) = edge(a, b);
+        for y in 0..height {
+            let v = y as f64 + 0.5;
+            for x in 0..width {
+                let u = x as f64 + 0.5;
+                let la = a0 + au * u + av * v;
+                let lb = b0 + bu * u + bv * v;
+                let lc = c0 + cu * u + cv * v;
+                if la < 0.0 || lb < 0.0 || lc < 0.0 {
+                    continue;
+                }
+                let inv_z = (la * a[2] + lb * b[2] + lc * c[2]) as f32;
+                let i = y * width + x;
+                if inv_z > layer.inv_depth[i] {
+                    layer.inv_depth[i] = inv_z;
+                    layer.rgb[i] = rgb;
+                    layer.labels[i] = Label::Part(Part::RealArm).code();
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_rasteriser_fills_exactly_the_pixels_the_per_pixel_rule_fills() {
+        let camera = Camera::new(CameraConfig {
+            width_px: 97,
+            height_px: 61,
+            ..CameraConfig::default()
+        })
+        .unwrap();
+        let options = RenderOptions {
+            scale: 1.0,
+            ..RenderOptions::default()
+        };
+        let mut renderer = Renderer::new(&camera, options).unwrap();
+        let (w, h) = (renderer.width as usize, renderer.height as usize);
+        let mut expected = Layer::new(w * h);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let mut filled = 0;
+        for k in 0..3000 {
+            // Triangles of every size, partly off the image, some slivers (two vertices
+            // nearly on one line), depths overlapping so the depth test decides.
+            let spread = [2.0, 12.0, 60.0, 150.0][k % 4];
+            let centre = [rng.random_range(-20.0..117.0), rng.random_range(-20.0..81.0)];
+            let mut t = [[0.0; 3]; 3];
+            for p in &mut t {
+                *p = [
+                    centre[0] + rng.random_range(-spread..spread),
+                    centre[1] + rng.random_range(-spread..spread),
+                    rng.random_range(0.2..3.0),
+                ];
+            }
+            if k % 7 == 0 {
+                let s: f64 = rng.random_range(0.0..1.0);
+                for i in 0..3 {
+                    t[2][i] = t[0][i] + s * (t[1][i] - t[0][i]) + 1e-9 * f64::from(k as u32);
+                }
+            }
+            let rgb = [(k % 251) as u8, (k / 251) as u8, 7];
+            renderer.raster(t[0], t[1], t[2], rgb, Label::Part(Part::RealArm), false);
+            reference(&mut expected, w, h, t, rgb);
+            if k % 300 == 299 {
+                // Compared every 300 triangles, then both cleared.
+                assert_eq!(renderer.opaque.inv_depth, expected.inv_depth, "depths after {k}");
+                assert_eq!(renderer.opaque.rgb, expected.rgb, "colours after {k}");
+                assert_eq!(renderer.opaque.labels, expected.labels, "labels after {k}");
+                filled += expected.inv_depth.iter().filter(|&&d| d > 0.0).count();
+                renderer.opaque.clear([0; 3]);
+                expected.clear([0; 3]);
+            }
+        }
+        assert!(filled > 10_000, "the triangles filled {filled} pixels: the check is empty");
+    }
+}

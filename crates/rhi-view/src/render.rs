@@ -829,18 +829,7 @@ impl Renderer {
         if x0 > x1 || y0 > y1 {
             return;
         }
-        let inv_area = 1.0 / area;
-        // Barycentric weights as affine functions of the pixel centre (u, v).
-        let edge = |p: [f64; 3], q: [f64; 3]| {
-            // Weight of the vertex opposite edge p→q: ((q−p) × (x−p)) / area.
-            let du = -(q[1] - p[1]) * inv_area;
-            let dv = (q[0] - p[0]) * inv_area;
-            let c0 = ((q[0] - p[0]) * (-p[1]) - (q[1] - p[1]) * (-p[0])) * inv_area;
-            (du, dv, c0)
-        };
-        let (au, av, a0) = edge(b, c); // weight of a
-        let (bu, bv, b0) = edge(c, a); // weight of b
-        let (cu, cv, c0) = edge(a, b); // weight of c
+        let [(au, av, a0), (bu, bv, b0), (cu, cv, c0)] = barycentric(a, b, c, 1.0 / area);
         let code = label.code();
         let layer = if overlay {
             &mut self.overlay
@@ -897,6 +886,19 @@ impl Renderer {
     }
 }
 
+/// The barycentric weights of the screen triangle (a, b, c) as affine functions of the
+/// pixel centre (u, v): (∂/∂u, ∂/∂v, value at the origin) of the weight of a, b and c.
+fn barycentric(a: [f64; 3], b: [f64; 3], c: [f64; 3], inv_area: f64) -> [(f64, f64, f64); 3] {
+    let edge = |p: [f64; 3], q: [f64; 3]| {
+        // Weight of the vertex opposite edge p→q: ((q−p) × (x−p)) / area.
+        let du = -(q[1] - p[1]) * inv_area;
+        let dv = (q[0] - p[0]) * inv_area;
+        let c0 = ((q[0] - p[0]) * (-p[1]) - (q[1] - p[1]) * (-p[0])) * inv_area;
+        (du, dv, c0)
+    };
+    [edge(b, c), edge(c, a), edge(a, b)]
+}
+
 /// Every blend of one channel at opacity `alpha`: entry base·256 + top is
 /// round((1 − α)·base + α·top), clamped to a byte.
 fn blend_table(alpha: f64) -> Vec<u8> {
@@ -928,30 +930,21 @@ pub fn render(camera: &Camera, scene: &Scene, options: RenderOptions) -> Result<
 
 #[cfg(test)]
 mod tests {
-    use super::{Label, Layer, Renderer, RenderOptions};
+    use super::{Label, Layer, RenderOptions, Renderer, barycentric};
     use crate::scene::Part;
     use rand::{RngExt, SeedableRng};
     use rhi_sim::camera::{Camera, CameraConfig};
 
-    /// The rasteriser's rule, tested pixel by pixel over the triangle's bounding box: a
-    /// pixel whose centre has all three barycentric weights ≥ 0 takes the triangle where
-    /// its 1/z is nearer; the same arithmetic, without the row spans and runs.
+    /// The rasteriser's rule, tested pixel by pixel over the whole image: a pixel whose
+    /// centre has all three barycentric weights ≥ 0 takes the triangle where its 1/z is
+    /// nearer; the same weights, without the bounding box and the row spans.
     fn reference(layer: &mut Layer, width: usize, height: usize, t: [[f64; 3]; 3], rgb: [u8; 3]) {
         let [a, b, c] = t;
         let area = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
         if !(area.is_finite() && area != 0.0) {
             return;
         }
-        let inv_area = 1.0 / area;
-        let edge = |p: [f64; 3], q: [f64; 3]| {
-            let du = -(q[1] - p[1]) * inv_area;
-            let dv = (q[0] - p[0]) * inv_area;
-            let c0 = ((q[0] - p[0]) * (-p[1]) - (q[1] - p[1]) * (-p[0])) * inv_area;
-            (du, dv, c0)
-        };
-        let (au, av, a0) = edge(b, c);
-        let (bu, bv, b0) = edge(c, a);
-        let (cu, cv, c0) = edge(a, b);
+        let [(au, av, a0), (bu, bv, b0), (cu, cv, c0)] = barycentric(a, b, c, 1.0 / area);
         for y in 0..height {
             let v = y as f64 + 0.5;
             for x in 0..width {
@@ -1005,8 +998,9 @@ mod tests {
             }
             if k % 7 == 0 {
                 let s: f64 = rng.random_range(0.0..1.0);
-                for i in 0..3 {
-                    t[2][i] = t[0][i] + s * (t[1][i] - t[0][i]) + 1e-9 * f64::from(k as u32);
+                let [p, q] = [t[0], t[1]];
+                for ((c, p), q) in t[2].iter_mut().zip(p).zip(q) {
+                    *c = p + s * (q - p) + 1e-9 * f64::from(k as u32);
                 }
             }
             let rgb = [(k % 251) as u8, (k / 251) as u8, 7];

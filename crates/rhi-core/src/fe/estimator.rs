@@ -1343,3 +1343,335 @@ fn squared_errors(s: &[f64; IMAGE_DIM], g: &[f64; IMAGE_DIM], sigma: &[f64; IMAG
         .map(|((s, g), sigma)| (s - g).powi(2) / (2.0 * sigma))
         .sum()
 }
+
+#[cfg(test)]
+mod tests {
+    //! The semi-implicit step of the rubber hand's coupling against its Jacobian taken by
+    //! finite differences of the coupling's rates as SPEC.md §1 writes them, faer's
+    //! eigenvalues and faer's LU: the stiffness (the sub-steps' count), the explicit step's
+    //! stability test and the linearly implicit solve.
+
+    use super::{CoupledScratch, Coupling, IMAGE_DIM};
+    use crate::fe::VisuoTactile;
+    use faer::Mat;
+    use faer::linalg::solvers::Solve;
+
+    const N: usize = 3;
+    const Z: usize = N + IMAGE_DIM;
+
+    struct Case {
+        reading: VisuoTactile,
+        b1: f64,
+        /// g_t = amplitude·exp(−b1·‖d‖²): the touch likelihood's dependence on d.
+        amplitude: f64,
+        d: [f64; IMAGE_DIM],
+        e_vt: Vec<f64>,
+        sigma_vt: [f64; IMAGE_DIM],
+        /// g_v′, row-major 2 × N.
+        jacobian: Vec<f64>,
+    }
+
+    impl Case {
+        fn n_vt(&self) -> usize {
+            self.e_vt.len()
+        }
+        fn g_t(&self, d: [f64; IMAGE_DIM]) -> f64 {
+            self.amplitude * (-self.b1 * (d[0] * d[0] + d[1] * d[1])).exp()
+        }
+        /// D = ∂d/∂z = [g_v′, −I].
+        fn big_d(&self, o: usize, j: usize) -> f64 {
+            if j < N {
+                self.jacobian[o * N + j]
+            } else if j - N == o {
+                -1.0
+            } else {
+                0.0
+            }
+        }
+        fn coupling(&self) -> Coupling<'_> {
+            Coupling {
+                reading: self.reading,
+                b1: self.b1,
+                g_t: self.g_t(self.d),
+                d: self.d,
+                e_vt: &self.e_vt,
+                jacobian: &self.jacobian,
+            }
+        }
+        /// The coupling's rates at y = (z, e_vt) = (δz, d's base + …): z moves d by D·δz;
+        /// likelihood ż = −Dᵀ·f·e_vt, ė_vt = −g_t − σ·e_vt with f = 2·b1·g_t·d = −∂g_t/∂d;
+        /// gated fusion ż = Dᵀ·e_vt, ė_vt = −g_t·d − σ·e_vt.
+        fn rates(&self, y: &[f64]) -> Vec<f64> {
+            let d: [f64; IMAGE_DIM] = std::array::from_fn(|o| {
+                self.d[o] + (0..Z).map(|j| self.big_d(o, j) * y[j]).sum::<f64>()
+            });
+            let e = &y[Z..];
+            let g = self.g_t(d);
+            let mut out = vec![0.0; y.len()];
+            match self.reading {
+                VisuoTactile::Likelihood => {
+                    let f: [f64; IMAGE_DIM] = std::array::from_fn(|o| 2.0 * self.b1 * g * d[o]);
+                    for (j, r) in out.iter_mut().enumerate().take(Z) {
+                        *r = -(0..IMAGE_DIM).map(|o| self.big_d(o, j) * f[o]).sum::<f64>() * e[0];
+                    }
+                    out[Z] = -g - self.sigma_vt[0] * e[0];
+                }
+                VisuoTactile::GatedFusion => {
+                    for (j, r) in out.iter_mut().enumerate().take(Z) {
+                        *r = (0..IMAGE_DIM).map(|o| self.big_d(o, j) * e[o]).sum();
+                    }
+                    for o in 0..IMAGE_DIM {
+                        out[Z + o] = -g * d[o] - self.sigma_vt[o] * e[o];
+                    }
+                }
+            }
+            out
+        }
+        /// The Jacobian of `rates` at y = (0, e_vt), central differences.
+        fn jacobian_fd(&self) -> Mat<f64> {
+            let size = Z + self.n_vt();
+            let mut y0 = vec![0.0; size];
+            y0[Z..].copy_from_slice(&self.e_vt);
+            let h = 1e-6;
+            let mut j = Mat::<f64>::zeros(size, size);
+            for c in 0..size {
+                let (mut up, mut down) = (y0.clone(), y0.clone());
+                up[c] += h;
+                down[c] -= h;
+                let (a, b) = (self.rates(&up), self.rates(&down));
+                for r in 0..size {
+                    j[(r, c)] = (a[r] - b[r]) / (2.0 * h);
+                }
+            }
+            j
+        }
+        /// The Jacobian with the 2×2 curvature block (K = −e_vt·∂f/∂d, or H = ∂(g_t·d)/∂d,
+        /// taken by differences) replaced by `part` of it (its eigenvalues mapped by
+        /// `part`), and each error unit's decay kept if `decay`.
+        fn jacobian_with(&self, part: impl Fn(f64) -> f64, decay: bool) -> Mat<f64> {
+            let h = 1e-6;
+            let field = |d: [f64; IMAGE_DIM]| -> [f64; IMAGE_DIM] {
+                let g = self.g_t(d);
+                match self.reading {
+                    VisuoTactile::Likelihood => {
+                        std::array::from_fn(|o| -self.e_vt[0] * 2.0 * self.b1 * g * d[o])
+                    }
+                    VisuoTactile::GatedFusion => std::array::from_fn(|o| g * d[o]),
+                }
+            };
+            let mut c = [[0.0; IMAGE_DIM]; IMAGE_DIM];
+            for b in 0..IMAGE_DIM {
+                let (mut up, mut down) = (self.d, self.d);
+                up[b] += h;
+                down[b] -= h;
+                let (fu, fd) = (field(up), field(down));
+                for a in 0..IMAGE_DIM {
+                    c[a][b] = (fu[a] - fd[a]) / (2.0 * h);
+                }
+            }
+            let c = map_symmetric(c, part);
+            let size = Z + self.n_vt();
+            let g = self.g_t(self.d);
+            let mut j = Mat::<f64>::zeros(size, size);
+            for r in 0..Z {
+                match self.reading {
+                    VisuoTactile::Likelihood => {
+                        let f: [f64; IMAGE_DIM] =
+                            std::array::from_fn(|o| 2.0 * self.b1 * g * self.d[o]);
+                        for col in 0..Z {
+                            j[(r, col)] = (0..IMAGE_DIM)
+                                .map(|a| {
+                                    (0..IMAGE_DIM)
+                                        .map(|b| self.big_d(a, r) * c[a][b] * self.big_d(b, col))
+                                        .sum::<f64>()
+                                })
+                                .sum();
+                        }
+                        let dtf: f64 = (0..IMAGE_DIM).map(|o| self.big_d(o, r) * f[o]).sum();
+                        j[(r, Z)] = -dtf;
+                        j[(Z, r)] = dtf;
+                    }
+                    VisuoTactile::GatedFusion => {
+                        for o in 0..IMAGE_DIM {
+                            j[(r, Z + o)] = self.big_d(o, r);
+                            j[(Z + o, r)] =
+                                -(0..IMAGE_DIM).map(|b| c[o][b] * self.big_d(b, r)).sum::<f64>();
+                        }
+                    }
+                }
+            }
+            if decay {
+                for k in 0..self.n_vt() {
+                    j[(Z + k, Z + k)] = -self.sigma_vt[k];
+                }
+            }
+            j
+        }
+    }
+
+    /// V·part(Λ)·Vᵀ of a symmetric 2×2 (the eigen-decomposition in closed form).
+    fn map_symmetric(
+        m: [[f64; IMAGE_DIM]; IMAGE_DIM],
+        part: impl Fn(f64) -> f64,
+    ) -> [[f64; IMAGE_DIM]; IMAGE_DIM] {
+        let (p, q, r) = (m[0][0], 0.5 * (m[0][1] + m[1][0]), m[1][1]);
+        let mean = 0.5 * (p + r);
+        let radius = (0.25 * (p - r) * (p - r) + q * q).sqrt();
+        let (l1, l2) = (mean + radius, mean - radius);
+        // The first eigenvector, from whichever row is better conditioned.
+        let v = if (l1 - p).abs() + q.abs() >= (l1 - r).abs() + q.abs() {
+            [q, l1 - p]
+        } else {
+            [l1 - r, q]
+        };
+        let norm = v[0].hypot(v[1]);
+        let v = if norm > 0.0 { [v[0] / norm, v[1] / norm] } else { [1.0, 0.0] };
+        let w = [-v[1], v[0]];
+        let (a, b) = (part(l1), part(l2));
+        std::array::from_fn(|i| std::array::from_fn(|k| a * v[i] * v[k] + b * w[i] * w[k]))
+    }
+
+    fn radius(m: &Mat<f64>) -> f64 {
+        m.eigenvalues()
+            .unwrap()
+            .iter()
+            .map(|z| z.re.hypot(z.im))
+            .fold(0.0, f64::max)
+    }
+
+    fn cases() -> Vec<Case> {
+        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut out = Vec::new();
+        for k in 0..40 {
+            let reading = if k % 2 == 0 {
+                VisuoTactile::Likelihood
+            } else {
+                VisuoTactile::GatedFusion
+            };
+            let b1 = 5.0 + 75.0 * next();
+            // ‖d‖² on both sides of the likelihood's inflection 2·b1·‖d‖² = 1.
+            let radius = (next() * 2.0 / (2.0 * b1)).sqrt();
+            let angle = std::f64::consts::TAU * next();
+            let n_vt = if reading == VisuoTactile::Likelihood { 1 } else { 2 };
+            out.push(Case {
+                reading,
+                b1,
+                amplitude: 0.5 + 2.5 * next(),
+                d: [radius * angle.cos(), radius * angle.sin()],
+                e_vt: (0..n_vt).map(|_| 4.0 * next() - 2.0).collect(),
+                sigma_vt: [0.5 + 2.5 * next(), 0.5 + 2.5 * next()],
+                jacobian: (0..IMAGE_DIM * N).map(|_| 2.0 * next() - 1.0).collect(),
+            });
+        }
+        out
+    }
+
+    fn max_abs_diff(a: &Mat<f64>, b: &Mat<f64>) -> f64 {
+        let mut worst = 0.0_f64;
+        for r in 0..a.nrows() {
+            for c in 0..a.ncols() {
+                worst = worst.max((a[(r, c)] - b[(r, c)]).abs());
+            }
+        }
+        worst
+    }
+
+    #[test]
+    fn the_assembled_jacobian_is_the_coupling_rates_derivative() {
+        // The reference's own check: its assembly (K or H in place) against the
+        // differences of the rates themselves.
+        for (k, c) in cases().iter().enumerate() {
+            let fd = c.jacobian_fd();
+            let assembled = c.jacobian_with(|l| l, true);
+            let scale = 1.0 + radius(&fd);
+            assert!(max_abs_diff(&fd, &assembled) < 1e-5 * scale, "case {k}");
+        }
+    }
+
+    #[test]
+    fn the_stiffness_is_the_spectral_radius_of_the_couplings_jacobian() {
+        for (k, c) in cases().iter().enumerate() {
+            let want = radius(&c.jacobian_fd());
+            let got = c.coupling().stiffness(&c.sigma_vt);
+            assert!(
+                (got - want).abs() <= 1e-3 * want,
+                "case {k} ({:?}): stiffness {got}, the Jacobian's radius {want}",
+                c.reading
+            );
+        }
+    }
+
+    #[test]
+    fn the_explicit_step_is_stable_where_its_damped_map_is() {
+        let (mut stable, mut unstable) = (0, 0);
+        for (k, c) in cases().iter().enumerate() {
+            let damped = match c.reading {
+                VisuoTactile::Likelihood => c.jacobian_with(|l| l.min(0.0), true),
+                VisuoTactile::GatedFusion => c.jacobian_with(|l| l.max(0.0), true),
+            };
+            for dt in [1e-4, 1e-3, 0.005, 0.02, 0.1, 0.5] {
+                let mut map = damped.clone() * faer::Scale(dt);
+                for i in 0..map.nrows() {
+                    map[(i, i)] += 1.0;
+                }
+                // The directions that leave d unchanged are eigenvalues 1 of the map
+                // (neutral); the differences' error moves them by ≪ 1e-7.
+                let rho = radius(&map);
+                let want = if rho <= 1.0 + 1e-7 {
+                    true
+                } else if rho >= 1.0 + 1e-4 {
+                    false
+                } else {
+                    continue; // at the edge: the tolerance decides
+                };
+                assert_eq!(
+                    c.coupling().explicit_stable(dt, &c.sigma_vt),
+                    want,
+                    "case {k} ({:?}), Δt {dt}: the damped Euler map's radius {rho}",
+                    c.reading
+                );
+                if want {
+                    stable += 1;
+                } else {
+                    unstable += 1;
+                }
+            }
+        }
+        assert!(stable > 10 && unstable > 10, "{stable} stable, {unstable} unstable");
+    }
+
+    #[test]
+    fn the_semi_implicit_step_solves_with_the_damped_jacobian() {
+        for (k, c) in cases().iter().enumerate() {
+            // Explicit: each error unit's decay; implicit: the coupling's damped part.
+            let j = match c.reading {
+                VisuoTactile::Likelihood => c.jacobian_with(|l| l.min(0.0), false),
+                VisuoTactile::GatedFusion => c.jacobian_with(|l| l.max(0.0), false),
+            };
+            let size = j.nrows();
+            for dt in [0.01, 0.05, 0.4] {
+                let rates: Vec<f64> = (0..size).map(|i| (i as f64 * 0.7).sin() + 0.3).collect();
+                let mut scratch = CoupledScratch::new(N, c.n_vt(), true);
+                scratch.rates.copy_from_slice(&rates);
+                scratch.semi_implicit(&c.coupling(), dt).unwrap();
+                let a = Mat::<f64>::identity(size, size) - j.clone() * faer::Scale(0.5 * dt);
+                let b = Mat::<f64>::from_fn(size, 1, |i, _| rates[i]);
+                let want = a.partial_piv_lu().solve(&b);
+                for i in 0..size {
+                    let (got, want) = (scratch.rates[i], want[(i, 0)]);
+                    assert!(
+                        (got - want).abs() <= 1e-6 * (1.0 + want.abs()),
+                        "case {k} ({:?}), Δt {dt}, rate {i}: {got} vs {want}",
+                        c.reading
+                    );
+                }
+            }
+        }
+    }
+}

@@ -1351,7 +1351,7 @@ mod tests {
     //! eigenvalues and faer's LU: the stiffness (the sub-steps' count), the explicit step's
     //! stability test and the linearly implicit solve.
 
-    use super::{CoupledScratch, Coupling, IMAGE_DIM};
+    use super::{CoupledScratch, Coupling, IMAGE_DIM, solve_in_place};
     use crate::fe::VisuoTactile;
     use faer::Mat;
     use faer::linalg::solvers::Solve;
@@ -1548,7 +1548,7 @@ mod tests {
             (state >> 11) as f64 / (1u64 << 53) as f64
         };
         let mut out = Vec::new();
-        for k in 0..40 {
+        for k in 0..44 {
             let reading = if k % 2 == 0 {
                 VisuoTactile::Likelihood
             } else {
@@ -1563,7 +1563,12 @@ mod tests {
                 reading,
                 b1,
                 amplitude: 0.5 + 2.5 * next(),
-                d: [radius * angle.cos(), radius * angle.sin()],
+                // The last four at d = 0: the seen touch exactly where the hand is seen.
+                d: if k < 40 {
+                    [radius * angle.cos(), radius * angle.sin()]
+                } else {
+                    [0.0; IMAGE_DIM]
+                },
                 e_vt: (0..n_vt).map(|_| 4.0 * next() - 2.0).collect(),
                 sigma_vt: [0.5 + 2.5 * next(), 0.5 + 2.5 * next()],
                 jacobian: (0..IMAGE_DIM * N).map(|_| 2.0 * next() - 1.0).collect(),
@@ -1673,5 +1678,21 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn a_singular_or_non_finite_system_has_no_solution() {
+        // Rank 1: no unique solution.
+        let mut singular = [1.0, 2.0, 2.0, 4.0];
+        assert!(solve_in_place(&mut singular, &mut [1.0, 1.0]).is_none());
+        let mut nan = [1.0, f64::NAN, 0.5, 1.0];
+        assert!(solve_in_place(&mut nan, &mut [1.0, 1.0]).is_none());
+        let mut infinite = [f64::INFINITY, 0.0, 0.0, 1.0];
+        assert!(solve_in_place(&mut infinite, &mut [1.0, 1.0]).is_none());
+        // A permutation needs the pivoting: the first pivot is 0 in place.
+        let mut swap = [0.0, 2.0, 4.0, 0.0];
+        let mut b = [6.0, 8.0];
+        solve_in_place(&mut swap, &mut b).unwrap();
+        assert_eq!(b, [2.0, 3.0]);
     }
 }

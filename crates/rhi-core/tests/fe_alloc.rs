@@ -130,6 +130,15 @@ fn steps_allocate_nothing_and_runs_allocate_only_the_trace() {
             est.equilibrate_error_units(&s).unwrap();
             assert_eq!(allocations() - before, 0, "{what}: step allocated");
 
+            // A caller's own loop: a trace with room for its steps takes them all without
+            // allocating (Trace::push within the capacity reserved).
+            let mut own_trace = est.empty_trace(50);
+            let before = allocations();
+            for _ in 0..50 {
+                own_trace.push(est.step(&s).unwrap());
+            }
+            assert_eq!(allocations() - before, 0, "{what}: pushing 50 states allocated");
+
             let short = vec![s.clone(); 10];
             let long = vec![s.clone(); 1000];
             let before = allocations();

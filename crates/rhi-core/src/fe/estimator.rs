@@ -1694,5 +1694,11 @@ mod tests {
         let mut b = [6.0, 8.0];
         solve_in_place(&mut swap, &mut b).unwrap();
         assert_eq!(b, [2.0, 3.0]);
+        // The pivot is the largest of its column below the diagonal: here row 1 of 3,
+        // the last row holding a 0 there.
+        let mut permutation = [0.0, 1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0];
+        let mut b = [1.0, 2.0, 3.0];
+        solve_in_place(&mut permutation, &mut b).unwrap();
+        assert_eq!(b, [2.0, 1.0, 3.0]);
     }
 }

@@ -1700,5 +1700,10 @@ mod tests {
         let mut b = [1.0, 2.0, 3.0];
         solve_in_place(&mut permutation, &mut b).unwrap();
         assert_eq!(b, [2.0, 1.0, 3.0]);
+        // The largest is the first (2 over 1 and 0): no row is swapped up.
+        let mut first = [2.0, 1.0, 0.0, 1.0, 3.0, 0.0, 0.0, 1.0, 1.0];
+        let mut b = [4.0, 7.0, 5.0];
+        solve_in_place(&mut first, &mut b).unwrap();
+        assert_eq!(b, [1.0, 2.0, 3.0]);
     }
 }

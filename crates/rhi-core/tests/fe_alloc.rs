@@ -137,7 +137,11 @@ fn steps_allocate_nothing_and_runs_allocate_only_the_trace() {
             for _ in 0..50 {
                 own_trace.push(est.step(&s).unwrap());
             }
-            assert_eq!(allocations() - before, 0, "{what}: pushing 50 states allocated");
+            assert_eq!(
+                allocations() - before,
+                0,
+                "{what}: pushing 50 states allocated"
+            );
 
             let short = vec![s.clone(); 10];
             let long = vec![s.clone(); 1000];

@@ -7,8 +7,8 @@ mod fe_support;
 
 use fe_support::{PlanarArmCamera, Q_TRUE};
 use rhi_core::fe::{
-    Estimator, EstimatorConfig, RubberHandConfig, Sensations, SlowLevel, State, Trace,
-    TraceSeries, VisuoTactile,
+    Estimator, EstimatorConfig, RubberHandConfig, Sensations, SlowLevel, State, Trace, TraceSeries,
+    VisuoTactile,
 };
 
 const DT: f64 = 0.02;
@@ -101,7 +101,11 @@ fn every_series_of_a_run_is_the_steps_taken_one_at_a_time() {
             let state = stepped.step(s).unwrap();
             assert_eq!(state.steps(), WARM_UP + k + 1);
             // Time of row k: the steps taken since the estimator was built, times Δt.
-            assert_eq!(trace.time_s(k), state.steps() as f64 * DT, "time of row {k}");
+            assert_eq!(
+                trace.time_s(k),
+                state.steps() as f64 * DT,
+                "time of row {k}"
+            );
             let rows: [(&str, TraceSeries<'_>, &[f64]); 8] = [
                 ("belief", trace.belief(), state.belief()),
                 ("prior", trace.prior(), state.prior()),
@@ -109,21 +113,34 @@ fn every_series_of_a_run_is_the_steps_taken_one_at_a_time() {
                 ("e_p", trace.e_p(), state.e_p()),
                 ("e_v", trace.e_v(), state.e_v()),
                 ("e_vt", trace.e_vt(), state.e_vt()),
-                ("offset", trace.proprioceptive_offset(), state.proprioceptive_offset()),
+                (
+                    "offset",
+                    trace.proprioceptive_offset(),
+                    state.proprioceptive_offset(),
+                ),
                 ("g_v", trace.g_v(), state.g_v()),
             ];
             for (what, series, expected) in rows {
                 assert!(same(series.row(k).unwrap(), expected), "{what} at step {k}");
             }
-            assert!(same(trace.rubber_hand().row(k).unwrap(), &rubber_row(state)));
+            assert!(same(
+                trace.rubber_hand().row(k).unwrap(),
+                &rubber_row(state)
+            ));
             assert_eq!(trace.g_t()[k].to_bits(), state.g_t().to_bits());
-            assert_eq!(trace.free_energy()[k].to_bits(), state.free_energy().to_bits());
+            assert_eq!(
+                trace.free_energy()[k].to_bits(),
+                state.free_energy().to_bits()
+            );
             offset_moved |= state.proprioceptive_offset().iter().any(|&b| b != 0.0);
             // The latent is unset until the first seen touch, then follows it.
             let r = trace.rubber_hand().row(k).unwrap();
             assert_eq!(r.iter().all(|v| v.is_nan()), k < UNSEEN, "r̂ at step {k}");
         }
-        assert!(offset_moved, "the slow level's offset never moved: the check is empty");
+        assert!(
+            offset_moved,
+            "the slow level's offset never moved: the check is empty"
+        );
         let n = Q_TRUE.len();
         for (what, series, width) in [
             ("belief", trace.belief(), n),
@@ -146,9 +163,15 @@ fn every_series_of_a_run_is_the_steps_taken_one_at_a_time() {
 #[test]
 fn a_trace_without_the_latent_records_none_and_an_empty_one_has_no_rows() {
     let arm = PlanarArmCamera::default();
-    let mut est =
-        Estimator::new(config(VisuoTactile::Likelihood, false), arm.clone(), &Q_TRUE).unwrap();
-    let trace = est.run(&[sensations(&arm, 5), sensations(&arm, 6)]).unwrap();
+    let mut est = Estimator::new(
+        config(VisuoTactile::Likelihood, false),
+        arm.clone(),
+        &Q_TRUE,
+    )
+    .unwrap();
+    let trace = est
+        .run(&[sensations(&arm, 5), sensations(&arm, 6)])
+        .unwrap();
     assert_eq!(trace.len(), 2);
     check_shape(trace.rubber_hand(), 2, 0, "rubber hand, latent off");
     // An empty trace from the estimator's current state, then the caller's own steps.
@@ -164,5 +187,10 @@ fn a_trace_without_the_latent_records_none_and_an_empty_one_has_no_rows() {
     assert!(same(own.belief().last().unwrap(), state.belief()));
     // Its row 0 is the estimator's third step (two in the run above, then this one).
     assert_eq!(own.time_s(0), 3.0 * DT);
-    check_shape(own.rubber_hand(), 2, 0, "rubber hand of the caller's trace, latent off");
+    check_shape(
+        own.rubber_hand(),
+        2,
+        0,
+        "rubber hand of the caller's trace, latent off",
+    );
 }

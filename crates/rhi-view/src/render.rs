@@ -987,7 +987,10 @@ mod tests {
             // Triangles of every size, partly off the image, some slivers (two vertices
             // nearly on one line), depths overlapping so the depth test decides.
             let spread = [2.0, 12.0, 60.0, 150.0][k % 4];
-            let centre = [rng.random_range(-20.0..117.0), rng.random_range(-20.0..81.0)];
+            let centre = [
+                rng.random_range(-20.0..117.0),
+                rng.random_range(-20.0..81.0),
+            ];
             let mut t = [[0.0; 3]; 3];
             for p in &mut t {
                 *p = [
@@ -1008,7 +1011,10 @@ mod tests {
             reference(&mut expected, w, h, t, rgb);
             if k % 300 == 299 {
                 // Compared every 300 triangles, then both cleared.
-                assert_eq!(renderer.opaque.inv_depth, expected.inv_depth, "depths after {k}");
+                assert_eq!(
+                    renderer.opaque.inv_depth, expected.inv_depth,
+                    "depths after {k}"
+                );
                 assert_eq!(renderer.opaque.rgb, expected.rgb, "colours after {k}");
                 assert_eq!(renderer.opaque.labels, expected.labels, "labels after {k}");
                 filled += expected.inv_depth.iter().filter(|&&d| d > 0.0).count();
@@ -1016,6 +1022,9 @@ mod tests {
                 expected.clear([0; 3]);
             }
         }
-        assert!(filled > 10_000, "the triangles filled {filled} pixels: the check is empty");
+        assert!(
+            filled > 10_000,
+            "the triangles filled {filled} pixels: the check is empty"
+        );
     }
 }

@@ -1494,8 +1494,9 @@ mod tests {
                     VisuoTactile::GatedFusion => {
                         for o in 0..IMAGE_DIM {
                             j[(r, Z + o)] = self.big_d(o, r);
-                            j[(Z + o, r)] =
-                                -(0..IMAGE_DIM).map(|b| c[o][b] * self.big_d(b, r)).sum::<f64>();
+                            j[(Z + o, r)] = -(0..IMAGE_DIM)
+                                .map(|b| c[o][b] * self.big_d(b, r))
+                                .sum::<f64>();
                         }
                     }
                 }
@@ -1525,7 +1526,11 @@ mod tests {
             [l1 - r, q]
         };
         let norm = v[0].hypot(v[1]);
-        let v = if norm > 0.0 { [v[0] / norm, v[1] / norm] } else { [1.0, 0.0] };
+        let v = if norm > 0.0 {
+            [v[0] / norm, v[1] / norm]
+        } else {
+            [1.0, 0.0]
+        };
         let w = [-v[1], v[0]];
         let (a, b) = (part(l1), part(l2));
         std::array::from_fn(|i| std::array::from_fn(|k| a * v[i] * v[k] + b * w[i] * w[k]))
@@ -1558,7 +1563,11 @@ mod tests {
             // ‖d‖² on both sides of the likelihood's inflection 2·b1·‖d‖² = 1.
             let radius = (next() * 2.0 / (2.0 * b1)).sqrt();
             let angle = std::f64::consts::TAU * next();
-            let n_vt = if reading == VisuoTactile::Likelihood { 1 } else { 2 };
+            let n_vt = if reading == VisuoTactile::Likelihood {
+                1
+            } else {
+                2
+            };
             out.push(Case {
                 reading,
                 b1,
@@ -1648,7 +1657,10 @@ mod tests {
                 }
             }
         }
-        assert!(stable > 10 && unstable > 10, "{stable} stable, {unstable} unstable");
+        assert!(
+            stable > 10 && unstable > 10,
+            "{stable} stable, {unstable} unstable"
+        );
     }
 
     #[test]

@@ -45,8 +45,8 @@ __all__ = [
 
 #: The fewest trials per chunk :func:`rhi.sweep` plans on a cluster by default (the
 #: project's benches of sweeps on Dask: a chunk costs Dask ≈ 10 ms, its round trip's
-#: batching; a 12 s trial costs ≈ 0.5 ms, its group's shared world ≈ 10 ms, so 128 trials
-#: keep that under ≈ 15 %).
+#: batching; a 12 s trial ≈ 0.5 ms of one core, its share of its world included, so 128
+#: trials, ≈ 64 ms, keep Dask's part near 15 %).
 DEFAULT_CHUNK_TRIALS = 128
 
 #: The most trials per chunk the default plans (≈ 0.5 s of 12 s trials: a failed chunk's

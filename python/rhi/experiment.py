@@ -158,7 +158,8 @@ def sweep(
 
     ``client``: a ``dask.distributed.Client``. The conditions are run in chunks of about
     ``chunk_trials`` trials (default ``rhi.distributed.auto_chunk_trials``: four chunks
-    per worker thread, 128 to 1024 trials each), one Dask task each, retried up to ``retries`` times; a chunk that keeps failing raises
+    per worker thread, 128 to 1024 trials each), one Dask task each, retried up to
+    ``retries`` times; a chunk that keeps failing raises
     ``rhi.distributed.ChunkError`` naming its conditions. The result equals the local
     one row for row and bit for bit. ``progress``: a tqdm bar (if tqdm is installed) on
     a cluster. ``df.attrs`` holds ``trials_requested`` and ``trials_returned``.

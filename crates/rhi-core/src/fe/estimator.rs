@@ -1398,8 +1398,8 @@ mod tests {
                 jacobian: &self.jacobian,
             }
         }
-        /// The coupling's rates at y = (z, e_vt) = (δz, d's base + …): z moves d by D·δz;
-        /// likelihood ż = −Dᵀ·f·e_vt, ė_vt = −g_t − σ·e_vt with f = 2·b1·g_t·d = −∂g_t/∂d;
+        /// The coupling's rates at y = (δz, e_vt), δz a move of z = (x̂, r̂) that takes d to
+        /// d + D·δz (g_v′ held); likelihood ż = −Dᵀ·f·e_vt, ė_vt = −g_t − σ·e_vt with f = 2·b1·g_t·d = −∂g_t/∂d;
         /// gated fusion ż = Dᵀ·e_vt, ė_vt = −g_t·d − σ·e_vt.
         fn rates(&self, y: &[f64]) -> Vec<f64> {
             let d: [f64; IMAGE_DIM] = std::array::from_fn(|o| {

@@ -142,3 +142,28 @@ def test_the_closed_loop_log_read_by_the_official_mcap_reader(lab, tmp_path):
     ]
     assert forces and np.mean(forces) == pytest.approx(row["force_toward_fake_n"], rel=1e-12)
     assert np.mean(forces) > 0.0
+
+
+def test_keys_left_out_of_a_default_configuration_are_taken_from_a_dict():
+    # The `[action]` table and `world.noise.own_hand_miss_rate` are serialised only away
+    # from their defaults (so configurations without them hash as before); a dict still
+    # sets them, as a study file does.
+    short = {"duration_s": 2.0, "settle_s": 0.5}
+    lab = rhi.Lab(
+        {
+            "trial": short,
+            "world": {"noise": {"own_hand_miss_rate": 0.25}},
+            "action": {"gain": 1.5, "second_order": {"sigma_dynamics": 0.3}},
+        }
+    )
+    assert lab.config["world"]["noise"]["own_hand_miss_rate"] == 0.25
+    assert lab.config["action"]["gain"] == 1.5
+    assert lab.config["action"]["second_order"]["sigma_dynamics"] == 0.3
+    # A misspelt one is still refused, naming every key the table takes.
+    with pytest.raises(TypeError, match=r"own_hand_miss_ratez.*`own_hand_miss_rate`"):
+        rhi.Lab({"trial": short, "world": {"noise": {"own_hand_miss_ratez": 0.25}}})
+    with pytest.raises(TypeError, match=r"action\.gainz.*`saturation`"):
+        rhi.Lab({"trial": short, "action": {"gainz": 1.0}})
+    # A bad value of such a key is a ConfigError naming it.
+    with pytest.raises(rhi.ConfigError, match=r"world\.noise\.own_hand_miss_rate"):
+        rhi.Lab({"trial": short, "world": {"noise": {"own_hand_miss_rate": 1.5}}})

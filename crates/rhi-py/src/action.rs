@@ -40,9 +40,8 @@ fn steps_of<'py>(py: Python<'py>, record: &[ActionStep]) -> PyResult<Bound<'py, 
 }
 
 fn action_of(lab: &PyLab, action: Option<&Bound<'_, PyAny>>) -> PyResult<ActionTrialConfig> {
-    let base = lab.lab().config().action.to_json_with_every_key();
-    let over = conv::optional_dict(action, "action")?;
-    conv::deserialize_over(base, over, "action", "action")
+    let base = lab.lab().config().action.clone();
+    conv::dict_over(action, "action", &base, "action", "action")
 }
 
 /// Runs the closed-loop trial of one condition (rhi_experiment's `Lab::run_closed_loop`)

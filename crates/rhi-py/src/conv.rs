@@ -597,9 +597,19 @@ pub fn to_py<'py, T: Serialize>(py: Python<'py>, value: &T) -> PyResult<Bound<'p
 
 /// Lays `over` onto `base` key by key, recursing into objects (arrays and scalars are
 /// replaced whole, and an object replaces a `null` (an unset option)). A key that `base`
-/// does not have raises `TypeError` naming it and the known keys (the serde structs deny
-/// unknown fields; this says where).
-pub fn merge(base: &mut Value, over: Value, path: &str) -> PyResult<()> {
+/// lacks is laid on when `refusal(its path below the base, value)` is `None`: a key
+/// serialised only away from its default (`skip_serializing_if`) is missing from a
+/// serialised default, yet its type takes it; a table is laid on empty and merged into, so
+/// that its own keys are checked the same way. Otherwise (`Some(reason)`) it raises
+/// `TypeError` naming the key and what the table takes: serde's list of its fields
+/// (`reason`), or where the struct does not refuse unknown keys, the keys `base` has.
+fn merge_with(
+    base: &mut Value,
+    over: Value,
+    path: &str,
+    below: &mut Vec<String>,
+    refusal: &mut dyn FnMut(&[String], &Value) -> Option<String>,
+) -> PyResult<()> {
     match (base, over) {
         (Value::Object(b), Value::Object(o)) => {
             for (key, value) in o {
@@ -608,21 +618,44 @@ pub fn merge(base: &mut Value, over: Value, path: &str) -> PyResult<()> {
                 } else {
                     format!("{path}.{key}")
                 };
-                match b.get_mut(&key) {
-                    Some(slot) => merge(slot, value, &sub)?,
-                    None => {
-                        let known: Vec<&str> = b.keys().map(String::as_str).collect();
-                        return Err(errors::type_error(format!(
-                            "unknown configuration key `{sub}`; known keys{}: {}",
-                            if path.is_empty() {
-                                String::new()
-                            } else {
-                                format!(" of `{path}`")
-                            },
-                            known.join(", ")
-                        )));
+                below.push(key.clone());
+                let mut refused = None;
+                if !b.contains_key(&key) {
+                    let laid = if value.is_object() {
+                        Value::Object(Map::new())
+                    } else {
+                        value.clone()
+                    };
+                    match refusal(below, &laid) {
+                        None => {
+                            b.insert(key.clone(), laid);
+                        }
+                        Some(reason) => refused = Some(reason),
                     }
                 }
+                let result = match (b.get_mut(&key), refused) {
+                    (Some(slot), _) => merge_with(slot, value, &sub, below, refusal),
+                    (None, reason) => {
+                        // serde's message lists every key, those the default leaves out too.
+                        let takes = match reason.filter(|r| !r.is_empty()) {
+                            Some(serde) => serde,
+                            None => format!(
+                                "known keys{}: {}",
+                                if path.is_empty() {
+                                    String::new()
+                                } else {
+                                    format!(" of `{path}`")
+                                },
+                                b.keys().map(String::as_str).collect::<Vec<_>>().join(", ")
+                            ),
+                        };
+                        Err(errors::type_error(format!(
+                            "unknown configuration key `{sub}`; {takes}"
+                        )))
+                    }
+                };
+                below.pop();
+                result?;
             }
             Ok(())
         }
@@ -631,6 +664,40 @@ pub fn merge(base: &mut Value, over: Value, path: &str) -> PyResult<()> {
             Ok(())
         }
     }
+}
+
+/// A key no configuration struct has, to ask whether the struct at a path refuses unknown
+/// keys.
+const PROBE_KEY: &str = "__rhi_unknown_key_probe__";
+
+/// Whether `T`, deserialised from `pristine` with `value` at `at` (a path below it), takes
+/// that key: `None` if it does; `Some` if it refuses it as unknown (serde's message), or
+/// if the struct there takes any key at all (it would not say a misspelt one is unknown,
+/// so a key the serialised default lacks stays refused there, `Some("")`).
+fn refusal_of<T: DeserializeOwned>(
+    pristine: &Value,
+    at: &[String],
+    value: &Value,
+) -> Option<String> {
+    let unknown = |at: &[String], value: Value| -> Option<String> {
+        let mut one = pristine.clone();
+        let mut slot = &mut one;
+        for key in at {
+            let Value::Object(map) = slot else {
+                return Some(String::new());
+            };
+            slot = map.entry(key.clone()).or_insert(Value::Object(Map::new()));
+        }
+        *slot = value;
+        match serde_json::from_value::<T>(one) {
+            Err(e) if e.to_string().contains("unknown field") => Some(e.to_string()),
+            _ => None,
+        }
+    };
+    let mut probe = at.to_vec();
+    *probe.last_mut()? = PROBE_KEY.to_owned();
+    unknown(&probe, Value::Null)?;
+    unknown(at, value.clone())
 }
 
 /// Every leaf path of `over` with the value at it (objects are descended into).
@@ -672,7 +739,9 @@ pub fn dict_over<T: Serialize + DeserializeOwned>(
 }
 
 /// Deserialises `over` laid onto `base` (a serialised default config) into `T`, so that
-/// every default comes from Rust. A wrong key raises `TypeError`, a wrong value
+/// every default comes from Rust. A key the serialised default leaves out at its default
+/// is taken where `T`'s struct refuses unknown keys and takes this one
+/// ([`refusal_of`]). A wrong key raises `TypeError`, a wrong value
 /// `rhi.ConfigError` naming the key (found by trying the overrides one at a time); `root`
 /// prefixes the keys in messages (e.g. `grid`).
 pub fn deserialize_over<T: DeserializeOwned>(
@@ -682,7 +751,8 @@ pub fn deserialize_over<T: DeserializeOwned>(
     root: &str,
 ) -> PyResult<T> {
     let pristine = base.clone();
-    merge(&mut base, over.clone(), root)?;
+    let mut refusal = |at: &[String], value: &Value| refusal_of::<T>(&pristine, at, value);
+    merge_with(&mut base, over.clone(), root, &mut Vec::new(), &mut refusal)?;
     match serde_json::from_value::<T>(base) {
         Ok(v) => Ok(v),
         Err(e) => {
@@ -690,7 +760,8 @@ pub fn deserialize_over<T: DeserializeOwned>(
             leaves(&over, "", &mut all);
             for (path, value) in all {
                 let mut one = pristine.clone();
-                merge(&mut one, nest(&path, value.clone()), root)?;
+                let nested = nest(&path, value.clone());
+                merge_with(&mut one, nested, root, &mut Vec::new(), &mut refusal)?;
                 if let Err(e1) = serde_json::from_value::<T>(one) {
                     let key = if root.is_empty() {
                         path

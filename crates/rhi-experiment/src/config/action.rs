@@ -280,29 +280,6 @@ impl ActionTrialConfig {
         }
     }
 
-    /// This table as JSON with every key: those a serialised table leaves out at their
-    /// defaults (`saturation`, `sigma_p`, `sigma_v`, `sigma_velocity`, `second_order`)
-    /// included, as `null` where absent (the keys a Python dict may set).
-    #[must_use]
-    pub fn to_json_with_every_key(&self) -> serde_json::Value {
-        let mut value = serde_json::to_value(self).unwrap_or_default();
-        if let Some(table) = value.as_object_mut() {
-            let skipped = [
-                ("saturation", serde_json::to_value(self.saturation)),
-                ("sigma_p", serde_json::to_value(&self.sigma_p)),
-                ("sigma_v", serde_json::to_value(self.sigma_v)),
-                ("sigma_velocity", serde_json::to_value(self.sigma_velocity)),
-                ("second_order", serde_json::to_value(&self.second_order)),
-            ];
-            for (key, v) in skipped {
-                table
-                    .entry(key)
-                    .or_insert_with(|| v.unwrap_or(serde_json::Value::Null));
-            }
-        }
-        value
-    }
-
     /// The [`ActionConfig`] for `arm`: the URDF's velocity limits of its estimated joints
     /// unless `max_velocity_rad_s` is given.
     #[must_use]

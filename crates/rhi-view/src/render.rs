@@ -829,7 +829,8 @@ impl Renderer {
         if x0 > x1 || y0 > y1 {
             return;
         }
-        let [(au, av, a0), (bu, bv, b0), (cu, cv, c0)] = barycentric(a, b, c, 1.0 / area);
+        let weights = barycentric(a, b, c, 1.0 / area);
+        let [(au, av, a0), (bu, bv, b0), (cu, cv, c0)] = weights;
         let code = label.code();
         let layer = if overlay {
             &mut self.overlay
@@ -844,7 +845,6 @@ impl Renderer {
         };
         layer.dirty = Some(layer.dirty.map_or(span, |d| d.union(span)));
         let stride = self.width as usize;
-        let weights = [(au, av, a0), (bu, bv, b0), (cu, cv, c0)];
         for y in (y0 as usize)..=(y1 as usize) {
             let v = y as f64 + 0.5;
             // The span of u where all three weights are ≥ 0 on this row (one pixel of

@@ -142,10 +142,7 @@ impl ActionTrialConfig {
                     .into(),
             });
         }
-        let config = ActionConfig {
-            max_velocity_rad_s,
-            ..self.core_config(Vec::new())
-        };
+        let config = self.core_config(max_velocity_rad_s);
         let checked = match &self.second_order {
             Some(second) => second
                 .validate(estimator)
@@ -159,10 +156,8 @@ impl ActionTrialConfig {
                 _ => "action".to_owned(),
             };
             let value = match &e {
-                rhi_core::CoreError::InvalidParameter { value, .. } if !key_is_gain(&e) => {
-                    value.to_string()
-                }
                 _ if key_is_gain(&e) => self.gain.to_string(),
+                rhi_core::CoreError::InvalidParameter { value, .. } => value.to_string(),
                 _ if key.ends_with("sigma_p") => format!("{:?}", self.sigma_p),
                 _ => format!("{:?}", self.max_velocity_rad_s),
             };

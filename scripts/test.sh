@@ -36,6 +36,9 @@ cycles=../shared/tools/cycles.py
 [ -f "$cycles" ] || cycles=scripts/cycles.py
 python3 "$cycles" .
 
+step "build-machine-only crates compiled unoptimised (Cargo.toml names each)"
+python3 scripts/host_crates.py
+
 step "cargo clippy (warnings are errors)"
 # Library code, the command and the examples may not unwrap, expect or panic (the workspace
 # lints); tests and benches may: a failing test is the report. Clippy's own

@@ -1,7 +1,7 @@
 """rhi.profile: the tables agree with their own definitions (Δχ² from the χ² column,
 intervals bracketing the minimum, the grid log-spaced around the fit), and bad options
 are typed errors. The recovery of a known parameter is tested in Rust
-(crates/rhi-experiment/tests/profile.rs)."""
+(crates/rhi-experiment/tests/all/profile.rs)."""
 
 from __future__ import annotations
 

@@ -7,7 +7,7 @@
 
 #![allow(clippy::needless_range_loop)]
 
-#[path = "../../crates/rhi-core/tests/fe_support/root.rs"]
+#[path = "../../crates/rhi-core/tests/all/fe_support/root.rs"]
 mod root;
 
 use rhi::core::fe::{Estimator, EstimatorConfig, Modality, Sensations, VisuoTactile};

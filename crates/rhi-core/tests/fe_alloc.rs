@@ -11,6 +11,7 @@
 // A counting global allocator needs `unsafe impl GlobalAlloc`; it only forwards to System.
 #![allow(unsafe_code)]
 
+#[path = "all/fe_support/mod.rs"]
 mod fe_support;
 
 use std::alloc::{GlobalAlloc, Layout, System};

@@ -39,7 +39,7 @@ pub const DEFAULT_BOARD_CENTRE_M: [f64; 3] = [0.45, 0.04, 0.35];
 /// (−0.25, 0.15, 1.0) it covers the real forearm, wrist and hand; its medial edge at
 /// y = 0.14 lies between the rays to the real hand's medial side and those to the fake
 /// forearm of the default 15 cm medial distance, which stays in sight (found by
-/// rendering: `crates/rhi-sim/tests/render_camera.rs` checks both at 15 and 25 cm).
+/// rendering: `crates/rhi-sim/tests/all/render_camera.rs` checks both at 15 and 25 cm).
 pub const DEFAULT_BOARD_SIZE_M: [f64; 3] = [0.60, 0.20, 0.01];
 
 /// The board that hides the real arm from the head camera: a box, axis-aligned with the

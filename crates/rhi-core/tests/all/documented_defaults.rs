@@ -8,9 +8,9 @@
 use rhi_core::bci::{BciConfig, SpaceParams, TimeParams};
 use rhi_core::fe::{ActionConfig, EstimatorConfig, RubberHandConfig, SlowLevel};
 
-const BCI: &str = include_str!("../src/bci/model.rs");
-const FE_CONFIG: &str = include_str!("../src/fe/config.rs");
-const FE_ACTION: &str = include_str!("../src/fe/action.rs");
+const BCI: &str = include_str!("../../src/bci/model.rs");
+const FE_CONFIG: &str = include_str!("../../src/fe/config.rs");
+const FE_ACTION: &str = include_str!("../../src/fe/action.rs");
 
 /// The doc comment (joined, `///` stripped) of field `field` of `pub struct name` in
 /// `source`.

@@ -12,7 +12,7 @@
 
 #![allow(clippy::needless_range_loop)]
 
-mod fe_support;
+use crate::fe_support;
 
 use fe_support::root::newton_root;
 use fe_support::{PlanarArmCamera, Q_TRUE, central_gradient, g_t, negative_free_energy};

@@ -5,7 +5,7 @@
 
 #![allow(clippy::needless_range_loop)]
 
-mod fe_support;
+use crate::fe_support;
 
 use fe_support::{PlanarArmCamera, Q_TRUE};
 use rhi_core::CoreError;

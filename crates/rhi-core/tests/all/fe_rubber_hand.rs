@@ -7,7 +7,7 @@
 // Index loops over joints read like the equations they check.
 #![allow(clippy::needless_range_loop)]
 
-mod fe_support;
+use crate::fe_support;
 
 use fe_support::{
     PlanarArmCamera, Q_TRUE, assert_close_rel, central_gradient, g_t, negative_free_energy,

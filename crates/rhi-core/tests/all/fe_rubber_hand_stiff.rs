@@ -10,7 +10,7 @@
 // Index loops over joints and image coordinates read like the equations they check.
 #![allow(clippy::needless_range_loop)]
 
-mod fe_support;
+use crate::fe_support;
 
 use fe_support::{PlanarArmCamera, Q_TRUE};
 use rhi_core::fe::{Estimator, EstimatorConfig, RubberHandConfig, Sensations, VisuoTactile};

@@ -7,7 +7,7 @@
 // Index loops over the state read like the equations they check.
 #![allow(clippy::needless_range_loop)]
 
-mod fe_support;
+use crate::fe_support;
 
 use fe_support::{PlanarArmCamera, Q_TRUE};
 use rand::{RngExt, SeedableRng};

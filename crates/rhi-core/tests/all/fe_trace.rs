@@ -3,7 +3,7 @@
 //! latent among them), each row's time as the steps taken times Δt, and the shapes of the
 //! series (widths, lengths, iteration, the last row, an empty trace).
 
-mod fe_support;
+use crate::fe_support;
 
 use fe_support::{PlanarArmCamera, Q_TRUE};
 use rhi_core::fe::{

@@ -2,7 +2,7 @@
 //! gradient of the latent variance (one shared checker over seeds, sizes, dimensions and
 //! length scales) and the gradient of the log marginal likelihood.
 
-mod gp_support;
+use crate::gp_support;
 
 use faer::MatRef;
 use gp_support::{rng, row, smooth_targets, uniform};

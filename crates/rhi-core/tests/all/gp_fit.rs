@@ -2,7 +2,7 @@
 //! dense reference solve, closed forms for one and two training points, the noise bound at
 //! the training inputs and the prior far from the data.
 
-mod gp_support;
+use crate::gp_support;
 
 use faer::Mat;
 use gp_support::{covariance, reference_prediction, rng, row, smooth_targets, uniform};

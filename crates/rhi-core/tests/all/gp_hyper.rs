@@ -2,7 +2,7 @@
 //! at least the likelihood of the true hyperparameters, recovers a known length scale from
 //! data drawn from a GP, and holds fixed what it is told to.
 
-mod gp_support;
+use crate::gp_support;
 
 use gp_support::{rng, sample_gp, smooth_targets, uniform};
 use rhi_core::gp::{GaussianProcess, Hyper, Hyperparameters, Mean};

@@ -5,7 +5,7 @@
 //! fused limit (8) takes the per-sum path. The Jacobian is also checked against central
 //! finite differences of the dispatched mean, an independent check of both.
 
-mod gp_support;
+use crate::gp_support;
 
 use gp_support::{rng, row, smooth_targets, uniform};
 use rhi_core::gp::{GaussianProcess, Hyperparameters, Mean};

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use rhi_view::ViewError;
 use rhi_view::files::{AtomicFile, temporaries, write_atomic};
 
-mod files_support;
+use crate::files_support;
 
 fn folder(name: &str) -> PathBuf {
     files_support::folder("files", name)

@@ -10,7 +10,7 @@ use std::time::Duration;
 use rhi_view::ViewError;
 use rhi_view::files::PathLock;
 
-mod files_support;
+use crate::files_support;
 
 /// Set in a child process of this test binary: the path the child locks.
 const CHILD_LOCK_ENV: &str = "RHI_TEST_LOCK_CHILD";
@@ -124,7 +124,7 @@ fn child_process_holding_a_lock() {
 /// stdout line that says what happened.
 fn spawn_child(path: &Path) -> (Child, String) {
     files_support::spawn_self(
-        "child_process_holding_a_lock",
+        concat!(module_path!(), "::child_process_holding_a_lock"),
         CHILD_LOCK_ENV,
         path,
         &["LOCKED", "REFUSED", "ERROR"],

@@ -12,7 +12,7 @@ const CHILD_LOG_ENV: &str = "RHI_TEST_LOG_CHILD";
 
 const END_MAGIC: &[u8] = b"\x89MCAP0\r\n";
 
-mod files_support;
+use crate::files_support;
 
 fn folder(name: &str) -> PathBuf {
     files_support::folder("log-atomic", name)
@@ -170,7 +170,7 @@ fn a_writer_killed_with_sigkill_leaves_a_recoverable_temporary_and_no_final_file
     let dir = folder("sigkill");
     let path = dir.join("trial.mcap");
     let (mut child, line) = files_support::spawn_self(
-        "child_process_writing_a_log",
+        concat!(module_path!(), "::child_process_writing_a_log"),
         CHILD_LOG_ENV,
         &path,
         &["WRITING "],

@@ -1,7 +1,7 @@
 //! Test support: Newton's method for a root of a gradient, with a finite-difference
 //! Jacobian and Gaussian elimination. It knows nothing of the estimator: the caller passes
 //! ∂F/∂x̂ of the free energy it wrote from docs/SPEC.md. Shared by
-//! `crates/rhi-core/tests/fe_equilibrium.rs` and the root package's `tests/invariants.rs`.
+//! `crates/rhi-core/tests/all/fe_equilibrium.rs` and the root package's `tests/invariants.rs`.
 
 #![allow(dead_code)]
 #![allow(clippy::needless_range_loop, clippy::panic)]

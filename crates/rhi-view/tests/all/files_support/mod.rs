@@ -33,8 +33,11 @@ pub fn spawn_self(
 ) -> (std::process::Child, String) {
     use std::io::{BufRead, BufReader};
     use std::process::{Command, Stdio};
+    // `test` is the function's path from the crate root (`module_path!()`'s form); libtest
+    // names a test without the crate's own name.
+    let name = test.split_once("::").map_or(test, |(_, rest)| rest);
     let mut child = Command::new(std::env::current_exe().unwrap())
-        .args(["--exact", test, "--nocapture"])
+        .args(["--exact", name, "--nocapture"])
         .args(["--test-threads", "1"])
         .env(env_key, path)
         .stdin(Stdio::piped())

@@ -199,6 +199,11 @@ pub(crate) fn spectral_radius(a: &Matrix, dim: usize) -> f64 {
     let (mut low, mut high) = (0.0, norm * (1.0 + 1e-9) + f64::MIN_POSITIVE);
     while high - low > 1e-9 * high {
         let mid = 0.5 * (low + high);
+        // A radius of 0 (a nilpotent A) bisects into the subnormal numbers, where the
+        // tolerance rounds to 0 and the midpoint of two neighbours is one of them.
+        if mid == low || mid == high {
+            break;
+        }
         if inside(a, dim, 0.0, 1.0, mid) {
             high = mid;
         } else {
@@ -457,20 +462,34 @@ fn unstable(config: &EstimatorConfig, lp: LinearLoop) -> CoreError {
         if !towards_far || !with_radius(candidate, far, 1.0 - 1e-9) {
             continue;
         }
-        let (mut good, mut bad) = (far, value);
-        while (good - bad).abs() > 1e-9 * good.abs().max(bad.abs()) {
-            let mid = 0.5 * (good + bad);
-            if with(candidate, mid) {
-                good = mid;
-            } else {
-                bad = mid;
-            }
-        }
+        let good = boundary(far, value, |v| with(candidate, v));
         return error(candidate.name, value, good, candidate.relation);
     }
     // Not reached for positive variances (every loop is stable in continuous time, so a
     // small enough Δt is stable); reported against Δt without a bound.
     error("dt_s", config.dt_s, 0.0, "<")
+}
+
+/// The end of [`unstable`]'s bisection: from `good` (where `stable` holds) towards `bad`
+/// (where it does not), the last value found on the stable side once the two are 1e-9
+/// relative apart, or once no value lies between them. The second end is what makes
+/// it finish near 0: with λ = 0 the prior is frozen (a loop of one state fewer), so a
+/// loop unstable at every λ > 0 but stable at 0 bisects towards 0 through the subnormal
+/// numbers, where 1e-9 × max(good, bad) rounds to 0 and the midpoint of two neighbours is
+/// one of them. At most about 2 100 halvings (the doubles between ±f64::MAX).
+fn boundary(mut good: f64, mut bad: f64, stable: impl Fn(f64) -> bool) -> f64 {
+    while (good - bad).abs() > 1e-9 * good.abs().max(bad.abs()) {
+        let mid = 0.5 * (good + bad);
+        if mid == good || mid == bad {
+            break;
+        }
+        if stable(mid) {
+            good = mid;
+        } else {
+            bad = mid;
+        }
+    }
+    good
 }
 
 /// Checks every linear loop of `config` (already checked for signs and shapes).
@@ -494,7 +513,7 @@ pub(crate) fn check(config: &EstimatorConfig) -> Result<(), CoreError> {
 
 #[cfg(test)]
 mod tests {
-    use super::{MAX_DIM, Matrix, spectral_radius};
+    use super::{MAX_DIM, Matrix, boundary, spectral_radius};
 
     /// The bisection's spectral radius against faer's eigenvalues (the QR algorithm, an
     /// independent method), on matrices whose ∞-norm is far above their radius (a
@@ -546,5 +565,41 @@ mod tests {
             );
         }
         eprintln!("largest relative error {worst:.2e}");
+    }
+
+    /// The bisection's ends against boundaries known in closed form: a threshold inside
+    /// the interval (found to 1e-9 relative, on the stable side), on either side of the
+    /// start, and a loop stable only at exactly 0, which bisects into the subnormal numbers
+    /// and must still end (it used to spin there for ever), returning 0.
+    #[test]
+    fn the_boundary_bisection_ends_on_its_stable_side() {
+        let calls = std::cell::Cell::new(0_usize);
+        // A bisection that does not end fails here instead of hanging the test.
+        let count = |pass: bool| {
+            calls.set(calls.get() + 1);
+            assert!(calls.get() < 10_000, "the bisection does not end");
+            pass
+        };
+        let b = boundary(0.0, 1.0, |v| count(v < 0.3));
+        assert!(b < 0.3 && (0.3 - b) <= 1e-9 * 0.3 * 1.0001, "{b}");
+        let b = boundary(10.0, 0.5, |v| count(v > 2.0));
+        assert!(b > 2.0 && (b - 2.0) <= 1e-9 * 2.0 * 1.0001, "{b}");
+        calls.set(0);
+        assert_eq!(boundary(0.0, 1.0, |v| count(v == 0.0)), 0.0);
+        // 1 halved down to the smallest subnormal is 1 075 halvings.
+        assert!(calls.get() <= 1_100, "{} calls", calls.get());
+        calls.set(0);
+        assert_eq!(boundary(0.0, f64::MAX, |v| count(v == 0.0)), 0.0);
+        assert!(calls.get() <= 2_200, "{} calls", calls.get());
+        // The radius of a nilpotent matrix and of 0 (both 0) ends near 0: the Cayley test
+        // overflows below about 1e-154 for the nilpotent one (1/r² in (M + r·I)⁻¹).
+        let mut nilpotent: Matrix = [[0.0; MAX_DIM]; MAX_DIM];
+        nilpotent[0][1] = 1.0;
+        let r = spectral_radius(&nilpotent, 2);
+        assert!(r < 1e-150, "{r:e}");
+        assert!(spectral_radius(&[[0.0; MAX_DIM]; MAX_DIM], 3) < 1e-300);
+        // A stable end next to the unstable one: nothing between them to test.
+        let next = f64::from_bits(1.0_f64.to_bits() + 1);
+        assert_eq!(boundary(1.0, next, |_| count(true)), 1.0);
     }
 }

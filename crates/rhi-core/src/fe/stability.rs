@@ -199,8 +199,8 @@ pub(crate) fn spectral_radius(a: &Matrix, dim: usize) -> f64 {
     let (mut low, mut high) = (0.0, norm * (1.0 + 1e-9) + f64::MIN_POSITIVE);
     while high - low > 1e-9 * high {
         let mid = 0.5 * (low + high);
-        // A radius of 0 (a nilpotent A) bisects into the subnormal numbers, where the
-        // tolerance rounds to 0 and the midpoint of two neighbours is one of them.
+        // Should the bisection reach the subnormal numbers (a radius near 0), the
+        // tolerance rounds to 0 and the midpoint of two neighbours is one of them: stop.
         if mid == low || mid == high {
             break;
         }
@@ -473,10 +473,11 @@ fn unstable(config: &EstimatorConfig, lp: LinearLoop) -> CoreError {
 /// The end of [`unstable`]'s bisection: from `good` (where `stable` holds) towards `bad`
 /// (where it does not), the last value found on the stable side once the two are 1e-9
 /// relative apart, or once no value lies between them. The second end is what makes
-/// it finish near 0: with λ = 0 the prior is frozen (a loop of one state fewer), so a
-/// loop unstable at every λ > 0 but stable at 0 bisects towards 0 through the subnormal
-/// numbers, where 1e-9 × max(good, bad) rounds to 0 and the midpoint of two neighbours is
-/// one of them. At most about 2 100 halvings (the doubles between ±f64::MAX).
+/// it finish near 0. A loop can be stable at λ = 0, where the prior is frozen (a loop of
+/// one state fewer), and unstable at every λ > 0; its bisection goes towards 0 through
+/// the subnormal numbers, where 1e-9 × max(good, bad) rounds to 0 and the midpoint of two
+/// neighbours is one of them. At most about 2 100 halvings (from f64::MAX down to the
+/// smallest subnormal).
 fn boundary(mut good: f64, mut bad: f64, stable: impl Fn(f64) -> bool) -> f64 {
     while (good - bad).abs() > 1e-9 * good.abs().max(bad.abs()) {
         let mid = 0.5 * (good + bad);
@@ -568,9 +569,9 @@ mod tests {
     }
 
     /// The bisection's ends against boundaries known in closed form: a threshold inside
-    /// the interval (found to 1e-9 relative, on the stable side), on either side of the
-    /// start, and a loop stable only at exactly 0, which bisects into the subnormal numbers
-    /// and must still end (it used to spin there for ever), returning 0.
+    /// the interval, searched from below and from above (found to 1e-9 relative, on the
+    /// stable side), and a loop stable only at exactly 0, which bisects into the subnormal
+    /// numbers and must still end (it used to spin there for ever), returning 0.
     #[test]
     fn the_boundary_bisection_ends_on_its_stable_side() {
         let calls = std::cell::Cell::new(0_usize);

@@ -196,21 +196,10 @@ pub(crate) fn spectral_radius(a: &Matrix, dim: usize) -> f64 {
     let norm = (0..dim)
         .map(|i| (0..dim).map(|j| a[i][j].abs()).sum::<f64>())
         .fold(0.0, f64::max);
-    let (mut low, mut high) = (0.0, norm * (1.0 + 1e-9) + f64::MIN_POSITIVE);
-    while high - low > 1e-9 * high {
-        let mid = 0.5 * (low + high);
-        // Should the bisection reach the subnormal numbers (a radius near 0), the
-        // tolerance rounds to 0 and the midpoint of two neighbours is one of them: stop.
-        if mid == low || mid == high {
-            break;
-        }
-        if inside(a, dim, 0.0, 1.0, mid) {
-            high = mid;
-        } else {
-            low = mid;
-        }
-    }
-    high
+    // The upper end (just above ‖A‖∞) is inside the radius, 0 is not.
+    boundary(norm * (1.0 + 1e-9) + f64::MIN_POSITIVE, 0.0, |r| {
+        inside(a, dim, 0.0, 1.0, r)
+    })
 }
 
 /// Whether every eigenvalue of M = base·I + h·A lies strictly inside the circle of radius
@@ -470,10 +459,11 @@ fn unstable(config: &EstimatorConfig, lp: LinearLoop) -> CoreError {
     error("dt_s", config.dt_s, 0.0, "<")
 }
 
-/// The end of [`unstable`]'s bisection: from `good` (where `stable` holds) towards `bad`
-/// (where it does not), the last value found on the stable side once the two are 1e-9
-/// relative apart, or once no value lies between them. The second end is what makes
-/// it finish near 0. A loop can be stable at λ = 0, where the prior is frozen (a loop of
+/// The bisection of [`unstable`] and [`spectral_radius`]: from `good` (where `stable`
+/// holds) towards `bad` (where it does not), the last value found on the stable side once
+/// the two are 1e-9 relative apart, or once no value lies between them. The second end is
+/// what makes it finish near 0 (a radius near 0, or a key whose boundary is 0). A loop can
+/// be stable at λ = 0, where the prior is frozen (a loop of
 /// one state fewer), and unstable at every λ > 0; its bisection goes towards 0 through
 /// the subnormal numbers, where 1e-9 × max(good, bad) rounds to 0 and the midpoint of two
 /// neighbours is one of them. At most about 2 100 halvings (from f64::MAX down to the

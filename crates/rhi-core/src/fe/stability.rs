@@ -174,15 +174,20 @@ fn dynamics(config: &EstimatorConfig, lp: LinearLoop) -> Option<(Matrix, usize)>
 #[must_use]
 pub fn euler_map_spectral_radius(config: &EstimatorConfig, lp: LinearLoop) -> Option<f64> {
     let (a, dim) = dynamics(config, lp)?;
-    let h = config.dt_s;
+    Some(euler_radius(&a, dim, config.dt_s))
+}
+
+/// The spectral radius of I + `h`·A for the leading `dim`×`dim` block A of `a`, from
+/// faer's eigenvalues of A.
+fn euler_radius(a: &Matrix, dim: usize, h: f64) -> f64 {
     let a = faer::Mat::<f64>::from_fn(dim, dim, |i, j| a[i][j]);
     // The QR algorithm does not fail on a finite matrix; NaN (read as unstable) if it did.
-    Some(a.eigenvalues().map_or(f64::NAN, |eigenvalues| {
+    a.eigenvalues().map_or(f64::NAN, |eigenvalues| {
         eigenvalues
             .iter()
             .map(|s| (1.0 + h * s.re).hypot(h * s.im))
             .fold(0.0, f64::max)
-    }))
+    })
 }
 
 /// The spectral radius of the leading `dim`×`dim` block of `a` (1/s for a linear
@@ -318,12 +323,6 @@ fn hurwitz(c: &[f64]) -> bool {
         lower = next;
     }
     true
-}
-
-/// Whether the Euler map of `lp` is stable (every eigenvalue strictly inside the unit
-/// circle); a loop absent from the configuration is.
-fn stable(config: &EstimatorConfig, lp: LinearLoop) -> bool {
-    stable_within(config, lp, 1.0)
 }
 
 /// Whether every eigenvalue of the Euler map of `lp` lies strictly inside radius `r`.
@@ -494,10 +493,32 @@ pub(crate) fn check(config: &EstimatorConfig) -> Result<(), CoreError> {
             LinearLoop::WithoutProprioception { joint },
         ]
     });
+    // Joints with the same variances form the same loop: a matrix already found stable
+    // (the same bits) is not decomposed again, so that the usual configuration, one value
+    // for every joint, costs two eigendecompositions instead of one per loop. The first
+    // unstable loop is still the first reported: a repeat of a stable matrix is stable.
+    let mut stable_seen: Vec<(Matrix, usize)> = Vec::new();
+    let same = |x: &(Matrix, usize), y: &(Matrix, usize)| {
+        x.1 == y.1
+            && x.0
+                .iter()
+                .flatten()
+                .zip(y.0.iter().flatten())
+                .all(|(p, q)| p.to_bits() == q.to_bits())
+    };
     for lp in joints.chain([LinearLoop::RubberHandSeen, LinearLoop::RubberHandUnseen]) {
-        if !stable(config, lp) {
+        let Some(m) = dynamics(config, lp) else {
+            continue;
+        };
+        if stable_seen.iter().any(|seen| same(seen, &m)) {
+            continue;
+        }
+        // NaN (the QR algorithm failed) reads as unstable, as `is_none_or(ρ < 1)` did.
+        let rho = euler_radius(&m.0, m.1, config.dt_s);
+        if rho.is_nan() || rho >= 1.0 {
             return Err(unstable(config, lp));
         }
+        stable_seen.push(m);
     }
     Ok(())
 }

@@ -169,9 +169,17 @@ impl FakeArm {
     /// # Errors
     /// [`SimError::JointCount`] if `x_hat` or `x_true` has the wrong length.
     pub fn drift_cm(&self, real: &Arm, x_hat: &[f64], x_true: &[f64]) -> Result<f64, SimError> {
-        let d = real.end_effector_x(x_hat)? - real.end_effector_x(x_true)?;
+        Ok(self.drift_between_cm(&real.end_effector_x(x_hat)?, &real.end_effector_x(x_true)?))
+    }
+
+    /// [`FakeArm::drift_cm`] of the end-effectors themselves: `believed` (at the estimate)
+    /// minus `truth` (at the true joints), world frame, m (for a caller that keeps the true
+    /// end-effector while the arm is held).
+    #[must_use]
+    pub fn drift_between_cm(&self, believed: &Point3<f64>, truth: &Point3<f64>) -> f64 {
+        let d = believed - truth;
         let u = self.direction;
-        Ok(100.0 * (d.x * u.x + d.y * u.y))
+        100.0 * (d.x * u.x + d.y * u.y)
     }
 
     /// Visual drift of an estimate `r_hat` of the seen (fake) hand's image location,

@@ -130,6 +130,9 @@ pub(crate) struct TrialSteps {
     /// Start the belief (and the prior) at the first sensation's joint angles, the
     /// encoders, before the first step (reaching's `belief_from_encoders`).
     pub(crate) belief_from_first_reading: bool,
+    /// The true end-effector and the joints it is at (bit for bit), kept while the arm is
+    /// held so that a drift's read computes only the believed one.
+    true_end_effector: Option<(Vec<f64>, nalgebra::Point3<f64>)>,
     /// The modality's terms this step (the action's raw errors follow them).
     proprioception: bool,
     own_vision: bool,
@@ -161,6 +164,7 @@ impl TrialSteps {
             drive: vec![0.0; n],
             velocity: vec![0.0; n],
             belief_from_first_reading: false,
+            true_end_effector: None,
             proprioception: false,
             own_vision: false,
         }
@@ -267,7 +271,9 @@ impl TrialSteps {
         // without a record: they run only at the steps the read-out reads (the two
         // accumulators read at the same times) and the last one.
         if read_every_step || k + 1 == p.n_ticks || self.readout.reads(time_s) {
-            self.drift_cm = at.view.drift_cm(at.arm, state.belief(), &self.x_true)?;
+            let believed = at.arm.end_effector_x(state.belief())?;
+            let truth = self.true_end_effector(at.arm)?;
+            self.drift_cm = at.view.arm().drift_between_cm(&believed, &truth);
             self.readout.add(time_s, self.drift_cm);
             self.visual_drift_cm = state.rubber_hand().map_or(f64::NAN, |r| {
                 at.view.arm().visual_drift_cm(at.camera, r.estimate)
@@ -275,6 +281,26 @@ impl TrialSteps {
             self.visual_readout.add(time_s, self.visual_drift_cm);
         }
         Ok(state)
+    }
+
+    /// The real arm's end-effector at the latest true joints: computed again only when
+    /// they changed (a held arm's never do).
+    fn true_end_effector(&mut self, arm: &Arm) -> Result<nalgebra::Point3<f64>, ExperimentError> {
+        let same = |kept: &[f64]| {
+            kept.len() == self.x_true.len()
+                && kept
+                    .iter()
+                    .zip(&self.x_true)
+                    .all(|(a, b)| a.to_bits() == b.to_bits())
+        };
+        match &self.true_end_effector {
+            Some((joints, p)) if same(joints) => Ok(*p),
+            _ => {
+                let p = arm.end_effector_x(&self.x_true)?;
+                self.true_end_effector = Some((self.x_true.clone(), p));
+                Ok(p)
+            }
+        }
     }
 
     /// The row's numbers after the last step.

@@ -17,6 +17,7 @@ use rhi_sim::world::{World, WorldConfig};
 use crate::ExperimentError;
 use crate::cache::StreamCache;
 use crate::config::{ActionTrialConfig, Condition, ExperimentConfig};
+use crate::protocol::TrialRow;
 use crate::protocol::action::{ActionLoop, ActionRecord, ActionTiming};
 use crate::protocol::driver::{self, Drive, Source};
 use crate::protocol::log::{Logger, finished};
@@ -29,6 +30,15 @@ use crate::protocol::{
 };
 use crate::readout::ReadoutAccumulator;
 use crate::rows::max_abs_diff;
+
+/// A replayed trial's estimator and protocol after its first `ticks` steps, which the
+/// trials of one stream that differ only in their fake arm share ([`Lab::shared_prefix`]).
+#[derive(Clone)]
+pub(crate) struct Prefix {
+    estimator: Estimator<GaussianProcess>,
+    steps: TrialSteps,
+    ticks: usize,
+}
 
 /// An experiment with its learned visual forward model: runs trials of any condition.
 #[derive(Debug, Clone)]
@@ -392,17 +402,7 @@ impl Lab {
         condition: &Condition,
         options: &TrialOptions,
     ) -> Result<TrialOutcome, ExperimentError> {
-        condition.validate()?;
-        if stream.seed() != condition.seed || stream.synchrony() != condition.synchrony {
-            return Err(ExperimentError::Config {
-                key: "stream".to_owned(),
-                value: format!("seed {}, {:?}", stream.seed(), stream.synchrony()),
-                reason: format!(
-                    "the condition needs seed {}, {:?}",
-                    condition.seed, condition.synchrony
-                ),
-            });
-        }
+        Self::check_stream(stream, condition)?;
         let log = self.open_log(condition, stream.world(), options)?;
         let (mut outcome, log) = finished(log, options.keep_live.as_ref(), |log| {
             self.replay(stream, condition, options, log)
@@ -465,6 +465,81 @@ impl Lab {
         Ok((estimator, steps))
     }
 
+    /// The first steps of the trials on `stream` of the conditions that differ from `c`
+    /// only in their fake arm (distance, side): run once, for all of them, as far as they
+    /// do not depend on it ([`TrialSteps::fake_arm_free`]); [`Lab::run_on_from`] runs each
+    /// trial's rest. The rows are those of [`Lab::run_on`], bit for bit.
+    ///
+    /// # Errors
+    /// As [`Lab::run_on`].
+    pub(crate) fn shared_prefix(
+        &self,
+        stream: &WorldStream,
+        c: &Condition,
+        cancel: &Cancel,
+    ) -> Result<Prefix, ExperimentError> {
+        Self::check_stream(stream, c)?;
+        let (mut estimator, mut steps) =
+            self.trial_estimator(c, stream.world(), stream.ticks().len())?;
+        let ticks = steps.fake_arm_free(estimator.config(), stream.ticks());
+        let mut view = FakeArmView::new(stream.world(), &self.fake_arm(c))?;
+        driver::run(
+            &mut Source::Replay(stream),
+            Drive {
+                estimator: &mut estimator,
+                steps: &mut steps,
+                view: &mut view,
+                goal: None,
+                second_order: None,
+                action: None,
+            },
+            &mut [],
+            cancel,
+            0..ticks,
+        )?;
+        Ok(Prefix {
+            estimator,
+            steps,
+            ticks,
+        })
+    }
+
+    /// The row of the trial of `c` (a condition of `prefix`'s family, on its stream) from
+    /// `prefix` on: [`Lab::run_on`]'s row.
+    ///
+    /// # Errors
+    /// As [`Lab::run_on`].
+    pub(crate) fn run_on_from(
+        &self,
+        stream: &WorldStream,
+        c: &Condition,
+        prefix: &Prefix,
+        cancel: &Cancel,
+    ) -> Result<TrialRow, ExperimentError> {
+        Self::check_stream(stream, c)?;
+        let options = TrialOptions {
+            cancel: cancel.clone(),
+            ..TrialOptions::default()
+        };
+        Ok(self
+            .replay_from(stream, c, prefix.clone(), &options, None)?
+            .row)
+    }
+
+    /// [`ExperimentError::Config`] if `c` is not valid or not of `stream`'s seed and
+    /// synchrony.
+    fn check_stream(stream: &WorldStream, c: &Condition) -> Result<(), ExperimentError> {
+        c.validate()?;
+        if stream.seed() != c.seed || stream.synchrony() != c.synchrony {
+            return Err(ExperimentError::Config {
+                key: "stream".to_owned(),
+                value: format!("seed {}, {:?}", stream.seed(), stream.synchrony()),
+                reason: format!("the condition needs seed {}, {:?}", c.seed, c.synchrony),
+            });
+        }
+        Ok(())
+    }
+
     /// The trial of `c` replayed on `stream`.
     fn replay(
         &self,
@@ -473,10 +548,38 @@ impl Lab {
         options: &TrialOptions,
         log: Option<&mut Logger>,
     ) -> Result<TrialOutcome, ExperimentError> {
+        let (estimator, steps) = self.trial_estimator(c, stream.world(), stream.ticks().len())?;
+        let start = Prefix {
+            estimator,
+            steps,
+            ticks: 0,
+        };
+        self.replay_from(stream, c, start, options, log)
+    }
+
+    /// The trial of `c` replayed on `stream` after the steps of `prefix` (none for a whole
+    /// trial; a record or a log only of a whole trial).
+    fn replay_from(
+        &self,
+        stream: &WorldStream,
+        c: &Condition,
+        prefix: Prefix,
+        options: &TrialOptions,
+        log: Option<&mut Logger>,
+    ) -> Result<TrialOutcome, ExperimentError> {
+        let Prefix {
+            mut estimator,
+            mut steps,
+            ticks: start,
+        } = prefix;
+        debug_assert!(start == 0 || !(options.record || log.is_some()));
         let mut source = Source::Replay(stream);
         let n_ticks = stream.ticks().len();
-        let (mut estimator, mut steps) = self.trial_estimator(c, source.world(), n_ticks)?;
         let mut view = FakeArmView::new(source.world(), &self.fake_arm(c))?;
+        // The view's noise stream where it would be after seeing the prefix's ticks.
+        for _ in 0..start {
+            view.observe(source.world().camera());
+        }
         let mut record = options
             .record
             .then(|| TrialRecord::with_capacity(estimator.empty_trace(n_ticks), n_ticks));
@@ -499,6 +602,7 @@ impl Lab {
             },
             &mut observers,
             &options.cancel,
+            start..n_ticks,
         )?;
         let totals = steps.finish(&estimator);
         Ok(TrialOutcome {
@@ -605,6 +709,7 @@ impl Lab {
             },
             &mut observers,
             &options.cancel,
+            0..n_ticks,
         )?;
         let totals = steps.finish(&estimator);
         let row = totals.row(
@@ -718,6 +823,7 @@ impl Lab {
             },
             &mut observers,
             cancel,
+            0..n_ticks,
         )?;
         let seen = camera
             .project(&nalgebra::Point3::from(distance.last_ee))
@@ -830,4 +936,35 @@ fn reach_goal(
         }
     };
     Ok((goal, target, goal_m, goal_px))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Lab, Prefix};
+    use crate::config::{Condition, ExperimentConfig};
+    use rhi_core::fe::RubberHandConfig;
+    use rhi_sim::cancel::Cancel;
+    use rhi_sim::experimenter::Synchrony;
+
+    fn prefix(config: &ExperimentConfig) -> Prefix {
+        let lab = Lab::new(config.clone()).unwrap();
+        let c = Condition::medial_both(20.0, Synchrony::Synchronous, 3);
+        let stream = lab.stream(3, Synchrony::Synchronous).unwrap();
+        lab.shared_prefix(&stream, &c, &Cancel::never()).unwrap()
+    }
+
+    /// SPEC.md §4: the belief settles untouched, in proprioception only, until the
+    /// stimulation starts at `settle_s`: a sweep's trials of one stream share every step
+    /// before it (1 s at Δt = 0.05 s: 20). With the rubber hand's latent, which starts at
+    /// the first seen o_v, none.
+    #[test]
+    fn the_settle_phase_is_what_trials_of_one_stream_share() {
+        let mut config = ExperimentConfig::default();
+        config.trial.duration_s = 3.0;
+        config.trial.settle_s = 1.0;
+        config.estimator.dt_s = 0.05;
+        assert_eq!(prefix(&config).ticks, 20);
+        config.estimator.rubber_hand = Some(RubberHandConfig::default());
+        assert_eq!(prefix(&config).ticks, 0);
+    }
 }

@@ -138,13 +138,52 @@ pub fn sweep_each(
             _ => lab.stream_uncached_with(first.seed, first.synchrony, cancel),
         }
         .map_err(|e| failed(first, e))?;
-        group.par_iter().try_for_each(|&i| {
-            let c = &conditions[i];
-            let row = lab.run_on(&stream, c, &options).map_err(|e| failed(c, e))?;
-            on_row(i, row.row);
-            Ok::<_, ExperimentError>(())
-        })
+        // The trials that differ only in their fake arm share their first steps (the settle
+        // phase: Lab::shared_prefix); a trial alone runs whole.
+        fake_arm_families(conditions, group)
+            .par_iter()
+            .try_for_each(|family| match family.as_slice() {
+                [i] => {
+                    let c = &conditions[*i];
+                    let row = lab.run_on(&stream, c, &options).map_err(|e| failed(c, e))?;
+                    on_row(*i, row.row);
+                    Ok(())
+                }
+                _ => {
+                    let first = &conditions[family[0]];
+                    let prefix = lab
+                        .shared_prefix(&stream, first, cancel)
+                        .map_err(|e| failed(first, e))?;
+                    family.par_iter().try_for_each(|&i| {
+                        let c = &conditions[i];
+                        let row = lab
+                            .run_on_from(&stream, c, &prefix, cancel)
+                            .map_err(|e| failed(c, e))?;
+                        on_row(i, row);
+                        Ok::<_, ExperimentError>(())
+                    })
+                }
+            })
     })
+}
+
+/// The conditions of `group` (indices into `conditions`, one stream's) that differ only in
+/// their fake arm (distance and side: the same modality, variant and parameters), one
+/// family per combination in order of first appearance, each in the group's order.
+fn fake_arm_families(conditions: &[Condition], group: &[usize]) -> Vec<Vec<usize>> {
+    let mut families: Vec<Vec<usize>> = Vec::new();
+    for &i in group {
+        let c = &conditions[i];
+        let same = |f: &&mut Vec<usize>| {
+            let o = &conditions[f[0]];
+            o.modality == c.modality && o.variant == c.variant && o.params == c.params
+        };
+        match families.iter_mut().find(same) {
+            Some(family) => family.push(i),
+            None => families.push(vec![i]),
+        }
+    }
+    families
 }
 
 /// What determines a condition's world stream besides the lab: its seed and synchrony

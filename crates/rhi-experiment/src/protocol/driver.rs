@@ -121,8 +121,10 @@ pub(crate) struct Drive<'d, M: ForwardModel> {
     pub(crate) action: Option<&'d mut ActionLoop>,
 }
 
-/// Runs every step of a trial: for each tick of `source`, the view's o_v, the protocol's
-/// step, every observer, and the action on a live world.
+/// Runs the steps `ticks` of a trial (every step: `0..n_ticks`; a replayed trial may run
+/// its first steps and its rest in two calls, the drive carried over): for each tick of
+/// `source`, the view's o_v, the protocol's step, every observer, and the action on a live
+/// world.
 ///
 /// # Errors
 /// Those of the world, the estimator, the action and the observers;
@@ -132,6 +134,7 @@ pub(crate) fn run<M: ForwardModel>(
     drive: Drive<'_, M>,
     observers: &mut [&mut dyn Observer],
     cancel: &Cancel,
+    ticks: std::ops::Range<usize>,
 ) -> Result<(), ExperimentError> {
     let Drive {
         estimator,
@@ -141,10 +144,9 @@ pub(crate) fn run<M: ForwardModel>(
         mut second_order,
         mut action,
     } = drive;
-    let n_ticks = steps.phases().n_ticks;
     let read_every_step = observers.iter().any(|o| o.reads_every_step());
     let mut sensations = Sensations::proprioceptive(&steps.x_true);
-    for k in 0..n_ticks {
+    for k in ticks {
         cancel.check()?;
         if let (Some(action), Some(world)) = (action.as_deref_mut(), source.live_world_mut()) {
             action.before_tick(k, world);

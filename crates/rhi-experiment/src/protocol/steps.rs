@@ -17,6 +17,7 @@ use rhi_sim::camera::Camera;
 use rhi_sim::perception::{Sense, TouchLog};
 use rhi_sim::robot::Arm;
 use rhi_sim::stream::FakeArmView;
+use rhi_sim::world::Tick;
 
 /// When a trial's phases begin, in ticks.
 #[derive(Debug, Clone, Copy)]
@@ -107,6 +108,7 @@ impl TrialTotals {
 }
 
 /// The protocol's state over a trial's steps.
+#[derive(Clone)]
 pub(crate) struct TrialSteps {
     modality: Modality,
     phases: PhaseTicks,
@@ -191,6 +193,28 @@ impl TrialSteps {
     /// The trial's phases.
     pub(crate) fn phases(&self) -> &PhaseTicks {
         &self.phases
+    }
+
+    /// How many first steps of a replayed trial whose ticks are `ticks` are the same
+    /// computation whatever the trial's fake arm: the steps before the stimulation (in
+    /// proprioception only, where o_v reaches no term) in which nothing is felt (so the
+    /// touch likelihood is not evaluated at o_v) and no drift is read, and never the last
+    /// step (its drift is read). 0 with the rubber hand's latent, which starts at the first
+    /// seen o_v.
+    pub(crate) fn fake_arm_free(&self, config: &EstimatorConfig, ticks: &[Tick]) -> usize {
+        if config.rubber_hand.is_some() {
+            return 0;
+        }
+        let p = self.phases;
+        let end = p
+            .stimulation
+            .min(p.covered)
+            .min(p.n_ticks.saturating_sub(1))
+            .min(ticks.len());
+        ticks[..end]
+            .iter()
+            .position(|t| t.sensations.touch != 0.0 || self.readout.reads(t.time_s))
+            .unwrap_or(end)
     }
 
     /// Step `k` (world time `time_s`, true estimated joints `x_true`, sensations

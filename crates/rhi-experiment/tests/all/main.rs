@@ -13,6 +13,7 @@ mod profile;
 mod protocol_facts;
 mod region;
 mod results_dir;
+mod shared_prefix;
 mod stream_cache;
 mod timecourse;
 mod trial_driver;

@@ -1,0 +1,101 @@
+//! In a sweep, the trials of one world stream that differ only in their fake arm (distance,
+//! side) run their first steps once for all of them (the settle phase, in proprioception
+//! only, where the fake arm reaches no term). Each row must be the row of its trial run
+//! alone, bit for bit, whatever the read-out, the estimator's levels and the rubber hand's
+//! latent (whose settle phase does see the fake arm, so it shares nothing).
+
+use rhi_core::fe::{Modality, Param, RubberHandConfig, SlowLevel, VisuoTactile};
+use rhi_experiment::{
+    Condition, EstimatorParams, ExperimentConfig, Lab, Readout, TrialOptions, sweep,
+};
+use rhi_sim::experimenter::Synchrony;
+use rhi_sim::fake_arm::Side;
+
+/// Conditions of two streams (seed 41 synchronous, seed 42 asynchronous), each with
+/// several fake arms per modality, reading and parameter override.
+fn study(distances: &[f64], modalities: &[Modality]) -> Vec<Condition> {
+    let mut b1 = EstimatorParams::default();
+    b1.insert(Param::B1, 20.0);
+    let mut out = Vec::new();
+    for (seed, synchrony) in [(41, Synchrony::Synchronous), (42, Synchrony::Asynchronous)] {
+        for &modality in modalities {
+            for variant in [VisuoTactile::Likelihood, VisuoTactile::GatedFusion] {
+                for params in [EstimatorParams::default(), b1] {
+                    for &distance_cm in distances {
+                        for side in [Side::Medial, Side::Lateral] {
+                            out.push(Condition {
+                                distance_cm,
+                                side,
+                                modality,
+                                synchrony,
+                                variant,
+                                seed,
+                                params,
+                            });
+                        }
+                    }
+                }
+            }
+        }
+    }
+    out
+}
+
+fn assert_rows_are_the_trials_alone(config: ExperimentConfig, study: &[Condition], what: &str) {
+    let lab = Lab::new(config).unwrap();
+    let swept = sweep(&lab, study, &|| {}).unwrap();
+    assert_eq!(swept.len(), study.len());
+    for (c, row) in study.iter().zip(&swept) {
+        let alone = lab.run_trial(c, &TrialOptions::default()).unwrap().row;
+        assert_eq!(&alone, row, "{what}: {c:?}");
+    }
+}
+
+fn short(readout: Readout) -> ExperimentConfig {
+    let mut config = ExperimentConfig::default();
+    config.trial.duration_s = 3.0;
+    config.trial.settle_s = 1.0;
+    config.trial.readout = readout;
+    config
+}
+
+#[test]
+fn the_cycle_mean_and_end_read_outs_with_the_slow_level_and_own_arm_vision() {
+    let both = [Modality::Both, Modality::VisuoTactile];
+    assert_rows_are_the_trials_alone(
+        short(Readout::CycleMean),
+        &study(&[10.0, 25.0, 40.0], &both),
+        "cycle mean",
+    );
+    let mut slow = short(Readout::End);
+    slow.estimator.slow = Some(SlowLevel::default());
+    slow.estimator.own_arm_vision = true;
+    assert_rows_are_the_trials_alone(slow, &study(&[15.0, 35.0], &both), "slow level");
+}
+
+#[test]
+fn the_localisation_read_out_reads_before_the_stimulation() {
+    // Its localisations before the stimulation read the drift toward each fake arm: the
+    // shared steps end before the first of them.
+    let mut config = short(Readout::Localisation);
+    config.trial.duration_s = 2.0;
+    assert_rows_are_the_trials_alone(
+        config,
+        &study(&[15.0, 30.0], &[Modality::Both]),
+        "localisation",
+    );
+}
+
+#[test]
+fn the_rubber_hands_latent_sees_the_fake_arm_while_settling() {
+    let mut config = short(Readout::CycleMean);
+    config.estimator.rubber_hand = Some(RubberHandConfig {
+        sigma_r: 1.0,
+        ..RubberHandConfig::default()
+    });
+    assert_rows_are_the_trials_alone(
+        config,
+        &study(&[10.0, 30.0], &[Modality::Both]),
+        "rubber hand",
+    );
+}

@@ -287,27 +287,70 @@ impl Layer {
     }
 }
 
-/// Unit meshes (triangles, local coordinates) reused for every primitive.
+/// A unit mesh as its distinct vertices and its triangles' indices into them, so that a
+/// primitive moves each vertex once, not once per triangle that has it.
+#[derive(Debug, Clone, Default)]
+struct Mesh {
+    vertices: Vec<Point3<f64>>,
+    triangles: Vec<[usize; 3]>,
+}
+
+impl Mesh {
+    /// The mesh of `triangles`: vertices equal bit for bit are one vertex, so each
+    /// triangle's corners are the same numbers as in `triangles`.
+    fn indexed(triangles: &[[Point3<f64>; 3]]) -> Self {
+        let mut vertices: Vec<Point3<f64>> = Vec::new();
+        let mut index = std::collections::HashMap::new();
+        let mut at = |p: &Point3<f64>| {
+            let key = [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()];
+            *index.entry(key).or_insert_with(|| {
+                vertices.push(*p);
+                vertices.len() - 1
+            })
+        };
+        let triangles = triangles
+            .iter()
+            .map(|t| t.each_ref().map(&mut at))
+            .collect();
+        Self {
+            vertices,
+            triangles,
+        }
+    }
+}
+
+/// Unit meshes (local coordinates) reused for every primitive.
 #[derive(Debug, Clone, Default)]
 struct Meshes {
     /// Cylinder of radius 1, z ∈ [−½, ½], with caps.
-    cylinder: Vec<[Point3<f64>; 3]>,
+    cylinder: Mesh,
     /// Sphere of radius 1.
-    sphere: Vec<[Point3<f64>; 3]>,
+    sphere: Mesh,
     /// Cube of side 1 centred on the origin.
-    cube: Vec<[Point3<f64>; 3]>,
+    cube: Mesh,
     /// A coarse sphere of radius 1 (the skin cells' dots).
-    dot: Vec<[Point3<f64>; 3]>,
+    dot: Mesh,
+}
+
+/// The unit meshes as triangles, each triangle its three corners.
+struct Soup {
+    cylinder: Vec<[Point3<f64>; 3]>,
+    sphere: Vec<[Point3<f64>; 3]>,
+    cube: Vec<[Point3<f64>; 3]>,
 }
 
 impl Meshes {
     fn new(segments: usize) -> Self {
-        let mut meshes = Self::sized(segments);
-        meshes.dot = Self::sized(6).sphere;
-        meshes
+        let soup = Self::sized(segments);
+        Self {
+            cylinder: Mesh::indexed(&soup.cylinder),
+            sphere: Mesh::indexed(&soup.sphere),
+            cube: Mesh::indexed(&soup.cube),
+            dot: Mesh::indexed(&Self::sized(6).sphere),
+        }
     }
 
-    fn sized(segments: usize) -> Self {
+    fn sized(segments: usize) -> Soup {
         let n = segments.max(3);
         let ring = |k: usize| {
             let a = std::f64::consts::TAU * k as f64 / n as f64;
@@ -378,11 +421,10 @@ impl Meshes {
             }
             v
         };
-        Self {
+        Soup {
             cylinder: outward(cylinder),
             sphere: outward(sphere),
             cube: outward(cube),
-            dot: Vec::new(),
         }
     }
 }
@@ -402,6 +444,8 @@ pub struct Renderer {
     opaque: Layer,
     overlay: Layer,
     meshes: Meshes,
+    /// A primitive's mesh vertices in the camera frame (reused).
+    placed: Vec<Point3<f64>>,
     /// The opaque layer after the leading opaque primitives the last two frames shared
     /// (the table, the board, a held arm, the fake arm: [`Renderer::render`]).
     prefix: Option<Prefix>,
@@ -412,7 +456,13 @@ pub struct Renderer {
     opaque_over_prefix: bool,
     /// The overlay's blend of a channel, base·256 + top → round((1 − α)·base + α·top).
     blend: Vec<u8>,
+    /// Per pixel row, the first and the last column the overlay may have written since it
+    /// was cleared (first > last: none), within its rectangle: the blend visits only these.
+    overlay_rows: Vec<(usize, usize)>,
 }
+
+/// A row of [`Renderer::overlay_rows`] that the overlay has not written.
+const NO_COLUMNS: (usize, usize) = (usize::MAX, 0);
 
 /// One opaque primitive as drawn: the primitive, its colour and its label.
 #[derive(Debug, Clone, PartialEq)]
@@ -483,6 +533,7 @@ impl Renderer {
         let options_alpha = options.estimate_alpha;
         Ok(Self {
             meshes: Meshes::new(options.segments),
+            placed: Vec::new(),
             options,
             width,
             height,
@@ -499,6 +550,7 @@ impl Renderer {
             previous: Vec::new(),
             opaque_over_prefix: false,
             blend: blend_table(options_alpha),
+            overlay_rows: vec![NO_COLUMNS; height as usize],
         })
     }
 
@@ -529,6 +581,7 @@ impl Renderer {
         self.opaque.clear(bg);
         self.opaque_over_prefix = false;
         self.overlay.clear([0; 3]);
+        self.overlay_rows.fill(NO_COLUMNS);
     }
 
     /// Renders `scene`: the table, the opaque objects, the skin, then the estimated arm
@@ -581,6 +634,7 @@ impl Renderer {
             self.draw_primitive(&d.primitive, d.rgb, d.label, false);
         }
         self.overlay.clear_written([0; 3], self.width as usize);
+        self.overlay_rows.fill(NO_COLUMNS);
         let colour = self.options.palette.estimated_arm;
         for (part, primitive) in scene.primitives() {
             if part == Part::EstimatedArm {
@@ -655,7 +709,11 @@ impl Renderer {
         // The overlay covers nothing outside the rows and columns it wrote.
         if let Some(r) = self.overlay.dirty {
             for y in r.y0..=r.y1 {
-                for i in y * width + r.x0..=y * width + r.x1 {
+                let (x0, x1) = self.overlay_rows[y];
+                if x0 > x1 {
+                    continue;
+                }
+                for i in y * width + x0..=y * width + x1 {
                     if self.overlay.labels[i] == 0 {
                         continue;
                     }
@@ -689,19 +747,26 @@ impl Renderer {
         // Local mesh points scaled per axis, then placed in the camera frame. The meshes
         // are moved out while the triangles are drawn (no copy of them per primitive).
         let meshes = std::mem::take(&mut self.meshes);
-        let emit = |this: &mut Self, mesh: MeshKind, scale: Vector3<f64>, offset: Vector3<f64>| {
-            let triangles = match mesh {
-                MeshKind::Cylinder => &meshes.cylinder,
-                MeshKind::Sphere => &meshes.sphere,
-                MeshKind::Cube => &meshes.cube,
-                MeshKind::Dot => &meshes.dot,
+        let mut placed = std::mem::take(&mut self.placed);
+        let mut emit =
+            |this: &mut Self, mesh: MeshKind, scale: Vector3<f64>, offset: Vector3<f64>| {
+                let mesh = match mesh {
+                    MeshKind::Cylinder => &meshes.cylinder,
+                    MeshKind::Sphere => &meshes.sphere,
+                    MeshKind::Cube => &meshes.cube,
+                    MeshKind::Dot => &meshes.dot,
+                };
+                placed.clear();
+                placed.extend(
+                    mesh.vertices
+                        .iter()
+                        .map(|p| pose * Point3::from(p.coords.component_mul(&scale) + offset)),
+                );
+                for t in &mesh.triangles {
+                    let corners = t.map(|i| placed[i]);
+                    this.draw_camera_triangle(&corners, rgb, label, overlay, true);
+                }
             };
-            for t in triangles {
-                let placed =
-                    t.map(|p| pose * Point3::from(p.coords.component_mul(&scale) + offset));
-                this.draw_camera_triangle(&placed, rgb, label, overlay, true);
-            }
-        };
         match primitive.shape {
             Shape::Box { size_m } => {
                 emit(
@@ -738,6 +803,7 @@ impl Renderer {
             }
         }
         self.meshes = meshes;
+        self.placed = placed;
     }
 
     /// Draws one opaque triangle given in the world frame, labelled [`Label::Triangle`].
@@ -822,10 +888,10 @@ impl Renderer {
         let hi = |x: f64, y: f64, z: f64| x.max(y).max(z);
         // Pixel i covers [i, i+1); its centre i + ½ is inside [min, max] for
         // i ∈ [ceil(min − ½), floor(max − ½)].
-        let x0 = (lo(a[0], b[0], c[0]) - 0.5).ceil().max(0.0);
-        let x1 = (hi(a[0], b[0], c[0]) - 0.5).floor().min(w - 1.0);
-        let y0 = (lo(a[1], b[1], c[1]) - 0.5).ceil().max(0.0);
-        let y1 = (hi(a[1], b[1], c[1]) - 0.5).floor().min(h - 1.0);
+        let x0 = ceil(lo(a[0], b[0], c[0]) - 0.5).max(0.0);
+        let x1 = floor(hi(a[0], b[0], c[0]) - 0.5).min(w - 1.0);
+        let y0 = ceil(lo(a[1], b[1], c[1]) - 0.5).max(0.0);
+        let y1 = floor(hi(a[1], b[1], c[1]) - 0.5).min(h - 1.0);
         if x0 > x1 || y0 > y1 {
             return;
         }
@@ -860,13 +926,23 @@ impl Renderer {
                     u_hi = f64::NEG_INFINITY;
                 }
             }
-            let xa = (u_lo - 1.5).ceil().max(x0);
-            let xb = (u_hi + 0.5).floor().min(x1);
+            let xa = ceil(u_lo - 1.5).max(x0);
+            let xb = floor(u_hi + 0.5).min(x1);
             if xa.is_nan() || xb.is_nan() || xa > xb {
                 continue;
             }
-            let row = y * stride;
-            for x in (xa as usize)..=(xb as usize) {
+            if overlay {
+                let columns = &mut self.overlay_rows[y];
+                *columns = (columns.0.min(xa as usize), columns.1.max(xb as usize));
+            }
+            // The row's pixels xa..=xb of the three buffers as slices of their own, so
+            // that a byte written to one does not make the compiler reload the others.
+            let (from, to) = (y * stride + xa as usize, y * stride + xb as usize);
+            let pixels = layer.inv_depth[from..=to]
+                .iter_mut()
+                .zip(&mut layer.rgb[from..=to])
+                .zip(&mut layer.labels[from..=to]);
+            for (x, ((depth, colour), labelled)) in (xa as usize..).zip(pixels) {
                 let u = x as f64 + 0.5;
                 let la = a0 + au * u + av * v;
                 let lb = b0 + bu * u + bv * v;
@@ -875,14 +951,40 @@ impl Renderer {
                     continue;
                 }
                 let inv_z = (la * a[2] + lb * b[2] + lc * c[2]) as f32;
-                let i = row + x;
-                if inv_z > layer.inv_depth[i] {
-                    layer.inv_depth[i] = inv_z;
-                    layer.rgb[i] = rgb;
-                    layer.labels[i] = code;
+                if inv_z > *depth {
+                    *depth = inv_z;
+                    *colour = rgb;
+                    *labelled = code;
                 }
             }
         }
+    }
+}
+
+/// 2⁵²: every f64 of at least this magnitude is an integer.
+const INTEGRAL_F64: f64 = 4_503_599_627_370_496.0;
+
+/// `x.ceil()`, the same value for every f64 (the sign of a zero, NaN and the infinities
+/// included), without the call into libm that the x86-64 baseline (no SSE4.1 rounding
+/// instruction) makes of it: through the truncation to an integer.
+#[inline]
+fn ceil(x: f64) -> f64 {
+    if x.abs() < INTEGRAL_F64 {
+        let t = x as i64 as f64;
+        (if t < x { t + 1.0 } else { t }).copysign(x)
+    } else {
+        x
+    }
+}
+
+/// `x.floor()`, as [`ceil`].
+#[inline]
+fn floor(x: f64) -> f64 {
+    if x.abs() < INTEGRAL_F64 {
+        let t = x as i64 as f64;
+        (if t > x { t - 1.0 } else { t }).copysign(x)
+    } else {
+        x
     }
 }
 
@@ -930,10 +1032,50 @@ pub fn render(camera: &Camera, scene: &Scene, options: RenderOptions) -> Result<
 
 #[cfg(test)]
 mod tests {
-    use super::{Label, Layer, RenderOptions, Renderer, barycentric};
+    use super::{Label, Layer, RenderOptions, Renderer, barycentric, ceil, floor};
     use crate::scene::Part;
     use rand::{RngExt, SeedableRng};
     use rhi_sim::camera::{Camera, CameraConfig};
+
+    /// The rasteriser's rounding is the standard library's, bit for bit: on the values a
+    /// frame rounds (random pixel coordinates, around the integers and their halves) and
+    /// on the edge cases (zeros of both signs, the largest non-integral magnitudes, 2⁵²
+    /// and beyond, the infinities, NaN).
+    #[test]
+    fn ceil_and_floor_are_the_standard_librarys() {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(7);
+        let mut values = vec![
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+            f64::MIN_POSITIVE,
+            -f64::MIN_POSITIVE,
+            4_503_599_627_370_495.5,
+            -4_503_599_627_370_495.5,
+            4_503_599_627_370_496.0,
+            9.1e18,
+            -9.3e18,
+            1e300,
+            f64::MAX,
+            f64::MIN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ];
+        for _ in 0..100_000 {
+            let k = f64::from(rng.random_range(-2000_i32..2000));
+            let near = [0.0, 0.5, 1e-12, -1e-12, 0.5 + 1e-12, 0.5 - 1e-12];
+            values.push(k + near[rng.random_range(0..near.len())]);
+            values.push(rng.random_range(-1e6..1e6));
+        }
+        for x in values {
+            assert_eq!(ceil(x).to_bits(), x.ceil().to_bits(), "ceil {x:e}");
+            assert_eq!(floor(x).to_bits(), x.floor().to_bits(), "floor {x:e}");
+        }
+        assert!(ceil(f64::NAN).is_nan() && floor(f64::NAN).is_nan());
+    }
 
     /// The rasteriser's rule, tested pixel by pixel over the whole image: a pixel whose
     /// centre has all three barycentric weights ≥ 0 takes the triangle where its 1/z is

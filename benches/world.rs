@@ -169,6 +169,15 @@ fn bench_render(c: &mut Criterion) {
         }
     }
     let mut turn = Renderer::new(world.camera(), RenderOptions::default()).unwrap();
+    // The same frames as the trial log draws them: 8 segments around a cylinder or sphere.
+    let mut logged = Renderer::new(
+        world.camera(),
+        RenderOptions {
+            segments: rhi::experiment::protocol::log::IMAGE_SEGMENTS,
+            ..RenderOptions::default()
+        },
+    )
+    .unwrap();
     let mut group = c.benchmark_group("render");
     group.bench_function("scene 640x480", |b| {
         b.iter(|| black_box(full.render(&scene)))
@@ -178,6 +187,13 @@ fn bench_render(c: &mut Criterion) {
         b.iter(|| {
             k = (k + 1) % frames.len();
             black_box(turn.render(&frames[k]))
+        })
+    });
+    let mut k = 0;
+    group.bench_function("a trial's frames in turn, 640x480, as logged", |b| {
+        b.iter(|| {
+            k = (k + 1) % frames.len();
+            black_box(logged.render(&frames[k]))
         })
     });
     group.bench_function("scene 320x240", |b| {

@@ -19,8 +19,9 @@ use crate::serde_name;
 /// Default rate of `/camera/image` and `/scene`, Hz of trial time.
 pub const DEFAULT_IMAGE_RATE_HZ: f64 = 10.0;
 
-/// Segments around a cylinder or sphere in the logged images.
-const IMAGE_SEGMENTS: usize = 8;
+/// Segments around a cylinder or sphere in the logged images
+/// ([`rhi_view::render::RenderOptions::segments`]).
+pub const IMAGE_SEGMENTS: usize = 8;
 
 /// The log of a trial being written, with the head camera's renderer.
 pub(crate) struct Logger {

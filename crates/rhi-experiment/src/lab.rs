@@ -485,14 +485,7 @@ impl Lab {
         let mut view = FakeArmView::new(stream.world(), &self.fake_arm(c))?;
         driver::run(
             &mut Source::Replay(stream),
-            Drive {
-                estimator: &mut estimator,
-                steps: &mut steps,
-                view: &mut view,
-                goal: None,
-                second_order: None,
-                action: None,
-            },
+            Drive::perceiving(&mut estimator, &mut steps, &mut view),
             &mut [],
             cancel,
             0..ticks,
@@ -592,14 +585,7 @@ impl Lab {
         }
         driver::run(
             &mut source,
-            Drive {
-                estimator: &mut estimator,
-                steps: &mut steps,
-                view: &mut view,
-                goal: None,
-                second_order: None,
-                action: None,
-            },
+            Drive::perceiving(&mut estimator, &mut steps, &mut view),
             &mut observers,
             &options.cancel,
             start..n_ticks,

@@ -121,6 +121,24 @@ pub(crate) struct Drive<'d, M: ForwardModel> {
     pub(crate) action: Option<&'d mut ActionLoop>,
 }
 
+impl<'d, M: ForwardModel> Drive<'d, M> {
+    /// The drive of a perceiving trial: no goal, no second-order belief, no action.
+    pub(crate) fn perceiving(
+        estimator: &'d mut Estimator<M>,
+        steps: &'d mut TrialSteps,
+        view: &'d mut FakeArmView,
+    ) -> Self {
+        Self {
+            estimator,
+            steps,
+            view,
+            goal: None,
+            second_order: None,
+            action: None,
+        }
+    }
+}
+
 /// Runs the steps `ticks` of a trial (every step: `0..n_ticks`; a replayed trial may run
 /// its first steps and its rest in two calls, the drive carried over): for each tick of
 /// `source`, the view's o_v, the protocol's step, every observer, and the action on a live

@@ -4,41 +4,25 @@
 //! alone, bit for bit, whatever the read-out, the estimator's levels and the rubber hand's
 //! latent (whose settle phase does see the fake arm, so it shares nothing).
 
-use rhi_core::fe::{Modality, Param, RubberHandConfig, SlowLevel, VisuoTactile};
-use rhi_experiment::{
-    Condition, EstimatorParams, ExperimentConfig, Lab, Readout, TrialOptions, sweep,
-};
+use rhi_core::fe::{Modality, RubberHandConfig, SlowLevel, VisuoTactile};
+use rhi_experiment::{Condition, ExperimentConfig, Grid, Lab, Readout, TrialOptions, sweep};
 use rhi_sim::experimenter::Synchrony;
 use rhi_sim::fake_arm::Side;
 
-/// Conditions of two streams (seed 41 synchronous, seed 42 asynchronous), each with
-/// several fake arms per modality, reading and parameter override.
+/// Conditions of two streams (seed 41, synchronous and asynchronous), each with several
+/// fake arms (distances × both sides) per modality, reading and value of b1.
 fn study(distances: &[f64], modalities: &[Modality]) -> Vec<Condition> {
-    let mut b1 = EstimatorParams::default();
-    b1.insert(Param::B1, 20.0);
-    let mut out = Vec::new();
-    for (seed, synchrony) in [(41, Synchrony::Synchronous), (42, Synchrony::Asynchronous)] {
-        for &modality in modalities {
-            for variant in [VisuoTactile::Likelihood, VisuoTactile::GatedFusion] {
-                for params in [EstimatorParams::default(), b1] {
-                    for &distance_cm in distances {
-                        for side in [Side::Medial, Side::Lateral] {
-                            out.push(Condition {
-                                distance_cm,
-                                side,
-                                modality,
-                                synchrony,
-                                variant,
-                                seed,
-                                params,
-                            });
-                        }
-                    }
-                }
-            }
-        }
+    Grid {
+        distances_cm: distances.to_vec(),
+        sides: vec![Side::Medial, Side::Lateral],
+        modalities: modalities.to_vec(),
+        synchrony: vec![Synchrony::Synchronous, Synchrony::Asynchronous],
+        variants: vec![VisuoTactile::Likelihood, VisuoTactile::GatedFusion],
+        seeds: 1,
+        first_seed: 41,
+        params: [("b1".to_owned(), vec![20.0, 90.0])].into(),
     }
-    out
+    .conditions()
 }
 
 fn assert_rows_are_the_trials_alone(config: ExperimentConfig, study: &[Condition], what: &str) {

@@ -317,11 +317,18 @@ impl TrialSteps {
                     .zip(&self.x_true)
                     .all(|(a, b)| a.to_bits() == b.to_bits())
         };
-        match &self.true_end_effector {
+        match &mut self.true_end_effector {
             Some((joints, p)) if same(joints) => Ok(*p),
-            _ => {
+            kept => {
                 let p = arm.end_effector_x(&self.x_true)?;
-                self.true_end_effector = Some((self.x_true.clone(), p));
+                match kept {
+                    // A moving arm's joints: the kept vector takes them (no allocation).
+                    Some((joints, q)) => {
+                        joints.clone_from(&self.x_true);
+                        *q = p;
+                    }
+                    None => *kept = Some((self.x_true.clone(), p)),
+                }
                 Ok(p)
             }
         }

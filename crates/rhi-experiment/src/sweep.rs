@@ -102,10 +102,6 @@ pub fn sweep_each(
     on_row: &(dyn Fn(usize, TrialRow) + Sync),
     cancel: &Cancel,
 ) -> Result<(), ExperimentError> {
-    let options = TrialOptions {
-        cancel: cancel.clone(),
-        ..TrialOptions::default()
-    };
     let failed = |c: &Condition, e: ExperimentError| e.in_trial(c);
     let keys: Vec<StreamKey> = conditions.iter().map(StreamKey::of).collect();
     let groups = stream_groups(&keys);
@@ -139,30 +135,22 @@ pub fn sweep_each(
         }
         .map_err(|e| failed(first, e))?;
         // The trials that differ only in their fake arm share their first steps (the settle
-        // phase: Lab::shared_prefix); a trial alone runs whole.
+        // phase: Lab::shared_prefix).
         fake_arm_families(conditions, group)
             .par_iter()
-            .try_for_each(|family| match family.as_slice() {
-                [i] => {
-                    let c = &conditions[*i];
-                    let row = lab.run_on(&stream, c, &options).map_err(|e| failed(c, e))?;
-                    on_row(*i, row.row);
-                    Ok(())
-                }
-                _ => {
-                    let first = &conditions[family[0]];
-                    let prefix = lab
-                        .shared_prefix(&stream, first, cancel)
-                        .map_err(|e| failed(first, e))?;
-                    family.par_iter().try_for_each(|&i| {
-                        let c = &conditions[i];
-                        let row = lab
-                            .run_on_from(&stream, c, &prefix, cancel)
-                            .map_err(|e| failed(c, e))?;
-                        on_row(i, row);
-                        Ok::<_, ExperimentError>(())
-                    })
-                }
+            .try_for_each(|family| {
+                let first = &conditions[family[0]];
+                let prefix = lab
+                    .shared_prefix(&stream, first, cancel)
+                    .map_err(|e| failed(first, e))?;
+                family.par_iter().try_for_each(|&i| {
+                    let c = &conditions[i];
+                    let row = lab
+                        .run_on_from(&stream, c, &prefix, cancel)
+                        .map_err(|e| failed(c, e))?;
+                    on_row(i, row);
+                    Ok::<_, ExperimentError>(())
+                })
             })
     })
 }

@@ -327,7 +327,13 @@ fn hurwitz(c: &[f64]) -> bool {
 
 /// Whether every eigenvalue of the Euler map of `lp` lies strictly inside radius `r`.
 fn stable_within(config: &EstimatorConfig, lp: LinearLoop, r: f64) -> bool {
-    euler_map_spectral_radius(config, lp).is_none_or(|rho| rho < r)
+    dynamics(config, lp).is_none_or(|m| within(&m, config.dt_s, r))
+}
+
+/// Whether the Euler map I + `h`·A of the loop `m` (its matrix and size) has every
+/// eigenvalue strictly inside radius `r` (not when the QR algorithm failed: NaN).
+fn within(m: &(Matrix, usize), h: f64, r: f64) -> bool {
+    euler_radius(&m.0, m.1, h) < r
 }
 
 /// A key that may be blamed for an unstable loop: its name, how to read and set it, the
@@ -513,9 +519,7 @@ pub(crate) fn check(config: &EstimatorConfig) -> Result<(), CoreError> {
         if stable_seen.iter().any(|seen| same(seen, &m)) {
             continue;
         }
-        // NaN (the QR algorithm failed) reads as unstable, as `is_none_or(ρ < 1)` did.
-        let rho = euler_radius(&m.0, m.1, config.dt_s);
-        if rho.is_nan() || rho >= 1.0 {
+        if !within(&m, config.dt_s, 1.0) {
             return Err(unstable(config, lp));
         }
         stable_seen.push(m);

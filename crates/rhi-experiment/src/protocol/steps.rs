@@ -310,28 +310,22 @@ impl TrialSteps {
     /// The real arm's end-effector at the latest true joints: computed again only when
     /// they changed (a held arm's never do).
     fn true_end_effector(&mut self, arm: &Arm) -> Result<nalgebra::Point3<f64>, ExperimentError> {
-        let same = |kept: &[f64]| {
-            kept.len() == self.x_true.len()
-                && kept
-                    .iter()
-                    .zip(&self.x_true)
-                    .all(|(a, b)| a.to_bits() == b.to_bits())
-        };
-        match &mut self.true_end_effector {
-            Some((joints, p)) if same(joints) => Ok(*p),
-            kept => {
-                let p = arm.end_effector_x(&self.x_true)?;
-                match kept {
-                    // A moving arm's joints: the kept vector takes them (no allocation).
-                    Some((joints, q)) => {
-                        joints.clone_from(&self.x_true);
-                        *q = p;
-                    }
-                    None => *kept = Some((self.x_true.clone(), p)),
-                }
-                Ok(p)
-            }
+        if let Some((joints, p)) = &self.true_end_effector
+            && joints
+                .iter()
+                .map(|x| x.to_bits())
+                .eq(self.x_true.iter().map(|x| x.to_bits()))
+        {
+            return Ok(*p);
         }
+        let p = arm.end_effector_x(&self.x_true)?;
+        // A moving arm's joints go into the kept vector (no allocation after the first).
+        let (joints, kept) = self
+            .true_end_effector
+            .get_or_insert_with(|| (Vec::new(), p));
+        joints.clone_from(&self.x_true);
+        *kept = p;
+        Ok(p)
     }
 
     /// The row's numbers after the last step.

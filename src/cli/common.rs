@@ -2,8 +2,10 @@
 
 use indicatif::{ProgressBar, ProgressStyle};
 use rhi::experiment::ExperimentError;
+use rhi::experiment::results::JournalRows;
 use rhi::experiment::{
-    Cancel, Condition, ExperimentConfig, Lab, Readout, ResultDir, TrialRow, config_hash, sweep_into,
+    Cancel, Condition, Conditions, ExperimentConfig, Lab, Listed, Readout, ResultDir, Subset,
+    TrialRow, config_hash, sweep_set,
 };
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -247,61 +249,57 @@ pub fn result_dir<C: serde::Serialize>(
     Ok(ResultDir::open(out, command, &hash, trials, resume)?)
 }
 
-/// Runs `conditions` on `lab` as the trials of the result folder `dir`: the journal's
-/// finished trials (of a resumed run) are kept, the others run (in parallel, each
-/// appended to the journal as it finishes, `bar` advanced), and the full table is
-/// returned in the conditions' order. Stops on Ctrl-C with exit code 130 and a message
-/// saying how many trials were kept and how to resume.
+/// Runs `conditions` on `lab` as the trials of the result folder `dir`
+/// ([`run_journaled_set`]) and returns the full table in the conditions' order.
 pub fn run_journaled(
     lab: &Lab,
     dir: &mut ResultDir,
     conditions: &[Condition],
     bar: &ProgressBar,
 ) -> Result<Vec<TrialRow>, CliError> {
-    let (journal, mut rows) = dir.journal(conditions)?;
-    let missing: Vec<usize> = (0..conditions.len())
-        .filter(|&i| rows[i].is_none())
-        .collect();
-    let kept = conditions.len() - missing.len();
+    let mut rows = run_journaled_set(lab, dir, &Listed::new(conditions), conditions.len(), bar)?;
+    Ok((0..rows.len())
+        .map(|i| rows.get(i))
+        .collect::<Result<_, _>>()?)
+}
+
+/// Runs the `units` trials of `conditions` on `lab` as the trials of the result folder
+/// `dir`: the journal's finished trials (of a resumed run) are kept, the others run (in
+/// parallel, each appended to the journal as it finishes, `bar` advanced), and the rows
+/// are read back from the journal in the conditions' order: none is held in memory. Stops
+/// on Ctrl-C with exit code 130 and a message saying how many trials were kept and how to
+/// resume.
+pub fn run_journaled_set(
+    lab: &Lab,
+    dir: &mut ResultDir,
+    conditions: &dyn Conditions,
+    units: usize,
+    bar: &ProgressBar,
+) -> Result<JournalRows<TrialRow>, CliError> {
+    let journal = dir.trial_journal(conditions, units)?;
+    let kept = journal.finished().unwrap_or(0);
     if kept > 0 {
         eprintln!(
-            "rhi: resuming: {kept} of {} trials already finished in {}",
-            conditions.len(),
+            "rhi: resuming: {kept} of {units} trials already finished in {}",
             dir.path().display()
         );
     }
     bar.inc(kept as u64);
-    // A fresh study runs its conditions as they are, each row going straight into its
-    // slot; a resumed one runs the missing ones, then puts their rows in place.
-    let fresh = missing.len() == conditions.len();
-    let todo: Vec<Condition> = if fresh {
+    // A fresh study runs its conditions as they are; a resumed one the missing ones.
+    let missing = if kept > 0 {
+        journal.missing().unwrap_or_default()
+    } else {
         Vec::new()
-    } else {
-        missing.iter().map(|&i| conditions[i]).collect()
     };
-    let (run, index_of): (&[Condition], &(dyn Fn(usize) -> usize + Sync)) = if fresh {
-        (conditions, &|j| j)
-    } else {
-        (&todo, &|j| missing[j])
-    };
-    let mut todo_rows: Vec<Option<TrialRow>> = if fresh {
-        Vec::new()
-    } else {
-        vec![None; todo.len()]
-    };
-    let slots = if fresh {
-        &mut rows[..]
-    } else {
-        &mut todo_rows[..]
-    };
+    let subset = Subset::new(conditions, &missing);
+    let run: &dyn Conditions = if kept > 0 { &subset } else { conditions };
     let append_error: std::sync::Mutex<Option<ExperimentError>> = std::sync::Mutex::new(None);
     let finished = std::sync::atomic::AtomicUsize::new(kept);
-    let result = sweep_into(
+    let result = sweep_set(
         lab,
         run,
-        slots,
-        &|j, row| {
-            if let Err(e) = journal.append(index_of(j), row) {
+        &|i, row| {
+            if let Err(e) = journal.append(i, &row) {
                 if let Ok(mut slot) = append_error.lock() {
                     slot.get_or_insert(e);
                 }
@@ -321,10 +319,9 @@ pub fn run_journaled(
             bar.abandon();
             return Err(CliError {
                 message: format!(
-                    "interrupted: {} of {} trials finished and kept in {} (the tables are not \
-                     written); run the same command with --resume to finish",
+                    "interrupted: {} of {units} trials finished and kept in {} (the tables are \
+                     not written); run the same command with --resume to finish",
                     finished.load(std::sync::atomic::Ordering::Relaxed),
-                    conditions.len(),
                     journal.path().display(),
                 ),
                 code: super::EXIT_INTERRUPTED,
@@ -332,13 +329,7 @@ pub fn run_journaled(
         }
         Err(e) => return Err(e.into()),
     }
-    for (j, row) in todo_rows.into_iter().enumerate() {
-        rows[missing[j]] = row;
-    }
-    // `filter_map` over the vector's own iterator collects in place (an `Option` of a row
-    // is the size of a row): the rows are not copied.
-    #[allow(clippy::filter_map_identity)]
-    Ok(rows.into_iter().filter_map(|r| r).collect())
+    Ok(journal.into_rows()?)
 }
 
 /// Creates the output folder.

@@ -1,9 +1,9 @@
 //! `rhi sweep --config FILE.toml`: any grid of conditions.
 
 use super::common::{
-    CliError, ConfigArgs, readout_line, result_dir, run_journaled, spinner, trials_bar,
+    CliError, ConfigArgs, readout_line, result_dir, run_journaled_set, spinner, trials_bar,
 };
-use rhi::experiment::{ExperimentConfig, summarise};
+use rhi::experiment::{ExperimentConfig, GridConditions, Summariser, summarise};
 use rhi::report::tables;
 use std::path::PathBuf;
 
@@ -32,19 +32,16 @@ pub fn run(args: Args) -> Result<(), CliError> {
         print!("{}", with_unset_trial_keys(&config, to_toml(&config)?));
         return Ok(());
     }
-    let conditions = config.grid.conditions();
-    let mut dir = result_dir(
-        &args.out,
-        "rhi sweep",
-        &config,
-        conditions.len(),
-        args.resume,
-    )?;
+    let grid = config.grid.clone();
+    let conditions = GridConditions::new(&grid)?;
+    let trials = conditions.len();
+    let mut dir = result_dir(&args.out, "rhi sweep", &config, trials, args.resume)?;
     let bar = spinner("learning g_v in the simulated world");
     let lab = super::common::new_lab(config)?;
     bar.finish_and_clear();
-    let bar = trials_bar(conditions.len(), "sweep");
-    let (rows, action_rows) = if lab.config().action.enabled {
+    let bar = trials_bar(trials, "sweep");
+    let mut figures = Vec::new();
+    let summaries = if lab.config().action.enabled {
         // The closed loop (SPEC.md "Action (active inference)"): live worlds, no journal.
         if args.resume {
             return Err(CliError::config(
@@ -54,30 +51,45 @@ pub fn run(args: Args) -> Result<(), CliError> {
             ));
         }
         let action = lab.config().action.clone();
-        let rows = rhi::experiment::sweep_closed_loop(
+        let action_rows = rhi::experiment::sweep_closed_loop(
             &lab,
-            &conditions,
+            &grid.conditions(),
             &action,
             &|_, _| bar.inc(1),
             super::common::cancel(),
         )?;
-        (rows.iter().map(|r| r.row.clone()).collect(), Some(rows))
+        bar.finish_and_clear();
+        let rows: Vec<_> = action_rows.iter().map(|r| r.row.clone()).collect();
+        dir.write_table("trials", &action_rows)?;
+        let staging = dir.staging()?;
+        let points = rhi::report::action::action_points(&action_rows);
+        rhi::report::action::action_distance_figure(&staging.join("action_distance"), &points)?;
+        figures = dir.commit_staged()?;
+        summarise(&rows)
     } else {
-        (run_journaled(&lab, &mut dir, &conditions, &bar)?, None)
+        // The rows are read back from the journal, twice (the summary's sums, then its
+        // deviations), and never held.
+        let mut rows = run_journaled_set(&lab, &mut dir, &conditions, trials, &bar)?;
+        bar.finish_and_clear();
+        let bar = spinner("writing trials.csv/json and summary.csv/json");
+        let summary = std::cell::RefCell::new(Summariser::default());
+        let rows = std::cell::RefCell::new(&mut rows);
+        let (rows, summary_ref) = (&rows, &summary);
+        let pass = |second: bool| {
+            (0..trials).map(move |i| {
+                let row = rows.borrow_mut().get(i)?;
+                if second {
+                    summary_ref.borrow_mut().deviation(&row);
+                } else {
+                    summary_ref.borrow_mut().add(&row);
+                }
+                Ok(row)
+            })
+        };
+        dir.write_table_each("trials", pass(false), pass(true))?;
+        bar.finish_and_clear();
+        summary.into_inner().finish()
     };
-    bar.finish_and_clear();
-    let summaries = summarise(&rows);
-    let mut figures = Vec::new();
-    match &action_rows {
-        Some(action_rows) => {
-            dir.write_table("trials", action_rows)?;
-            let staging = dir.staging()?;
-            let points = rhi::report::action::action_points(action_rows);
-            rhi::report::action::action_distance_figure(&staging.join("action_distance"), &points)?;
-            figures = dir.commit_staged()?;
-        }
-        None => dir.write_table("trials", &rows)?,
-    }
     dir.write_table("summary", &summaries)?;
     dir.finish()?;
     if args.json {
@@ -89,8 +101,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
         println!("{}\n", readout_line(lab.config()));
         print!("{}", tables::format_conditions(&summaries));
         println!(
-            "\n{} trials; wrote trials.csv/json and summary.csv/json to {}",
-            rows.len(),
+            "\n{trials} trials; wrote trials.csv/json and summary.csv/json to {}",
             args.out.display()
         );
         for f in &figures {

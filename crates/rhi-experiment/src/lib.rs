@@ -62,8 +62,9 @@ pub use replicate::{
 pub use results::{Journal, MANIFEST_FILE, Manifest, ResultDir, config_hash};
 pub use rhi_sim::cancel::Cancel;
 pub use sweep::{
-    StreamKey, Summary, mean_sd, plan_chunks, stream_groups, summarise, sweep, sweep_closed_loop,
-    sweep_each, sweep_into, sweep_with,
+    Conditions, GridConditions, Listed, StreamKey, Subset, Summariser, Summary, mean_sd,
+    plan_chunks, stream_groups, summarise, sweep, sweep_closed_loop, sweep_each, sweep_into,
+    sweep_set, sweep_with,
 };
 
 /// The serde name of a value (e.g. `"synchronous"` for [`Synchrony::Synchronous`]), as the

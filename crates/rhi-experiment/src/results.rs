@@ -29,7 +29,10 @@
 //!   condition). A run without `resume` never reads a journal: it starts a new one. A
 //!   last line cut short (a kill or a full disk in the middle of an append) is cut off
 //!   before the resumed run appends. The journal, like every result file, is never
-//!   written through a symbolic link.
+//!   written through a symbolic link. Opened with an index of its lines
+//!   ([`ResultDir::journal_indexed`]), it also holds the run's rows: the tables are read
+//!   back from it in order ([`Journal::into_rows`]), so a study's memory does not grow
+//!   with its trials.
 //! - **No leftovers.** Temporaries of writers that died before their commit
 //!   (`.NAME.tmp-<pid>-<n>`, [`rhi_view::files::remove_stale_temporaries`]) are removed
 //!   when the next run opens the folder.
@@ -37,11 +40,12 @@
 use crate::ExperimentError;
 use crate::config::Condition;
 use crate::protocol::TrialRow;
+use crate::sweep::Conditions;
 use rhi_view::files::{PathLock, write_atomic};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use std::fs::{File, OpenOptions};
-use std::io::{self, BufRead, BufReader, Seek, SeekFrom, Write};
+use std::io::{self, BufRead, BufReader, Read, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::time::SystemTime;
@@ -305,6 +309,25 @@ impl ResultDir {
         Ok(())
     }
 
+    /// [`ResultDir::write_table`] of rows made one at a time, once for each file (read
+    /// back from a journal, say): `csv` makes `DIR/stem.csv`'s, then `json`
+    /// `DIR/stem.json`'s; the first `Err` of either leaves that file as it was.
+    ///
+    /// # Errors
+    /// The first `Err` of the rows; [`ExperimentError::Io`] naming the file.
+    pub fn write_table_each<T: Serialize, U: Serialize>(
+        &mut self,
+        stem: &str,
+        csv: impl Iterator<Item = Result<T, ExperimentError>>,
+        json: impl Iterator<Item = Result<U, ExperimentError>>,
+    ) -> Result<(), ExperimentError> {
+        let (csv_name, json_name) = (format!("{stem}.csv"), format!("{stem}.json"));
+        self.record(&[&csv_name, &json_name])?;
+        crate::output::write_csv_each(csv, &self.dir.join(&csv_name))?;
+        crate::output::write_json_each(json, &self.dir.join(&json_name))?;
+        Ok(())
+    }
+
     /// A fresh staging folder inside the result folder: draw files there, then
     /// [`ResultDir::commit_staged`] moves them into place.
     ///
@@ -368,15 +391,22 @@ impl ResultDir {
         conditions: &[Condition],
     ) -> Result<(Journal, Vec<Option<TrialRow>>), ExperimentError> {
         self.journal_of(conditions.len(), |i, row: &TrialRow| {
-            let c = &conditions[i];
-            if is_trial_of(row, c) {
-                Ok(())
-            } else {
-                Err(format!(
-                    "its row is not the trial of condition {i} ({c}): the journal belongs to \
-                     another study"
-                ))
-            }
+            trial_check(i, row, &conditions[i])
+        })
+    }
+
+    /// [`ResultDir::journal`] of the `units` trials of `conditions` that holds no row
+    /// ([`ResultDir::journal_indexed`]).
+    ///
+    /// # Errors
+    /// As [`ResultDir::journal`].
+    pub fn trial_journal(
+        &mut self,
+        conditions: &dyn Conditions,
+        units: usize,
+    ) -> Result<Journal, ExperimentError> {
+        self.journal_indexed(units, |i, row: &TrialRow| {
+            trial_check(i, row, &conditions.condition(i))
         })
     }
 
@@ -393,26 +423,60 @@ impl ResultDir {
         units: usize,
         check: impl Fn(usize, &R) -> Result<(), String>,
     ) -> Result<(Journal<R>, Vec<Option<R>>), ExperimentError> {
+        let mut rows: Vec<Option<R>> = (0..units).map(|_| None).collect();
+        let journal = self.open_journal(units, check, |i, row, _| rows[i] = Some(row))?;
+        Ok((journal, rows))
+    }
+
+    /// [`ResultDir::journal_of`] that holds no row: the journal remembers where each
+    /// finished unit's line is (8 bytes a unit), [`Journal::finished`] says which are
+    /// done, and [`Journal::into_rows`] reads them back in order once all are.
+    ///
+    /// # Errors
+    /// As [`ResultDir::journal`].
+    pub fn journal_indexed<R: Serialize + serde::de::DeserializeOwned>(
+        &mut self,
+        units: usize,
+        check: impl Fn(usize, &R) -> Result<(), String>,
+    ) -> Result<Journal<R>, ExperimentError> {
+        let mut offsets = vec![MISSING; units];
+        let mut journal = self.open_journal(units, check, |i, _, at| offsets[i] = at)?;
+        journal.offsets_mut().replace(offsets);
+        Ok(journal)
+    }
+
+    /// The journal over `units` units, each whole line's row handed to `on_row(index, row,
+    /// offset of its line)` (a fresh run's journal is empty).
+    fn open_journal<R: serde::de::DeserializeOwned>(
+        &mut self,
+        units: usize,
+        check: impl Fn(usize, &R) -> Result<(), String>,
+        on_row: impl FnMut(usize, R, u64),
+    ) -> Result<Journal<R>, ExperimentError> {
         let path = self.dir.join(JOURNAL_FILE);
         self.record(&[JOURNAL_FILE])?;
         let mut file = open_no_follow(&path)?;
-        let (rows, whole) =
-            read_journal(&mut file, &path, &self.manifest.config_hash, units, check)?;
+        let whole = read_journal(
+            &mut file,
+            &path,
+            &self.manifest.config_hash,
+            units,
+            check,
+            on_row,
+        )?;
         // Cut a partial last line, so that the next line starts on a line of its own.
         file.set_len(whole).map_err(io_at(&path))?;
         file.seek(SeekFrom::Start(whole)).map_err(io_at(&path))?;
-        Ok((
-            Journal {
-                path,
-                config_hash: self.manifest.config_hash.clone(),
-                file: Mutex::new(JournalFile {
-                    file: Some(file),
-                    len: whole,
-                }),
-                row: std::marker::PhantomData,
-            },
-            rows,
-        ))
+        Ok(Journal {
+            path,
+            config_hash: self.manifest.config_hash.clone(),
+            file: Mutex::new(JournalFile {
+                file: Some(file),
+                len: whole,
+                offsets: None,
+            }),
+            row: std::marker::PhantomData,
+        })
     }
 
     /// Marks the run complete: the end time and `complete: true`, written last (after
@@ -519,7 +583,13 @@ struct JournalFile {
     file: Option<File>,
     /// Bytes of whole lines.
     len: u64,
+    /// Where each unit's line starts ([`MISSING`] until it is written), for a journal
+    /// opened by [`ResultDir::journal_indexed`].
+    offsets: Option<Vec<u64>>,
 }
+
+/// A unit without a line in the journal.
+const MISSING: u64 = u64::MAX;
 
 /// Where a run appends each finished trial (one JSON line, written whole in one write),
 /// so that a killed run keeps every trial that finished.
@@ -565,6 +635,9 @@ impl<R: Serialize> Journal<R> {
         match file.write_all(text.as_bytes()) {
             Ok(()) => {
                 journal.len = len + text.len() as u64;
+                if let Some(at) = journal.offsets.as_mut().and_then(|o| o.get_mut(index)) {
+                    *at = len;
+                }
                 Ok(())
             }
             Err(source) => {
@@ -582,6 +655,154 @@ impl<R: Serialize> Journal<R> {
     pub fn path(&self) -> &Path {
         &self.path
     }
+
+    fn offsets_mut(&mut self) -> &mut Option<Vec<u64>> {
+        &mut self
+            .file
+            .get_mut()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+            .offsets
+    }
+
+    /// The units without a line in the journal, in order (`None` unless the journal was
+    /// opened by [`ResultDir::journal_indexed`]).
+    #[must_use]
+    pub fn missing(&self) -> Option<Vec<usize>> {
+        self.with_offsets(|o| (0..o.len()).filter(|&i| o[i] == MISSING).collect())
+    }
+
+    /// How many units have a line in the journal (`None` unless the journal was opened by
+    /// [`ResultDir::journal_indexed`]).
+    #[must_use]
+    pub fn finished(&self) -> Option<usize> {
+        self.with_offsets(|o| o.iter().filter(|&&at| at != MISSING).count())
+    }
+
+    fn with_offsets<T>(&self, f: impl FnOnce(&[u64]) -> T) -> Option<T> {
+        let journal = self
+            .file
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        journal.offsets.as_deref().map(f)
+    }
+}
+
+impl<R: serde::de::DeserializeOwned> Journal<R> {
+    /// The rows of a journal opened by [`ResultDir::journal_indexed`], read back from the
+    /// file by index, once every unit has its line.
+    ///
+    /// # Errors
+    /// [`ExperimentError::Io`] naming the journal if it was not opened by
+    /// `journal_indexed`, an append failed, or a unit has no line.
+    pub fn into_rows(self) -> Result<JournalRows<R>, ExperimentError> {
+        let path = self.path;
+        let journal = self
+            .file
+            .into_inner()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        let fail = |what: String| ExperimentError::Io {
+            path: path.clone(),
+            source: io::Error::other(what),
+        };
+        let Some(file) = journal.file else {
+            return Err(fail(
+                "an earlier append failed; the journal is closed".to_owned(),
+            ));
+        };
+        let Some(offsets) = journal.offsets else {
+            return Err(fail(
+                "the journal was not opened with an index of its lines".to_owned(),
+            ));
+        };
+        if let Some(i) = offsets.iter().position(|&at| at == MISSING) {
+            return Err(fail(format!("trial {i} has no line in the journal")));
+        }
+        Ok(JournalRows {
+            path,
+            config_hash: self.config_hash,
+            file,
+            offsets,
+            line: Vec::new(),
+            row: std::marker::PhantomData,
+        })
+    }
+}
+
+/// Every row of a finished journal, read by index ([`Journal::into_rows`]): the table of
+/// a study without holding it.
+#[derive(Debug)]
+pub struct JournalRows<R> {
+    path: PathBuf,
+    config_hash: String,
+    file: File,
+    offsets: Vec<u64>,
+    line: Vec<u8>,
+    row: std::marker::PhantomData<fn() -> R>,
+}
+
+impl<R: serde::de::DeserializeOwned> JournalRows<R> {
+    /// The number of rows.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.offsets.len()
+    }
+
+    /// Whether there is none.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.offsets.is_empty()
+    }
+
+    /// The row of unit `i`.
+    ///
+    /// # Errors
+    /// [`ExperimentError::Io`] naming the journal if `i` is out of range or its line cannot
+    /// be read or is not unit `i`'s of this study.
+    pub fn get(&mut self, i: usize) -> Result<R, ExperimentError> {
+        let io = |source: io::Error| ExperimentError::Io {
+            path: self.path.clone(),
+            source,
+        };
+        let Some(&at) = self.offsets.get(i) else {
+            return Err(io(io::Error::other(format!(
+                "no trial {i} in a journal of {}",
+                self.offsets.len()
+            ))));
+        };
+        self.line.clear();
+        self.file.seek(SeekFrom::Start(at)).map_err(io)?;
+        let mut chunk = [0_u8; 1024];
+        loop {
+            let n = self.file.read(&mut chunk).map_err(io)?;
+            if n == 0 {
+                return Err(io(io::ErrorKind::UnexpectedEof.into()));
+            }
+            if let Some(end) = chunk[..n].iter().position(|&b| b == b'\n') {
+                self.line.extend_from_slice(&chunk[..end]);
+                break;
+            }
+            self.line.extend_from_slice(&chunk[..n]);
+        }
+        let line: JournalLine<R> = serde_json::from_slice(&self.line).map_err(|e| io(e.into()))?;
+        if line.index != i || line.config_hash != self.config_hash {
+            return Err(io(io::Error::other(format!(
+                "the line at byte {at} is not trial {i} of this study"
+            ))));
+        }
+        Ok(line.row)
+    }
+}
+
+/// Why the journal's row of trial `i` is not the trial of its condition `c`, if it is not.
+fn trial_check(i: usize, row: &TrialRow, c: &Condition) -> Result<(), String> {
+    if is_trial_of(row, c) {
+        Ok(())
+    } else {
+        Err(format!(
+            "its row is not the trial of condition {i} ({c}): the journal belongs to another \
+             study"
+        ))
+    }
 }
 
 /// Whether `row` is the trial of condition `c`.
@@ -595,17 +816,18 @@ fn is_trial_of(row: &TrialRow, c: &Condition) -> bool {
         && row.params == c.params
 }
 
-/// The rows of the journal `file` (at `path`) over `units` units of work (`check`: why a
-/// row is not its unit's), and the length in bytes of its whole lines (a last line without
-/// its newline is a cut append).
+/// Hands each row of the journal `file` (at `path`) over `units` units of work (`check`:
+/// why a row is not its unit's) to `on_row(index, row, offset of its line)`, and returns
+/// the length in bytes of its whole lines (a last line without its newline is a cut
+/// append).
 fn read_journal<R: serde::de::DeserializeOwned>(
     file: &mut File,
     path: &Path,
     hash: &str,
     units: usize,
     check: impl Fn(usize, &R) -> Result<(), String>,
-) -> Result<(Vec<Option<R>>, u64), ExperimentError> {
-    let mut rows: Vec<Option<R>> = (0..units).map(|_| None).collect();
+    mut on_row: impl FnMut(usize, R, u64),
+) -> Result<u64, ExperimentError> {
     let mismatch = |line: usize, reason: String| ExperimentError::Config {
         key: "resume".to_owned(),
         value: format!("{} line {line}", path.display()),
@@ -647,8 +869,8 @@ fn read_journal<R: serde::de::DeserializeOwned>(
             ));
         }
         check(line.index, &line.row).map_err(|reason| mismatch(number, reason))?;
-        rows[line.index] = Some(line.row);
+        on_row(line.index, line.row, whole);
         whole += n as u64;
     }
-    Ok((rows, whole))
+    Ok(whole)
 }

@@ -5,12 +5,14 @@ use crate::ExperimentError;
 use crate::Lab;
 use crate::config::ActionTrialConfig;
 use crate::config::Condition;
+use crate::config::Grid;
 use crate::params::EstimatorParams;
 use crate::protocol::{ActionRow, TrialOptions, TrialRow};
 use rayon::prelude::*;
 use rhi_sim::cancel::Cancel;
 use rhi_sim::experimenter::Synchrony;
 use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
 use std::collections::HashMap;
 use std::hash::Hash;
 use std::sync::Arc;
@@ -102,52 +104,249 @@ pub fn sweep_each(
     on_row: &(dyn Fn(usize, TrialRow) + Sync),
     cancel: &Cancel,
 ) -> Result<(), ExperimentError> {
+    sweep_set(lab, &Listed::new(conditions), on_row, cancel)
+}
+
+/// The conditions of a sweep, read by index, and how they share world streams: a list
+/// ([`Listed`]), a grid that is never listed ([`GridConditions`]) or some of either
+/// ([`Subset`]).
+pub trait Conditions: Sync {
+    /// The condition of index `i` (an index of the study's table).
+    fn condition(&self, i: usize) -> Condition;
+    /// How many groups of conditions share a world stream.
+    fn group_count(&self) -> usize;
+    /// The indices of group `g`'s conditions (equal [`StreamKey`]s), in increasing order;
+    /// every condition of the set is in exactly one group.
+    fn group(&self, g: usize) -> Cow<'_, [usize]>;
+}
+
+/// A list of conditions as a [`Conditions`]: index `i` is `conditions[i]`, the groups
+/// those of [`stream_groups`].
+#[derive(Debug)]
+pub struct Listed<'a> {
+    conditions: &'a [Condition],
+    groups: Vec<Vec<usize>>,
+}
+
+impl<'a> Listed<'a> {
+    /// The list and its stream groups.
+    #[must_use]
+    pub fn new(conditions: &'a [Condition]) -> Self {
+        let keys: Vec<StreamKey> = conditions.iter().map(StreamKey::of).collect();
+        Self {
+            conditions,
+            groups: stream_groups(&keys),
+        }
+    }
+}
+
+impl Conditions for Listed<'_> {
+    fn condition(&self, i: usize) -> Condition {
+        self.conditions[i]
+    }
+    fn group_count(&self) -> usize {
+        self.groups.len()
+    }
+    fn group(&self, g: usize) -> Cow<'_, [usize]> {
+        Cow::Borrowed(&self.groups[g])
+    }
+}
+
+/// A grid's conditions ([`Grid::conditions`]'s, in its order) computed from their index
+/// instead of listed, and its stream groups computed too: memory that does not grow with
+/// the number of trials.
+#[derive(Debug)]
+pub struct GridConditions<'a> {
+    grid: &'a Grid,
+    param_sets: Vec<EstimatorParams>,
+    /// The synchrony list's first occurrences: one stream per distinct level and seed.
+    levels: Vec<Synchrony>,
+    /// Seeds per combination (the fastest axis).
+    seeds: usize,
+    len: usize,
+}
+
+impl<'a> GridConditions<'a> {
+    /// The conditions of `grid`.
+    ///
+    /// # Errors
+    /// [`ExperimentError::Config`] as [`Grid::validate`] (an empty list, more trials than
+    /// [`rhi_core::limits::MAX_TRIALS`]).
+    pub fn new(grid: &'a Grid) -> Result<Self, ExperimentError> {
+        grid.validate()?;
+        let param_sets = grid.param_sets();
+        let mut levels: Vec<Synchrony> = Vec::new();
+        for &s in &grid.synchrony {
+            if !levels.contains(&s) {
+                levels.push(s);
+            }
+        }
+        // Both at most MAX_TRIALS once validated.
+        let too_many = || ExperimentError::Config {
+            key: "grid.seeds".to_owned(),
+            value: grid.seeds.to_string(),
+            reason: "more trials than this machine can index".to_owned(),
+        };
+        let len = usize::try_from(grid.trial_count()).map_err(|_| too_many())?;
+        let seeds = usize::try_from(grid.seeds).map_err(|_| too_many())?;
+        Ok(Self {
+            grid,
+            param_sets,
+            levels,
+            seeds,
+            len,
+        })
+    }
+
+    /// The number of conditions.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Whether the grid has no condition (never, once validated).
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+}
+
+impl Conditions for GridConditions<'_> {
+    fn condition(&self, i: usize) -> Condition {
+        let g = self.grid;
+        // Mixed radix, the seed fastest, then the parameter set, variant, synchrony,
+        // modality, side, distance.
+        let mut rest = i;
+        let mut digit = |radix: usize| {
+            let d = rest % radix;
+            rest /= radix;
+            d
+        };
+        let k = digit(self.seeds);
+        let params = self.param_sets[digit(self.param_sets.len())];
+        let variant = g.variants[digit(g.variants.len())];
+        let synchrony = g.synchrony[digit(g.synchrony.len())];
+        let modality = g.modalities[digit(g.modalities.len())];
+        let side = g.sides[digit(g.sides.len())];
+        let distance_cm = g.distances_cm[digit(g.distances_cm.len())];
+        Condition {
+            distance_cm,
+            side,
+            modality,
+            synchrony,
+            variant,
+            seed: g.first_seed.wrapping_add(k as u64),
+            params,
+        }
+    }
+
+    fn group_count(&self) -> usize {
+        self.levels.len() * self.seeds
+    }
+
+    /// Group `g` is the `g / seeds`-th distinct synchrony level at seed `g % seeds`: the
+    /// conditions `k, k + seeds, …` of that level.
+    fn group(&self, g: usize) -> Cow<'_, [usize]> {
+        let (level, k) = (self.levels[g / self.seeds], g % self.seeds);
+        Cow::Owned(
+            (k..self.len)
+                .step_by(self.seeds)
+                .filter(|&i| self.condition(i).synchrony == level)
+                .collect(),
+        )
+    }
+}
+
+/// Some of a [`Conditions`]' conditions (those of `indices`, e.g. a resumed study's
+/// missing trials), by their index in the whole set.
+#[derive(Debug)]
+pub struct Subset<'a, C: Conditions + ?Sized> {
+    of: &'a C,
+    groups: Vec<Vec<usize>>,
+}
+
+impl<'a, C: Conditions + ?Sized> Subset<'a, C> {
+    /// The conditions of `of` at `indices`.
+    #[must_use]
+    pub fn new(of: &'a C, indices: &[usize]) -> Self {
+        let keys: Vec<StreamKey> = indices
+            .iter()
+            .map(|&i| StreamKey::of(&of.condition(i)))
+            .collect();
+        let groups = stream_groups(&keys)
+            .into_iter()
+            .map(|group| group.into_iter().map(|j| indices[j]).collect())
+            .collect();
+        Self { of, groups }
+    }
+}
+
+impl<C: Conditions + ?Sized> Conditions for Subset<'_, C> {
+    fn condition(&self, i: usize) -> Condition {
+        self.of.condition(i)
+    }
+    fn group_count(&self) -> usize {
+        self.groups.len()
+    }
+    fn group(&self, g: usize) -> Cow<'_, [usize]> {
+        Cow::Borrowed(&self.groups[g])
+    }
+}
+
+/// [`sweep_each`] of any [`Conditions`]: each finished row goes to `on_row` with its
+/// index, none is kept.
+///
+/// # Errors
+/// As [`sweep_with`].
+pub fn sweep_set(
+    lab: &Lab,
+    conditions: &dyn Conditions,
+    on_row: &(dyn Fn(usize, TrialRow) + Sync),
+    cancel: &Cancel,
+) -> Result<(), ExperimentError> {
     let failed = |c: &Condition, e: ExperimentError| e.in_trial(c);
-    let keys: Vec<StreamKey> = conditions.iter().map(StreamKey::of).collect();
-    let groups = stream_groups(&keys);
-    drop(keys);
+    let groups = conditions.group_count();
     // Each group's stream serves all its trials at once. When the study's streams fit the
     // lab's cache they are kept (a later study of the same lab reuses them: the
     // replication's near distances, a calibration); when they do not, each would only
     // evict another before any reuse, so none is kept and the memory stays flat.
-    let first_stream = match groups.first() {
-        Some(group) => {
-            let first = &conditions[group[0]];
-            cancel.check()?;
-            Some(
-                lab.stream_with(first.seed, first.synchrony, cancel)
-                    .map_err(|e| failed(first, e))?,
-            )
-        }
-        None => None,
+    let first_stream = if groups > 0 {
+        let first = conditions.condition(conditions.group(0)[0]);
+        cancel.check()?;
+        Some(
+            lab.stream_with(first.seed, first.synchrony, cancel)
+                .map_err(|e| failed(&first, e))?,
+        )
+    } else {
+        None
     };
     let keep = first_stream.as_ref().is_none_or(|s| {
-        (groups.len() as u128) * (s.approx_bytes() as u128)
-            <= lab.stream_cache_limit_bytes() as u128
+        (groups as u128) * (s.approx_bytes() as u128) <= lab.stream_cache_limit_bytes() as u128
     });
-    groups.par_iter().enumerate().try_for_each(|(g, group)| {
-        let first = &conditions[group[0]];
+    (0..groups).into_par_iter().try_for_each(|g| {
+        let group = conditions.group(g);
+        let first = conditions.condition(group[0]);
         cancel.check()?;
         let stream = match (&first_stream, g) {
             (Some(s), 0) => Ok(Arc::clone(s)),
             _ if keep => lab.stream_with(first.seed, first.synchrony, cancel),
             _ => lab.stream_uncached_with(first.seed, first.synchrony, cancel),
         }
-        .map_err(|e| failed(first, e))?;
+        .map_err(|e| failed(&first, e))?;
         // The trials that differ only in their fake arm share their first steps (the settle
         // phase: Lab::shared_prefix).
-        fake_arm_families(conditions, group)
+        fake_arm_families(conditions, &group)
             .par_iter()
             .try_for_each(|family| {
-                let first = &conditions[family[0]];
+                let first = conditions.condition(family[0]);
                 let prefix = lab
-                    .shared_prefix(&stream, first, cancel)
-                    .map_err(|e| failed(first, e))?;
+                    .shared_prefix(&stream, &first, cancel)
+                    .map_err(|e| failed(&first, e))?;
                 family.par_iter().try_for_each(|&i| {
-                    let c = &conditions[i];
+                    let c = conditions.condition(i);
                     let row = lab
-                        .run_on_from(&stream, c, &prefix, cancel)
-                        .map_err(|e| failed(c, e))?;
+                        .run_on_from(&stream, &c, &prefix, cancel)
+                        .map_err(|e| failed(&c, e))?;
                     on_row(i, row);
                     Ok::<_, ExperimentError>(())
                 })
@@ -155,23 +354,22 @@ pub fn sweep_each(
     })
 }
 
-/// The conditions of `group` (indices into `conditions`, one stream's) that differ only in
+/// The conditions of `group` (indices of `conditions`, one stream's) that differ only in
 /// their fake arm (distance and side: the same modality, variant and parameters), one
 /// family per combination in order of first appearance, each in the group's order.
-fn fake_arm_families(conditions: &[Condition], group: &[usize]) -> Vec<Vec<usize>> {
-    let mut families: Vec<Vec<usize>> = Vec::new();
+fn fake_arm_families(conditions: &dyn Conditions, group: &[usize]) -> Vec<Vec<usize>> {
+    let mut families: Vec<(Condition, Vec<usize>)> = Vec::new();
     for &i in group {
-        let c = &conditions[i];
-        let same = |f: &&mut Vec<usize>| {
-            let o = &conditions[f[0]];
+        let c = conditions.condition(i);
+        let same = |(o, _): &&mut (Condition, Vec<usize>)| {
             o.modality == c.modality && o.variant == c.variant && o.params == c.params
         };
         match families.iter_mut().find(same) {
-            Some(family) => family.push(i),
-            None => families.push(vec![i]),
+            Some((_, family)) => family.push(i),
+            None => families.push((c, vec![i])),
         }
     }
-    families
+    families.into_iter().map(|(_, family)| family).collect()
 }
 
 /// What determines a condition's world stream besides the lab: its seed and synchrony
@@ -341,8 +539,71 @@ impl PartialEq for Summary {
 /// Groups rows by everything but the seed (the read-out included), in order of first
 /// appearance.
 pub fn summarise(rows: &[TrialRow]) -> Vec<Summary> {
-    let mut groups: Vec<(Summary, Vec<f64>, Vec<f64>)> = Vec::new();
+    let mut summary = Summariser::default();
     for r in rows {
+        summary.add(r);
+    }
+    for r in rows {
+        summary.deviation(r);
+    }
+    summary.finish()
+}
+
+/// [`summarise`] of rows that are not held: every row given twice, first to
+/// [`Summariser::add`] (the sums), then, in the same order, to
+/// [`Summariser::deviation`] (the squared deviations from the means). It holds one
+/// entry per summary group, and its means and SDs are those of [`mean_sd`] of each
+/// group's values, bit for bit (the same sums in the same order).
+#[derive(Debug, Default)]
+pub struct Summariser {
+    groups: Vec<Group>,
+    /// The group of the last row (consecutive rows of a grid share it).
+    last: usize,
+}
+
+#[derive(Debug)]
+struct Group {
+    summary: Summary,
+    drift: Moments,
+    visual: Moments,
+}
+
+/// Running sums of one group's values: their sum, then the sum of their squared
+/// deviations from the mean.
+#[derive(Debug)]
+struct Moments {
+    n: usize,
+    sum: f64,
+    squares: f64,
+}
+
+impl Moments {
+    fn new() -> Self {
+        // The neutral element `Iterator::sum` starts from, so each sum is the same bits as
+        // `values.iter().sum()`.
+        let zero: f64 = std::iter::empty::<f64>().sum();
+        Self {
+            n: 0,
+            sum: zero,
+            squares: zero,
+        }
+    }
+
+    fn mean(&self) -> f64 {
+        self.sum / self.n as f64
+    }
+
+    fn mean_sd(&self) -> (f64, f64) {
+        if self.n < 2 {
+            return (self.mean(), 0.0);
+        }
+        (self.mean(), (self.squares / (self.n - 1) as f64).sqrt())
+    }
+}
+
+impl Summariser {
+    /// The group of `r`, by the columns [`summarise`] groups by.
+    fn find(&mut self, r: &TrialRow) -> Option<usize> {
         let same = |s: &Summary| {
             s.distance_cm == r.distance_cm
                 && s.side == r.side
@@ -352,47 +613,93 @@ pub fn summarise(rows: &[TrialRow]) -> Vec<Summary> {
                 && s.params == r.params
                 && s.readout == r.readout
         };
-        match groups.iter_mut().find(|(s, _, _)| same(s)) {
-            Some((_, drifts, visual)) => {
-                drifts.push(r.drift_cm);
-                visual.push(r.visual_drift_cm);
+        // Keys are unique among the groups, so the last row's group, when it matches, is
+        // the one a search from the start finds.
+        if self.groups.get(self.last).is_some_and(|g| same(&g.summary)) {
+            return Some(self.last);
+        }
+        let found = self.groups.iter().position(|g| same(&g.summary))?;
+        self.last = found;
+        Some(found)
+    }
+
+    /// The first pass: counts and sums `r`'s drifts into its group (a new group for a new
+    /// combination).
+    pub fn add(&mut self, r: &TrialRow) {
+        let g = match self.find(r) {
+            Some(g) => g,
+            None => {
+                self.groups.push(Group {
+                    summary: Summary {
+                        distance_cm: r.distance_cm,
+                        side: r.side,
+                        modality: r.modality,
+                        synchrony: r.synchrony,
+                        variant: r.variant,
+                        params: r.params,
+                        n: 0,
+                        drift_mean_cm: 0.0,
+                        drift_sd_cm: 0.0,
+                        relative_mean: 0.0,
+                        relative_sd: 0.0,
+                        readout: r.readout,
+                        visual_drift_mean_cm: f64::NAN,
+                        visual_drift_sd_cm: f64::NAN,
+                    },
+                    drift: Moments::new(),
+                    visual: Moments::new(),
+                });
+                self.last = self.groups.len() - 1;
+                self.last
             }
-            None => groups.push((
-                Summary {
-                    distance_cm: r.distance_cm,
-                    side: r.side,
-                    modality: r.modality,
-                    synchrony: r.synchrony,
-                    variant: r.variant,
-                    params: r.params,
-                    n: 0,
-                    drift_mean_cm: 0.0,
-                    drift_sd_cm: 0.0,
-                    relative_mean: 0.0,
-                    relative_sd: 0.0,
-                    readout: r.readout,
-                    visual_drift_mean_cm: f64::NAN,
-                    visual_drift_sd_cm: f64::NAN,
-                },
-                vec![r.drift_cm],
-                vec![r.visual_drift_cm],
-            )),
+        };
+        let group = &mut self.groups[g];
+        for (m, v) in [
+            (&mut group.drift, r.drift_cm),
+            (&mut group.visual, r.visual_drift_cm),
+        ] {
+            m.n += 1;
+            m.sum += v;
         }
     }
-    groups
-        .into_iter()
-        .map(|(mut s, drifts, visual)| {
-            let (mean, sd) = mean_sd(&drifts);
-            // NaN (the latent off) stays NaN: mean and SD of NaNs.
-            (s.visual_drift_mean_cm, s.visual_drift_sd_cm) = mean_sd(&visual);
-            s.n = drifts.len();
-            s.drift_mean_cm = mean;
-            s.drift_sd_cm = sd;
-            s.relative_mean = mean / s.distance_cm;
-            s.relative_sd = sd / s.distance_cm;
-            s
-        })
-        .collect()
+
+    /// The second pass: the squared deviation of `r`'s drifts from its group's means. A
+    /// row [`Summariser::add`] never saw is ignored.
+    pub fn deviation(&mut self, r: &TrialRow) {
+        let Some(g) = self.find(r) else { return };
+        let group = &mut self.groups[g];
+        for (m, v) in [
+            (&mut group.drift, r.drift_cm),
+            (&mut group.visual, r.visual_drift_cm),
+        ] {
+            m.squares += (v - m.mean()).powi(2);
+        }
+    }
+
+    /// The summaries, in order of first appearance.
+    #[must_use]
+    pub fn finish(self) -> Vec<Summary> {
+        self.groups
+            .into_iter()
+            .map(
+                |Group {
+                     mut summary,
+                     drift,
+                     visual,
+                 }| {
+                    let (mean, sd) = drift.mean_sd();
+                    // NaN (the latent off) stays NaN: mean and SD of NaNs.
+                    (summary.visual_drift_mean_cm, summary.visual_drift_sd_cm) = visual.mean_sd();
+                    summary.n = drift.n;
+                    summary.drift_mean_cm = mean;
+                    summary.drift_sd_cm = sd;
+                    summary.relative_mean = mean / summary.distance_cm;
+                    summary.relative_sd = sd / summary.distance_cm;
+                    summary
+                },
+            )
+            .collect()
+    }
 }
 
 /// Mean and sample standard deviation (0 for fewer than two values).

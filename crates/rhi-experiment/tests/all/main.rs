@@ -5,6 +5,7 @@
 
 mod bootstrap;
 mod calibrate_search;
+mod grid_by_index;
 mod grid_params;
 mod limits;
 mod models;

@@ -438,3 +438,113 @@ fn temporaries_of_dead_writers_are_removed_by_the_next_run() {
     // not a temporary stay.
     assert!(mine.exists() && log.exists() && user.exists());
 }
+
+#[test]
+fn an_indexed_journal_gives_back_its_rows_in_order_bit_for_bit_across_a_resume() {
+    let dir = folder("journal-indexed");
+    let conditions: Vec<Condition> = (1..=4).map(condition).collect();
+    let listed = rhi_experiment::Listed::new(&conditions);
+    let drifts = [0.1 + 0.2, std::f64::consts::PI / 7.0, -1.0e-17, 1.0 / 3.0];
+    {
+        let mut out = ResultDir::open(&dir, "test", "h", 4, false).unwrap();
+        let journal = out.trial_journal(&listed, 4).unwrap();
+        assert_eq!(journal.finished(), Some(0));
+        journal.append(3, &row(&conditions[3], drifts[3])).unwrap();
+        journal.append(0, &row(&conditions[0], drifts[0])).unwrap();
+        assert_eq!(journal.missing(), Some(vec![1, 2]));
+        // Not all there: refused, naming the first trial without a line.
+        let err = journal.into_rows().unwrap_err().to_string();
+        assert!(err.contains("trial 1 has no line"), "{err}");
+    }
+    // A writer killed in the middle of its third line.
+    let path = dir.join(JOURNAL_FILE);
+    let mut text = std::fs::read_to_string(&path).unwrap();
+    text.push_str("{\"index\":1,\"row\":{\"distance_cm\":15.0,\"si");
+    std::fs::write(&path, text).unwrap();
+
+    let mut out = ResultDir::open(&dir, "test", "h", 4, true).unwrap();
+    let journal = out.trial_journal(&listed, 4).unwrap();
+    assert_eq!(journal.finished(), Some(2));
+    assert_eq!(journal.missing(), Some(vec![1, 2]));
+    journal.append(2, &row(&conditions[2], drifts[2])).unwrap();
+    journal.append(1, &row(&conditions[1], drifts[1])).unwrap();
+    let mut rows = journal.into_rows().unwrap();
+    assert_eq!(rows.len(), 4);
+    for (i, (c, d)) in conditions.iter().zip(drifts).enumerate() {
+        let got = rows.get(i).unwrap();
+        assert_eq!(got, row(c, d), "row {i}");
+        assert_eq!(got.drift_cm.to_bits(), d.to_bits(), "row {i}");
+    }
+    assert!(rows.get(4).is_err());
+    // The journal of the ordinary reading agrees.
+    drop(rows);
+    let (_, held) = out.journal(&conditions).unwrap();
+    assert!(
+        held.iter()
+            .zip(&conditions)
+            .all(|(r, c)| r.as_ref().is_some_and(|r| r.seed == c.seed))
+    );
+    // A journal opened without the index has none to read back.
+    let (plain, _) = out.journal(&conditions).unwrap();
+    assert_eq!(plain.finished(), None);
+    assert!(plain.into_rows().is_err());
+}
+
+#[test]
+fn a_table_written_row_by_row_is_the_table_of_the_rows_and_a_failure_keeps_the_old_file() {
+    let dir = folder("table-each");
+    let conditions: Vec<Condition> = (1..=3).map(condition).collect();
+    let rows: Vec<TrialRow> = conditions
+        .iter()
+        .zip([0.3, -0.0, f64::NAN])
+        .map(|(c, d)| row(c, d))
+        .collect();
+    let mut out = ResultDir::open(&dir, "test", "h", 3, false).unwrap();
+    out.write_table("whole", &rows).unwrap();
+    out.write_table_each(
+        "each",
+        rows.iter().cloned().map(Ok),
+        rows.iter().cloned().map(Ok),
+    )
+    .unwrap();
+    for ext in ["csv", "json"] {
+        let whole = std::fs::read(dir.join(format!("whole.{ext}"))).unwrap();
+        let each = std::fs::read(dir.join(format!("each.{ext}"))).unwrap();
+        assert_eq!(whole, each, "{ext}");
+    }
+    // The JSON is serde_json's of the rows as one array.
+    let json = std::fs::read_to_string(dir.join("each.json")).unwrap();
+    assert_eq!(json, serde_json::to_string_pretty(&rows).unwrap() + "\n");
+    // A row that cannot be made stops the file where it was: the old table stays whole.
+    let fail = || {
+        rows.iter().cloned().enumerate().map(|(i, r)| {
+            if i == 2 {
+                Err(ExperimentError::Cancelled)
+            } else {
+                Ok(r)
+            }
+        })
+    };
+    for csv in [true, false] {
+        let err = if csv {
+            out.write_table_each("each", fail(), rows.iter().cloned().map(Ok))
+        } else {
+            out.write_table_each("each", rows.iter().cloned().map(Ok), fail())
+        };
+        assert!(matches!(err, Err(ExperimentError::Cancelled)), "{err:?}");
+        let ext = if csv { "csv" } else { "json" };
+        let whole = std::fs::read(dir.join(format!("whole.{ext}"))).unwrap();
+        assert_eq!(
+            std::fs::read(dir.join(format!("each.{ext}"))).unwrap(),
+            whole,
+            "{ext}"
+        );
+    }
+    let leftovers: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains(".tmp"))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+}

@@ -23,3 +23,25 @@ pub trait ForwardModel: Send + Sync {
         jacobian: &mut [f64],
     ) -> Result<(), CoreError>;
 }
+
+/// A model shared by many estimators (the trials of a study, each with its own state):
+/// cloning the estimator clones the pointer, not the model.
+impl<T: ForwardModel + ?Sized> ForwardModel for std::sync::Arc<T> {
+    fn input_dim(&self) -> usize {
+        (**self).input_dim()
+    }
+    fn output_dim(&self) -> usize {
+        (**self).output_dim()
+    }
+    fn value(&self, x: &[f64], value: &mut [f64]) -> Result<(), CoreError> {
+        (**self).value(x, value)
+    }
+    fn value_and_jacobian(
+        &self,
+        x: &[f64],
+        value: &mut [f64],
+        jacobian: &mut [f64],
+    ) -> Result<(), CoreError> {
+        (**self).value_and_jacobian(x, value, jacobian)
+    }
+}

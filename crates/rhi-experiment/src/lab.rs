@@ -35,7 +35,7 @@ use crate::rows::max_abs_diff;
 /// trials of one stream that differ only in their fake arm share ([`Lab::shared_prefix`]).
 #[derive(Clone)]
 pub(crate) struct Prefix {
-    estimator: Estimator<GaussianProcess>,
+    estimator: Estimator<Arc<GaussianProcess>>,
     steps: TrialSteps,
     ticks: usize,
 }
@@ -189,7 +189,11 @@ impl Lab {
         Ok(Self {
             config,
             arm,
-            gv: LearnedGv { gp, fit, data },
+            gv: LearnedGv {
+                gp: Arc::new(gp),
+                fit,
+                data,
+            },
             warnings: Vec::new(),
             streams: Arc::default(),
         })
@@ -443,7 +447,7 @@ impl Lab {
         c: &Condition,
         world: &World,
         n_ticks: usize,
-    ) -> Result<(Estimator<GaussianProcess>, TrialSteps), ExperimentError> {
+    ) -> Result<(Estimator<Arc<GaussianProcess>>, TrialSteps), ExperimentError> {
         let trial = &self.config.trial;
         // The overrides change the estimator only: the stream stays the lab's.
         let mut est_config = self.config.estimator_with(c.variant, &c.params)?;
@@ -453,7 +457,7 @@ impl Lab {
             .iter()
             .map(|x| x + trial.initial_error_rad)
             .collect();
-        let mut estimator = Estimator::new(est_config, self.gv.gp.clone(), &x0)?;
+        let mut estimator = Estimator::new(est_config, Arc::clone(&self.gv.gp), &x0)?;
         // SPEC.md §4: the settle phase always uses proprioception.
         estimator.set_modality(Modality::Proprioception);
         let phases = PhaseTicks::of(trial, self.config.estimator.dt_s, n_ticks);
@@ -571,7 +575,7 @@ impl Lab {
         let mut view = FakeArmView::new(source.world(), &self.fake_arm(c))?;
         // The view's noise stream where it would be after seeing the prefix's ticks.
         for _ in 0..start {
-            view.observe(source.world().camera());
+            view.observe();
         }
         let mut record = options
             .record

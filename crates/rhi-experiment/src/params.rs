@@ -65,6 +65,21 @@ fn index(p: Param) -> usize {
 }
 
 impl EstimatorParams {
+    /// The overrides as bits, equal exactly when the overrides are `==` (a zero of either
+    /// sign as +0); `None` if a value is NaN, which `==` never matches.
+    pub(crate) fn key_bits(&self) -> Option<[(bool, u64); Param::ALL.len()]> {
+        let mut out = [(false, 0); Param::ALL.len()];
+        for (o, v) in out.iter_mut().zip(&self.values) {
+            if let Some(v) = v {
+                if v.is_nan() {
+                    return None;
+                }
+                *o = (true, (v + 0.0).to_bits());
+            }
+        }
+        Some(out)
+    }
+
     /// Whether no parameter is overridden.
     pub fn is_empty(&self) -> bool {
         self.values.iter().all(Option::is_none)

@@ -557,8 +557,38 @@ pub fn summarise(rows: &[TrialRow]) -> Vec<Summary> {
 #[derive(Debug, Default)]
 pub struct Summariser {
     groups: Vec<Group>,
-    /// The group of the last row (consecutive rows of a grid share it).
-    last: usize,
+    /// Each group by its key (a row with a NaN in its key has a group of its own, as `==`
+    /// never matches it, and is not listed).
+    index: HashMap<GroupKey, usize>,
+}
+
+/// The columns [`summarise`] groups by, as bits: equal exactly when each column is `==`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+struct GroupKey {
+    distance_cm: u64,
+    side: rhi_sim::fake_arm::Side,
+    modality: rhi_core::fe::Modality,
+    synchrony: Synchrony,
+    variant: rhi_core::fe::VisuoTactile,
+    params: [(bool, u64); rhi_core::fe::Param::ALL.len()],
+    readout: crate::Readout,
+}
+
+impl GroupKey {
+    /// `None` if a value of the key is NaN.
+    fn of(r: &TrialRow) -> Option<Self> {
+        (!r.distance_cm.is_nan()).then_some(())?;
+        Some(Self {
+            // +0.0 for −0.0: `==` does not tell them apart.
+            distance_cm: (r.distance_cm + 0.0).to_bits(),
+            side: r.side,
+            modality: r.modality,
+            synchrony: r.synchrony,
+            variant: r.variant,
+            params: r.params.key_bits()?,
+            readout: r.readout,
+        })
+    }
 }
 
 #[derive(Debug)]
@@ -603,24 +633,8 @@ impl Moments {
 
 impl Summariser {
     /// The group of `r`, by the columns [`summarise`] groups by.
-    fn find(&mut self, r: &TrialRow) -> Option<usize> {
-        let same = |s: &Summary| {
-            s.distance_cm == r.distance_cm
-                && s.side == r.side
-                && s.modality == r.modality
-                && s.synchrony == r.synchrony
-                && s.variant == r.variant
-                && s.params == r.params
-                && s.readout == r.readout
-        };
-        // Keys are unique among the groups, so the last row's group, when it matches, is
-        // the one a search from the start finds.
-        if self.groups.get(self.last).is_some_and(|g| same(&g.summary)) {
-            return Some(self.last);
-        }
-        let found = self.groups.iter().position(|g| same(&g.summary))?;
-        self.last = found;
-        Some(found)
+    fn find(&self, r: &TrialRow) -> Option<usize> {
+        GroupKey::of(r).and_then(|key| self.index.get(&key).copied())
     }
 
     /// The first pass: counts and sums `r`'s drifts into its group (a new group for a new
@@ -649,8 +663,11 @@ impl Summariser {
                     drift: Moments::new(),
                     visual: Moments::new(),
                 });
-                self.last = self.groups.len() - 1;
-                self.last
+                let g = self.groups.len() - 1;
+                if let Some(key) = GroupKey::of(r) {
+                    self.index.insert(key, g);
+                }
+                g
             }
         };
         let group = &mut self.groups[g];

@@ -226,7 +226,7 @@ impl PyWorld {
             Ok::<_, RhiErr>(learned)
         })?;
         Ok(PyGaussianProcess::from_fitted(
-            learned.gp,
+            std::sync::Arc::unwrap_or_clone(learned.gp),
             Some(learned.fit),
         ))
     }

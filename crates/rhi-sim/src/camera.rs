@@ -413,9 +413,18 @@ impl Camera {
         pixel_noise_sd_px: f64,
         rng: &mut R,
     ) -> Option<[f64; 2]> {
+        Self::observe_projection(&self.project(p_world), pixel_noise_sd_px, rng)
+    }
+
+    /// [`Camera::observe`] of a point already projected ([`Camera::project`]): the same
+    /// draws and the same pixels, for a point that does not move.
+    pub fn observe_projection<R: Rng + ?Sized>(
+        projection: &Projection,
+        pixel_noise_sd_px: f64,
+        rng: &mut R,
+    ) -> Option<[f64; 2]> {
         let noise_u: f64 = StandardNormal.sample(rng);
         let noise_v: f64 = StandardNormal.sample(rng);
-        let projection = self.project(p_world);
         projection.visible.is_visible().then(|| {
             [
                 projection.pixel_uv[0] + pixel_noise_sd_px * noise_u,

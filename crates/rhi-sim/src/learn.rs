@@ -282,8 +282,9 @@ pub struct TrainingSet {
 /// The learned g_v with its data.
 #[derive(Debug, Clone)]
 pub struct LearnedGv {
-    /// The Gaussian process from estimated joints (rad) to normalised image units.
-    pub gp: GaussianProcess,
+    /// The Gaussian process from estimated joints (rad) to normalised image units, shared
+    /// (every trial's estimator holds the same one).
+    pub gp: std::sync::Arc<GaussianProcess>,
     /// The report of the σ_f² fit.
     pub fit: HyperFit,
     /// What it was trained on.
@@ -369,7 +370,7 @@ pub fn learn_gv_with(
     cancel.check()?;
     let gp_fit = fit_gp_with(&data, cancel)?;
     Ok(LearnedGv {
-        gp: gp_fit.0,
+        gp: std::sync::Arc::new(gp_fit.0),
         fit: gp_fit.1,
         data,
     })

@@ -16,7 +16,7 @@
 use rand_chacha::ChaCha8Rng;
 
 use crate::SimError;
-use crate::camera::Camera;
+use crate::camera::{Camera, Projection};
 use crate::cancel::Cancel;
 use crate::experimenter::Synchrony;
 use crate::fake_arm::{FakeArm, FakeArmConfig};
@@ -233,6 +233,9 @@ pub struct FakeArmView {
     rng: ChaCha8Rng,
     pixel_sd_px: f64,
     last_px: Option<[f64; 2]>,
+    /// The world's camera, and the fake hand's projection through it (neither moves).
+    camera: Camera,
+    projection: Projection,
 }
 
 impl FakeArmView {
@@ -244,11 +247,16 @@ impl FakeArmView {
     /// An invalid `fake` configuration.
     pub fn new(world: &World, fake: &FakeArmConfig) -> Result<Self, SimError> {
         let config = world.config();
+        let arm = FakeArm::new(world.arm(), world.home_q(), fake.clone())?;
+        let camera = world.camera().clone();
+        let projection = camera.project(arm.end_effector());
         Ok(Self {
-            arm: FakeArm::new(world.arm(), world.home_q(), fake.clone())?,
+            arm,
             rng: random_stream(config.seed, STREAM_FAKE_HAND),
             pixel_sd_px: config.noise.pixel_sd_px,
             last_px: None,
+            camera,
+            projection,
         })
     }
 
@@ -264,15 +272,16 @@ impl FakeArmView {
         self.arm.config().present
     }
 
-    /// The next tick's o_v: the fake hand through `camera` with pixel noise, normalised
-    /// image units; `None` when it is not in the image or there is no fake arm.
-    pub fn observe(&mut self, camera: &Camera) -> Observation {
+    /// The next tick's o_v: the fake hand through the world's camera with pixel noise,
+    /// normalised image units; `None` when it is not in the image or there is no fake arm.
+    pub fn observe(&mut self) -> Observation {
         if !self.present() {
             self.last_px = None;
             return None;
         }
-        self.last_px = camera.observe(self.arm.end_effector(), self.pixel_sd_px, &mut self.rng);
-        self.last_px.map(|p| camera.pixel_to_normalised(p))
+        self.last_px =
+            Camera::observe_projection(&self.projection, self.pixel_sd_px, &mut self.rng);
+        self.last_px.map(|p| self.camera.pixel_to_normalised(p))
     }
 
     /// The pixels behind the latest o_v ([`FakeArmView::observe`]), with noise.
@@ -292,12 +301,12 @@ impl FakeArmView {
 
     /// Fills in what the robot sees of this fake arm at `tick` (the next observation):
     /// `sensations.seen_touch` and the ground truth's fake hand.
-    pub fn see(&mut self, tick: &mut Tick, camera: &Camera) {
-        tick.sensations.seen_touch = self.observe(camera);
+    pub fn see(&mut self, tick: &mut Tick) {
+        tick.sensations.seen_touch = self.observe();
         let truth = &mut tick.truth;
         if self.present() {
             let p = self.arm.end_effector();
-            let projection = camera.project(p);
+            let projection = self.projection;
             truth.fake_end_effector_m = Some([p.x, p.y, p.z]);
             truth.fake_end_effector_px = projection
                 .visible
@@ -363,7 +372,7 @@ impl LiveWorld {
     /// As [`World::tick`].
     pub fn tick(&mut self) -> Result<Tick, SimError> {
         let mut tick = self.world.tick()?;
-        self.view.see(&mut tick, self.world.camera());
+        self.view.see(&mut tick);
         Ok(tick)
     }
 

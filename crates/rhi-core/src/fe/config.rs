@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 /// Which sensory terms drive the belief (SPEC.md §1, §4; the paper's Fig. 6a).
 ///
 /// The prior term is always on. Serde names: `"proprioception"`, `"visuotactile"`, `"both"`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Modality {
     /// Prior and proprioception only (s_p); no vision of any kind, no visuo-tactile term.

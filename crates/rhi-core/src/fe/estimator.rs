@@ -233,9 +233,9 @@ pub struct Estimator<M: ForwardModel> {
     config: EstimatorConfig,
     modality: Modality,
     model: M,
-    state: State,
+    state: Box<State>,
     // Scratch, reused every step: the candidate next state, and g_t' at the current belief.
-    next: State,
+    next: Box<State>,
     g_t_gradient_now: Vec<f64>,
     // With the rubber hand's latent: the rates of (x̂, r̂, e_vt) and the matrix of their
     // semi-implicit step (empty without the latent).
@@ -278,8 +278,8 @@ impl<M: ForwardModel> Estimator<M> {
             modality: config.modality,
             config,
             model,
-            state: State::new(n, n_vt),
-            next: State::new(n, n_vt),
+            state: Box::new(State::new(n, n_vt)),
+            next: Box::new(State::new(n, n_vt)),
             g_t_gradient_now: vec![0.0; n],
             coupled: CoupledScratch::new(n, n_vt, config_has_latent),
         };

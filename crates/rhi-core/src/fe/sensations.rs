@@ -6,7 +6,7 @@ use crate::CoreError;
 ///
 /// Image locations are in normalised image units: pixel coordinates divided by the image
 /// width (640), both coordinates (SPEC.md §1).
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, PartialEq, Default)]
 pub struct Sensations {
     /// Proprioception s_p: the noisy measured angles of the n estimated joints, rad.
     pub joints_rad: Vec<f64>,
@@ -22,6 +22,25 @@ pub struct Sensations {
     /// Synchrony δ: the latest visual touch onset minus the latest tactile onset, s; `None`
     /// before the first pair of onsets.
     pub synchrony_s: Option<f64>,
+}
+
+impl Clone for Sensations {
+    fn clone(&self) -> Self {
+        Self {
+            joints_rad: self.joints_rad.clone(),
+            ..*self
+        }
+    }
+
+    /// Field by field, the joint angles into the existing buffer: a trial copies each
+    /// tick's sensations into one reused value without allocating.
+    fn clone_from(&mut self, source: &Self) {
+        self.joints_rad.clone_from(&source.joints_rad);
+        self.own_hand = source.own_hand;
+        self.touch = source.touch;
+        self.seen_touch = source.seen_touch;
+        self.synchrony_s = source.synchrony_s;
+    }
 }
 
 impl Sensations {
@@ -71,5 +90,35 @@ pub(crate) fn finite(what: &'static str, values: &[f64]) -> Result<(), CoreError
             index,
             value: values[index],
         }),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Sensations;
+
+    #[test]
+    fn clone_from_copies_every_field_into_the_existing_buffer() {
+        let source = Sensations {
+            joints_rad: vec![0.1, -0.2, 0.3],
+            own_hand: Some([0.4, 0.5]),
+            touch: 1.0,
+            seen_touch: Some([0.6, 0.7]),
+            synchrony_s: Some(-0.02),
+        };
+        let mut target = Sensations::proprioceptive(&[9.0, 9.0, 9.0, 9.0]);
+        let buffer = target.joints_rad.as_ptr();
+        target.clone_from(&source);
+        assert_eq!(target, source);
+        assert_eq!(
+            target.joints_rad.as_ptr(),
+            buffer,
+            "the buffer was reallocated"
+        );
+        assert_eq!(source.clone(), source);
+        // And back to fewer fields set.
+        let plain = Sensations::proprioceptive(&[1.0]);
+        target.clone_from(&plain);
+        assert_eq!(target, plain);
     }
 }

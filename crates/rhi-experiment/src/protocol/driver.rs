@@ -172,7 +172,7 @@ pub(crate) fn run<M: ForwardModel>(
         source.advance()?;
         let (world, tick) = source.current(k)?;
         sensations.clone_from(&tick.sensations);
-        sensations.seen_touch = view.observe(world.camera());
+        sensations.seen_touch = view.observe();
         let at = DriftFrame {
             arm: world.arm(),
             view,

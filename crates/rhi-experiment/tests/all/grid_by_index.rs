@@ -183,3 +183,39 @@ fn the_summary_of_rows_given_twice_is_mean_sd_of_each_groups_values() {
     // The single row's SD is 0, as mean_sd's.
     assert_eq!(summaries[2].drift_sd_cm, 0.0);
 }
+
+#[test]
+fn the_summary_groups_by_equality_of_its_columns() {
+    // Equal columns group together (a zero of either sign is one value, as `==` says);
+    // a NaN equals nothing, so each row with one is a group of its own.
+    let with_b1 = |distance_cm: f64, b1: f64, drift_cm: f64| {
+        let mut r = row(distance_cm, 1, drift_cm, f64::NAN);
+        r.params.set("b1", b1).unwrap();
+        r
+    };
+    let rows = [
+        with_b1(15.0, 0.0, 1.0),
+        with_b1(15.0, -0.0, 2.0),
+        with_b1(f64::NAN, 3.0, 3.0),
+        with_b1(f64::NAN, 3.0, 4.0),
+        with_b1(15.0, 3.0, 5.0),
+        with_b1(15.0, 0.0, 6.0),
+    ];
+    let mut summary = Summariser::default();
+    rows.iter().for_each(|r| summary.add(r));
+    rows.iter().for_each(|r| summary.deviation(r));
+    let summaries = summary.finish();
+    let n: Vec<usize> = summaries.iter().map(|s| s.n).collect();
+    assert_eq!(n, [3, 1, 1, 1]);
+    let (mean, sd) = mean_sd(&[1.0, 2.0, 6.0]);
+    assert_eq!(summaries[0].drift_mean_cm.to_bits(), mean.to_bits());
+    assert_eq!(summaries[0].drift_sd_cm.to_bits(), sd.to_bits());
+    assert_eq!(
+        [
+            summaries[1].drift_mean_cm,
+            summaries[2].drift_mean_cm,
+            summaries[3].drift_mean_cm
+        ],
+        [3.0, 4.0, 5.0]
+    );
+}

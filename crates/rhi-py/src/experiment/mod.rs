@@ -512,7 +512,10 @@ impl PyLab {
     #[getter]
     fn gp(&self) -> PyGaussianProcess {
         let gv = self.inner.gv();
-        PyGaussianProcess::from_fitted(gv.gp.clone(), Some(gv.fit.clone()))
+        PyGaussianProcess::from_fitted(
+            rhi_core::gp::GaussianProcess::clone(&gv.gp),
+            Some(gv.fit.clone()),
+        )
     }
 
     fn __repr__(&self) -> String {

@@ -82,13 +82,46 @@ impl Robot {
         Ok(self.link_pose_by_index(index, q))
     }
 
-    pub(crate) fn link_pose_by_index(&self, mut index: usize, q: &[f64]) -> Isometry3<f64> {
-        let mut pose = Isometry3::identity();
+    pub(crate) fn link_pose_by_index(&self, index: usize, q: &[f64]) -> Isometry3<f64> {
+        self.link_pose_from(index, Isometry3::identity(), |k| q[k])
+    }
+
+    /// The walk of [`Robot::link_pose_by_index`] from link `index` to the root, starting
+    /// from `pose` (what the walk had accumulated on reaching that link), chain joint k at
+    /// `value(k)`.
+    fn link_pose_from(
+        &self,
+        mut index: usize,
+        mut pose: Isometry3<f64>,
+        value: impl Fn(usize) -> f64,
+    ) -> Isometry3<f64> {
         while let Some(j) = self.links[index].parent_joint {
-            pose = self.joint_transform(j, q) * pose;
+            let v = self.chain_index[j].map_or(0.0, &value);
+            pose = (self.joints[j].parent_from_joint * self.joint_motion(j, v)) * pose;
             index = self.joints[j].parent;
         }
         pose
+    }
+
+    /// The first part of [`Robot::link_pose_by_index`]'s walk from link `index` at `q`:
+    /// up to the first joint (from the tip) whose chain index `varies`, the pose it has
+    /// accumulated and the link it has reached. The rest of the walk
+    /// ([`Robot::link_pose_from`]) gives the same bits as the whole.
+    fn fixed_tip(
+        &self,
+        mut index: usize,
+        q: &[f64],
+        varies: impl Fn(usize) -> bool,
+    ) -> (Isometry3<f64>, usize) {
+        let mut pose = Isometry3::identity();
+        while let Some(j) = self.links[index].parent_joint {
+            if self.chain_index[j].is_some_and(&varies) {
+                break;
+            }
+            pose = self.joint_transform(j, q) * pose;
+            index = self.joints[j].parent;
+        }
+        (pose, index)
     }
 
     /// The point `point_in_link` of link `link` in the root frame and its positional
@@ -286,11 +319,17 @@ impl ArmConfig {
 /// order). All poses are in the world frame.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Arm {
-    robot: Robot,
+    /// Shared by the arm's copies (the fake arm is this one moved).
+    robot: std::sync::Arc<Robot>,
     config: ArmConfig,
     world_from_base: Isometry3<f64>,
     estimated: Vec<usize>,
     end_effector_point: Point3<f64>,
+    /// For each chain joint, its place in `x` if it is estimated.
+    x_slot: Vec<Option<usize>>,
+    /// The end-effector's walk to the root over the joints the fixed pose holds, up to the
+    /// first estimated one ([`Robot::fixed_tip`]): what every `x` shares.
+    fixed_tip: (Isometry3<f64>, usize),
 }
 
 impl Arm {
@@ -373,12 +412,20 @@ impl Arm {
         }
         let world_from_base = config.world_from_base();
         let end_effector_point = Point3::from(config.end_effector_point_m);
+        let x_slot = (0..robot.dof())
+            .map(|k| estimated.iter().position(|&e| e == k))
+            .collect();
+        let fixed_tip = robot.fixed_tip(robot.end_effector, &config.fixed_pose_rad, |k| {
+            estimated.contains(&k)
+        });
         Ok(Self {
-            robot,
+            robot: std::sync::Arc::new(robot),
             config,
             world_from_base,
             estimated,
             end_effector_point,
+            x_slot,
+            fixed_tip,
         })
     }
 
@@ -501,7 +548,15 @@ impl Arm {
     /// The end-effector point in the world with the estimated joints at `x` and the others
     /// at the fixed pose (m).
     pub fn end_effector_x(&self, x: &[f64]) -> Result<Point3<f64>, SimError> {
-        self.end_effector(&self.q_from_x(x)?)
+        // `end_effector(q_from_x(x))`, the same arithmetic: the walk's fixed tip side is
+        // kept, and no joint vector is built.
+        self.check_n("estimated joint vector", x.len())?;
+        let (tip, link) = self.fixed_tip;
+        let fixed = &self.config.fixed_pose_rad;
+        let pose = self
+            .robot
+            .link_pose_from(link, tip, |k| self.x_slot[k].map_or(fixed[k], |i| x[i]));
+        Ok(self.world_from_base * (pose * self.end_effector_point))
     }
 
     /// The end-effector point in the world at `q` and its Jacobian ∂p/∂q (3 × dof, m/rad).

@@ -367,3 +367,45 @@ fn a_held_pose_outside_the_urdf_limits_is_rejected() {
         assert!(Arm::new(robot.clone(), config).is_ok(), "{angle}");
     }
 }
+
+#[test]
+fn the_end_effector_of_the_estimated_joints_is_that_of_the_full_joint_vector_bit_for_bit() {
+    // end_effector_x keeps the tip side of the walk that the fixed pose holds: with the
+    // paper's proximal joints estimated (the wrist side kept), with the wrist estimated
+    // (nothing kept), and with joints out of chain order.
+    let joints = |names: &[&str]| names.iter().map(|n| (*n).to_owned()).collect::<Vec<_>>();
+    let configs = [
+        ArmConfig::default(),
+        ArmConfig {
+            estimated_joints: joints(&["wrist_3_joint"]),
+            ..ArmConfig::default()
+        },
+        ArmConfig {
+            estimated_joints: joints(&["elbow_joint", "shoulder_pan_joint", "wrist_1_joint"]),
+            ..ArmConfig::default()
+        },
+    ];
+    let mut state = 0x2545_f491_4f6c_dd1d_u64;
+    let mut uniform = || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for config in configs {
+        let arm = Arm::ur5(config).unwrap();
+        let moved = arm.moved(&Isometry3::translation(0.3, -0.1, 0.0));
+        for _ in 0..50 {
+            let x: Vec<f64> = (0..arm.n_estimated())
+                .map(|_| (uniform() - 0.5) * 2.0 * PI)
+                .collect();
+            for a in [&arm, &moved] {
+                let via_q = a.end_effector(&a.q_from_x(&x).unwrap()).unwrap();
+                let direct = a.end_effector_x(&x).unwrap();
+                for k in 0..3 {
+                    assert_eq!(direct[k].to_bits(), via_q[k].to_bits(), "{x:?}");
+                }
+            }
+        }
+    }
+}

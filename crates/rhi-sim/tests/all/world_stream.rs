@@ -325,3 +325,32 @@ fn a_body_added_to_the_physics_stops_holding() {
         "a step was held with a ball in the world"
     );
 }
+
+#[test]
+fn the_seen_touch_is_the_fake_hand_through_the_camera_with_the_fake_hands_noise() {
+    // o_v from the view (its projection kept, the fake arm never moves) against the
+    // camera's own noisy observation of the fake end-effector, drawn from the world's
+    // fake-hand stream: the same values, bit for bit, tick after tick.
+    for (seed, side, distance_cm) in [(3, Side::Medial, 15.0), (11, Side::Lateral, 40.0)] {
+        let mut c = config(seed);
+        c.fake_arm = FakeArmConfig {
+            side,
+            distance_cm,
+            ..c.fake_arm.clone()
+        };
+        let world = World::new(c.clone()).unwrap();
+        let mut view = rhi_sim::stream::FakeArmView::new(&world, &c.fake_arm).unwrap();
+        let fake = view.arm().end_effector().to_owned();
+        let mut rng = rhi_sim::world::random_stream(seed, rhi_sim::world::STREAM_FAKE_HAND);
+        let camera = world.camera();
+        for k in 0..50 {
+            let expected = camera
+                .observe(&fake, c.noise.pixel_sd_px, &mut rng)
+                .map(|px| camera.pixel_to_normalised(px));
+            let seen = view.observe();
+            assert!(seen.is_some(), "seed {seed}: the fake hand is in the image");
+            let bits = |o: Option<[f64; 2]>| o.map(|v| v.map(f64::to_bits));
+            assert_eq!(bits(seen), bits(expected), "seed {seed}, tick {k}");
+        }
+    }
+}

@@ -36,6 +36,56 @@ fn arch() -> Arch {
 /// Training points per chunk: stack buffers of this size hold the kernel values.
 const CHUNK: usize = 64;
 
+/// One chunk of training points of one output, for the fused passes: the kernel values
+/// `e`, α·σ_f² `a`, the inputs `dims` (dimension-major), and where the four-wide blocks
+/// end (`tail`).
+struct ChunkSums<'a, const DIM: usize> {
+    e: &'a [f64],
+    a: &'a [f64],
+    dims: &'a [&'a [f64]; DIM],
+    tail: usize,
+}
+
+impl<const DIM: usize> ChunkSums<'_, DIM> {
+    /// Adds the chunk's sums to the output's mean `mo` and Jacobian row `row`: the blocks'
+    /// four partial sums `acc_mean`, `acc_jac` reduced as (s0 + s1) + (s2 + s3), plus the
+    /// points after the last block.
+    #[inline(always)]
+    fn add_into(
+        &self,
+        x: &[f64; DIM],
+        acc_mean: &[f64; 4],
+        acc_jac: &[[f64; 4]; DIM],
+        mo: &mut f64,
+        row: &mut [f64],
+    ) {
+        let (e, a, tail) = (self.e, self.a, self.tail);
+        let reduce = |acc: &[f64; 4], tail: f64| (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail;
+        let tail_mean: f64 = e[tail..].iter().zip(&a[tail..]).map(|(x, y)| x * y).sum();
+        *mo += reduce(acc_mean, tail_mean);
+        for (k, j) in row.iter_mut().enumerate() {
+            let q = x[k];
+            let tail_k: f64 = e[tail..]
+                .iter()
+                .zip(&a[tail..])
+                .zip(&self.dims[k][tail..])
+                .map(|((x, y), z)| x * y * (q - z))
+                .sum();
+            *j += reduce(&acc_jac[k], tail_k);
+        }
+    }
+}
+
+/// ∂g/∂x from the sums Σ_i k_i α_io (x − X_i): each row times −1/l².
+#[inline(always)]
+fn scale_jacobian<const DIM: usize>(jac_out: &mut [f64], inv_l2: &[f64; DIM]) {
+    for row in jac_out.chunks_exact_mut(DIM) {
+        for (j, &il) in row.iter_mut().zip(inv_l2) {
+            *j *= -il;
+        }
+    }
+}
+
 /// Σ a_i b_i with four partial sums, so that the compiler may vectorise the reduction.
 #[inline(always)]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
@@ -313,16 +363,14 @@ impl GaussianProcess {
                 } = self;
                 // The fused pass with the number of inputs a constant: every loop over
                 // inputs unrolled, the accumulators in registers.
-                match gp.d {
-                    1 => gp.mean_jacobian_fused::<1>(x, mean_out, jac_out),
-                    2 => gp.mean_jacobian_fused::<2>(x, mean_out, jac_out),
-                    3 => gp.mean_jacobian_fused::<3>(x, mean_out, jac_out),
-                    4 => gp.mean_jacobian_fused::<4>(x, mean_out, jac_out),
-                    5 => gp.mean_jacobian_fused::<5>(x, mean_out, jac_out),
-                    6 => gp.mean_jacobian_fused::<6>(x, mean_out, jac_out),
-                    7 => gp.mean_jacobian_fused::<7>(x, mean_out, jac_out),
-                    8 => gp.mean_jacobian_fused::<8>(x, mean_out, jac_out),
-                    _ => gp.mean_jacobian_per_sum(x, mean_out, jac_out),
+                match (gp.d, gp.o) {
+                    // The visual model's sizes (D = 3 joints, O = 2 image coordinates)
+                    // and their neighbours: every output's sums in one pass.
+                    (1, 2) => gp.mean_jacobian_fused_outputs::<1, 2>(x, mean_out, jac_out),
+                    (2, 2) => gp.mean_jacobian_fused_outputs::<2, 2>(x, mean_out, jac_out),
+                    (3, 2) => gp.mean_jacobian_fused_outputs::<3, 2>(x, mean_out, jac_out),
+                    (4, 2) => gp.mean_jacobian_fused_outputs::<4, 2>(x, mean_out, jac_out),
+                    _ => gp.mean_jacobian_fused_any(x, mean_out, jac_out),
                 }
             }
         }
@@ -332,6 +380,85 @@ impl GaussianProcess {
             mean_out,
             jac_out,
         });
+    }
+
+    /// The fused pass for any number of outputs: [`GaussianProcess::mean_jacobian_fused`]
+    /// with D a constant for D ≤ 8, one pass per sum above.
+    #[inline(always)]
+    fn mean_jacobian_fused_any(&self, x: &[f64], mean_out: &mut [f64], jac_out: &mut [f64]) {
+        match self.d {
+            1 => self.mean_jacobian_fused::<1>(x, mean_out, jac_out),
+            2 => self.mean_jacobian_fused::<2>(x, mean_out, jac_out),
+            3 => self.mean_jacobian_fused::<3>(x, mean_out, jac_out),
+            4 => self.mean_jacobian_fused::<4>(x, mean_out, jac_out),
+            5 => self.mean_jacobian_fused::<5>(x, mean_out, jac_out),
+            6 => self.mean_jacobian_fused::<6>(x, mean_out, jac_out),
+            7 => self.mean_jacobian_fused::<7>(x, mean_out, jac_out),
+            8 => self.mean_jacobian_fused::<8>(x, mean_out, jac_out),
+            _ => self.mean_jacobian_per_sum(x, mean_out, jac_out),
+        }
+    }
+
+    /// [`GaussianProcess::mean_jacobian_fused`] with the number of outputs a constant too:
+    /// one pass over each chunk's points does every output's sums, each point's kernel
+    /// value and its differences x − X_i loaded or computed once for all outputs. Every
+    /// accumulator receives the same additions in the same order as in the pass per
+    /// output, so the results are the same bits.
+    #[inline(always)]
+    fn mean_jacobian_fused_outputs<const DIM: usize, const OUT: usize>(
+        &self,
+        x: &[f64],
+        mean_out: &mut [f64],
+        jac_out: &mut [f64],
+    ) {
+        let n = self.n;
+        let x: [f64; DIM] = std::array::from_fn(|k| x[k]);
+        let inv_l2: [f64; DIM] = std::array::from_fn(|k| self.inv_l2[k]);
+        mean_out.copy_from_slice(&self.mean);
+        jac_out.fill(0.0);
+        let mut buf = [0.0; CHUNK];
+        for start in (0..n).step_by(CHUNK) {
+            let m = CHUNK.min(n - start);
+            let e = &mut buf[..m];
+            self.kernel_chunk(&x, start, e);
+            let e = &*e;
+            let dims: [&[f64]; DIM] =
+                std::array::from_fn(|k| &self.inputs.dims[k * n + start..k * n + start + m]);
+            let alphas: [&[f64]; OUT] = std::array::from_fn(|o| self.alpha_chunk(o, start, m));
+            let tail = 4 * (m / 4);
+            let mut acc_mean = [[0.0_f64; 4]; OUT];
+            let mut acc_jac = [[[0.0_f64; 4]; DIM]; OUT];
+            for i in (0..tail).step_by(4) {
+                let eb: [f64; 4] = std::array::from_fn(|l| e[i + l]);
+                let diff: [[f64; 4]; DIM] =
+                    std::array::from_fn(|k| std::array::from_fn(|l| x[k] - dims[k][i + l]));
+                for o in 0..OUT {
+                    let w: [f64; 4] = std::array::from_fn(|l| eb[l] * alphas[o][i + l]);
+                    for l in 0..4 {
+                        acc_mean[o][l] += w[l];
+                    }
+                    for k in 0..DIM {
+                        for l in 0..4 {
+                            acc_jac[o][k][l] += w[l] * diff[k][l];
+                        }
+                    }
+                }
+            }
+            for (o, (mo, row)) in mean_out
+                .iter_mut()
+                .zip(jac_out.chunks_exact_mut(DIM))
+                .enumerate()
+            {
+                let sums = ChunkSums {
+                    e,
+                    a: alphas[o],
+                    dims: &dims,
+                    tail,
+                };
+                sums.add_into(&x, &acc_mean[o], &acc_jac[o], mo, row);
+            }
+        }
+        scale_jacobian(jac_out, &inv_l2);
     }
 
     /// The scalar reference of [`GaussianProcess::predict_jacobian`]: the same validation,
@@ -404,27 +531,16 @@ impl GaussianProcess {
                         }
                     }
                 }
-                let reduce =
-                    |acc: &[f64; 4], tail: f64| (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail;
-                let tail_mean: f64 = e[tail..].iter().zip(&a[tail..]).map(|(x, y)| x * y).sum();
-                *mo += reduce(&acc_mean, tail_mean);
-                for (k, j) in row.iter_mut().enumerate() {
-                    let q = x[k];
-                    let tail_k: f64 = e[tail..]
-                        .iter()
-                        .zip(&a[tail..])
-                        .zip(&dims[k][tail..])
-                        .map(|((x, y), z)| x * y * (q - z))
-                        .sum();
-                    *j += reduce(&acc_jac[k], tail_k);
-                }
+                let sums = ChunkSums {
+                    e,
+                    a,
+                    dims: &dims,
+                    tail,
+                };
+                sums.add_into(&x, &acc_mean, &acc_jac, mo, row);
             }
         }
-        for row in jac_out.chunks_exact_mut(DIM) {
-            for (j, &il) in row.iter_mut().zip(&inv_l2) {
-                *j *= -il;
-            }
-        }
+        scale_jacobian(jac_out, &inv_l2);
     }
 
     /// Mean and Jacobian −Λ⁻¹ Σ_i k_i α_io (x − X_i) for a validated x, one pass over the

@@ -5,6 +5,9 @@ evaluation after the first reuses the lab's world streams.
     .venv/bin/python benches/fit_participants.py --participants 4
 
 Run it with two builds side by side (e.g. a venv of the previous commit) to get the ratio.
+Instructions of the fits, which a loaded machine does not move: the same under
+`PYTHONHASHSEED=0 RAYON_NUM_THREADS=1 valgrind --tool=cachegrind --cache-sim=no`, minus
+the same with `--participants 0`.
 """
 
 from __future__ import annotations
@@ -36,8 +39,14 @@ def main() -> None:
     rhi.fit_participants(human[human.participant == "p0"], params=params, lab=lab)
     warm = time.perf_counter() - t0
     t0 = time.perf_counter()
-    fits = rhi.fit_participants(human[human.participant != "p0"], params=params, lab=lab)
+    rest = human[human.participant != "p0"]
+    fits = rhi.fit_participants(rest, params=params, lab=lab) if len(rest) else None
     total = time.perf_counter() - t0
+    if fits is None:
+        # --participants 0: the process without the timed fits (what an instruction count
+        # of the fits subtracts).
+        print(f"warm-up fit: {warm:.2f} s; no participants")
+        return
     print(f"warm-up fit: {warm:.2f} s; {args.participants} participants: {total:.2f} s "
           f"({total / args.participants:.2f} s each, {int(fits['evaluations'].sum())} model evaluations)")
     cache = getattr(lab, "stream_cache", None)

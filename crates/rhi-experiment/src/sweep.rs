@@ -111,7 +111,8 @@ pub fn sweep_each(
 /// ([`Listed`]), a grid that is never listed ([`GridConditions`]) or some of either
 /// ([`Subset`]).
 pub trait Conditions: Sync {
-    /// The condition of index `i` (an index of the study's table).
+    /// The condition of index `i` (an index of the study's table, below the number of its
+    /// conditions: the indices the groups hold).
     fn condition(&self, i: usize) -> Condition;
     /// How many groups of conditions share a world stream.
     fn group_count(&self) -> usize;
@@ -213,6 +214,7 @@ impl<'a> GridConditions<'a> {
 
 impl Conditions for GridConditions<'_> {
     fn condition(&self, i: usize) -> Condition {
+        debug_assert!(i < self.len, "condition {i} of a grid of {}", self.len);
         let g = self.grid;
         // Mixed radix, the seed fastest, then the parameter set, variant, synchrony,
         // modality, side, distance.
@@ -266,7 +268,8 @@ pub struct Subset<'a, C: Conditions + ?Sized> {
 }
 
 impl<'a, C: Conditions + ?Sized> Subset<'a, C> {
-    /// The conditions of `of` at `indices`.
+    /// The conditions of `of` at `indices` (each one of `of`'s, e.g. from
+    /// [`crate::results::Journal::missing`]).
     #[must_use]
     pub fn new(of: &'a C, indices: &[usize]) -> Self {
         let keys: Vec<StreamKey> = indices

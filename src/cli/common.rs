@@ -257,7 +257,7 @@ pub fn run_journaled(
     conditions: &[Condition],
     bar: &ProgressBar,
 ) -> Result<Vec<TrialRow>, CliError> {
-    let mut rows = run_journaled_set(lab, dir, &Listed::new(conditions), conditions.len(), bar)?;
+    let rows = run_journaled_set(lab, dir, &Listed::new(conditions), conditions.len(), bar)?;
     Ok((0..rows.len())
         .map(|i| rows.get(i))
         .collect::<Result<_, _>>()?)

@@ -69,24 +69,21 @@ pub fn run(args: Args) -> Result<(), CliError> {
     } else {
         // The rows are read back from the journal, twice (the summary's sums, then its
         // deviations), and never held.
-        let mut rows = run_journaled_set(&lab, &mut dir, &conditions, trials, &bar)?;
+        let rows = run_journaled_set(&lab, &mut dir, &conditions, trials, &bar)?;
         bar.finish_and_clear();
         let bar = spinner("writing trials.csv/json and summary.csv/json");
         let summary = std::cell::RefCell::new(Summariser::default());
-        let rows = std::cell::RefCell::new(&mut rows);
-        let (rows, summary_ref) = (&rows, &summary);
-        let pass = |second: bool| {
-            (0..trials).map(move |i| {
-                let row = rows.borrow_mut().get(i)?;
-                if second {
-                    summary_ref.borrow_mut().deviation(&row);
-                } else {
-                    summary_ref.borrow_mut().add(&row);
-                }
-                Ok(row)
-            })
-        };
-        dir.write_table_each("trials", pass(false), pass(true))?;
+        let csv = (0..trials).map(|i| {
+            let row = rows.get(i)?;
+            summary.borrow_mut().add(&row);
+            Ok(row)
+        });
+        let json = (0..trials).map(|i| {
+            let row = rows.get(i)?;
+            summary.borrow_mut().deviation(&row);
+            Ok(row)
+        });
+        dir.write_table_each("trials", csv, json)?;
         bar.finish_and_clear();
         summary.into_inner().finish()
     };

@@ -69,18 +69,7 @@ fn csv_into<T: Serialize, W: Write>(
 /// # Errors
 /// [`ExperimentError::Io`] naming `path` if a row cannot be serialised.
 pub fn json_bytes<T: Serialize>(rows: &[T], path: &Path) -> Result<Vec<u8>, ExperimentError> {
-    json_into(rows, Vec::new(), path)
-}
-
-/// [`json_bytes`] written into `out` as they are made, returning `out`.
-fn json_into<T: Serialize, W: Write>(
-    rows: &[T],
-    mut out: W,
-    path: &Path,
-) -> Result<W, ExperimentError> {
-    serde_json::to_writer_pretty(&mut out, rows).map_err(|e| io_error(path, e.into()))?;
-    out.write_all(b"\n").map_err(|e| io_error(path, e))?;
-    Ok(out)
+    json_into(rows.iter().map(Ok), Vec::new(), path)
 }
 
 /// Writes `rows` as CSV with a header ([`csv_bytes`]) to `path` atomically, streamed into
@@ -112,14 +101,11 @@ pub fn write_csv_each<T: Serialize>(
 /// # Errors
 /// [`ExperimentError::Io`] naming the file.
 pub fn write_json<T: Serialize>(rows: &[T], path: &Path) -> Result<(), ExperimentError> {
-    let file = json_into(rows, AtomicFile::create(path)?, path)?;
-    file.commit()?;
-    Ok(())
+    write_json_each(rows.iter().map(Ok), path)
 }
 
-/// [`write_json`] of rows made one at a time: the same bytes as [`write_json`] of the
-/// rows as a slice, each row going into the file as it comes; the first `Err` of `rows`
-/// leaves the file as it was.
+/// [`write_json`] of rows made one at a time, each going into the file as it comes; the
+/// first `Err` of `rows` leaves the file as it was.
 ///
 /// # Errors
 /// The first `Err` of `rows`; [`ExperimentError::Io`] naming the file.
@@ -127,13 +113,15 @@ pub fn write_json_each<T: Serialize>(
     rows: impl Iterator<Item = Result<T, ExperimentError>>,
     path: &Path,
 ) -> Result<(), ExperimentError> {
-    let file = json_each_into(rows, AtomicFile::create(path)?, path)?;
+    let file = json_into(rows, AtomicFile::create(path)?, path)?;
     file.commit()?;
     Ok(())
 }
 
-/// [`json_into`] of rows made one at a time.
-fn json_each_into<T: Serialize, W: Write>(
+/// [`json_bytes`] of the rows `rows` makes, written into `out` as they come (serde_json's
+/// pretty array, ending in a newline), returning `out`; the first `Err` of `rows` stops
+/// it.
+fn json_into<T: Serialize, W: Write>(
     rows: impl Iterator<Item = Result<T, ExperimentError>>,
     mut out: W,
     path: &Path,

@@ -722,7 +722,6 @@ impl<R: serde::de::DeserializeOwned> Journal<R> {
             config_hash: self.config_hash,
             file,
             offsets,
-            line: Vec::new(),
             row: std::marker::PhantomData,
         })
     }
@@ -736,7 +735,6 @@ pub struct JournalRows<R> {
     config_hash: String,
     file: File,
     offsets: Vec<u64>,
-    line: Vec<u8>,
     row: std::marker::PhantomData<fn() -> R>,
 }
 
@@ -758,7 +756,7 @@ impl<R: serde::de::DeserializeOwned> JournalRows<R> {
     /// # Errors
     /// [`ExperimentError::Io`] naming the journal if `i` is out of range or its line cannot
     /// be read or is not unit `i`'s of this study.
-    pub fn get(&mut self, i: usize) -> Result<R, ExperimentError> {
+    pub fn get(&self, i: usize) -> Result<R, ExperimentError> {
         let io = |source: io::Error| ExperimentError::Io {
             path: self.path.clone(),
             source,
@@ -769,21 +767,23 @@ impl<R: serde::de::DeserializeOwned> JournalRows<R> {
                 self.offsets.len()
             ))));
         };
-        self.line.clear();
-        self.file.seek(SeekFrom::Start(at)).map_err(io)?;
+        // `&File` reads and seeks: the rows are read through a shared reference.
+        let mut file = &self.file;
+        file.seek(SeekFrom::Start(at)).map_err(io)?;
+        let mut bytes = Vec::new();
         let mut chunk = [0_u8; 1024];
         loop {
-            let n = self.file.read(&mut chunk).map_err(io)?;
+            let n = file.read(&mut chunk).map_err(io)?;
             if n == 0 {
                 return Err(io(io::ErrorKind::UnexpectedEof.into()));
             }
             if let Some(end) = chunk[..n].iter().position(|&b| b == b'\n') {
-                self.line.extend_from_slice(&chunk[..end]);
+                bytes.extend_from_slice(&chunk[..end]);
                 break;
             }
-            self.line.extend_from_slice(&chunk[..n]);
+            bytes.extend_from_slice(&chunk[..n]);
         }
-        let line: JournalLine<R> = serde_json::from_slice(&self.line).map_err(|e| io(e.into()))?;
+        let line: JournalLine<R> = serde_json::from_slice(&bytes).map_err(|e| io(e.into()))?;
         if line.index != i || line.config_hash != self.config_hash {
             return Err(io(io::Error::other(format!(
                 "the line at byte {at} is not trial {i} of this study"

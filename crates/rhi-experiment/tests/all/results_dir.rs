@@ -468,7 +468,7 @@ fn an_indexed_journal_gives_back_its_rows_in_order_bit_for_bit_across_a_resume()
     assert_eq!(journal.missing(), Some(vec![1, 2]));
     journal.append(2, &row(&conditions[2], drifts[2])).unwrap();
     journal.append(1, &row(&conditions[1], drifts[1])).unwrap();
-    let mut rows = journal.into_rows().unwrap();
+    let rows = journal.into_rows().unwrap();
     assert_eq!(rows.len(), 4);
     for (i, (c, d)) in conditions.iter().zip(drifts).enumerate() {
         let got = rows.get(i).unwrap();

@@ -53,7 +53,12 @@ impl Robot {
 
     /// The parent-from-child transform of joint `joint` at configuration `q`.
     fn joint_transform(&self, joint: usize, q: &[f64]) -> Isometry3<f64> {
-        let v = self.chain_index[joint].map_or(0.0, |k| q[k]);
+        self.joint_transform_with(joint, |k| q[k])
+    }
+
+    /// [`Robot::joint_transform`] with chain joint k at `value(k)`.
+    fn joint_transform_with(&self, joint: usize, value: impl Fn(usize) -> f64) -> Isometry3<f64> {
+        let v = self.chain_index[joint].map_or(0.0, value);
         self.joints[joint].parent_from_joint * self.joint_motion(joint, v)
     }
 
@@ -83,42 +88,27 @@ impl Robot {
     }
 
     pub(crate) fn link_pose_by_index(&self, index: usize, q: &[f64]) -> Isometry3<f64> {
-        self.link_pose_from(index, Isometry3::identity(), |k| q[k])
+        self.walk(index, Isometry3::identity(), |k| q[k], |_| false)
+            .0
     }
 
-    /// The walk of [`Robot::link_pose_by_index`] from link `index` to the root, starting
-    /// from `pose` (what the walk had accumulated on reaching that link), chain joint k at
-    /// `value(k)`.
-    fn link_pose_from(
+    /// The walk of [`Robot::link_pose_by_index`] from link `index` toward the root,
+    /// starting from `pose` (what the walk had accumulated on reaching that link), chain
+    /// joint k at `value(k)`, up to the root or to the first joint whose chain index
+    /// `stops` the walk: the pose accumulated and the link reached. A walk stopped there and
+    /// resumed from its result gives the same bits as the whole walk.
+    fn walk(
         &self,
         mut index: usize,
         mut pose: Isometry3<f64>,
         value: impl Fn(usize) -> f64,
-    ) -> Isometry3<f64> {
-        while let Some(j) = self.links[index].parent_joint {
-            let v = self.chain_index[j].map_or(0.0, &value);
-            pose = (self.joints[j].parent_from_joint * self.joint_motion(j, v)) * pose;
-            index = self.joints[j].parent;
-        }
-        pose
-    }
-
-    /// The first part of [`Robot::link_pose_by_index`]'s walk from link `index` at `q`:
-    /// up to the first joint (from the tip) whose chain index `varies`, the pose it has
-    /// accumulated and the link it has reached. The rest of the walk
-    /// ([`Robot::link_pose_from`]) gives the same bits as the whole.
-    fn fixed_tip(
-        &self,
-        mut index: usize,
-        q: &[f64],
-        varies: impl Fn(usize) -> bool,
+        stops: impl Fn(usize) -> bool,
     ) -> (Isometry3<f64>, usize) {
-        let mut pose = Isometry3::identity();
         while let Some(j) = self.links[index].parent_joint {
-            if self.chain_index[j].is_some_and(&varies) {
+            if self.chain_index[j].is_some_and(&stops) {
                 break;
             }
-            pose = self.joint_transform(j, q) * pose;
+            pose = self.joint_transform_with(j, &value) * pose;
             index = self.joints[j].parent;
         }
         (pose, index)
@@ -328,7 +318,7 @@ pub struct Arm {
     /// For each chain joint, its place in `x` if it is estimated.
     x_slot: Vec<Option<usize>>,
     /// The end-effector's walk to the root over the joints the fixed pose holds, up to the
-    /// first estimated one ([`Robot::fixed_tip`]): what every `x` shares.
+    /// first estimated one ([`Robot::walk`]): what every `x` shares.
     fixed_tip: (Isometry3<f64>, usize),
 }
 
@@ -415,9 +405,13 @@ impl Arm {
         let x_slot = (0..robot.dof())
             .map(|k| estimated.iter().position(|&e| e == k))
             .collect();
-        let fixed_tip = robot.fixed_tip(robot.end_effector, &config.fixed_pose_rad, |k| {
-            estimated.contains(&k)
-        });
+        let fixed = &config.fixed_pose_rad;
+        let fixed_tip = robot.walk(
+            robot.end_effector,
+            Isometry3::identity(),
+            |k| fixed[k],
+            |k| estimated.contains(&k),
+        );
         Ok(Self {
             robot: std::sync::Arc::new(robot),
             config,
@@ -553,9 +547,8 @@ impl Arm {
         self.check_n("estimated joint vector", x.len())?;
         let (tip, link) = self.fixed_tip;
         let fixed = &self.config.fixed_pose_rad;
-        let pose = self
-            .robot
-            .link_pose_from(link, tip, |k| self.x_slot[k].map_or(fixed[k], |i| x[i]));
+        let value = |k: usize| self.x_slot[k].map_or(fixed[k], |i| x[i]);
+        let (pose, _) = self.robot.walk(link, tip, value, |_| false);
         Ok(self.world_from_base * (pose * self.end_effector_point))
     }
 

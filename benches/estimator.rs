@@ -25,7 +25,7 @@
 
 #![allow(clippy::panic)] // a bench has no caller to hand an error to
 
-use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use criterion::{BenchmarkId, Criterion, criterion_group};
 use rhi_core::faer::Mat;
 use rhi_core::faer::traits::pulp::{Arch, Simd, WithSimd};
 use rhi_core::fe::{Estimator, EstimatorConfig, Modality, Sensations, State, VisuoTactile};
@@ -34,7 +34,7 @@ use rhi_core::{CoreError, ForwardModel};
 use serde_json::{Value, json};
 use std::hint::black_box;
 use std::path::PathBuf;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 const D: usize = 3;
 const O: usize = 2;
@@ -724,74 +724,187 @@ impl<const N: usize, const GATED: bool> WithSimd for FloorStep<'_, N, GATED> {
     }
 }
 
-/// The floor at N = [`FLOOR_N`] for one reading: checked against rhi's step on the
-/// recorded case (the first step, and the state after one more pass through the cycle),
-/// then timed as `estimator_floor/<reading>/<N>` on the same cycle from the same state.
+/// rhi's estimator and the floor at N = [`FLOOR_N`] for one reading, at the same recorded
+/// state and cycle index 0, after the floor's step was checked against rhi's on the
+/// recorded case (the first step, and the state after one more pass through the cycle).
+struct FloorPair<const GATED: bool> {
+    estimator: Estimator<GaussianProcess>,
+    cycle: Vec<Sensations>,
+    floor: FloorData<GATED>,
+    start: floor::State,
+    check: Value,
+}
+
+/// What the floor's step reads: its GP, configuration and sensation cycle.
+struct FloorData<const GATED: bool> {
+    gp: floor::Gp<FLOOR_N>,
+    config: floor::Config,
+    sensations: Vec<floor::Sensations>,
+}
+
+impl<const GATED: bool> FloorData<GATED> {
+    /// The floor's step from `state` on the sensations at cycle index `k`.
+    #[inline(always)]
+    fn step(&self, arch: Arch, state: &floor::State, k: usize) -> floor::State {
+        arch.dispatch(FloorStep::<FLOOR_N, GATED> {
+            gp: &self.gp,
+            config: &self.config,
+            state,
+            s: black_box(&self.sensations[k & (CYCLE - 1)]),
+        })
+    }
+}
+
+impl<const GATED: bool> FloorPair<GATED> {
+    fn reading() -> VisuoTactile {
+        if GATED {
+            VisuoTactile::GatedFusion
+        } else {
+            VisuoTactile::Likelihood
+        }
+    }
+
+    fn new(arch: Arch) -> Self {
+        let reading = Self::reading();
+        let Case {
+            mut estimator,
+            cycle,
+            ..
+        } = case(FLOOR_N, reading);
+        let gp = floor_gp::<FLOOR_N>(estimator.model());
+        let config = floor_config(estimator.config());
+        let sensations: Vec<floor::Sensations> = cycle.iter().map(floor_sensations).collect();
+        let start = floor_state(estimator.state());
+        let n_vt = reading.error_units();
+        let mut pair = Self {
+            estimator: warmed_up(
+                estimator.config().clone(),
+                estimator.model().clone(),
+                &cycle,
+            ),
+            cycle,
+            floor: FloorData {
+                gp,
+                config,
+                sensations,
+            },
+            start,
+            check: Value::Null,
+        };
+        let mut state = pair.floor.step(arch, &pair.start, 0);
+        let rhi = estimator
+            .step(&pair.cycle[0])
+            .unwrap_or_else(|e| panic!("step: {e}"));
+        let first_step = max_rel_err(&state.flat(n_vt), &rhi_flat(rhi));
+        for k in 1..=CYCLE {
+            let s = &pair.cycle[k & (CYCLE - 1)];
+            estimator.step(s).unwrap_or_else(|e| panic!("step: {e}"));
+            state = pair.floor.step(arch, &state, k);
+        }
+        let after_cycle = max_rel_err(&state.flat(n_vt), &rhi_flat(estimator.state()));
+        assert!(
+            first_step <= FLOOR_RTOL && after_cycle <= FLOOR_RTOL,
+            "{} N={FLOOR_N}: the floor's step differs from rhi's: relative {first_step:.1e} \
+             (first step), {after_cycle:.1e} (after {CYCLE} more)",
+            reading_name(reading),
+        );
+        pair.check = json!({
+            "reading": reading_name(reading),
+            "n": FLOOR_N,
+            "max_rel_err": first_step,
+            "max_rel_err_after_cycle": after_cycle,
+        });
+        pair
+    }
+}
+
+/// The floor at N = [`FLOOR_N`] for one reading, checked ([`FloorPair::new`]), then timed
+/// as `estimator_floor/<reading>/<N>` on the same cycle from the same state.
 fn floor_case<const GATED: bool>(
     group: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
     arch: Arch,
 ) -> Value {
-    let reading = if GATED {
-        VisuoTactile::GatedFusion
-    } else {
-        VisuoTactile::Likelihood
-    };
-    let Case {
-        mut estimator,
-        cycle,
-        ..
-    } = case(FLOOR_N, reading);
-    let gp = floor_gp::<FLOOR_N>(estimator.model());
-    let config = floor_config(estimator.config());
-    let sensations: Vec<floor::Sensations> = cycle.iter().map(floor_sensations).collect();
-    let start = floor_state(estimator.state());
-    let n_vt = reading.error_units();
-    let run = |state: &floor::State, s: &floor::Sensations| {
-        arch.dispatch(FloorStep::<FLOOR_N, GATED> {
-            gp: &gp,
-            config: &config,
-            state,
-            s,
-        })
-    };
-
-    let mut state = run(&start, &sensations[0]);
-    let rhi = estimator
-        .step(&cycle[0])
-        .unwrap_or_else(|e| panic!("step: {e}"));
-    let first_step = max_rel_err(&state.flat(n_vt), &rhi_flat(rhi));
-    for k in 1..=CYCLE {
-        let s = &cycle[k & (CYCLE - 1)];
-        estimator.step(s).unwrap_or_else(|e| panic!("step: {e}"));
-        state = run(&state, &sensations[k & (CYCLE - 1)]);
-    }
-    let after_cycle = max_rel_err(&state.flat(n_vt), &rhi_flat(estimator.state()));
-    assert!(
-        first_step <= FLOOR_RTOL && after_cycle <= FLOOR_RTOL,
-        "{} N={FLOOR_N}: the floor's step differs from rhi's: relative {first_step:.1e} \
-         (first step), {after_cycle:.1e} (after {CYCLE} more)",
-        reading_name(reading),
-    );
-
+    let pair = FloorPair::<GATED>::new(arch);
     // As `bench_steps`: one trajectory from the recorded state through the cycle, carried
     // on across criterion's samples.
-    let (mut state, mut k) = (start, 0);
-    let id = BenchmarkId::new(reading_name(reading), FLOOR_N);
+    let (mut state, mut k) = (pair.start, 0);
+    let id = BenchmarkId::new(reading_name(FloorPair::<GATED>::reading()), FLOOR_N);
     group.bench_function(id, |b| {
         b.iter(|| {
-            state = run(&state, black_box(&sensations[k & (CYCLE - 1)]));
+            state = pair.floor.step(arch, &state, k);
             k += 1;
             black_box(state.free_energy);
         });
     });
-    json!({
-        "reading": reading_name(reading),
-        "n": FLOOR_N,
-        "max_rel_err": first_step,
-        "max_rel_err_after_cycle": after_cycle,
-    })
+    pair.check
 }
 
+/// Steps in one timed batch of the paired run (four passes through the cycle).
+const PAIRED_BATCH: usize = 4 * CYCLE;
+
+/// rhi's step and the floor's timed in alternating batches of [`PAIRED_BATCH`] steps, the
+/// order swapped every round, for about `seconds`: a drift of the machine's speed between
+/// minutes, which moves criterion's groups apart, moves both alike. Prints per reading the
+/// median time per step of each, and the median and quartiles of the rounds' ratios.
+fn paired<const GATED: bool>(arch: Arch, seconds: f64) {
+    let FloorPair {
+        mut estimator,
+        cycle,
+        floor,
+        start,
+        ..
+    } = FloorPair::<GATED>::new(arch);
+    let (mut state, mut k_floor, mut k_rhi) = (start, 0, 0);
+    let mut rhi_batch = || {
+        let start = Instant::now();
+        for _ in 0..PAIRED_BATCH {
+            let s = estimator
+                .step(black_box(&cycle[k_rhi & (CYCLE - 1)]))
+                .unwrap_or_else(|e| panic!("step: {e}"));
+            black_box(s.free_energy());
+            k_rhi += 1;
+        }
+        start.elapsed().as_secs_f64() / PAIRED_BATCH as f64
+    };
+    let mut floor_batch = || {
+        let start = Instant::now();
+        for _ in 0..PAIRED_BATCH {
+            state = floor.step(arch, &state, k_floor);
+            black_box(state.free_energy);
+            k_floor += 1;
+        }
+        start.elapsed().as_secs_f64() / PAIRED_BATCH as f64
+    };
+    let (mut rhi, mut floor, mut ratio) = (Vec::new(), Vec::new(), Vec::new());
+    let began = Instant::now();
+    while began.elapsed().as_secs_f64() < seconds {
+        let (r, f) = if rhi.len() % 2 == 0 {
+            let r = rhi_batch();
+            (r, floor_batch())
+        } else {
+            let f = floor_batch();
+            (rhi_batch(), f)
+        };
+        rhi.push(r);
+        floor.push(f);
+        ratio.push(r / f);
+    }
+    let median = |v: &mut Vec<f64>, q: f64| {
+        v.sort_by(f64::total_cmp);
+        v[((v.len() - 1) as f64 * q).round() as usize]
+    };
+    println!(
+        "{:<13} N={FLOOR_N}: {} rounds of {PAIRED_BATCH} steps each; median per step: rhi {:.1} ns, \
+         floor {:.1} ns; rhi/floor per round: median {:.3}, quartiles {:.3}-{:.3}",
+        reading_name(FloorPair::<GATED>::reading()),
+        ratio.len(),
+        1e9 * median(&mut rhi, 0.5),
+        1e9 * median(&mut floor, 0.5),
+        median(&mut ratio, 0.5),
+        median(&mut ratio, 0.25),
+        median(&mut ratio, 0.75),
+    );
+}
 /// The floor kernel beside `estimator_step`, for both readings at N = [`FLOOR_N`]; its
 /// agreement with rhi goes to `<target>/estimator_bench/floor.json`.
 fn estimator_floor(c: &mut Criterion) {
@@ -821,4 +934,21 @@ criterion_group! {
     config = Criterion::default().without_plots();
     targets = estimator_step, estimator_floor, parts
 }
-criterion_main!(benches);
+
+/// criterion's benches, or with `--paired [SECONDS]` (default 10, split between the two
+/// readings) rhi's step against the floor in alternating batches ([`paired`]).
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    if let Some(at) = args.iter().position(|a| a == "--paired") {
+        let seconds: f64 = args
+            .get(at + 1)
+            .map(|s| s.parse().unwrap_or_else(|e| panic!("--paired {s}: {e}")))
+            .unwrap_or(10.0);
+        let arch = Arch::new();
+        paired::<false>(arch, seconds / 2.0);
+        paired::<true>(arch, seconds / 2.0);
+        return;
+    }
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+}

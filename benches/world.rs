@@ -193,7 +193,7 @@ fn bench_render(c: &mut Criterion) {
     group.bench_function("a trial's frames in turn, 640x480, as logged", |b| {
         b.iter(|| {
             k = (k + 1) % frames.len();
-            black_box(logged.render(&frames[k]))
+            black_box(logged.render_rgb(&frames[k]))
         })
     });
     group.bench_function("scene 320x240", |b| {

@@ -21,6 +21,8 @@
 //! module does; the rest is the ~100 lines of edge-function rasterisation below.
 
 use nalgebra::{Isometry3, Point3, Vector3};
+use rhi_core::faer::traits::pulp::{Arch, Simd, WithSimd};
+use std::sync::OnceLock;
 
 use crate::ViewError;
 use crate::scene::{Part, Primitive, Scene};
@@ -455,7 +457,7 @@ pub struct Renderer {
     /// (false once [`Renderer::clear`] filled it).
     opaque_over_prefix: bool,
     /// The overlay's blend of a channel, base·256 + top → round((1 − α)·base + α·top).
-    blend: Vec<u8>,
+    blend: Box<[u8; BLEND_ENTRIES]>,
     /// Per pixel row, the first and the last column the overlay may have written since it
     /// was cleared (first > last: none), within its rectangle: the blend visits only these.
     overlay_rows: Vec<(usize, usize)>,
@@ -594,6 +596,21 @@ impl Renderer {
     /// operations on the same buffer in the same order: the frame is the one drawn from
     /// scratch, bit for bit.
     pub fn render(&mut self, scene: &Scene) -> Frame {
+        self.draw_scene(scene);
+        self.finish()
+    }
+
+    /// The picture of `scene` as [`Renderer::render`] draws it, only its RGB8 bytes
+    /// ([`Frame::rgb`], the same bytes): what an image message needs, without the frame's
+    /// per-pixel labels and overlay mask.
+    pub fn render_rgb(&mut self, scene: &Scene) -> Vec<u8> {
+        self.draw_scene(scene);
+        self.compose(None)
+    }
+
+    /// Draws `scene` into the layers: the opaque primitives (from the kept prefix where
+    /// it applies), then the estimated arm into the overlay.
+    fn draw_scene(&mut self, scene: &Scene) {
         let draws = self.opaque_draws(scene);
         let cached = self.prefix.as_ref().is_some_and(|p| {
             p.draws.len() <= draws.len() && p.draws.iter().zip(&draws).all(|(a, b)| a == b)
@@ -642,7 +659,6 @@ impl Renderer {
             }
         }
         self.previous = draws;
-        self.finish()
     }
 
     /// The opaque primitives of `scene` in drawing order, with their colours and labels:
@@ -703,29 +719,8 @@ impl Renderer {
     /// Composes the picture drawn since [`Renderer::clear`]: the overlay blended over the
     /// opaque layer.
     pub fn finish(&self) -> Frame {
-        let mut rgb = self.opaque.rgb.as_flattened().to_vec();
         let mut overlay = vec![false; self.opaque.rgb.len()];
-        let width = self.width as usize;
-        // The overlay covers nothing outside the rows and columns it wrote.
-        if let Some(r) = self.overlay.dirty {
-            for y in r.y0..=r.y1 {
-                let (x0, x1) = self.overlay_rows[y];
-                if x0 > x1 {
-                    continue;
-                }
-                for i in y * width + x0..=y * width + x1 {
-                    if self.overlay.labels[i] == 0 {
-                        continue;
-                    }
-                    overlay[i] = true;
-                    let (base, top) = (self.opaque.rgb[i], self.overlay.rgb[i]);
-                    for c in 0..3 {
-                        rgb[3 * i + c] =
-                            self.blend[usize::from(base[c]) << 8 | usize::from(top[c])];
-                    }
-                }
-            }
-        }
+        let rgb = self.compose(Some(&mut overlay));
         Frame {
             width: self.width,
             height: self.height,
@@ -733,6 +728,46 @@ impl Renderer {
             labels: self.opaque.labels.clone(),
             overlay,
         }
+    }
+
+    /// The RGB8 bytes of the overlay blended over the opaque layer; with `mask`, marks
+    /// the pixels the overlay covers in it.
+    fn compose(&self, mut mask: Option<&mut [bool]>) -> Vec<u8> {
+        let mut rgb = self.opaque.rgb.as_flattened().to_vec();
+        let width = self.width as usize;
+        let blend = &*self.blend;
+        // The overlay covers nothing outside the rows and columns it wrote.
+        if let Some(r) = self.overlay.dirty {
+            for y in r.y0..=r.y1 {
+                let (x0, x1) = self.overlay_rows[y];
+                if x0 > x1 {
+                    continue;
+                }
+                let span = y * width + x0..=y * width + x1;
+                let pixels = self.overlay.labels[span.clone()]
+                    .iter()
+                    .zip(&self.opaque.rgb[span.clone()])
+                    .zip(&self.overlay.rgb[span.clone()])
+                    .zip(rgb[3 * span.start()..3 * (span.end() + 1)].chunks_exact_mut(3));
+                for (((&label, base), top), out) in pixels {
+                    if label == 0 {
+                        continue;
+                    }
+                    for c in 0..3 {
+                        out[c] = blend[usize::from(base[c]) << 8 | usize::from(top[c])];
+                    }
+                }
+                if let Some(mask) = mask.as_deref_mut() {
+                    for (m, &label) in mask[span.clone()]
+                        .iter_mut()
+                        .zip(&self.overlay.labels[span])
+                    {
+                        *m |= label != 0;
+                    }
+                }
+            }
+        }
+        rgb
     }
 
     /// Draws one primitive (opaque, or into the overlay layer).
@@ -896,7 +931,6 @@ impl Renderer {
             return;
         }
         let weights = barycentric(a, b, c, 1.0 / area);
-        let [(au, av, a0), (bu, bv, b0), (cu, cv, c0)] = weights;
         let code = label.code();
         let layer = if overlay {
             &mut self.overlay
@@ -910,13 +944,58 @@ impl Renderer {
             y1: y1 as usize,
         };
         layer.dirty = Some(layer.dirty.map_or(span, |d| d.union(span)));
-        let stride = self.width as usize;
-        for y in (y0 as usize)..=(y1 as usize) {
+        arch().dispatch(Rows {
+            layer,
+            overlay_rows: overlay.then_some(&mut self.overlay_rows[..]),
+            stride: self.width as usize,
+            x: (x0, x1),
+            y: (y0 as usize, y1 as usize),
+            weights: &weights,
+            inv_z: [a[2], b[2], c[2]],
+            rgb,
+            code,
+        });
+    }
+}
+
+/// The rows of a triangle's bounding box, rasterised into `layer`, compiled for the
+/// CPU's widest vector extension ([`Row::fill`]'s blocks of pixels in vector registers).
+struct Rows<'a, 'w> {
+    layer: &'a mut Layer,
+    /// The overlay's columns written per row, when drawing into the overlay.
+    overlay_rows: Option<&'a mut [(usize, usize)]>,
+    /// Pixels per row of the layer.
+    stride: usize,
+    /// The bounding box's first and last column (pixel indices as f64) and rows.
+    x: (f64, f64),
+    y: (usize, usize),
+    weights: &'w [(f64, f64, f64); 3],
+    inv_z: [f64; 3],
+    rgb: [u8; 3],
+    code: u8,
+}
+
+impl WithSimd for Rows<'_, '_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, _simd: S) {
+        let Rows {
+            layer,
+            mut overlay_rows,
+            stride,
+            x: (x0, x1),
+            y: (y0, y1),
+            weights,
+            inv_z,
+            rgb,
+            code,
+        } = self;
+        for y in y0..=y1 {
             let v = y as f64 + 0.5;
             // The span of u where all three weights are ≥ 0 on this row (one pixel of
-            // margin for rounding; the exact test below decides).
+            // margin for rounding; the exact test decides).
             let (mut u_lo, mut u_hi) = (x0, x1 + 1.0);
-            for &(du, dv, d0) in &weights {
+            for &(du, dv, d0) in weights {
                 let c = d0 + dv * v;
                 if du > 0.0 {
                     u_lo = u_lo.max(-c / du);
@@ -931,31 +1010,110 @@ impl Renderer {
             if xa.is_nan() || xb.is_nan() || xa > xb {
                 continue;
             }
-            if overlay {
-                let columns = &mut self.overlay_rows[y];
+            if let Some(columns) = overlay_rows.as_deref_mut().and_then(|r| r.get_mut(y)) {
                 *columns = (columns.0.min(xa as usize), columns.1.max(xb as usize));
             }
             // The row's pixels xa..=xb of the three buffers as slices of their own, so
             // that a byte written to one does not make the compiler reload the others.
             let (from, to) = (y * stride + xa as usize, y * stride + xb as usize);
-            let pixels = layer.inv_depth[from..=to]
-                .iter_mut()
-                .zip(&mut layer.rgb[from..=to])
-                .zip(&mut layer.labels[from..=to]);
-            for (x, ((depth, colour), labelled)) in (xa as usize..).zip(pixels) {
-                let u = x as f64 + 0.5;
-                let la = a0 + au * u + av * v;
-                let lb = b0 + bu * u + bv * v;
-                let lc = c0 + cu * u + cv * v;
-                if la < 0.0 || lb < 0.0 || lc < 0.0 {
-                    continue;
+            let row = Row {
+                depth: &mut layer.inv_depth[from..=to],
+                rgb: &mut layer.rgb[from..=to],
+                labels: &mut layer.labels[from..=to],
+            };
+            row.fill(xa as usize, v, weights, inv_z, rgb, code);
+        }
+    }
+}
+
+/// Block of pixels of a row that [`Row::fill`] tests together (the lanes of one AVX2
+/// register of f64).
+const PIXEL_BLOCK: usize = 4;
+
+/// The CPU's vector extensions, detected once.
+fn arch() -> Arch {
+    static ARCH: OnceLock<Arch> = OnceLock::new();
+    *ARCH.get_or_init(Arch::new)
+}
+
+/// One row's pixels of a layer's three buffers.
+struct Row<'a> {
+    depth: &'a mut [f32],
+    rgb: &'a mut [[u8; 3]],
+    labels: &'a mut [u8],
+}
+
+impl Row<'_> {
+    /// Writes `rgb` and `code` at every pixel of the row (its first at column `x0`, on
+    /// pixel row centre `v`) inside the triangle whose barycentric weights are `weights`
+    /// and nearer than what the depth buffer holds there (1/z interpolated from the
+    /// corners' `inv_z`). Pixels are tested in blocks of [`PIXEL_BLOCK`], each lane with
+    /// the operations of the one-pixel test below in the same order (the same bits, so
+    /// the same pixels), which the compiler can do in vector registers; the writes
+    /// follow per pixel.
+    #[inline(always)]
+    fn fill(
+        self,
+        x0: usize,
+        v: f64,
+        weights: &[(f64, f64, f64); 3],
+        inv_z: [f64; 3],
+        rgb: [u8; 3],
+        code: u8,
+    ) {
+        let [(au, av, a0), (bu, bv, b0), (cu, cv, c0)] = *weights;
+        let [za, zb, zc] = inv_z;
+        let Row {
+            depth,
+            rgb: colours,
+            labels,
+        } = self;
+        // One pixel's test (the tail after the blocks): whether the pixel centre u is inside
+        // (no weight < 0), and its 1/z.
+        let at = |u: f64| {
+            let la = a0 + au * u + av * v;
+            let lb = b0 + bu * u + bv * v;
+            let lc = c0 + cu * u + cv * v;
+            let inside = !(la < 0.0 || lb < 0.0 || lc < 0.0);
+            (inside, (la * za + lb * zb + lc * zc) as f32)
+        };
+        let n = depth.len();
+        let blocks = n / PIXEL_BLOCK * PIXEL_BLOCK;
+        let depth_blocks = depth[..blocks].chunks_exact_mut(PIXEL_BLOCK);
+        let colour_blocks = colours[..blocks].chunks_exact_mut(PIXEL_BLOCK);
+        let label_blocks = labels[..blocks].chunks_exact_mut(PIXEL_BLOCK);
+        let mut x = x0;
+        for ((d, c), l) in depth_blocks.zip(colour_blocks).zip(label_blocks) {
+            let u: [f64; PIXEL_BLOCK] = std::array::from_fn(|k| (x + k) as f64 + 0.5);
+            x += PIXEL_BLOCK;
+            let la: [f64; PIXEL_BLOCK] = std::array::from_fn(|k| a0 + au * u[k] + av * v);
+            let lb: [f64; PIXEL_BLOCK] = std::array::from_fn(|k| b0 + bu * u[k] + bv * v);
+            let lc: [f64; PIXEL_BLOCK] = std::array::from_fn(|k| c0 + cu * u[k] + cv * v);
+            let z: [f32; PIXEL_BLOCK] =
+                std::array::from_fn(|k| (la[k] * za + lb[k] * zb + lc[k] * zc) as f32);
+            // `&`, not `&&`: every lane's test without a branch. `≥ 0` where the one-pixel
+            // test skips `< 0`: they differ only on a NaN weight, whose 1/z is NaN, which
+            // is never nearer.
+            let nearer: [bool; PIXEL_BLOCK] = std::array::from_fn(|k| {
+                (la[k] >= 0.0) & (lb[k] >= 0.0) & (lc[k] >= 0.0) & (z[k] > d[k])
+            });
+            if nearer == [false; PIXEL_BLOCK] {
+                continue;
+            }
+            for k in 0..PIXEL_BLOCK {
+                if nearer[k] {
+                    d[k] = z[k];
+                    c[k] = rgb;
+                    l[k] = code;
                 }
-                let inv_z = (la * a[2] + lb * b[2] + lc * c[2]) as f32;
-                if inv_z > *depth {
-                    *depth = inv_z;
-                    *colour = rgb;
-                    *labelled = code;
-                }
+            }
+        }
+        for j in blocks..n {
+            let (inside, z) = at((x0 + j) as f64 + 0.5);
+            if inside && z > depth[j] {
+                depth[j] = z;
+                colours[j] = rgb;
+                labels[j] = code;
             }
         }
     }
@@ -1003,16 +1161,18 @@ fn barycentric(a: [f64; 3], b: [f64; 3], c: [f64; 3], inv_area: f64) -> [(f64, f
 
 /// Every blend of one channel at opacity `alpha`: entry base·256 + top is
 /// round((1 − α)·base + α·top), clamped to a byte.
-fn blend_table(alpha: f64) -> Vec<u8> {
-    (0..=u8::MAX)
-        .flat_map(|base| {
-            (0..=u8::MAX).map(move |top| {
-                let v = (1.0 - alpha) * f64::from(base) + alpha * f64::from(top);
-                v.round().clamp(0.0, 255.0) as u8
-            })
-        })
-        .collect()
+fn blend_table(alpha: f64) -> Box<[u8; BLEND_ENTRIES]> {
+    let mut table = Box::new([0; BLEND_ENTRIES]);
+    for (i, entry) in table.iter_mut().enumerate() {
+        let (base, top) = ((i >> 8) as f64, (i & 0xff) as f64);
+        let v = (1.0 - alpha) * base + alpha * top;
+        *entry = v.round().clamp(0.0, 255.0) as u8;
+    }
+    table
 }
+
+/// Entries of the blend table: every pair of a base and a top byte.
+const BLEND_ENTRIES: usize = 1 << 16;
 
 #[derive(Debug, Clone, Copy)]
 enum MeshKind {

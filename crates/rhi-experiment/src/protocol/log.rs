@@ -287,8 +287,10 @@ impl Logger {
                 .seen_touch
                 .map(|_| *s.view.arm().end_effector());
             log.write_foxglove(t::SCENE, time, &views::scene_update(&scene, seen.as_ref()))?;
-            let frame = renderer.render(&scene);
-            log.write_foxglove(t::CAMERA_IMAGE, time, &views::raw_image(frame, time))?;
+            let (width, height) = (renderer.width(), renderer.height());
+            let rgb = renderer.render_rgb(&scene);
+            let image = views::raw_image(width, height, rgb, time);
+            log.write_foxglove(t::CAMERA_IMAGE, time, &image)?;
         }
         Ok(())
     }

@@ -19,7 +19,6 @@ use serde::{Deserialize, Serialize};
 
 use super::messages::LogMessage;
 use crate::ViewError;
-use crate::render::Frame;
 use crate::scene::{Primitive, Scene};
 use rhi_sim::camera::Camera;
 use rhi_sim::robot::{Arm, Shape};
@@ -240,16 +239,18 @@ pub fn scene_update(scene: &Scene, seen_touch_m: Option<&Point3<f64>>) -> SceneU
     }
 }
 
-/// The `/camera/image` message of a rendered frame: `rgb8`, frame [`CAMERA_FRAME`].
-pub fn raw_image(frame: Frame, time_s: f64) -> RawImage {
+/// The `/camera/image` message of a rendered picture, `width × height` pixels of `rgb`
+/// (row-major RGB8, as [`Renderer::render_rgb`](crate::render::Renderer::render_rgb)
+/// returns them): `rgb8`, frame [`CAMERA_FRAME`].
+pub fn raw_image(width: u32, height: u32, rgb: Vec<u8>, time_s: f64) -> RawImage {
     RawImage {
         timestamp: Some(timestamp(time_s)),
         frame_id: CAMERA_FRAME.to_owned(),
-        width: frame.width,
-        height: frame.height,
+        width,
+        height,
         encoding: "rgb8".to_owned(),
-        step: 3 * frame.width,
-        data: frame.rgb.into(),
+        step: 3 * width,
+        data: rgb.into(),
     }
 }
 

@@ -451,7 +451,8 @@ fn the_estimate_is_a_translucent_overlay() {
 /// world's ticks (the brushes and the skin change, the arms hold) with the board up, then
 /// down (the kept layer no longer fits), the real arm moved, the first scene again, and
 /// scenes with no board or nothing at all, triangles drawn by hand between frames (with
-/// and without a clear); with the default options (shading, table, skin) and flat ones.
+/// and without a clear); with the default options (shading, table, skin) and flat ones;
+/// every fourth frame its pixels alone ([`Renderer::render_rgb`]).
 #[test]
 fn a_renderer_kept_over_frames_draws_each_as_from_scratch() {
     let mut world = LiveWorld::new(WorldConfig::default()).unwrap();
@@ -510,6 +511,16 @@ fn a_renderer_kept_over_frames_draws_each_as_from_scratch() {
                     kept.draw_triangle(&by_hand, [0, 250, 0]);
                 }
                 _ => {}
+            }
+            // Every fourth frame only its pixels, as the log draws them: the same bytes,
+            // and the renderer kept as it is by a whole frame.
+            if i % 4 == 3 {
+                let rgb = kept.render_rgb(scene);
+                assert!(
+                    rgb == fresh.rgb,
+                    "frame {i}'s pixels differ from the frame drawn from scratch"
+                );
+                continue;
             }
             let frame = kept.render(scene);
             assert!(

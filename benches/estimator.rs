@@ -22,6 +22,10 @@
 //! checks (module `floor`). Before anything is timed its step is checked against rhi's on
 //! the recorded case, and again after one more pass through the cycle (so a `--test` pass
 //! asserts it too); the relative errors go to `<target>/estimator_bench/floor.json`.
+//!
+//! `cargo bench -p rhi --bench estimator -- --paired [SECONDS]` times rhi's step and the
+//! floor's in alternating batches instead of criterion's groups one after the other (see
+//! [`paired`]): on a machine whose speed drifts between minutes, their ratio.
 
 #![allow(clippy::panic)] // a bench has no caller to hand an error to
 
@@ -875,21 +879,22 @@ fn paired<const GATED: bool>(arch: Arch, seconds: f64) {
         }
         start.elapsed().as_secs_f64() / PAIRED_BATCH as f64
     };
-    let (mut rhi, mut floor, mut ratio) = (Vec::new(), Vec::new(), Vec::new());
+    // Seconds per step of each batch, and their ratio per round.
+    let (mut rhi_s, mut floor_s, mut ratio) = (Vec::new(), Vec::new(), Vec::new());
     let began = Instant::now();
     while began.elapsed().as_secs_f64() < seconds {
-        let (r, f) = if rhi.len() % 2 == 0 {
+        let (r, f) = if ratio.len() % 2 == 0 {
             let r = rhi_batch();
             (r, floor_batch())
         } else {
             let f = floor_batch();
             (rhi_batch(), f)
         };
-        rhi.push(r);
-        floor.push(f);
+        rhi_s.push(r);
+        floor_s.push(f);
         ratio.push(r / f);
     }
-    let median = |v: &mut Vec<f64>, q: f64| {
+    let quantile = |v: &mut Vec<f64>, q: f64| {
         v.sort_by(f64::total_cmp);
         v[((v.len() - 1) as f64 * q).round() as usize]
     };
@@ -898,13 +903,14 @@ fn paired<const GATED: bool>(arch: Arch, seconds: f64) {
          floor {:.1} ns; rhi/floor per round: median {:.3}, quartiles {:.3}-{:.3}",
         reading_name(FloorPair::<GATED>::reading()),
         ratio.len(),
-        1e9 * median(&mut rhi, 0.5),
-        1e9 * median(&mut floor, 0.5),
-        median(&mut ratio, 0.5),
-        median(&mut ratio, 0.25),
-        median(&mut ratio, 0.75),
+        1e9 * quantile(&mut rhi_s, 0.5),
+        1e9 * quantile(&mut floor_s, 0.5),
+        quantile(&mut ratio, 0.5),
+        quantile(&mut ratio, 0.25),
+        quantile(&mut ratio, 0.75),
     );
 }
+
 /// The floor kernel beside `estimator_step`, for both readings at N = [`FLOOR_N`]; its
 /// agreement with rhi goes to `<target>/estimator_bench/floor.json`.
 fn estimator_floor(c: &mut Criterion) {

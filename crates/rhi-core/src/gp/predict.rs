@@ -428,12 +428,19 @@ impl GaussianProcess {
             let tail = 4 * (m / 4);
             let mut acc_mean = [[0.0_f64; 4]; OUT];
             let mut acc_jac = [[[0.0_f64; 4]; DIM]; OUT];
-            for i in (0..tail).step_by(4) {
-                let eb: [f64; 4] = std::array::from_fn(|l| e[i + l]);
+            // The four-wide blocks of every array, each cut to the kernel values' number
+            // of blocks so that indexing a block needs no bounds check.
+            let e_blocks = e.as_chunks::<4>().0;
+            let blocks = e_blocks.len();
+            let dim_blocks: [&[[f64; 4]]; DIM] =
+                std::array::from_fn(|k| &dims[k].as_chunks::<4>().0[..blocks]);
+            let alpha_blocks: [&[[f64; 4]]; OUT] =
+                std::array::from_fn(|o| &alphas[o].as_chunks::<4>().0[..blocks]);
+            for (b, eb) in e_blocks.iter().enumerate() {
                 let diff: [[f64; 4]; DIM] =
-                    std::array::from_fn(|k| std::array::from_fn(|l| x[k] - dims[k][i + l]));
+                    std::array::from_fn(|k| std::array::from_fn(|l| x[k] - dim_blocks[k][b][l]));
                 for o in 0..OUT {
-                    let w: [f64; 4] = std::array::from_fn(|l| eb[l] * alphas[o][i + l]);
+                    let w: [f64; 4] = std::array::from_fn(|l| eb[l] * alpha_blocks[o][b][l]);
                     for l in 0..4 {
                         acc_mean[o][l] += w[l];
                     }
@@ -504,28 +511,28 @@ impl GaussianProcess {
             let e = &*e;
             let dims: [&[f64]; DIM] =
                 std::array::from_fn(|k| &self.inputs.dims[k * n + start..k * n + start + m]);
-            let blocks = m / 4;
-            let tail = 4 * blocks;
+            let tail = 4 * (m / 4);
+            // As in the pass over every output: blocks cut to one length, no bounds checks.
+            let e_blocks = e.as_chunks::<4>().0;
+            let blocks = e_blocks.len();
+            let dim_blocks: [&[[f64; 4]]; DIM] =
+                std::array::from_fn(|k| &dims[k].as_chunks::<4>().0[..blocks]);
             for (o, (mo, row)) in mean_out
                 .iter_mut()
                 .zip(jac_out.chunks_exact_mut(DIM))
                 .enumerate()
             {
                 let a = self.alpha_chunk(o, start, m);
+                let alpha_blocks = &a.as_chunks::<4>().0[..blocks];
                 let mut acc_mean = [0.0_f64; 4];
                 let mut acc_jac = [[0.0_f64; 4]; DIM];
-                for (b, (eb, ab)) in e[..tail]
-                    .chunks_exact(4)
-                    .zip(a[..tail].chunks_exact(4))
-                    .enumerate()
-                {
-                    let i = 4 * b;
+                for (b, (eb, ab)) in e_blocks.iter().zip(alpha_blocks).enumerate() {
                     let w: [f64; 4] = std::array::from_fn(|l| eb[l] * ab[l]);
                     for l in 0..4 {
                         acc_mean[l] += w[l];
                     }
                     for k in 0..DIM {
-                        let xs: &[f64; 4] = dims[k][i..i + 4].try_into().unwrap_or(&[0.0; 4]);
+                        let xs = &dim_blocks[k][b];
                         for l in 0..4 {
                             acc_jac[k][l] += w[l] * (x[k] - xs[l]);
                         }

@@ -561,16 +561,19 @@ impl<M: ForwardModel> Estimator<M> {
 
         // The likelihood and its gradient at the current belief, with this step's touch.
         // With the rubber hand's latent on, the likelihood compares g_v(x̂) with r̂, not o_v.
+        // Only the likelihood reading's belief rate reads the gradient.
         let touch = Touch::of(config, s).map(|t| t.coupled(rubber.as_ref()));
         let g_t = touch_likelihood(config, touch, &cur.g_v);
-        touch_likelihood_gradient(
-            config,
-            touch,
-            g_t,
-            &cur.g_v,
-            jac,
-            &mut self.g_t_gradient_now,
-        );
+        if active.visuo_tactile && config.visuo_tactile == VisuoTactile::Likelihood {
+            touch_likelihood_gradient(
+                config,
+                touch,
+                g_t,
+                &cur.g_v,
+                jac,
+                &mut self.g_t_gradient_now,
+            );
+        }
 
         for d in 0..n {
             let mut rate = -cur.e_x[d];

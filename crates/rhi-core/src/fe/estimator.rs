@@ -234,7 +234,8 @@ pub struct Estimator<M: ForwardModel> {
     modality: Modality,
     model: M,
     state: Box<State>,
-    // Scratch, reused every step: the candidate next state, and g_t' at the current belief.
+    // Scratch, reused every step: the candidate next state, and g_t' at the current belief
+    // (written only for the likelihood reading, the one that reads it).
     next: Box<State>,
     g_t_gradient_now: Vec<f64>,
     // With the rubber hand's latent: the rates of (x̂, r̂, e_vt) and the matrix of their

@@ -17,6 +17,7 @@ pub mod fe;
 pub mod forward;
 pub mod gp;
 pub mod limits;
+pub mod simd;
 pub mod stats;
 
 pub use error::CoreError;

@@ -21,8 +21,8 @@
 //! module does; the rest is the ~100 lines of edge-function rasterisation below.
 
 use nalgebra::{Isometry3, Point3, Vector3};
-use rhi_core::faer::traits::pulp::{Arch, Simd, WithSimd};
-use std::sync::OnceLock;
+use rhi_core::faer::traits::pulp::{Simd, WithSimd};
+use rhi_core::simd::arch;
 
 use crate::ViewError;
 use crate::scene::{Part, Primitive, Scene};
@@ -1029,12 +1029,6 @@ impl WithSimd for Rows<'_, '_> {
 /// Block of pixels of a row that [`Row::fill`] tests together (the lanes of one AVX2
 /// register of f64).
 const PIXEL_BLOCK: usize = 4;
-
-/// The CPU's vector extensions, detected once.
-fn arch() -> Arch {
-    static ARCH: OnceLock<Arch> = OnceLock::new();
-    *ARCH.get_or_init(Arch::new)
-}
 
 /// One row's pixels of a layer's three buffers.
 struct Row<'a> {

@@ -22,44 +22,50 @@
 use super::kernel::exp_nonpositive;
 use super::{GaussianProcess, check_finite, parallelism};
 use crate::CoreError;
+use crate::simd::arch;
 use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
 use faer::{Mat, MatRef};
-use pulp::{Arch, Simd, WithSimd};
-use std::sync::OnceLock;
-
-/// The CPU's vector extensions, detected once.
-fn arch() -> Arch {
-    static ARCH: OnceLock<Arch> = OnceLock::new();
-    *ARCH.get_or_init(Arch::new)
-}
+use pulp::{Simd, WithSimd};
 
 /// Training points per chunk: stack buffers of this size hold the kernel values.
 const CHUNK: usize = 64;
 
-/// One chunk of training points of one output, for the fused passes: the kernel values
-/// `e`, α·σ_f² `a`, the inputs `dims` (dimension-major), and where the four-wide blocks
-/// end (`tail`).
-struct ChunkSums<'a, const DIM: usize> {
+/// One chunk of training points for the fused passes: its kernel values `e` at the query
+/// point, its inputs `dims` (dimension-major), where the four-wide blocks end (`tail`),
+/// and the blocks of both, each cut to the kernel values' number of blocks so that
+/// indexing a block needs no bounds check.
+struct Chunk<'a, const DIM: usize> {
+    start: usize,
     e: &'a [f64],
-    a: &'a [f64],
-    dims: &'a [&'a [f64]; DIM],
+    dims: [&'a [f64]; DIM],
     tail: usize,
+    e_blocks: &'a [[f64; 4]],
+    dim_blocks: [&'a [[f64; 4]]; DIM],
 }
 
-impl<const DIM: usize> ChunkSums<'_, DIM> {
-    /// Adds the chunk's sums to the output's mean `mo` and Jacobian row `row`: the blocks'
-    /// four partial sums `acc_mean`, `acc_jac` reduced as (s0 + s1) + (s2 + s3), plus the
-    /// points after the last block.
+impl<'a, const DIM: usize> Chunk<'a, DIM> {
+    /// α·σ_f² of output `o` over the chunk's points, and its four-wide blocks (cut as the
+    /// kernel values' blocks are).
+    #[inline(always)]
+    fn alpha(&self, gp: &'a GaussianProcess, o: usize) -> (&'a [f64], &'a [[f64; 4]]) {
+        let a = gp.alpha_chunk(o, self.start, self.e.len());
+        (a, &a.as_chunks::<4>().0[..self.e_blocks.len()])
+    }
+
+    /// Adds the chunk's sums of one output (its α·σ_f² `a`) to the output's mean `mo` and
+    /// Jacobian row `row`: the blocks' four partial sums `acc_mean`, `acc_jac` reduced as
+    /// (s0 + s1) + (s2 + s3), plus the points after the last block.
     #[inline(always)]
     fn add_into(
         &self,
+        a: &[f64],
         x: &[f64; DIM],
         acc_mean: &[f64; 4],
         acc_jac: &[[f64; 4]; DIM],
         mo: &mut f64,
         row: &mut [f64],
     ) {
-        let (e, a, tail) = (self.e, self.a, self.tail);
+        let (e, tail) = (self.e, self.tail);
         let reduce = |acc: &[f64; 4], tail: f64| (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail;
         let tail_mean: f64 = e[tail..].iter().zip(&a[tail..]).map(|(x, y)| x * y).sum();
         *mo += reduce(acc_mean, tail_mean);
@@ -275,6 +281,34 @@ impl GaussianProcess {
         }
     }
 
+    /// The training points `start..` (at most [`CHUNK`]) as a fused pass reads them: their
+    /// kernel values at `x`, written into `buf`, and their inputs, with the blocks of both.
+    #[inline(always)]
+    fn chunk<'a, const DIM: usize>(
+        &'a self,
+        x: &[f64; DIM],
+        start: usize,
+        buf: &'a mut [f64; CHUNK],
+    ) -> Chunk<'a, DIM> {
+        let n = self.n;
+        let m = CHUNK.min(n - start);
+        let e = &mut buf[..m];
+        self.kernel_chunk(x, start, e);
+        let e = &*e;
+        let dims: [&[f64]; DIM] =
+            std::array::from_fn(|k| &self.inputs.dims[k * n + start..k * n + start + m]);
+        let e_blocks = e.as_chunks::<4>().0;
+        let blocks = e_blocks.len();
+        Chunk {
+            start,
+            e,
+            dims,
+            tail: 4 * blocks,
+            e_blocks,
+            dim_blocks: std::array::from_fn(|k| &dims[k].as_chunks::<4>().0[..blocks]),
+        }
+    }
+
     /// k(X, x), length N.
     fn cross_kernel_into(&self, x: &[f64], out: &mut [f64]) {
         let sf2 = self.hyper.signal_variance;
@@ -411,36 +445,23 @@ impl GaussianProcess {
         mean_out: &mut [f64],
         jac_out: &mut [f64],
     ) {
-        let n = self.n;
         let x: [f64; DIM] = std::array::from_fn(|k| x[k]);
         let inv_l2: [f64; DIM] = std::array::from_fn(|k| self.inv_l2[k]);
         mean_out.copy_from_slice(&self.mean);
         jac_out.fill(0.0);
         let mut buf = [0.0; CHUNK];
-        for start in (0..n).step_by(CHUNK) {
-            let m = CHUNK.min(n - start);
-            let e = &mut buf[..m];
-            self.kernel_chunk(&x, start, e);
-            let e = &*e;
-            let dims: [&[f64]; DIM] =
-                std::array::from_fn(|k| &self.inputs.dims[k * n + start..k * n + start + m]);
-            let alphas: [&[f64]; OUT] = std::array::from_fn(|o| self.alpha_chunk(o, start, m));
-            let tail = 4 * (m / 4);
+        for start in (0..self.n).step_by(CHUNK) {
+            let chunk = self.chunk(&x, start, &mut buf);
+            let alphas: [(&[f64], &[[f64; 4]]); OUT] =
+                std::array::from_fn(|o| chunk.alpha(self, o));
             let mut acc_mean = [[0.0_f64; 4]; OUT];
             let mut acc_jac = [[[0.0_f64; 4]; DIM]; OUT];
-            // The four-wide blocks of every array, each cut to the kernel values' number
-            // of blocks so that indexing a block needs no bounds check.
-            let e_blocks = e.as_chunks::<4>().0;
-            let blocks = e_blocks.len();
-            let dim_blocks: [&[[f64; 4]]; DIM] =
-                std::array::from_fn(|k| &dims[k].as_chunks::<4>().0[..blocks]);
-            let alpha_blocks: [&[[f64; 4]]; OUT] =
-                std::array::from_fn(|o| &alphas[o].as_chunks::<4>().0[..blocks]);
-            for (b, eb) in e_blocks.iter().enumerate() {
-                let diff: [[f64; 4]; DIM] =
-                    std::array::from_fn(|k| std::array::from_fn(|l| x[k] - dim_blocks[k][b][l]));
+            for (b, eb) in chunk.e_blocks.iter().enumerate() {
+                let diff: [[f64; 4]; DIM] = std::array::from_fn(|k| {
+                    std::array::from_fn(|l| x[k] - chunk.dim_blocks[k][b][l])
+                });
                 for o in 0..OUT {
-                    let w: [f64; 4] = std::array::from_fn(|l| eb[l] * alpha_blocks[o][b][l]);
+                    let w: [f64; 4] = std::array::from_fn(|l| eb[l] * alphas[o].1[b][l]);
                     for l in 0..4 {
                         acc_mean[o][l] += w[l];
                     }
@@ -456,13 +477,7 @@ impl GaussianProcess {
                 .zip(jac_out.chunks_exact_mut(DIM))
                 .enumerate()
             {
-                let sums = ChunkSums {
-                    e,
-                    a: alphas[o],
-                    dims: &dims,
-                    tail,
-                };
-                sums.add_into(&x, &acc_mean[o], &acc_jac[o], mo, row);
+                chunk.add_into(alphas[o].0, &x, &acc_mean[o], &acc_jac[o], mo, row);
             }
         }
         scale_jacobian(jac_out, &inv_l2);
@@ -498,53 +513,34 @@ impl GaussianProcess {
         mean_out: &mut [f64],
         jac_out: &mut [f64],
     ) {
-        let n = self.n;
         let x: [f64; DIM] = std::array::from_fn(|k| x[k]);
         let inv_l2: [f64; DIM] = std::array::from_fn(|k| self.inv_l2[k]);
         mean_out.copy_from_slice(&self.mean);
         jac_out.fill(0.0);
         let mut buf = [0.0; CHUNK];
-        for start in (0..n).step_by(CHUNK) {
-            let m = CHUNK.min(n - start);
-            let e = &mut buf[..m];
-            self.kernel_chunk(&x, start, e);
-            let e = &*e;
-            let dims: [&[f64]; DIM] =
-                std::array::from_fn(|k| &self.inputs.dims[k * n + start..k * n + start + m]);
-            let tail = 4 * (m / 4);
-            // As in the pass over every output: blocks cut to one length, no bounds checks.
-            let e_blocks = e.as_chunks::<4>().0;
-            let blocks = e_blocks.len();
-            let dim_blocks: [&[[f64; 4]]; DIM] =
-                std::array::from_fn(|k| &dims[k].as_chunks::<4>().0[..blocks]);
+        for start in (0..self.n).step_by(CHUNK) {
+            let chunk = self.chunk(&x, start, &mut buf);
             for (o, (mo, row)) in mean_out
                 .iter_mut()
                 .zip(jac_out.chunks_exact_mut(DIM))
                 .enumerate()
             {
-                let a = self.alpha_chunk(o, start, m);
-                let alpha_blocks = &a.as_chunks::<4>().0[..blocks];
+                let (a, alpha_blocks) = chunk.alpha(self, o);
                 let mut acc_mean = [0.0_f64; 4];
                 let mut acc_jac = [[0.0_f64; 4]; DIM];
-                for (b, (eb, ab)) in e_blocks.iter().zip(alpha_blocks).enumerate() {
+                for (b, (eb, ab)) in chunk.e_blocks.iter().zip(alpha_blocks).enumerate() {
                     let w: [f64; 4] = std::array::from_fn(|l| eb[l] * ab[l]);
                     for l in 0..4 {
                         acc_mean[l] += w[l];
                     }
                     for k in 0..DIM {
-                        let xs = &dim_blocks[k][b];
+                        let xs = &chunk.dim_blocks[k][b];
                         for l in 0..4 {
                             acc_jac[k][l] += w[l] * (x[k] - xs[l]);
                         }
                     }
                 }
-                let sums = ChunkSums {
-                    e,
-                    a,
-                    dims: &dims,
-                    tail,
-                };
-                sums.add_into(&x, &acc_mean, &acc_jac, mo, row);
+                chunk.add_into(a, &x, &acc_mean, &acc_jac, mo, row);
             }
         }
         scale_jacobian(jac_out, &inv_l2);

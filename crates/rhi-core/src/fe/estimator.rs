@@ -3,6 +3,7 @@
 use super::config::{EstimatorConfig, Modality, RubberHandConfig, VisuoTactile};
 use super::sensations::{Sensations, finite};
 use super::trace::Trace;
+use crate::simd::all_finite;
 use crate::{CoreError, ForwardModel};
 
 /// Number of outputs of the visual forward model g_v: a location in the image.
@@ -576,57 +577,74 @@ impl<M: ForwardModel> Estimator<M> {
             );
         }
 
+        // Every per-joint array cut to n values, so that the loop indexes without checks.
+        let (belief, prior, e_x, e_p, offset) = (
+            &cur.belief[..n],
+            &cur.prior[..n],
+            &cur.e_x[..n],
+            &cur.e_p[..n],
+            &cur.offset[..n],
+        );
+        let (joints, sigma_x, sigma_p) = (
+            &s.joints_rad[..n],
+            &config.sigma_x[..n],
+            &config.sigma_p[..n],
+        );
+        let rows: [&[f64]; IMAGE_DIM] = [&jac[..n], &jac[n..2 * n]];
+        let gradient_now = &self.g_t_gradient_now[..n];
+        // The gated fusion's error units, one per image coordinate (the likelihood reading
+        // has one unit and reads the gradient instead).
+        let e_vt: [f64; IMAGE_DIM] = match config.visuo_tactile {
+            VisuoTactile::GatedFusion => std::array::from_fn(|o| cur.e_vt[o]),
+            VisuoTactile::Likelihood => [cur.e_vt[0], 0.0],
+        };
+        let mut coupled_rates = self.coupled.rates.get_mut(..n);
+        let (next_belief, next_prior, next_e_x) = (
+            &mut next.belief[..n],
+            &mut next.prior[..n],
+            &mut next.e_x[..n],
+        );
+        let (next_e_p, next_offset) = (&mut next.e_p[..n], &mut next.offset[..n]);
         for d in 0..n {
-            let mut rate = -cur.e_x[d];
+            let mut rate = -e_x[d];
             if active.proprioception {
-                rate += cur.e_p[d];
+                rate += e_p[d];
             }
             if active.own_vision {
-                rate += (0..IMAGE_DIM)
-                    .map(|o| jac[o * n + d] * cur.e_v[o])
-                    .sum::<f64>();
+                rate += (0..IMAGE_DIM).map(|o| rows[o][d] * cur.e_v[o]).sum::<f64>();
             }
             if active.visuo_tactile {
                 rate += match config.visuo_tactile {
-                    VisuoTactile::Likelihood => self.g_t_gradient_now[d] * cur.e_vt[0],
-                    VisuoTactile::GatedFusion => (0..IMAGE_DIM)
-                        .map(|o| jac[o * n + d] * cur.e_vt[o])
-                        .sum::<f64>(),
+                    VisuoTactile::Likelihood => gradient_now[d] * e_vt[0],
+                    VisuoTactile::GatedFusion => {
+                        (0..IMAGE_DIM).map(|o| rows[o][d] * e_vt[o]).sum::<f64>()
+                    }
                 };
             }
             if let Some(f) = drive {
                 rate += f[d];
             }
-            next.belief[d] = cur.belief[d] + dt * rate;
-            if let Some(rates) = self.coupled.rates.get_mut(d) {
-                *rates = rate;
+            next_belief[d] = belief[d] + dt * rate;
+            if let Some(rates) = coupled_rates.as_deref_mut() {
+                rates[d] = rate;
             }
             // SPEC.md §1 corrects the paper's μ̇_x = μ_x + λ·e_x, which diverges: the
             // gradient of F with respect to μ_x is e_x, so μ̇_x = λ·e_x.
-            next.prior[d] = cur.prior[d] + dt * config.lambda * cur.e_x[d];
+            next_prior[d] = prior[d] + dt * config.lambda * e_x[d];
             // The paper prints ė_x = s_x − μ_x − σ_x·e_x; s_x is the belief x̂ (SPEC.md §1).
-            next.e_x[d] =
-                cur.e_x[d] + dt * (cur.belief[d] - cur.prior[d] - config.sigma_x[d] * cur.e_x[d]);
-            next.e_p[d] = if active.proprioception {
-                cur.e_p[d]
-                    + dt * (s.joints_rad[d]
-                        - cur.belief[d]
-                        - cur.offset[d]
-                        - config.sigma_p[d] * cur.e_p[d])
+            next_e_x[d] = e_x[d] + dt * (belief[d] - prior[d] - sigma_x[d] * e_x[d]);
+            next_e_p[d] = if active.proprioception {
+                e_p[d] + dt * (joints[d] - belief[d] - offset[d] - sigma_p[d] * e_p[d])
             } else {
                 0.0
             };
             // The slow level (SPEC.md §1): ḃ = κ·∂F/∂b = κ·(e_p − b/σ_b).
-            next.offset[d] = match &config.slow {
+            next_offset[d] = match &config.slow {
                 Some(slow) => {
-                    let e_p = if active.proprioception {
-                        cur.e_p[d]
-                    } else {
-                        0.0
-                    };
-                    cur.offset[d] + dt * slow.kappa * (e_p - cur.offset[d] / slow.sigma_b)
+                    let e_p = if active.proprioception { e_p[d] } else { 0.0 };
+                    offset[d] + dt * slow.kappa * (e_p - offset[d] / slow.sigma_b)
                 }
-                None => cur.offset[d],
+                None => offset[d],
             };
         }
         next.e_v = match (active.own_vision, s.own_hand) {
@@ -727,12 +745,12 @@ impl<M: ForwardModel> Estimator<M> {
                 ("rubber_hand.e_r", &r.e_r),
                 ("rubber_hand.e_o", &r.e_o),
             ] {
-                if values.iter().any(|v| !v.is_finite()) {
+                if !all_finite(values) {
                     return Err(divergence(term));
                 }
             }
         }
-        for (term, values) in [
+        let terms = [
             ("belief", next.belief.as_slice()),
             ("prior", &next.prior),
             ("e_x", &next.e_x),
@@ -740,10 +758,10 @@ impl<M: ForwardModel> Estimator<M> {
             ("e_v", &next.e_v),
             ("e_vt", &next.e_vt),
             ("proprioceptive_offset", &next.offset),
-        ] {
-            if values.iter().any(|v| !v.is_finite()) {
-                return Err(divergence(term));
-            }
+        ];
+        // Each term tested without a branch per value; the first non-finite one is named.
+        if let Some((term, _)) = terms.iter().find(|(_, values)| !all_finite(values)) {
+            return Err(divergence(term));
         }
         self.model
             .value_and_jacobian(&next.belief, &mut next.g_v, &mut next.g_v_jacobian)?;
@@ -832,10 +850,10 @@ fn finish_state(
     step: usize,
 ) -> Result<(), CoreError> {
     let divergence = |term| CoreError::Diverged { step, term };
-    if state.g_v.iter().any(|v| !v.is_finite()) {
+    if !all_finite(&state.g_v) {
         return Err(divergence("g_v"));
     }
-    if state.g_v_jacobian.iter().any(|v| !v.is_finite()) {
+    if !all_finite(&state.g_v_jacobian) {
         return Err(divergence("g_v_jacobian"));
     }
     let touch = touch.map(|t| t.coupled(state.rubber_hand.as_ref()));
@@ -852,7 +870,7 @@ fn finish_state(
     if !state.g_t.is_finite() {
         return Err(divergence("g_t"));
     }
-    if state.g_t_gradient.iter().any(|v| !v.is_finite()) {
+    if !all_finite(&state.g_t_gradient) {
         return Err(divergence("g_t_gradient"));
     }
     if !state.free_energy.is_finite() {
@@ -1289,10 +1307,11 @@ fn touch_likelihood_gradient(
     match touch {
         Some(t) => {
             let scale = -2.0 * config.b1 * g_t;
+            let rows: [&[f64]; IMAGE_DIM] = [&jacobian[..n], &jacobian[n..2 * n]];
             for (d, out_d) in out.iter_mut().enumerate() {
                 *out_d = scale
                     * (0..IMAGE_DIM)
-                        .map(|o| (g_v[o] - t.o_v[o]) * jacobian[o * n + d])
+                        .map(|o| (g_v[o] - t.o_v[o]) * rows[o][d])
                         .sum::<f64>();
             }
         }
@@ -1303,15 +1322,20 @@ fn touch_likelihood_gradient(
 /// −F (SPEC.md §1) of `state` for the sensations `s`, over the active terms.
 fn free_energy(config: &EstimatorConfig, active: Active, state: &State, s: &Sensations) -> f64 {
     let n = config.n_joints;
+    let (belief, prior, offset) = (&state.belief[..n], &state.prior[..n], &state.offset[..n]);
+    let (joints, sigma_x, sigma_p) = (
+        &s.joints_rad[..n],
+        &config.sigma_x[..n],
+        &config.sigma_p[..n],
+    );
     let mut total = 0.0;
     for d in 0..n {
-        total += (state.belief[d] - state.prior[d]).powi(2) / (2.0 * config.sigma_x[d]);
+        total += (belief[d] - prior[d]).powi(2) / (2.0 * sigma_x[d]);
         if active.proprioception {
-            total += (s.joints_rad[d] - state.belief[d] - state.offset[d]).powi(2)
-                / (2.0 * config.sigma_p[d]);
+            total += (joints[d] - belief[d] - offset[d]).powi(2) / (2.0 * sigma_p[d]);
         }
         if let Some(slow) = &config.slow {
-            total += state.offset[d].powi(2) / (2.0 * slow.sigma_b);
+            total += offset[d].powi(2) / (2.0 * slow.sigma_b);
         }
     }
     if let (true, Some(s_v)) = (active.own_vision, s.own_hand) {

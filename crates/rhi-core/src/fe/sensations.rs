@@ -1,6 +1,7 @@
 //! What the estimator receives at each step (SPEC.md §1, table of symbols).
 
 use crate::CoreError;
+use crate::simd::all_finite;
 
 /// The sensations of one estimator step.
 ///
@@ -83,6 +84,9 @@ impl Sensations {
 
 /// [`CoreError::NonFinite`] for the first non-finite value of `values`.
 pub(crate) fn finite(what: &'static str, values: &[f64]) -> Result<(), CoreError> {
+    if all_finite(values) {
+        return Ok(());
+    }
     match values.iter().position(|v| !v.is_finite()) {
         None => Ok(()),
         Some(index) => Err(CoreError::NonFinite {

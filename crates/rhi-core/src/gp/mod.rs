@@ -369,26 +369,34 @@ impl GaussianProcess {
     }
 
     /// Checks a query point: length D and finite.
+    #[inline]
     fn check_query(&self, x: &[f64]) -> Result<(), CoreError> {
         if x.len() != self.d {
-            return Err(CoreError::ShapeMismatch {
-                what: "query point x",
-                expected: self.d.to_string(),
-                got: x.len().to_string(),
-            });
+            return Err(shape_mismatch("query point x", x.len(), self.d));
+        }
+        if crate::simd::all_finite(x) {
+            return Ok(());
         }
         check_finite("query point x", x.iter().copied())
     }
 
+    #[inline]
     fn check_out(what: &'static str, got: usize, expected: usize) -> Result<(), CoreError> {
         if got != expected {
-            return Err(CoreError::ShapeMismatch {
-                what,
-                expected: expected.to_string(),
-                got: got.to_string(),
-            });
+            return Err(shape_mismatch(what, got, expected));
         }
         Ok(())
+    }
+}
+
+/// [`CoreError::ShapeMismatch`] for `got` values of `what` where `expected` were due (kept
+/// out of line: the checks that call it sit on every prediction's path).
+#[cold]
+fn shape_mismatch(what: &'static str, got: usize, expected: usize) -> CoreError {
+    CoreError::ShapeMismatch {
+        what,
+        expected: expected.to_string(),
+        got: got.to_string(),
     }
 }
 

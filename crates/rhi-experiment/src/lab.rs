@@ -2,9 +2,12 @@
 //! trial it runs (SPEC.md §4), each a configuration of the one trial driver
 //! ([`crate::protocol`]).
 
-use std::sync::Arc;
+use std::collections::VecDeque;
+use std::sync::{Arc, Mutex, PoisonError};
 
-use rhi_core::fe::{Action, Estimator, Goal, GoalTarget, Modality, VelocityBelief};
+use rhi_core::fe::{
+    Action, Estimator, EstimatorConfig, Goal, GoalTarget, Modality, VelocityBelief,
+};
 use rhi_core::gp::GaussianProcess;
 use rhi_sim::cancel::Cancel;
 use rhi_sim::experimenter::Synchrony;
@@ -40,6 +43,52 @@ pub(crate) struct Prefix {
     ticks: usize,
 }
 
+/// The settle phases a lab's sweeps have run, kept for the next sweep's families of the
+/// same stream and modality: a fit's or a calibration's next parameter point differs only
+/// in parameters the settle phase has not read ([`Estimator::reconfigured`] decides), so
+/// it starts from the kept one. At most [`PREFIXES_KEPT`], the oldest dropped first.
+#[derive(Default)]
+struct Prefixes(Mutex<VecDeque<(PrefixKey, Prefix)>>);
+
+/// What a kept settle phase is of besides its estimator's configuration: the seed, the
+/// synchrony and the length of its stream, the stimulation's modality.
+type PrefixKey = (u64, Synchrony, usize, Modality);
+
+/// How many settle phases a lab keeps (each a few kilobytes: an estimator's state and a
+/// protocol's, the GP shared).
+const PREFIXES_KEPT: usize = 64;
+
+impl Prefixes {
+    /// A kept prefix of `key` carried over to the estimator configuration `config`, if one
+    /// has read nothing that differs.
+    fn resumed(&self, key: &PrefixKey, config: &EstimatorConfig) -> Option<Prefix> {
+        let kept = self.0.lock().unwrap_or_else(PoisonError::into_inner);
+        kept.iter().filter(|(k, _)| k == key).find_map(|(_, p)| {
+            let estimator = p.estimator.reconfigured(config.clone()).ok()?;
+            Some(Prefix {
+                estimator,
+                steps: p.steps.reconfigured(config),
+                ticks: p.ticks,
+            })
+        })
+    }
+
+    fn keep(&self, key: PrefixKey, prefix: Prefix) {
+        let mut kept = self.0.lock().unwrap_or_else(PoisonError::into_inner);
+        if kept.len() >= PREFIXES_KEPT {
+            kept.pop_front();
+        }
+        kept.push_back((key, prefix));
+    }
+}
+
+impl std::fmt::Debug for Prefixes {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let kept = self.0.lock().unwrap_or_else(PoisonError::into_inner);
+        write!(f, "Prefixes({} kept)", kept.len())
+    }
+}
+
 /// An experiment with its learned visual forward model: runs trials of any condition.
 #[derive(Debug, Clone)]
 pub struct Lab {
@@ -50,6 +99,8 @@ pub struct Lab {
     warnings: Vec<String>,
     // Shared by clones of this lab (same configuration, same streams).
     streams: Arc<StreamCache>,
+    // Shared by clones of this lab; a lab of another configuration starts its own.
+    prefixes: Arc<Prefixes>,
 }
 
 impl Lab {
@@ -83,6 +134,7 @@ impl Lab {
             gv,
             warnings,
             streams: Arc::default(),
+            prefixes: Arc::default(),
         })
     }
 
@@ -99,6 +151,7 @@ impl Lab {
             gv,
             warnings: Vec::new(),
             streams: Arc::default(),
+            prefixes: Arc::default(),
         })
     }
 
@@ -132,6 +185,7 @@ impl Lab {
             gv: self.gv.clone(),
             warnings: self.warnings.clone(),
             streams,
+            prefixes: Arc::default(),
         })
     }
 
@@ -196,6 +250,7 @@ impl Lab {
             },
             warnings: Vec::new(),
             streams: Arc::default(),
+            prefixes: Arc::default(),
         })
     }
 
@@ -472,7 +527,10 @@ impl Lab {
     /// The first steps of the trials on `stream` of the conditions that differ from `c`
     /// only in their fake arm (distance, side): run once, for all of them, as far as they
     /// do not depend on it ([`TrialSteps::fake_arm_free`]); [`Lab::run_on_from`] runs each
-    /// trial's rest. The rows are those of [`Lab::run_on`], bit for bit.
+    /// trial's rest. The rows are those of [`Lab::run_on`], bit for bit. The lab keeps it:
+    /// a later family of the same stream and modality whose estimator differs only in what
+    /// these steps have not read (vision's parameters: a fit's next point in b1 and a1)
+    /// starts from it ([`Estimator::reconfigured`]).
     ///
     /// # Errors
     /// As [`Lab::run_on`].
@@ -483,6 +541,12 @@ impl Lab {
         cancel: &Cancel,
     ) -> Result<Prefix, ExperimentError> {
         Self::check_stream(stream, c)?;
+        let key = (c.seed, c.synchrony, stream.ticks().len(), c.modality);
+        let mut config = self.config.estimator_with(c.variant, &c.params)?;
+        config.modality = c.modality;
+        if let Some(prefix) = self.prefixes.resumed(&key, &config) {
+            return Ok(prefix);
+        }
         let (mut estimator, mut steps) =
             self.trial_estimator(c, stream.world(), stream.ticks().len())?;
         let ticks = steps.fake_arm_free(estimator.config(), stream.ticks());
@@ -494,11 +558,15 @@ impl Lab {
             cancel,
             0..ticks,
         )?;
-        Ok(Prefix {
+        let prefix = Prefix {
             estimator,
             steps,
             ticks,
-        })
+        };
+        if ticks > 0 {
+            self.prefixes.keep(key, prefix.clone());
+        }
+        Ok(prefix)
     }
 
     /// The row of the trial of `c` (a condition of `prefix`'s family, on its stream) from

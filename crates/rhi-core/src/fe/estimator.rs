@@ -242,6 +242,10 @@ pub struct Estimator<M: ForwardModel> {
     // With the rubber hand's latent: the rates of (x̂, r̂, e_vt) and the matrix of their
     // semi-implicit step (empty without the latent).
     coupled: CoupledScratch,
+    // Whether a step (or the equilibration) since the last reset has used vision or been
+    // given a seen, synchronous touch: until then the state does not depend on the
+    // parameters of vision's terms (`Estimator::reconfigured`).
+    vision_read: bool,
 }
 
 impl<M: ForwardModel> Estimator<M> {
@@ -284,6 +288,7 @@ impl<M: ForwardModel> Estimator<M> {
             next: Box::new(State::new(n, n_vt)),
             g_t_gradient_now: vec![0.0; n],
             coupled: CoupledScratch::new(n, n_vt, config_has_latent),
+            vision_read: false,
         };
         estimator.reset(initial_belief)?;
         Ok(estimator)
@@ -326,7 +331,61 @@ impl<M: ForwardModel> Estimator<M> {
         next.free_energy = 0.0;
         next.rubber_hand = None;
         std::mem::swap(&mut self.state, &mut self.next);
+        self.vision_read = false;
         Ok(())
+    }
+
+    /// A copy of this estimator, its state and step count, under `config`, which may differ
+    /// from the current configuration only in the parameters of vision's terms: σ_v, σ_vt,
+    /// a1, b1, a2, b2 and own-arm vision. That is exact while no step since the last reset
+    /// ([`Estimator::new`], [`Estimator::reset`]) has used vision or been given a touch
+    /// that is seen and has a synchrony: until then no term of the state has read those
+    /// parameters (g_t needs s_t·a1·a2 ≠ 0 with o_v and δ, e_v and e_vt a modality with
+    /// vision), so the copy's next steps are those of an estimator built with `config`
+    /// from the start, bit for bit. A family of trials that differ only there shares its
+    /// first, proprioceptive steps this way (a fit's parameter points, their settle phase).
+    /// The current modality is kept.
+    ///
+    /// # Errors
+    /// Those of [`EstimatorConfig::validate`] for `config`; [`CoreError::Inconsistent`]
+    /// if `config` differs in another parameter, or if a step has read vision or a touch.
+    pub fn reconfigured(&self, config: EstimatorConfig) -> Result<Self, CoreError>
+    where
+        M: Clone,
+    {
+        if self.vision_read {
+            return Err(CoreError::Inconsistent {
+                what: "Estimator::reconfigured",
+                reason: "a step has read vision or a seen touch, so the state depends on \
+                         vision's parameters",
+            });
+        }
+        let mut others = config.clone();
+        others.sigma_v = self.config.sigma_v;
+        others.sigma_vt = self.config.sigma_vt;
+        others.a1 = self.config.a1;
+        others.b1 = self.config.b1;
+        others.a2 = self.config.a2;
+        others.b2 = self.config.b2;
+        others.own_arm_vision = self.config.own_arm_vision;
+        if others != self.config {
+            return Err(CoreError::Inconsistent {
+                what: "Estimator::reconfigured",
+                reason: "the configurations differ in a parameter other than vision's \
+                         (sigma_v, sigma_vt, a1, b1, a2, b2, own_arm_vision)",
+            });
+        }
+        config.validate()?;
+        let mut copy = self.clone();
+        copy.config = config;
+        Ok(copy)
+    }
+
+    /// Whether `s` asks this step for vision or gives it a seen touch with a synchrony
+    /// (what `vision_read` records).
+    fn reads_vision(&self, s: &Sensations) -> bool {
+        self.modality.uses_vision()
+            || (s.touch != 0.0 && s.seen_touch.is_some() && s.synchrony_s.is_some())
     }
 
     /// The configuration (validated).
@@ -375,6 +434,7 @@ impl<M: ForwardModel> Estimator<M> {
     pub fn equilibrate_error_units(&mut self, s: &Sensations) -> Result<&State, CoreError> {
         let n = self.config.n_joints;
         s.validate(n)?;
+        let vision_read = self.vision_read || self.reads_vision(s);
         let rubber = self.current_rubber_hand(s);
         let config = &self.config;
         let active = Active::of(config, self.modality, s);
@@ -422,6 +482,7 @@ impl<M: ForwardModel> Estimator<M> {
         };
         finish_state(config, active, touch, s, next, cur.steps)?;
         std::mem::swap(&mut self.state, &mut self.next);
+        self.vision_read = vision_read;
         Ok(&self.state)
     }
 
@@ -484,6 +545,7 @@ impl<M: ForwardModel> Estimator<M> {
     fn step_with(&mut self, s: &Sensations, drive: Option<&[f64]>) -> Result<&State, CoreError> {
         s.validate(self.config.n_joints)?;
         let step = self.state.steps;
+        let vision_read = self.vision_read || self.reads_vision(s);
         match self.integration(s) {
             Integration::Explicit => self.substep(s, drive, self.config.dt_s, false)?,
             Integration::SemiImplicit { substeps } => {
@@ -499,6 +561,7 @@ impl<M: ForwardModel> Estimator<M> {
             }
         }
         self.state.steps = step + 1;
+        self.vision_read = vision_read;
         Ok(&self.state)
     }
 

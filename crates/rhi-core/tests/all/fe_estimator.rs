@@ -969,3 +969,130 @@ fn the_parameter_registry_matches_the_configurations_fields() {
         }
     }
 }
+
+/// Sensations of a settle phase: proprioception at the true angles, the fake arm seen at
+/// `o_v` but not stroked (s_t = 0).
+fn untouched(o_v: [f64; 2]) -> Sensations {
+    Sensations {
+        touch: 0.0,
+        ..touched(o_v, 0.0)
+    }
+}
+
+#[test]
+fn an_estimator_reconfigured_before_vision_continues_as_one_built_with_that_configuration() {
+    // Settle steps in proprioception only, without a touch, read none of vision's
+    // parameters: carried over to another σ_v, σ_vt, a1, b1, a2, b2 and own-arm vision,
+    // the estimator's next steps (with vision and touch) are those of an estimator built
+    // with them from the start, bit for bit, on both readings.
+    let arm = PlanarArmCamera::default();
+    let o_v = arm.g_v(&offset(&Q_TRUE, 0.05));
+    let start = offset(&Q_TRUE, 0.1);
+    for reading in [VisuoTactile::Likelihood, VisuoTactile::GatedFusion] {
+        let first = EstimatorConfig {
+            visuo_tactile: reading,
+            ..EstimatorConfig::paper()
+        };
+        let later = EstimatorConfig {
+            sigma_v: [0.5, 0.7],
+            sigma_vt: [1.5, 0.9],
+            a1: 0.6,
+            b1: 40.0,
+            a2: 0.8,
+            b2: 9.0,
+            own_arm_vision: true,
+            ..first.clone()
+        };
+        let mut settled = Estimator::new(first.clone(), arm.clone(), &start).unwrap();
+        let mut fresh = Estimator::new(later.clone(), arm.clone(), &start).unwrap();
+        for est in [&mut settled, &mut fresh] {
+            est.set_modality(Modality::Proprioception);
+            est.equilibrate_error_units(&untouched(o_v)).unwrap();
+            for _ in 0..30 {
+                est.step(&untouched(o_v)).unwrap();
+            }
+        }
+        let mut resumed = settled.reconfigured(later.clone()).unwrap();
+        assert_eq!(resumed.config(), &later);
+        assert_eq!(resumed.modality(), Modality::Proprioception);
+        assert_eq!(resumed.state().steps(), 30);
+        let seen = Sensations {
+            own_hand: Some(arm.g_v(&Q_TRUE)),
+            ..touched(o_v, 0.02)
+        };
+        for est in [&mut resumed, &mut fresh] {
+            est.set_modality(Modality::Both);
+            for _ in 0..40 {
+                est.step(&seen).unwrap();
+            }
+        }
+        assert_eq!(resumed.state(), fresh.state(), "{reading:?}");
+        // Vision's parameters moved the estimate: the comparison can fail.
+        assert_ne!(settled.state().belief(), fresh.state().belief());
+    }
+}
+
+#[test]
+fn an_estimator_that_has_read_vision_or_differs_elsewhere_is_not_reconfigured() {
+    let arm = PlanarArmCamera::default();
+    let o_v = arm.g_v(&Q_TRUE);
+    let config = EstimatorConfig::paper();
+    let other_b1 = EstimatorConfig {
+        b1: 50.0,
+        ..config.clone()
+    };
+    let inconsistent = |r: Result<Estimator<PlanarArmCamera>, CoreError>| {
+        matches!(
+            r,
+            Err(CoreError::Inconsistent {
+                what: "Estimator::reconfigured",
+                ..
+            })
+        )
+    };
+    let settled = |modality: Modality, s: &Sensations| {
+        let mut est = Estimator::new(config.clone(), arm.clone(), &Q_TRUE).unwrap();
+        est.set_modality(modality);
+        est.step(s).unwrap();
+        est
+    };
+    // A step with vision (even untouched), or a seen, synchronous touch in proprioception.
+    assert!(inconsistent(
+        settled(Modality::Both, &untouched(o_v)).reconfigured(other_b1.clone())
+    ));
+    let touch = touched(o_v, 0.0);
+    assert!(inconsistent(
+        settled(Modality::Proprioception, &touch).reconfigured(other_b1.clone())
+    ));
+    // A parameter the settle phase reads.
+    let proprio = settled(Modality::Proprioception, &untouched(o_v));
+    for changed in [
+        EstimatorConfig {
+            lambda: 0.5,
+            ..config.clone()
+        },
+        EstimatorConfig {
+            sigma_p: vec![2.0; 3],
+            ..config.clone()
+        },
+        EstimatorConfig {
+            visuo_tactile: VisuoTactile::GatedFusion,
+            ..config.clone()
+        },
+    ] {
+        assert!(inconsistent(proprio.reconfigured(changed)));
+    }
+    // An invalid configuration is the validation's error.
+    let invalid = EstimatorConfig {
+        b1: -1.0,
+        ..config.clone()
+    };
+    assert!(matches!(
+        proprio.reconfigured(invalid),
+        Err(CoreError::InvalidParameter { .. })
+    ));
+    // A reset forgets what was read.
+    let mut est = settled(Modality::Both, &untouched(o_v));
+    est.reset(&Q_TRUE).unwrap();
+    assert!(est.reconfigured(other_b1).is_ok());
+}

@@ -107,6 +107,11 @@ impl TrialTotals {
     }
 }
 
+/// The largest g_t a touch can give, a1·a2: the illusion index's scale.
+fn likelihood_scale(config: &EstimatorConfig) -> f64 {
+    config.a1 * config.a2
+}
+
 /// The protocol's state over a trial's steps.
 #[derive(Clone)]
 pub(crate) struct TrialSteps {
@@ -162,13 +167,23 @@ impl TrialSteps {
             visual_drift_cm: f64::NAN,
             plausibility_sum: 0.0,
             plausibility_steps: 0,
-            likelihood_scale: estimator.config().a1 * estimator.config().a2,
+            likelihood_scale: likelihood_scale(estimator.config()),
             drive: vec![0.0; n],
             velocity: vec![0.0; n],
             belief_from_first_reading: false,
             true_end_effector: None,
             proprioception: false,
             own_vision: false,
+        }
+    }
+
+    /// These steps under the estimator configuration `config` (the one
+    /// [`Estimator::reconfigured`] carried the estimator over to): the illusion index's
+    /// scale is its a1·a2.
+    pub(crate) fn reconfigured(&self, config: &EstimatorConfig) -> Self {
+        Self {
+            likelihood_scale: likelihood_scale(config),
+            ..self.clone()
         }
     }
 

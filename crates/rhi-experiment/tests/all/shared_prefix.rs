@@ -83,3 +83,39 @@ fn the_rubber_hands_latent_sees_the_fake_arm_while_settling() {
         "rubber hand",
     );
 }
+
+#[test]
+fn a_later_sweep_starts_from_the_kept_settle_phases_only_where_they_read_nothing_that_differs() {
+    // The lab keeps each family's settle phase. The second study's families differ from the
+    // first's in vision's parameters (a1, b1, b2, σ_vt: a fit's next points), which the
+    // settle phase never reads, and some also in λ or σ_p, which it does: each row must be
+    // its trial run alone from t = 0, on both readings.
+    let lab = Lab::new(short(Readout::CycleMean)).unwrap();
+    let grid = |params: Vec<(&str, Vec<f64>)>| Grid {
+        distances_cm: vec![15.0, 35.0],
+        sides: vec![Side::Medial],
+        modalities: vec![Modality::Both],
+        synchrony: vec![Synchrony::Synchronous],
+        variants: vec![VisuoTactile::Likelihood, VisuoTactile::GatedFusion],
+        seeds: 1,
+        first_seed: 43,
+        params: params.into_iter().map(|(k, v)| (k.to_owned(), v)).collect(),
+    };
+    let first = grid(vec![("b1", vec![20.0])]).conditions();
+    sweep(&lab, &first, &|| {}).unwrap();
+    let second = grid(vec![
+        ("b1", vec![60.0]),
+        ("a1", vec![0.5, 2.0]),
+        ("b2", vec![10.0]),
+        ("sigma_vt", vec![1.0]),
+        ("lambda", vec![1.0, 0.5]),
+        ("sigma_p", vec![1.0, 2.0]),
+    ])
+    .conditions();
+    let swept = sweep(&lab, &second, &|| {}).unwrap();
+    assert_eq!(swept.len(), second.len());
+    for (c, row) in second.iter().zip(&swept) {
+        let alone = lab.run_trial(c, &TrialOptions::default()).unwrap().row;
+        assert_eq!(&alone, row, "{c:?}");
+    }
+}

@@ -135,3 +135,14 @@ def test_a_trial_distance_out_of_range_is_a_config_error():
             lab.run_trial(d)
     with pytest.raises(rhi.ConfigError, match="distance_cm"):
         lab.run_conditions({"distance_cm": [15.0, 0.0]})
+
+
+def test_an_invalid_estimator_in_a_condition_column_names_its_first_condition():
+    # Each distinct estimator is validated once; the error still names the first
+    # condition that has it, whether it follows valid ones or repeats.
+    lab = rhi.Lab({"trial": {"duration_s": 1.0, "settle_s": 0.5}})
+    cases = (([30.0, 30.0, -1.0, 30.0], 2), ([30.0, -1.0, -1.0], 1), ([-1.0, 30.0], 0))
+    for b1, first in cases:
+        columns = {"distance_cm": [15.0] * len(b1), "b1": b1}
+        with pytest.raises(rhi.ConfigError, match=rf"condition {first} \(.*b1"):
+            lab.run_conditions(columns)

@@ -180,6 +180,7 @@ impl PyLab {
                 .unwrap_or_else(|| default.to_owned())
         };
         let mut out = Vec::with_capacity(n);
+        let mut validated = None;
         for i in 0..n {
             let v = variant.as_ref().and_then(|c| c.get(i).map(String::as_str));
             let mut c = self.condition(
@@ -201,12 +202,17 @@ impl PyLab {
                     .into());
                 }
             }
-            self.inner
-                .config()
-                .estimator_with(c.variant, &c.params)
-                .map_err(|e| {
-                    errors::error(errors::Kind::Config, format!("condition {i} ({}): {e}", c))
-                })?;
+            // Each distinct estimator is validated once: conditions that differ only in
+            // their fake arm, seed or synchrony share it (a fit's evaluation: all of them).
+            if validated != Some((c.variant, c.params)) {
+                self.inner
+                    .config()
+                    .estimator_with(c.variant, &c.params)
+                    .map_err(|e| {
+                        errors::error(errors::Kind::Config, format!("condition {i} ({}): {e}", c))
+                    })?;
+                validated = Some((c.variant, c.params));
+            }
             out.push(c);
         }
         Ok((out, names))

@@ -138,8 +138,8 @@ def test_a_trial_distance_out_of_range_is_a_config_error():
 
 
 def test_an_invalid_estimator_in_a_condition_column_names_its_first_condition():
-    # Each distinct estimator is validated once; the error still names the first
-    # condition that has it, whether it follows valid ones or repeats.
+    # An estimator the previous condition had is not validated again; the error still
+    # names the first condition that has it, whether it follows valid ones or repeats.
     lab = rhi.Lab({"trial": {"duration_s": 1.0, "settle_s": 0.5}})
     cases = (([30.0, 30.0, -1.0, 30.0], 2), ([30.0, -1.0, -1.0], 1), ([-1.0, 30.0], 0))
     for b1, first in cases:

@@ -202,8 +202,9 @@ impl PyLab {
                     .into());
                 }
             }
-            // Each distinct estimator is validated once: conditions that differ only in
-            // their fake arm, seed or synchrony share it (a fit's evaluation: all of them).
+            // An estimator the previous condition had is not validated again: conditions
+            // that differ only in their fake arm, seed or synchrony come in runs of one
+            // (a fit's evaluation: all of them).
             if validated != Some((c.variant, c.params)) {
                 self.inner
                     .config()

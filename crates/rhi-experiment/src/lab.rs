@@ -503,10 +503,28 @@ impl Lab {
         world: &World,
         n_ticks: usize,
     ) -> Result<(Estimator<Arc<GaussianProcess>>, TrialSteps), ExperimentError> {
+        self.trial_estimator_with(c, self.estimator_config(c)?, world, n_ticks)
+    }
+
+    /// The estimator's configuration in a trial of `c` (validated): the lab's, with `c`'s
+    /// reading, parameter overrides and modality. The overrides change the estimator
+    /// only: the stream stays the lab's.
+    fn estimator_config(&self, c: &Condition) -> Result<EstimatorConfig, ExperimentError> {
+        let mut config = self.config.estimator_with(c.variant, &c.params)?;
+        config.modality = c.modality;
+        Ok(config)
+    }
+
+    /// [`Lab::trial_estimator`] with the estimator's configuration `est_config`
+    /// ([`Lab::estimator_config`] of `c`) already built.
+    fn trial_estimator_with(
+        &self,
+        c: &Condition,
+        est_config: EstimatorConfig,
+        world: &World,
+        n_ticks: usize,
+    ) -> Result<(Estimator<Arc<GaussianProcess>>, TrialSteps), ExperimentError> {
         let trial = &self.config.trial;
-        // The overrides change the estimator only: the stream stays the lab's.
-        let mut est_config = self.config.estimator_with(c.variant, &c.params)?;
-        est_config.modality = c.modality;
         let x_true0 = world.home_x();
         let x0: Vec<f64> = x_true0
             .iter()
@@ -542,13 +560,12 @@ impl Lab {
     ) -> Result<Prefix, ExperimentError> {
         Self::check_stream(stream, c)?;
         let key = (c.seed, c.synchrony, stream.ticks().len(), c.modality);
-        let mut config = self.config.estimator_with(c.variant, &c.params)?;
-        config.modality = c.modality;
+        let config = self.estimator_config(c)?;
         if let Some(prefix) = self.prefixes.resumed(&key, &config) {
             return Ok(prefix);
         }
         let (mut estimator, mut steps) =
-            self.trial_estimator(c, stream.world(), stream.ticks().len())?;
+            self.trial_estimator_with(c, config, stream.world(), stream.ticks().len())?;
         let ticks = steps.fake_arm_free(estimator.config(), stream.ticks());
         let mut view = FakeArmView::new(stream.world(), &self.fake_arm(c))?;
         driver::run(

@@ -1062,14 +1062,13 @@ impl Row<'_> {
             rgb: colours,
             labels,
         } = self;
-        // One pixel's test (the tail after the blocks): whether the pixel centre u is inside
-        // (no weight < 0), and its 1/z.
+        // The barycentric weights and the 1/z of pixel centre u: the operations that a
+        // block's lanes and the tail's pixels both take, in this order.
         let at = |u: f64| {
             let la = a0 + au * u + av * v;
             let lb = b0 + bu * u + bv * v;
             let lc = c0 + cu * u + cv * v;
-            let inside = !(la < 0.0 || lb < 0.0 || lc < 0.0);
-            (inside, (la * za + lb * zb + lc * zc) as f32)
+            ([la, lb, lc], (la * za + lb * zb + lc * zc) as f32)
         };
         let n = depth.len();
         let blocks = n / PIXEL_BLOCK * PIXEL_BLOCK;
@@ -1078,18 +1077,16 @@ impl Row<'_> {
         let label_blocks = labels[..blocks].chunks_exact_mut(PIXEL_BLOCK);
         let mut x = x0;
         for ((d, c), l) in depth_blocks.zip(colour_blocks).zip(label_blocks) {
-            let u: [f64; PIXEL_BLOCK] = std::array::from_fn(|k| (x + k) as f64 + 0.5);
+            let lanes: [([f64; 3], f32); PIXEL_BLOCK] =
+                std::array::from_fn(|k| at((x + k) as f64 + 0.5));
             x += PIXEL_BLOCK;
-            let la: [f64; PIXEL_BLOCK] = std::array::from_fn(|k| a0 + au * u[k] + av * v);
-            let lb: [f64; PIXEL_BLOCK] = std::array::from_fn(|k| b0 + bu * u[k] + bv * v);
-            let lc: [f64; PIXEL_BLOCK] = std::array::from_fn(|k| c0 + cu * u[k] + cv * v);
-            let z: [f32; PIXEL_BLOCK] =
-                std::array::from_fn(|k| (la[k] * za + lb[k] * zb + lc[k] * zc) as f32);
+            let z: [f32; PIXEL_BLOCK] = std::array::from_fn(|k| lanes[k].1);
             // `&`, not `&&`: every lane's test without a branch. `≥ 0` where the one-pixel
             // test skips `< 0`: they differ only on a NaN weight, whose 1/z is NaN, which
             // is never nearer.
             let nearer: [bool; PIXEL_BLOCK] = std::array::from_fn(|k| {
-                (la[k] >= 0.0) & (lb[k] >= 0.0) & (lc[k] >= 0.0) & (z[k] > d[k])
+                let [la, lb, lc] = lanes[k].0;
+                (la >= 0.0) & (lb >= 0.0) & (lc >= 0.0) & (z[k] > d[k])
             });
             if nearer == [false; PIXEL_BLOCK] {
                 continue;
@@ -1103,8 +1100,8 @@ impl Row<'_> {
             }
         }
         for j in blocks..n {
-            let (inside, z) = at((x0 + j) as f64 + 0.5);
-            if inside && z > depth[j] {
+            let ([la, lb, lc], z) = at((x0 + j) as f64 + 0.5);
+            if !(la < 0.0 || lb < 0.0 || lc < 0.0) && z > depth[j] {
                 depth[j] = z;
                 colours[j] = rgb;
                 labels[j] = code;

@@ -31,14 +31,12 @@ use pulp::{Simd, WithSimd};
 const CHUNK: usize = 64;
 
 /// One chunk of training points for the fused passes: its kernel values `e` at the query
-/// point, its inputs `dims` (dimension-major), where the four-wide blocks end (`tail`),
-/// and the blocks of both, each cut to the kernel values' number of blocks so that
-/// indexing a block needs no bounds check.
+/// point, its inputs `dims` (dimension-major), and the four-wide blocks of both, each cut
+/// to the kernel values' number of blocks so that indexing a block needs no bounds check.
 struct Chunk<'a, const DIM: usize> {
     start: usize,
     e: &'a [f64],
     dims: [&'a [f64]; DIM],
-    tail: usize,
     e_blocks: &'a [[f64; 4]],
     dim_blocks: [&'a [[f64; 4]]; DIM],
 }
@@ -65,7 +63,8 @@ impl<'a, const DIM: usize> Chunk<'a, DIM> {
         mo: &mut f64,
         row: &mut [f64],
     ) {
-        let (e, tail) = (self.e, self.tail);
+        // The points after the last block.
+        let (e, tail) = (self.e, 4 * self.e_blocks.len());
         let reduce = |acc: &[f64; 4], tail: f64| (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail;
         let tail_mean: f64 = e[tail..].iter().zip(&a[tail..]).map(|(x, y)| x * y).sum();
         *mo += reduce(acc_mean, tail_mean);
@@ -303,7 +302,6 @@ impl GaussianProcess {
             start,
             e,
             dims,
-            tail: 4 * blocks,
             e_blocks,
             dim_blocks: std::array::from_fn(|k| &dims[k].as_chunks::<4>().0[..blocks]),
         }

@@ -172,7 +172,9 @@ LONG_CALLS = {
         "import numpy as np\n"
         "gp = rhi.Lab({'trial': {'duration_s': 1.0, 'settle_s': 0.5}}).gp\n"
         "est = rhi.BodyEstimator('calibrated', model=gp)\n"
-        "joints = np.zeros((400_000, 3))",
+        # Long enough to outlast the interrupt's 0.5 s on a fast machine: 400 000 steps
+        # took 0.68 s and once finished first; 10^6 take 1.3–1.5 s (≈ 400 MB of trace).
+        "joints = np.zeros((1_000_000, 3))",
         "est.run({'joints': joints})",
     ),
     "BodyEstimator.time_run": (

@@ -12,7 +12,9 @@
 //!    filter excludes), up to [`SkinConfig::range_m`]; a ray whose segment misses the
 //!    (slightly widened) bounding box of every collider it may hit is not cast, since it
 //!    could hit nothing: with the brush away from the forearm no ray is cast at all, and
-//!    the readings are exactly those of casting every ray;
+//!    the readings are exactly those of casting every ray. The test runs in the forearm's
+//!    frame, first on groups of up to four neighbouring cells of a ring (the box around
+//!    their segments), then ray by ray in the groups a box meets;
 //! 2. maps the distance `d` to a raw proximity `exp(−d/d0)` ([`proximity_from_distance`]):
 //!    1 at contact, 0.7 at `d0·ln(1/0.7)` ≈ 3.6 mm, 0.05 at 3 cm for the default
 //!    d0 = 1 cm, and 0 beyond the range (nothing in sight);
@@ -149,11 +151,27 @@ pub struct Skin {
     inverse_normals: Vec<[f64; 3]>,
     /// The candidates' boxes in the link frame, rebuilt at every sample.
     link_candidates: Vec<CandidateBox>,
+    /// The cells in groups of neighbours on a ring, each with the link-frame box around its
+    /// cells' ray segments widened by [`CULL_MARGIN_M`]: a candidate that misses the box is
+    /// met by none of the group's rays.
+    groups: Vec<CellGroup>,
     /// Whether rays that can hit nothing are skipped (default on; off casts every ray).
     culling: bool,
     /// Rays cast at the last sample.
     rays_cast: usize,
 }
+
+/// Neighbouring cells on a ring (`cells`, indices into [`Skin::cells`]) and the box around
+/// their ray segments, link frame.
+#[derive(Debug, Clone)]
+struct CellGroup {
+    reach: CandidateBox,
+    cells: std::ops::Range<usize>,
+}
+
+/// The most cells in a [`CellGroup`]: small enough that a brush beside the forearm meets
+/// few groups, large enough that the groups' own test stays cheap.
+const GROUP_CELLS: usize = 4;
 
 /// Margin added on every side of a collider's bounding box before the rays are tested
 /// against it, m: far above the rounding of the f32 ray cast (≈ 1e-7 m at 1 m), far below
@@ -179,6 +197,14 @@ impl CandidateBox {
         Self {
             lo: [a.x, a.y, a.z].map(|v| f64::from(v) - CULL_MARGIN_M),
             hi: [b.x, b.y, b.z].map(|v| f64::from(v) + CULL_MARGIN_M),
+        }
+    }
+
+    /// The box grown by `margin` on every side.
+    fn widened(&self, margin: f64) -> Self {
+        Self {
+            lo: self.lo.map(|v| v - margin),
+            hi: self.hi.map(|v| v + margin),
         }
     }
 
@@ -231,8 +257,13 @@ impl CandidateBox {
             if !(near.is_finite() && far.is_finite()) {
                 return true;
             }
-            t0 = t0.max(near);
-            t1 = t1.min(far);
+            // Both finite here: plain comparisons, not the NaN-aware `max` and `min`.
+            if near > t0 {
+                t0 = near;
+            }
+            if far < t1 {
+                t1 = far;
+            }
             if t0 > t1 {
                 return false;
             }
@@ -369,24 +400,42 @@ impl Skin {
         let n = cells.len();
         // The link-frame box around every cell's ray segment (position to position + range
         // along the normal).
-        let mut reach = CandidateBox {
-            lo: [f64::INFINITY; 3],
-            hi: [f64::NEG_INFINITY; 3],
-        };
-        for cell in &cells {
-            for t in [0.0, config.range_m] {
-                for k in 0..3 {
-                    let v = cell.position_m[k] + t * cell.normal[k];
-                    reach.lo[k] = reach.lo[k].min(v);
-                    reach.hi[k] = reach.hi[k].max(v);
+        let segments_box = |cells: &[SkinCell]| {
+            let mut b = CandidateBox {
+                lo: [f64::INFINITY; 3],
+                hi: [f64::NEG_INFINITY; 3],
+            };
+            for cell in cells {
+                for t in [0.0, config.range_m] {
+                    for k in 0..3 {
+                        let v = cell.position_m[k] + t * cell.normal[k];
+                        b.lo[k] = b.lo[k].min(v);
+                        b.hi[k] = b.hi[k].max(v);
+                    }
                 }
             }
-        }
+            b
+        };
+        let reach = segments_box(&cells);
+        let per_ring = config.cells_per_ring;
+        let groups = (0..config.rings)
+            .flat_map(|ring| {
+                (0..per_ring).step_by(GROUP_CELLS).map(move |j| {
+                    let start = ring * per_ring + j;
+                    start..(start + GROUP_CELLS).min((ring + 1) * per_ring)
+                })
+            })
+            .map(|range| CellGroup {
+                reach: segments_box(&cells[range.clone()]).widened(CULL_MARGIN_M),
+                cells: range,
+            })
+            .collect();
         let inverse_normals = cells.iter().map(|c| c.normal.map(|v| 1.0 / v)).collect();
         Ok(Self {
             reach,
             inverse_normals,
             link_candidates: Vec::new(),
+            groups,
             culling: true,
             rays_cast: 0,
             config,
@@ -477,36 +526,49 @@ impl Skin {
             }
         }
         let t_max = self.config.range_m;
-        for ((cell, inverse), raw) in self
-            .cells
-            .iter()
-            .zip(&self.inverse_normals)
-            .zip(self.raw.iter_mut())
-        {
-            let p = cell.position_m;
-            let seen = !self.culling
-                || self
+        for group in &self.groups {
+            let cells = group.cells.clone();
+            // A group's rays lie in its box: a group that no candidate's box meets casts
+            // nothing.
+            if self.culling
+                && !self
                     .link_candidates
                     .iter()
-                    .any(|b| b.meets_link_segment(p, inverse, t_max));
-            let hit = if seen {
-                let n = cell.normal;
-                let origin = world_from_link.transform_point(Vector::new(
-                    p[0] as f32,
-                    p[1] as f32,
-                    p[2] as f32,
-                ));
-                let dir = world_from_link.transform_vector(Vector::new(
-                    n[0] as f32,
-                    n[1] as f32,
-                    n[2] as f32,
-                ));
-                self.rays_cast += 1;
-                query.cast_ray(&Ray::new(origin, dir), range, true)
-            } else {
-                None
-            };
-            *raw = proximity_from_distance(hit.map(|(_, toi)| f64::from(toi)), &self.config);
+                    .any(|b| b.overlaps(&group.reach))
+            {
+                self.raw[cells].fill(proximity_from_distance(None, &self.config));
+                continue;
+            }
+            for ((cell, inverse), raw) in self.cells[cells.clone()]
+                .iter()
+                .zip(&self.inverse_normals[cells.clone()])
+                .zip(&mut self.raw[cells])
+            {
+                let p = cell.position_m;
+                let seen = !self.culling
+                    || self
+                        .link_candidates
+                        .iter()
+                        .any(|b| b.meets_link_segment(p, inverse, t_max));
+                let hit = if seen {
+                    let n = cell.normal;
+                    let origin = world_from_link.transform_point(Vector::new(
+                        p[0] as f32,
+                        p[1] as f32,
+                        p[2] as f32,
+                    ));
+                    let dir = world_from_link.transform_vector(Vector::new(
+                        n[0] as f32,
+                        n[1] as f32,
+                        n[2] as f32,
+                    ));
+                    self.rays_cast += 1;
+                    query.cast_ray(&Ray::new(origin, dir), range, true)
+                } else {
+                    None
+                };
+                *raw = proximity_from_distance(hit.map(|(_, toi)| f64::from(toi)), &self.config);
+            }
         }
         self.filter(dt_s);
         Ok(())

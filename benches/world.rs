@@ -8,12 +8,19 @@
 //!
 //! Active inference: the tick with the action off, on and clamped (`bench_action`).
 //!
+//! The held tick's floor (`skin_floor`): the skin's work of one held tick written by hand
+//! for its sizes, 10 samples of 117 rays cast against the brush capsule in the forearm's
+//! frame, checked against the world's readings before it is timed.
+//! `cargo bench -p rhi --bench world -- --paired [SECONDS]` times the held tick and the
+//! floor in alternating batches ([`paired`]) and prints their ratio.
+//!
 //! `cargo bench --bench world`; results in benches/README.md ("World tick", "Active
-//! inference").
+//! inference", "The held tick against its skin-only floor").
 
 use std::hint::black_box;
+use std::time::Instant;
 
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{Criterion, criterion_group};
 use rhi_sim::experimenter::ExperimenterConfig;
 use rhi_sim::robot::{FOREARM_LINK, PhysicsOptions};
 use rhi_sim::world::{World, WorldConfig, to_pose};
@@ -271,10 +278,289 @@ fn bench_action(c: &mut Criterion) {
     group.finish();
 }
 
+/// The floor of a held tick: what its skin must compute, written by hand for this case.
+///
+/// Each of a tick's 10 samples casts all 117 cells' rays (link frame, f64) against the brush
+/// capsule placed at that sample's centre, maps the distances to proximities and advances
+/// the first-order filter, as `rhi_sim::skin` defines them. Nothing else of the tick: no
+/// rapier world, no culling, no brush path (the centres are recorded from the world
+/// beforehand), no forward kinematics, camera or detectors. The arm is held, so the
+/// forearm's frame is fixed and the rays never move in it.
+mod skin_floor {
+    pub const CELLS: usize = 117;
+    pub const SAMPLES: usize = 10;
+
+    pub struct Floor {
+        /// Per cell: position, then unit normal, link frame.
+        pub rays: [[f64; 6]; CELLS],
+        pub brush: Brush,
+        pub decay_m: f64,
+        /// The filter's 1 − exp(−Δt/τ) for the sample interval.
+        pub alpha: f64,
+        pub threshold: f64,
+        pub filtered: [f64; CELLS],
+    }
+
+    /// The brush capsule's unit axis (the forearm's), its half segment and its radius, and
+    /// the rays' range, m.
+    pub struct Brush {
+        pub axis: [f64; 3],
+        pub half_m: f64,
+        pub radius_m: f64,
+        pub range_m: f64,
+    }
+
+    fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+        a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+    }
+
+    impl Brush {
+        /// Distance along the ray from `o` (unit direction `d`) to the capsule of segment
+        /// `a + s·axis`, s ∈ [0, 2·half], within the range; 0 from inside it.
+        fn cast(&self, o: [f64; 3], d: [f64; 3], a: [f64; 3]) -> Option<f64> {
+            let (r, len) = (self.radius_m, 2.0 * self.half_m);
+            let oa = [o[0] - a[0], o[1] - a[1], o[2] - a[2]];
+            let along = dot(oa, self.axis);
+            let s = along.clamp(0.0, len);
+            let q = [
+                oa[0] - s * self.axis[0],
+                oa[1] - s * self.axis[1],
+                oa[2] - s * self.axis[2],
+            ];
+            if dot(q, q) <= r * r {
+                return Some(0.0);
+            }
+            // The infinite cylinder around the segment, then the end spheres.
+            let da = dot(d, self.axis);
+            let k = 1.0 - da * da;
+            let b = dot(d, oa) - da * along;
+            let c = dot(oa, oa) - along * along - r * r;
+            let h = b * b - k * c;
+            let mut best = None;
+            if h >= 0.0 && k > 0.0 {
+                let t = (-b - h.sqrt()) / k;
+                let y = along + t * da;
+                if t >= 0.0 && (0.0..=len).contains(&y) {
+                    best = Some(t);
+                }
+            }
+            if best.is_none() {
+                for end in [0.0, len] {
+                    let oc = [
+                        oa[0] - end * self.axis[0],
+                        oa[1] - end * self.axis[1],
+                        oa[2] - end * self.axis[2],
+                    ];
+                    let b = dot(d, oc);
+                    let h = b * b - (dot(oc, oc) - r * r);
+                    if h >= 0.0 {
+                        let t = -b - h.sqrt();
+                        if t >= 0.0 && best.is_none_or(|u| t < u) {
+                            best = Some(t);
+                        }
+                    }
+                }
+            }
+            best.filter(|&t| t <= self.range_m)
+        }
+    }
+
+    impl Floor {
+        /// One held tick: a sample at each of the `SAMPLES` brush centres (link frame).
+        /// Returns whether a cell was active at the last sample.
+        pub fn tick(&mut self, centres: &[[f64; 3]; SAMPLES]) -> bool {
+            for c in centres {
+                let (h, axis) = (self.brush.half_m, self.brush.axis);
+                let a = [c[0] - h * axis[0], c[1] - h * axis[1], c[2] - h * axis[2]];
+                for (ray, p) in self.rays.iter().zip(self.filtered.iter_mut()) {
+                    let o = [ray[0], ray[1], ray[2]];
+                    let d = [ray[3], ray[4], ray[5]];
+                    let raw = self
+                        .brush
+                        .cast(o, d, a)
+                        .map_or(0.0, |t| (-t / self.decay_m).exp());
+                    *p += self.alpha * (raw - *p);
+                }
+            }
+            self.filtered.iter().any(|&p| p > self.threshold)
+        }
+    }
+}
+
+/// A held stroking world and the floor of its ticks: the floor's brush centres recorded
+/// from the world's experimenter over `ticks` ticks from the world's present, and the floor
+/// checked against the world's filtered proximities over those ticks.
+fn floor_pair(
+    ticks: usize,
+) -> (
+    World,
+    skin_floor::Floor,
+    Vec<[[f64; 3]; skin_floor::SAMPLES]>,
+) {
+    use skin_floor::{Brush, CELLS, Floor, SAMPLES};
+    let world = stroking_world();
+    let skin = world.skin();
+    let config = skin.config();
+    assert_eq!(
+        skin.cells().len(),
+        CELLS,
+        "the floor is written for 117 cells"
+    );
+    assert_eq!(
+        world.substeps(),
+        SAMPLES,
+        "the floor is written for 10 samples a tick"
+    );
+    let stroke = &world.config().experimenter.stroke;
+    let dt = world.config().physics.dt_s;
+    let mut floor = Floor {
+        rays: std::array::from_fn(|i| {
+            let c = &skin.cells()[i];
+            [
+                c.position_m[0],
+                c.position_m[1],
+                c.position_m[2],
+                c.normal[0],
+                c.normal[1],
+                c.normal[2],
+            ]
+        }),
+        brush: Brush {
+            axis: skin.patch().axis,
+            half_m: stroke.brush_half_length_m,
+            radius_m: stroke.brush_radius_m,
+            range_m: config.range_m,
+        },
+        decay_m: config.decay_length_m,
+        alpha: 1.0 - (-dt / config.time_constant_s).exp(),
+        threshold: config.threshold,
+        filtered: std::array::from_fn(|i| skin.proximity()[i]),
+    };
+    let mut experimenter = world.experimenter().clone();
+    let step0 = (world.time_s() / dt).round() as u64;
+    let centres: Vec<[[f64; 3]; SAMPLES]> = (0..ticks as u64)
+        .map(|k| {
+            std::array::from_fn(|j| {
+                let t = (step0 + k * SAMPLES as u64 + j as u64 + 1) as f64 * dt;
+                experimenter.real_centre_in_link(t)
+            })
+        })
+        .collect();
+    // The floor's readings against the world's over the recorded ticks: rapier casts in
+    // f32, the floor in f64, so they agree to the f32 rounding, not bit for bit.
+    let mut check = world.clone();
+    let (mut worst, mut touched) = (0.0_f64, 0);
+    for c in &centres {
+        let tick = check.tick().unwrap();
+        floor.tick(c);
+        touched += usize::from(tick.sensations.touch == 1.0);
+        for (a, b) in tick.truth.proximity.iter().zip(&floor.filtered) {
+            worst = worst.max((a - b).abs());
+        }
+    }
+    assert!(
+        touched > ticks / 10,
+        "the brush touched in only {touched} of {ticks} ticks: the floor would be untested"
+    );
+    assert!(
+        worst < 1e-4,
+        "the floor's proximities differ from the world's by up to {worst:e}"
+    );
+    println!(
+        "skin floor: {ticks} ticks checked, {touched} touching, proximities within {worst:.1e} of the world's"
+    );
+    (world, floor, centres)
+}
+
+/// The held tick beside its skin-only floor.
+fn bench_floor(c: &mut Criterion) {
+    let (mut world, mut floor, centres) = floor_pair(200);
+    let mut group = c.benchmark_group("held tick against its floor");
+    group.bench_function("world tick, held (20 Hz, stroking)", |b| {
+        b.iter(|| black_box(world.tick().unwrap()))
+    });
+    let mut k = 0;
+    group.bench_function("skin floor (10 samples x 117 rays, by hand)", |b| {
+        b.iter(|| {
+            k = (k + 1) % centres.len();
+            black_box(floor.tick(&centres[k]))
+        })
+    });
+    group.finish();
+}
+
+/// Ticks per batch of [`paired`].
+const PAIRED_BATCH: usize = 200;
+
+/// The held tick and the floor in alternating batches of [`PAIRED_BATCH`] ticks, the order
+/// swapped every round, for about `seconds`: a drift of the machine's speed between
+/// minutes moves both alike. Prints the median time per tick of each, and the median and
+/// quartiles of the rounds' ratios.
+fn paired(seconds: f64) {
+    let (mut world, mut floor, centres) = floor_pair(PAIRED_BATCH);
+    let mut world_batch = || {
+        let start = Instant::now();
+        for _ in 0..PAIRED_BATCH {
+            black_box(world.tick().unwrap());
+        }
+        start.elapsed().as_secs_f64() / PAIRED_BATCH as f64
+    };
+    let mut floor_batch = || {
+        let start = Instant::now();
+        for c in &centres {
+            black_box(floor.tick(black_box(c)));
+        }
+        start.elapsed().as_secs_f64() / PAIRED_BATCH as f64
+    };
+    let (mut world_s, mut floor_s, mut ratio) = (Vec::new(), Vec::new(), Vec::new());
+    let began = Instant::now();
+    while began.elapsed().as_secs_f64() < seconds {
+        let (w, f) = if ratio.len() % 2 == 0 {
+            let w = world_batch();
+            (w, floor_batch())
+        } else {
+            let f = floor_batch();
+            (world_batch(), f)
+        };
+        world_s.push(w);
+        floor_s.push(f);
+        ratio.push(w / f);
+    }
+    let quantile = |v: &mut Vec<f64>, q: f64| {
+        v.sort_by(f64::total_cmp);
+        v[((v.len() - 1) as f64 * q).round() as usize]
+    };
+    println!(
+        "held tick: {} rounds of {PAIRED_BATCH} ticks each; median per tick: world {:.2} µs, \
+         floor {:.2} µs; world/floor per round: median {:.3}, quartiles {:.3}-{:.3}",
+        ratio.len(),
+        1e6 * quantile(&mut world_s, 0.5),
+        1e6 * quantile(&mut floor_s, 0.5),
+        quantile(&mut ratio, 0.5),
+        quantile(&mut ratio, 0.25),
+        quantile(&mut ratio, 0.75),
+    );
+}
+
 criterion_group! {
     name = benches;
     // No plots: criterion's plotters backend needs system fonts the CI machine lacks.
     config = Criterion::default().without_plots();
-    targets = bench_world, bench_render, bench_action
+    targets = bench_world, bench_floor, bench_render, bench_action
 }
-criterion_main!(benches);
+
+/// criterion's benches, or with `--paired [SECONDS]` (default 10) the held tick against
+/// its floor in alternating batches ([`paired`]).
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    if let Some(at) = args.iter().position(|a| a == "--paired") {
+        let seconds: f64 = args
+            .get(at + 1)
+            .map(|s| s.parse().unwrap_or_else(|e| panic!("--paired {s}: {e}")))
+            .unwrap_or(10.0);
+        paired(seconds);
+        return;
+    }
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+}

@@ -40,6 +40,9 @@ use std::hint::black_box;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
+#[path = "support/paired.rs"]
+mod paired;
+
 const D: usize = 3;
 const O: usize = 2;
 const SIZES: [usize; 3] = [46, 184, 736];
@@ -859,7 +862,7 @@ fn paired<const GATED: bool>(arch: Arch, seconds: f64) {
         ..
     } = FloorPair::<GATED>::new(arch);
     let (mut state, mut k_floor, mut k_rhi) = (start, 0, 0);
-    let mut rhi_batch = || {
+    let rhi_batch = || {
         let start = Instant::now();
         for _ in 0..PAIRED_BATCH {
             let s = estimator
@@ -870,7 +873,7 @@ fn paired<const GATED: bool>(arch: Arch, seconds: f64) {
         }
         start.elapsed().as_secs_f64() / PAIRED_BATCH as f64
     };
-    let mut floor_batch = || {
+    let floor_batch = || {
         let start = Instant::now();
         for _ in 0..PAIRED_BATCH {
             state = floor.step(arch, &state, k_floor);
@@ -880,34 +883,18 @@ fn paired<const GATED: bool>(arch: Arch, seconds: f64) {
         start.elapsed().as_secs_f64() / PAIRED_BATCH as f64
     };
     // Seconds per step of each batch, and their ratio per round.
-    let (mut rhi_s, mut floor_s, mut ratio) = (Vec::new(), Vec::new(), Vec::new());
-    let began = Instant::now();
-    while began.elapsed().as_secs_f64() < seconds {
-        let (r, f) = if ratio.len() % 2 == 0 {
-            let r = rhi_batch();
-            (r, floor_batch())
-        } else {
-            let f = floor_batch();
-            (rhi_batch(), f)
-        };
-        rhi_s.push(r);
-        floor_s.push(f);
-        ratio.push(r / f);
-    }
-    let quantile = |v: &mut Vec<f64>, q: f64| {
-        v.sort_by(f64::total_cmp);
-        v[((v.len() - 1) as f64 * q).round() as usize]
-    };
+    let mut rounds = paired::alternate(seconds, rhi_batch, floor_batch);
+    let quantile = paired::quantile;
     println!(
         "{:<13} N={FLOOR_N}: {} rounds of {PAIRED_BATCH} steps each; median per step: rhi {:.1} ns, \
          floor {:.1} ns; rhi/floor per round: median {:.3}, quartiles {:.3}-{:.3}",
         reading_name(FloorPair::<GATED>::reading()),
-        ratio.len(),
-        1e9 * quantile(&mut rhi_s, 0.5),
-        1e9 * quantile(&mut floor_s, 0.5),
-        quantile(&mut ratio, 0.5),
-        quantile(&mut ratio, 0.25),
-        quantile(&mut ratio, 0.75),
+        rounds.ratio.len(),
+        1e9 * quantile(&mut rounds.a, 0.5),
+        1e9 * quantile(&mut rounds.b, 0.5),
+        quantile(&mut rounds.ratio, 0.5),
+        quantile(&mut rounds.ratio, 0.25),
+        quantile(&mut rounds.ratio, 0.75),
     );
 }
 

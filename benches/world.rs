@@ -12,7 +12,7 @@
 //! for its sizes, 10 samples of 117 rays cast against the brush capsule in the forearm's
 //! frame, checked against the world's readings before it is timed.
 //! `cargo bench -p rhi --bench world -- --paired [SECONDS]` times the held tick and the
-//! floor in alternating batches ([`paired`]) and prints their ratio.
+//! floor in alternating batches ([`held_against_floor`]) and prints their ratio.
 //!
 //! `cargo bench --bench world`; results in benches/README.md ("World tick", "Active
 //! inference", "The held tick against its skin-only floor").
@@ -26,6 +26,9 @@ use rhi_sim::robot::{FOREARM_LINK, PhysicsOptions};
 use rhi_sim::world::{World, WorldConfig, to_pose};
 use rhi_view::render::{RenderOptions, Renderer};
 use rhi_view::scene::{BoardConfig, Scene};
+
+#[path = "support/paired.rs"]
+mod paired;
 
 /// A world that is stroking from t = 0, warmed up by one second.
 fn stroking_world() -> World {
@@ -489,56 +492,39 @@ fn bench_floor(c: &mut Criterion) {
     group.finish();
 }
 
-/// Ticks per batch of [`paired`].
+/// Ticks per batch of [`held_against_floor`].
 const PAIRED_BATCH: usize = 200;
 
-/// The held tick and the floor in alternating batches of [`PAIRED_BATCH`] ticks, the order
-/// swapped every round, for about `seconds`: a drift of the machine's speed between
-/// minutes moves both alike. Prints the median time per tick of each, and the median and
-/// quartiles of the rounds' ratios.
-fn paired(seconds: f64) {
+/// The held tick and the floor in alternating batches of [`PAIRED_BATCH`] ticks
+/// ([`paired::alternate`]) for about `seconds`. Prints the median time per tick of each,
+/// and the median and quartiles of the rounds' ratios.
+fn held_against_floor(seconds: f64) {
     let (mut world, mut floor, centres) = floor_pair(PAIRED_BATCH);
-    let mut world_batch = || {
+    let world_batch = || {
         let start = Instant::now();
         for _ in 0..PAIRED_BATCH {
             black_box(world.tick().unwrap());
         }
         start.elapsed().as_secs_f64() / PAIRED_BATCH as f64
     };
-    let mut floor_batch = || {
+    let floor_batch = || {
         let start = Instant::now();
         for c in &centres {
             black_box(floor.tick(black_box(c)));
         }
         start.elapsed().as_secs_f64() / PAIRED_BATCH as f64
     };
-    let (mut world_s, mut floor_s, mut ratio) = (Vec::new(), Vec::new(), Vec::new());
-    let began = Instant::now();
-    while began.elapsed().as_secs_f64() < seconds {
-        let (w, f) = if ratio.len() % 2 == 0 {
-            let w = world_batch();
-            (w, floor_batch())
-        } else {
-            let f = floor_batch();
-            (world_batch(), f)
-        };
-        world_s.push(w);
-        floor_s.push(f);
-        ratio.push(w / f);
-    }
-    let quantile = |v: &mut Vec<f64>, q: f64| {
-        v.sort_by(f64::total_cmp);
-        v[((v.len() - 1) as f64 * q).round() as usize]
-    };
+    let mut rounds = paired::alternate(seconds, world_batch, floor_batch);
+    let q = paired::quantile;
     println!(
         "held tick: {} rounds of {PAIRED_BATCH} ticks each; median per tick: world {:.2} µs, \
          floor {:.2} µs; world/floor per round: median {:.3}, quartiles {:.3}-{:.3}",
-        ratio.len(),
-        1e6 * quantile(&mut world_s, 0.5),
-        1e6 * quantile(&mut floor_s, 0.5),
-        quantile(&mut ratio, 0.5),
-        quantile(&mut ratio, 0.25),
-        quantile(&mut ratio, 0.75),
+        rounds.ratio.len(),
+        1e6 * q(&mut rounds.a, 0.5),
+        1e6 * q(&mut rounds.b, 0.5),
+        q(&mut rounds.ratio, 0.5),
+        q(&mut rounds.ratio, 0.25),
+        q(&mut rounds.ratio, 0.75),
     );
 }
 
@@ -550,7 +536,7 @@ criterion_group! {
 }
 
 /// criterion's benches, or with `--paired [SECONDS]` (default 10) the held tick against
-/// its floor in alternating batches ([`paired`]).
+/// its floor in alternating batches ([`held_against_floor`]).
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     if let Some(at) = args.iter().position(|a| a == "--paired") {
@@ -558,7 +544,7 @@ fn main() {
             .get(at + 1)
             .map(|s| s.parse().unwrap_or_else(|e| panic!("--paired {s}: {e}")))
             .unwrap_or(10.0);
-        paired(seconds);
+        held_against_floor(seconds);
         return;
     }
     benches();

@@ -1,0 +1,43 @@
+//! Two kernels timed in alternating batches (the `--paired` mode of the `estimator` and
+//! `world` benches): a drift of the machine's speed between minutes, which moves
+//! criterion's groups apart, moves both alike, so their per-round ratio is what to read.
+
+use std::time::Instant;
+
+/// The rounds of [`alternate`]: seconds per item of each batch of `a` and `b`, and their
+/// ratio a/b per round.
+pub struct Rounds {
+    pub a: Vec<f64>,
+    pub b: Vec<f64>,
+    pub ratio: Vec<f64>,
+}
+
+/// Runs one batch of `a` and one of `b` per round (each returns its seconds per item), the
+/// order swapped every round, for about `seconds`.
+pub fn alternate(seconds: f64, mut a: impl FnMut() -> f64, mut b: impl FnMut() -> f64) -> Rounds {
+    let mut rounds = Rounds {
+        a: Vec::new(),
+        b: Vec::new(),
+        ratio: Vec::new(),
+    };
+    let began = Instant::now();
+    while began.elapsed().as_secs_f64() < seconds {
+        let (x, y) = if rounds.ratio.len().is_multiple_of(2) {
+            let x = a();
+            (x, b())
+        } else {
+            let y = b();
+            (a(), y)
+        };
+        rounds.a.push(x);
+        rounds.b.push(y);
+        rounds.ratio.push(x / y);
+    }
+    rounds
+}
+
+/// The `q` quantile of `v` (the nearest rank; `v` is sorted in place).
+pub fn quantile(v: &mut [f64], q: f64) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[((v.len() - 1) as f64 * q).round() as usize]
+}

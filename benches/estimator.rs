@@ -931,12 +931,7 @@ criterion_group! {
 /// criterion's benches, or with `--paired [SECONDS]` (default 10, split between the two
 /// readings) rhi's step against the floor in alternating batches ([`paired`]).
 fn main() {
-    let args: Vec<String> = std::env::args().collect();
-    if let Some(at) = args.iter().position(|a| a == "--paired") {
-        let seconds: f64 = args
-            .get(at + 1)
-            .map(|s| s.parse().unwrap_or_else(|e| panic!("--paired {s}: {e}")))
-            .unwrap_or(10.0);
+    if let Some(seconds) = paired::seconds_requested(10.0) {
         let arch = Arch::new();
         paired::<false>(arch, seconds / 2.0);
         paired::<true>(arch, seconds / 2.0);

@@ -538,12 +538,7 @@ criterion_group! {
 /// criterion's benches, or with `--paired [SECONDS]` (default 10) the held tick against
 /// its floor in alternating batches ([`held_against_floor`]).
 fn main() {
-    let args: Vec<String> = std::env::args().collect();
-    if let Some(at) = args.iter().position(|a| a == "--paired") {
-        let seconds: f64 = args
-            .get(at + 1)
-            .map(|s| s.parse().unwrap_or_else(|e| panic!("--paired {s}: {e}")))
-            .unwrap_or(10.0);
+    if let Some(seconds) = paired::seconds_requested(10.0) {
         held_against_floor(seconds);
         return;
     }

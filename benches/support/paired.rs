@@ -41,3 +41,15 @@ pub fn quantile(v: &mut [f64], q: f64) -> f64 {
     v.sort_by(f64::total_cmp);
     v[((v.len() - 1) as f64 * q).round() as usize]
 }
+
+/// The seconds after `--paired` on the command line (`default` when none follow), or
+/// `None` without `--paired`: then the bench runs criterion's groups.
+pub fn seconds_requested(default: f64) -> Option<f64> {
+    let args: Vec<String> = std::env::args().collect();
+    let at = args.iter().position(|a| a == "--paired")?;
+    Some(
+        args.get(at + 1)
+            .map(|s| s.parse().unwrap_or_else(|e| panic!("--paired {s}: {e}")))
+            .unwrap_or(default),
+    )
+}

@@ -42,13 +42,15 @@ pub fn quantile(v: &mut [f64], q: f64) -> f64 {
     v[((v.len() - 1) as f64 * q).round() as usize]
 }
 
-/// The seconds after `--paired` on the command line (`default` when none follow), or
-/// `None` without `--paired`: then the bench runs criterion's groups.
+/// The seconds after `--paired` on the command line (`default` when none follow: the
+/// next argument is missing or another option, such as the `--bench` that `cargo bench`
+/// appends), or `None` without `--paired`: then the bench runs criterion's groups.
 pub fn seconds_requested(default: f64) -> Option<f64> {
     let args: Vec<String> = std::env::args().collect();
     let at = args.iter().position(|a| a == "--paired")?;
     Some(
         args.get(at + 1)
+            .filter(|s| !s.starts_with("--"))
             .map(|s| s.parse().unwrap_or_else(|e| panic!("--paired {s}: {e}")))
             .unwrap_or(default),
     )

@@ -882,19 +882,17 @@ fn paired<const GATED: bool>(arch: Arch, seconds: f64) {
         }
         start.elapsed().as_secs_f64() / PAIRED_BATCH as f64
     };
-    // Seconds per step of each batch, and their ratio per round.
-    let mut rounds = paired::alternate(seconds, rhi_batch, floor_batch);
-    let quantile = paired::quantile;
+    let r = paired::alternate(seconds, rhi_batch, floor_batch);
     println!(
         "{:<13} N={FLOOR_N}: {} rounds of {PAIRED_BATCH} steps each; median per step: rhi {:.1} ns, \
          floor {:.1} ns; rhi/floor per round: median {:.3}, quartiles {:.3}-{:.3}",
         reading_name(FloorPair::<GATED>::reading()),
-        rounds.ratio.len(),
-        1e9 * quantile(&mut rounds.a, 0.5),
-        1e9 * quantile(&mut rounds.b, 0.5),
-        quantile(&mut rounds.ratio, 0.5),
-        quantile(&mut rounds.ratio, 0.25),
-        quantile(&mut rounds.ratio, 0.75),
+        r.rounds,
+        1e9 * r.a_median,
+        1e9 * r.b_median,
+        r.ratio_median,
+        r.ratio_quartiles[0],
+        r.ratio_quartiles[1],
     );
 }
 

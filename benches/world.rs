@@ -514,17 +514,16 @@ fn held_against_floor(seconds: f64) {
         }
         start.elapsed().as_secs_f64() / PAIRED_BATCH as f64
     };
-    let mut rounds = paired::alternate(seconds, world_batch, floor_batch);
-    let q = paired::quantile;
+    let r = paired::alternate(seconds, world_batch, floor_batch);
     println!(
         "held tick: {} rounds of {PAIRED_BATCH} ticks each; median per tick: world {:.2} µs, \
          floor {:.2} µs; world/floor per round: median {:.3}, quartiles {:.3}-{:.3}",
-        rounds.ratio.len(),
-        1e6 * q(&mut rounds.a, 0.5),
-        1e6 * q(&mut rounds.b, 0.5),
-        q(&mut rounds.ratio, 0.5),
-        q(&mut rounds.ratio, 0.25),
-        q(&mut rounds.ratio, 0.75),
+        r.rounds,
+        1e6 * r.a_median,
+        1e6 * r.b_median,
+        r.ratio_median,
+        r.ratio_quartiles[0],
+        r.ratio_quartiles[1],
     );
 }
 

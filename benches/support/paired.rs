@@ -4,40 +4,44 @@
 
 use std::time::Instant;
 
-/// The rounds of [`alternate`]: seconds per item of each batch of `a` and `b`, and their
-/// ratio a/b per round.
-pub struct Rounds {
-    pub a: Vec<f64>,
-    pub b: Vec<f64>,
-    pub ratio: Vec<f64>,
+/// What [`alternate`] measured: the number of rounds, the median seconds per item of `a`
+/// and of `b`, and the median and quartiles of the per-round ratio a/b.
+pub struct Summary {
+    pub rounds: usize,
+    pub a_median: f64,
+    pub b_median: f64,
+    pub ratio_median: f64,
+    pub ratio_quartiles: [f64; 2],
 }
 
 /// Runs one batch of `a` and one of `b` per round (each returns its seconds per item), the
 /// order swapped every round, for about `seconds`.
-pub fn alternate(seconds: f64, mut a: impl FnMut() -> f64, mut b: impl FnMut() -> f64) -> Rounds {
-    let mut rounds = Rounds {
-        a: Vec::new(),
-        b: Vec::new(),
-        ratio: Vec::new(),
-    };
+pub fn alternate(seconds: f64, mut a: impl FnMut() -> f64, mut b: impl FnMut() -> f64) -> Summary {
+    let (mut a_s, mut b_s, mut ratio) = (Vec::new(), Vec::new(), Vec::new());
     let began = Instant::now();
     while began.elapsed().as_secs_f64() < seconds {
-        let (x, y) = if rounds.ratio.len().is_multiple_of(2) {
+        let (x, y) = if ratio.len().is_multiple_of(2) {
             let x = a();
             (x, b())
         } else {
             let y = b();
             (a(), y)
         };
-        rounds.a.push(x);
-        rounds.b.push(y);
-        rounds.ratio.push(x / y);
+        a_s.push(x);
+        b_s.push(y);
+        ratio.push(x / y);
     }
-    rounds
+    Summary {
+        rounds: ratio.len(),
+        a_median: quantile(&mut a_s, 0.5),
+        b_median: quantile(&mut b_s, 0.5),
+        ratio_median: quantile(&mut ratio, 0.5),
+        ratio_quartiles: [quantile(&mut ratio, 0.25), quantile(&mut ratio, 0.75)],
+    }
 }
 
 /// The `q` quantile of `v` (the nearest rank; `v` is sorted in place).
-pub fn quantile(v: &mut [f64], q: f64) -> f64 {
+fn quantile(v: &mut [f64], q: f64) -> f64 {
     v.sort_by(f64::total_cmp);
     v[((v.len() - 1) as f64 * q).round() as usize]
 }

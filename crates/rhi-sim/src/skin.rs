@@ -536,7 +536,7 @@ impl Skin {
                     .iter()
                     .any(|b| b.overlaps(&group.reach))
             {
-                self.raw[cells].fill(proximity_from_distance(None, &self.config));
+                self.raw[cells].fill(0.0);
                 continue;
             }
             for ((cell, inverse), raw) in self.cells[cells.clone()]
